@@ -1,0 +1,320 @@
+//! Gain selection of section 3.4, solved in closed form (see `controller-notes.md`), and the check of a
+//! gain set against the section's conditions.
+//!
+//! Each loop has the structure `e'' + K1 tanh(.) + K3 tanh(.) = 0`. The paper asks for a critically damped
+//! response in the linear zone, the same in the saturated zone, and no actuator saturation:
+//! - saturated zone: `K3 = K1^2 / 4`;
+//! - the bound `K1 + K3 <= B` holds with equality, so `K1 = 2 (sqrt(1 + B) - 1)`;
+//! - linear zone: `K4 = K2^2 / 4` for z and theta, `Kx4 = (Kx2 (Kx1 + Kx3))^2 / (4 Kx3)` for x;
+//!   `K2` is free and sets the speed of the linear zone.
+
+use serde::{Deserialize, Serialize};
+
+use super::gains::{Gains, LoopGains};
+use crate::params::PhysicalParams;
+
+/// Inputs of the section-3.4 design.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct DesignInputs {
+    /// Thrust-to-weight ratio a (`u_max = a m g`).
+    pub a: f64,
+    /// Bound on the pitch, rad.
+    pub theta_max_rad: f64,
+    /// Largest |zddot_d| of the references to be flown, m/s^2.
+    pub zddot_d_max: f64,
+    /// Largest |xddot_d| of the references to be flown, m/s^2.
+    pub xddot_d_max: f64,
+    /// Largest |thetaddot_d|, rad/s^2.
+    pub thetaddot_d_max: f64,
+    /// Free gain Kz2.
+    pub kz2: f64,
+    /// Free gain Kt2.
+    pub kt2: f64,
+    /// Free gain Kx2.
+    pub kx2: f64,
+}
+
+/// Default pitch bound of the design, degrees: the AR.Drone's default `control:euler_angle_max`.
+pub const DEFAULT_THETA_MAX_DEG: f64 = 12.0;
+
+impl Default for DesignInputs {
+    fn default() -> Self {
+        Self {
+            a: 2.5,
+            theta_max_rad: DEFAULT_THETA_MAX_DEG.to_radians(),
+            // The paper's two references: the ellipse peaks at 3 (pi/60)^2 = 0.008 m/s^2 in x;
+            // 0.1 m/s^2 leaves room for smoothed set-point transitions.
+            zddot_d_max: 0.1,
+            xddot_d_max: 0.1,
+            thetaddot_d_max: 0.0,
+            // Linear-zone natural frequencies: altitude Kz1^2 / (2 Kz2) = 2.1 rad/s,
+            // pitch Kt1^2 / (2 Kt2) = 11 rad/s, horizontal Kx2 (Kx1 + Kx3) / 2 = 1.1 rad/s.
+            kz2: 8.0,
+            kt2: 6.0,
+            kx2: 1.0,
+        }
+    }
+}
+
+impl DesignInputs {
+    /// Checks that every input is finite, positive where it must be, and that theta_max is below 90 degrees.
+    pub fn validate(&self) -> Result<(), String> {
+        let positive = [
+            ("a", self.a),
+            ("theta_max", self.theta_max_rad),
+            ("kz2", self.kz2),
+            ("kt2", self.kt2),
+            ("kx2", self.kx2),
+        ];
+        for (n, v) in positive {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(format!("{n}: expected a finite number > 0, got {v}"));
+            }
+        }
+        for (n, v) in [
+            ("zddot-max", self.zddot_d_max),
+            ("xddot-max", self.xddot_d_max),
+            ("thetaddot-max", self.thetaddot_d_max),
+        ] {
+            if !v.is_finite() || v < 0.0 {
+                return Err(format!("{n}: expected a finite number >= 0, got {v}"));
+            }
+        }
+        if self.theta_max_rad >= std::f64::consts::FRAC_PI_2 {
+            return Err(format!(
+                "theta_max: expected below 90 degrees, got {} deg",
+                self.theta_max_rad.to_degrees()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The saturated-zone bounds B_z, B_t, B_x of section 3.4.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    /// `B_z = (a cos(theta_max) - 1) g - |zddot_d,max|`.
+    pub b_z: f64,
+    /// `B_t = tau_max / Iyy + |thetaddot_d,max|` with `tau_max = 2 k1 u_max / 4`.
+    pub b_t: f64,
+    /// `B_x = |xddot_d,max + (eta_z + g) tan(theta_max)|`, with eta_z = 0 (hover).
+    pub b_x: f64,
+}
+
+/// The bounds for a vehicle and design inputs.
+pub fn bounds(p: &PhysicalParams, d: &DesignInputs) -> Bounds {
+    let g = p.gravity_mps2;
+    let u_max = d.a * p.mass_kg * g;
+    let tau_max = 2.0 * p.k1_m * u_max / 4.0;
+    Bounds {
+        b_z: (d.a * d.theta_max_rad.cos() - 1.0) * g - d.zddot_d_max.abs(),
+        b_t: tau_max / p.iyy_kgm2 + d.thetaddot_d_max.abs(),
+        b_x: (d.xddot_d_max + g * d.theta_max_rad.tan()).abs(),
+    }
+}
+
+/// The K1 that puts `K1 + K1^2 / 4` exactly on the bound B.
+fn k1_at_bound(b: f64) -> f64 {
+    2.0 * ((1.0 + b).sqrt() - 1.0)
+}
+
+/// Section 3.4 in closed form. Fails if a bound is not positive (e.g. `a cos(theta_max) <= 1`).
+pub fn design(p: &PhysicalParams, d: &DesignInputs) -> Result<Gains, String> {
+    d.validate()?;
+    let b = bounds(p, d);
+    for (name, v) in [("B_z", b.b_z), ("B_t", b.b_t), ("B_x", b.b_x)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!(
+                "{name} = {v} is not positive: no gains can avoid saturation (raise a, lower theta_max or the reference accelerations)"
+            ));
+        }
+    }
+    let kz1 = k1_at_bound(b.b_z);
+    let kz3 = kz1 * kz1 / 4.0;
+    let z = LoopGains {
+        k1: kz1,
+        k2: d.kz2,
+        k3: kz3,
+        k4: d.kz2 * d.kz2 / 4.0,
+    };
+    let kt1 = k1_at_bound(b.b_t);
+    let kt3 = kt1 * kt1 / 4.0;
+    let theta = LoopGains {
+        k1: kt1,
+        k2: d.kt2,
+        k3: kt3,
+        k4: d.kt2 * d.kt2 / 4.0,
+    };
+    let kx1 = k1_at_bound(b.b_x);
+    let kx3 = kx1 * kx1 / 4.0;
+    let kx4 = (d.kx2 * (kx1 + kx3)).powi(2) / (4.0 * kx3);
+    let x = LoopGains {
+        k1: kx1,
+        k2: d.kx2,
+        k3: kx3,
+        k4: kx4,
+    };
+    Ok(Gains { z, theta, x })
+}
+
+/// Whether a condition is an equality (a design choice: damping) or a bound (no actuator saturation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Relation {
+    /// `lhs = rhs`, held to a relative tolerance of 1e-9.
+    Equal,
+    /// `lhs <= rhs`.
+    AtMost,
+}
+
+/// One section-3.4 condition evaluated on a gain set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Condition {
+    /// Loop: `z`, `theta` or `x`.
+    pub loop_name: &'static str,
+    /// The condition as written, e.g. `Kz3 = Kz1^2 / 4`.
+    pub text: &'static str,
+    /// What it ensures.
+    pub meaning: &'static str,
+    /// Left side.
+    pub lhs: f64,
+    /// Right side.
+    pub rhs: f64,
+    /// Equality or bound.
+    pub relation: Relation,
+}
+
+impl Condition {
+    /// Relative tolerance of the equalities.
+    pub const EQ_TOL: f64 = 1e-9;
+
+    /// Whether the condition holds.
+    pub fn holds(&self) -> bool {
+        match self.relation {
+            Relation::Equal => {
+                (self.lhs - self.rhs).abs()
+                    <= Self::EQ_TOL * self.lhs.abs().max(self.rhs.abs()).max(1.0)
+            }
+            Relation::AtMost => self.lhs <= self.rhs * (1.0 + Self::EQ_TOL),
+        }
+    }
+
+    /// Whether this is a bound (violations make `gains check` exit 1).
+    pub fn is_bound(&self) -> bool {
+        self.relation == Relation::AtMost
+    }
+
+    /// One line: loop, condition, both sides, held/violated.
+    pub fn describe(&self) -> String {
+        let op = match self.relation {
+            Relation::Equal => "=",
+            Relation::AtMost => "<=",
+        };
+        format!(
+            "[{}] {:<34} {:>14.9} {op:<2} {:<14.9} {:<8} ({})",
+            self.loop_name,
+            self.text,
+            self.lhs,
+            self.rhs,
+            if self.holds() { "held" } else { "VIOLATED" },
+            self.meaning
+        )
+    }
+}
+
+/// Every section-3.4 condition on `g`, for the vehicle `p` and design inputs `d`.
+pub fn check(g: &Gains, p: &PhysicalParams, d: &DesignInputs) -> Vec<Condition> {
+    let b = bounds(p, d);
+    let per_loop = |name: &'static str,
+                    l: &LoopGains,
+                    texts: [&'static str; 3],
+                    bound: f64,
+                    linear: (f64, f64)| {
+        [
+            Condition {
+                loop_name: name,
+                text: texts[0],
+                meaning: "critically damped, saturated zone",
+                lhs: l.k3,
+                rhs: l.k1 * l.k1 / 4.0,
+                relation: Relation::Equal,
+            },
+            Condition {
+                loop_name: name,
+                text: texts[1],
+                meaning: "critically damped, linear zone",
+                lhs: linear.0,
+                rhs: linear.1,
+                relation: Relation::Equal,
+            },
+            Condition {
+                loop_name: name,
+                text: texts[2],
+                meaning: "no actuator saturation",
+                lhs: l.k1 + l.k3,
+                rhs: bound,
+                relation: Relation::AtMost,
+            },
+        ]
+    };
+    let (z, t, x) = (&g.z, &g.theta, &g.x);
+    let mut out = Vec::with_capacity(9);
+    out.extend(per_loop(
+        "z",
+        z,
+        [
+            "Kz3 = Kz1^2 / 4",
+            "Kz3^2 / Kz4 = (Kz1^2 / Kz2)^2 / 4",
+            "Kz1 + Kz3 <= B_z",
+        ],
+        b.b_z,
+        (z.k3 * z.k3 / z.k4, (z.k1 * z.k1 / z.k2).powi(2) / 4.0),
+    ));
+    out.extend(per_loop(
+        "theta",
+        t,
+        [
+            "Kt3 = Kt1^2 / 4",
+            "Kt3^2 / Kt4 = (Kt1^2 / Kt2)^2 / 4",
+            "Kt1 + Kt3 <= B_t",
+        ],
+        b.b_t,
+        (t.k3 * t.k3 / t.k4, (t.k1 * t.k1 / t.k2).powi(2) / 4.0),
+    ));
+    out.extend(per_loop(
+        "x",
+        x,
+        [
+            "Kx3 = Kx1^2 / 4",
+            "Kx1 + Kx3 = sqrt(4 Kx3 Kx4) / Kx2",
+            "Kx1 + Kx3 <= B_x",
+        ],
+        b.b_x,
+        (x.k1 + x.k3, (4.0 * x.k3 * x.k4).sqrt() / x.k2),
+    ));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn design_meets_its_own_conditions() {
+        let p = PhysicalParams::default();
+        let d = DesignInputs::default();
+        let g = design(&p, &d).unwrap();
+        for c in check(&g, &p, &d) {
+            assert!(c.holds(), "{}", c.describe());
+        }
+    }
+
+    #[test]
+    fn impossible_bound_is_an_error() {
+        let p = PhysicalParams::default();
+        let d = DesignInputs {
+            a: 1.0,
+            ..Default::default()
+        };
+        assert!(design(&p, &d).unwrap_err().contains("B_z"));
+    }
+}

@@ -1,0 +1,11 @@
+//! The paper's control laws (eqs. 7, 8, 12, 13, 18), their gains, the gain design of section 3.4
+//! and the Lyapunov functions of section 3.
+
+pub mod design;
+pub mod gains;
+pub mod lyapunov;
+
+mod controller;
+
+pub use controller::{ControlOutput, Controller, LyapunovSample, PitchReferenceFilter};
+pub use gains::{Gains, LoopGains};

@@ -1,0 +1,173 @@
+//! Flight metrics: the summary that `fly` prints and that `check` recomputes from a recording.
+//! Both feed the same [`MetricsAccumulator`], so the two agree to rounding.
+
+use serde::Serialize;
+
+use crate::sim::{FlightObserver, TickRecord};
+
+/// What the metrics need of one tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MetricSample {
+    /// Time since mission start, ns.
+    pub t_ns: i64,
+    /// x, z, theta of the vehicle.
+    pub x: f64,
+    /// z.
+    pub z: f64,
+    /// theta, rad.
+    pub theta: f64,
+    /// Reference x_d.
+    pub x_d: f64,
+    /// Reference z_d.
+    pub z_d: f64,
+    /// Commanded thrust, N.
+    pub u_n: f64,
+    /// Thrust bound active.
+    pub thrust_bound: bool,
+    /// Pitch bound active.
+    pub pitch_bound: bool,
+}
+
+impl MetricSample {
+    /// From a simulated tick.
+    pub fn from_tick(r: &TickRecord) -> Self {
+        use crate::model::{THETA, X, Z};
+        Self {
+            t_ns: r.t_ns,
+            x: r.state[X],
+            z: r.state[Z],
+            theta: r.state[THETA],
+            x_d: r.reference.x,
+            z_d: r.reference.z,
+            u_n: r.control.u_n,
+            thrust_bound: r.control.thrust_bound_active,
+            pitch_bound: r.control.pitch_bound_active,
+        }
+    }
+}
+
+/// Summary of a flight. Field names are the JSON of `fly --json` (see the README).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Control ticks.
+    pub ticks: u64,
+    /// Metrics "after settle" count ticks at or after this time, s.
+    pub settle_time_s: f64,
+    /// RMS position error after the settle time, m.
+    pub rms_position_error_m: f64,
+    /// Largest position error after the settle time, m.
+    pub max_position_error_m: f64,
+    /// RMS position error over the whole flight, m.
+    pub rms_position_error_all_m: f64,
+    /// Largest position error over the whole flight, m.
+    pub max_position_error_all_m: f64,
+    /// Position error at the last tick, m.
+    pub final_position_error_m: f64,
+    /// Largest |theta|, degrees.
+    pub max_abs_theta_deg: f64,
+    /// Largest commanded thrust u, N.
+    pub max_u_n: f64,
+    /// Fraction of ticks with the thrust or the pitch bound active.
+    pub saturation_fraction: f64,
+    /// Fraction of ticks with the thrust bound active.
+    pub thrust_saturation_fraction: f64,
+    /// Fraction of ticks with the pitch bound active.
+    pub pitch_saturation_fraction: f64,
+    /// Integral of u dt (zero-order hold between ticks), N s.
+    pub thrust_impulse_ns: f64,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+}
+
+/// Accumulates [`MetricSample`]s into a [`Summary`].
+#[derive(Debug, Clone, Default)]
+pub struct MetricsAccumulator {
+    settle_time_ns: i64,
+    ticks: u64,
+    sum_sq_all: f64,
+    max_all: f64,
+    sum_sq_settled: f64,
+    settled: u64,
+    max_settled: f64,
+    last_error: f64,
+    max_theta: f64,
+    max_u: f64,
+    any_bound: u64,
+    thrust_bound: u64,
+    pitch_bound: u64,
+    impulse: f64,
+    first_t_ns: Option<i64>,
+    prev: Option<MetricSample>,
+}
+
+impl MetricsAccumulator {
+    /// Metrics with the given settle time.
+    pub fn new(settle_time_s: f64) -> Self {
+        Self {
+            settle_time_ns: (settle_time_s * 1e9).round() as i64,
+            ..Default::default()
+        }
+    }
+
+    /// Adds one tick.
+    pub fn add(&mut self, s: MetricSample) {
+        let e = (s.x_d - s.x).hypot(s.z_d - s.z);
+        self.ticks += 1;
+        self.sum_sq_all += e * e;
+        self.max_all = self.max_all.max(e);
+        if s.t_ns >= self.settle_time_ns {
+            self.settled += 1;
+            self.sum_sq_settled += e * e;
+            self.max_settled = self.max_settled.max(e);
+        }
+        self.last_error = e;
+        self.max_theta = self.max_theta.max(s.theta.abs());
+        self.max_u = self.max_u.max(s.u_n);
+        self.any_bound += u64::from(s.thrust_bound || s.pitch_bound);
+        self.thrust_bound += u64::from(s.thrust_bound);
+        self.pitch_bound += u64::from(s.pitch_bound);
+        if let Some(p) = self.prev {
+            self.impulse += p.u_n * (s.t_ns - p.t_ns) as f64 * 1e-9;
+        }
+        self.first_t_ns.get_or_insert(s.t_ns);
+        self.prev = Some(s);
+    }
+
+    /// The summary so far.
+    pub fn summary(&self) -> Summary {
+        let n = self.ticks.max(1) as f64;
+        let rms = |sum: f64, count: u64| {
+            if count == 0 {
+                0.0
+            } else {
+                (sum / count as f64).sqrt()
+            }
+        };
+        let span_ns = match (self.first_t_ns, self.prev) {
+            (Some(a), Some(b)) => b.t_ns - a,
+            _ => 0,
+        };
+        Summary {
+            ticks: self.ticks,
+            settle_time_s: self.settle_time_ns as f64 * 1e-9,
+            rms_position_error_m: rms(self.sum_sq_settled, self.settled),
+            max_position_error_m: self.max_settled,
+            rms_position_error_all_m: rms(self.sum_sq_all, self.ticks),
+            max_position_error_all_m: self.max_all,
+            final_position_error_m: self.last_error,
+            max_abs_theta_deg: self.max_theta.to_degrees(),
+            max_u_n: self.max_u,
+            saturation_fraction: self.any_bound as f64 / n,
+            thrust_saturation_fraction: self.thrust_bound as f64 / n,
+            pitch_saturation_fraction: self.pitch_bound as f64 / n,
+            thrust_impulse_ns: self.impulse,
+            sim_time_s: span_ns as f64 * 1e-9,
+        }
+    }
+}
+
+impl FlightObserver for MetricsAccumulator {
+    fn tick(&mut self, r: &TickRecord) {
+        self.add(MetricSample::from_tick(r));
+    }
+}

@@ -1,0 +1,711 @@
+//! Missions: what should happen. TOML files of segments (hover, set-point waypoints, ellipses, take-off and
+//! landing), compiled into a timeline whose reference gives position, velocity and acceleration analytically.
+
+use std::f64::consts::TAU;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::control::Gains;
+use crate::files::{FileError, Source, relative_to};
+use crate::params::{ControlSettings, PhysicalParams};
+
+/// The reference at one instant: position, velocity and acceleration in the XZ plane.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Reference {
+    /// x_d, m.
+    pub x: f64,
+    /// z_d, m.
+    pub z: f64,
+    /// xdot_d, m/s.
+    pub xdot: f64,
+    /// zdot_d, m/s.
+    pub zdot: f64,
+    /// xddot_d, m/s^2.
+    pub xddot: f64,
+    /// zddot_d, m/s^2.
+    pub zddot: f64,
+}
+
+impl Reference {
+    /// A reference holding still at (x, z).
+    pub fn hold(x: f64, z: f64) -> Self {
+        Self {
+            x,
+            z,
+            ..Default::default()
+        }
+    }
+
+    /// Whether every field is finite.
+    pub fn is_finite(&self) -> bool {
+        [self.x, self.z, self.xdot, self.zdot, self.xddot, self.zddot]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+}
+
+/// A point of the XZ plane in a mission file, m.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointSpec {
+    /// x, m.
+    pub x: f64,
+    /// z (up), m.
+    pub z: f64,
+}
+
+/// One set-point of a `waypoints` segment.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointSpec {
+    /// x, m.
+    pub x: f64,
+    /// z, m.
+    pub z: f64,
+    /// How long the set-point is held after it is reached by the reference, s.
+    pub hold_s: f64,
+}
+
+/// A segment as written in a mission file (`[[segment]]` with a `kind`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum SegmentSpec {
+    /// Hold a point (default: where the previous segment ended) for a time.
+    #[serde(alias = "hold")]
+    Hover {
+        /// x, m.
+        x: Option<f64>,
+        /// z, m.
+        z: Option<f64>,
+        /// s.
+        duration_s: f64,
+    },
+    /// Set-points flown one after the other: a step change of the reference (as in the paper), or a smooth
+    /// minimum-jerk transition of `transition_s` seconds, then a hold.
+    Waypoints {
+        /// The set-points.
+        points: Vec<WaypointSpec>,
+        /// Transition time to each set-point, s (0 or absent: a step).
+        transition_s: Option<f64>,
+    },
+    /// `x = cx + ax sin(w t + phase)`, `z = cz - az cos(w t + phase)` with `w = 2 pi / period`.
+    Ellipse {
+        /// Centre, m.
+        center: PointSpec,
+        /// Semi-axes along x and z, m.
+        semi_axes: PointSpec,
+        /// Period of one lap, s.
+        period_s: f64,
+        /// Phase at the start of the segment, degrees.
+        phase_deg: Option<f64>,
+        /// Number of laps (may be fractional).
+        laps: Option<f64>,
+    },
+    /// Climb vertically to `altitude_m` over `duration_s` (smoothly).
+    Takeoff {
+        /// Target altitude, m.
+        altitude_m: f64,
+        /// Climb time, s (default 2 s per metre, at least 2 s).
+        duration_s: Option<f64>,
+    },
+    /// Descend vertically to the ground over `duration_s`, then stay on the ground for `hold_s`.
+    Land {
+        /// Descent time, s (default 2 s per metre, at least 2 s).
+        duration_s: Option<f64>,
+        /// Time on the ground at the end, s (default 2).
+        hold_s: Option<f64>,
+    },
+}
+
+impl SegmentSpec {
+    fn kind(&self) -> &'static str {
+        match self {
+            Self::Hover { .. } => "hover",
+            Self::Waypoints { .. } => "waypoints",
+            Self::Ellipse { .. } => "ellipse",
+            Self::Takeoff { .. } => "takeoff",
+            Self::Land { .. } => "land",
+        }
+    }
+}
+
+/// A mission file as written.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionSpec {
+    /// Display name.
+    pub name: Option<String>,
+    /// Free text.
+    pub description: Option<String>,
+    /// Gains file, relative to the mission file.
+    pub gains: Option<PathBuf>,
+    /// Metrics "after settle" start at this time, s (default 5).
+    pub settle_time_s: Option<f64>,
+    /// Where the drone starts, at rest (default: where the first segment starts).
+    pub start: Option<PointSpec>,
+    /// Overrides of the physical parameters.
+    pub params: Option<PhysicalParams>,
+    /// Overrides of the control and simulation settings.
+    pub control: Option<ControlSettings>,
+    /// The segments, flown in order.
+    #[serde(default)]
+    pub segment: Vec<SegmentSpec>,
+}
+
+/// One compiled piece of the reference timeline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Piece {
+    /// Hold still at (x, z).
+    Hold {
+        /// x, m.
+        x: f64,
+        /// z, m.
+        z: f64,
+    },
+    /// Minimum-jerk move from one point to another.
+    Move {
+        /// Start (x, z), m.
+        from: (f64, f64),
+        /// End (x, z), m.
+        to: (f64, f64),
+    },
+    /// Ellipse.
+    Ellipse {
+        /// Centre (x, z), m.
+        center: (f64, f64),
+        /// Semi-axes (x, z), m.
+        semi_axes: (f64, f64),
+        /// Angular rate, rad/s.
+        omega: f64,
+        /// Phase at the piece's start, rad.
+        phase: f64,
+    },
+}
+
+/// A piece with its place on the timeline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimedPiece {
+    /// Start, s since mission start.
+    pub t0_s: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// What the reference does.
+    pub piece: Piece,
+    /// Index of the `[[segment]]` it came from.
+    pub segment: usize,
+    /// Whether it is a set-point hold of a `waypoints` or `hover` segment.
+    pub is_setpoint: bool,
+}
+
+impl TimedPiece {
+    /// The reference at `tau_s` seconds into the piece.
+    pub fn reference(&self, tau_s: f64) -> Reference {
+        match self.piece {
+            Piece::Hold { x, z } => Reference::hold(x, z),
+            Piece::Move { from, to } => {
+                let (s, sd, sdd) = min_jerk(tau_s / self.duration_s);
+                let (dx, dz) = (to.0 - from.0, to.1 - from.1);
+                let (t, t2) = (self.duration_s, self.duration_s * self.duration_s);
+                Reference {
+                    x: from.0 + dx * s,
+                    z: from.1 + dz * s,
+                    xdot: dx * sd / t,
+                    zdot: dz * sd / t,
+                    xddot: dx * sdd / t2,
+                    zddot: dz * sdd / t2,
+                }
+            }
+            Piece::Ellipse {
+                center,
+                semi_axes,
+                omega,
+                phase,
+            } => {
+                let a = omega * tau_s + phase;
+                let (s, c) = a.sin_cos();
+                let w2 = omega * omega;
+                Reference {
+                    x: center.0 + semi_axes.0 * s,
+                    z: center.1 - semi_axes.1 * c,
+                    xdot: semi_axes.0 * omega * c,
+                    zdot: semi_axes.1 * omega * s,
+                    xddot: -semi_axes.0 * w2 * s,
+                    zddot: semi_axes.1 * w2 * c,
+                }
+            }
+        }
+    }
+
+    /// End time, s.
+    pub fn t1_s(&self) -> f64 {
+        self.t0_s + self.duration_s
+    }
+}
+
+/// Minimum-jerk profile `s = 10 t^3 - 15 t^4 + 6 t^5` on [0, 1] and its derivatives with respect to t.
+fn min_jerk(t: f64) -> (f64, f64, f64) {
+    let t = t.clamp(0.0, 1.0);
+    let (t2, t3) = (t * t, t * t * t);
+    (
+        10.0 * t3 - 15.0 * t3 * t + 6.0 * t3 * t2,
+        30.0 * t2 - 60.0 * t3 + 30.0 * t3 * t,
+        60.0 * t - 180.0 * t2 + 120.0 * t3,
+    )
+}
+
+/// A validated mission, ready to fly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mission {
+    /// Display name.
+    pub name: String,
+    /// The file it came from.
+    pub path: PathBuf,
+    /// Metrics "after settle" start at this time, s.
+    pub settle_time_s: f64,
+    /// Start position (x, z), at rest.
+    pub start: (f64, f64),
+    /// Physical parameters (defaults with the file's overrides).
+    pub params: PhysicalParams,
+    /// Control settings (defaults with the file's overrides).
+    pub control: ControlSettings,
+    /// Gains file named by the mission, resolved against the mission's directory.
+    pub gains_path: Option<PathBuf>,
+    /// The timeline.
+    pub pieces: Vec<TimedPiece>,
+    /// The set-points a user placed (hover points, waypoints, take-off and landing points), for display.
+    pub waypoints: Vec<(f64, f64)>,
+}
+
+impl Mission {
+    /// Loads and validates a mission file.
+    pub fn load(path: &Path) -> Result<Self, FileError> {
+        Self::from_source(&Source::read(path)?)
+    }
+
+    /// Parses and validates a mission from its source text.
+    pub fn from_source(src: &Source) -> Result<Self, FileError> {
+        let spec: MissionSpec = src.parse()?;
+        compile(src, spec)
+    }
+
+    /// Total duration, s.
+    pub fn duration_s(&self) -> f64 {
+        self.pieces.last().map_or(0.0, TimedPiece::t1_s)
+    }
+
+    /// The reference at `t_s` seconds since the start (holds the first point before 0 and the last after the end).
+    pub fn reference(&self, t_s: f64) -> Reference {
+        let idx = self.pieces.partition_point(|p| p.t1_s() <= t_s);
+        match self.pieces.get(idx) {
+            Some(p) => p.reference((t_s - p.t0_s).max(0.0)),
+            None => match self.pieces.last() {
+                Some(p) => {
+                    let end = p.reference(p.duration_s);
+                    Reference::hold(end.x, end.z)
+                }
+                None => Reference::hold(self.start.0, self.start.1),
+            },
+        }
+    }
+
+    /// The set-point holds: `(t_start, t_end, x, z)` for every hold of a `hover` or `waypoints` segment.
+    pub fn setpoint_windows(&self) -> Vec<(f64, f64, f64, f64)> {
+        self.pieces
+            .iter()
+            .filter(|p| p.is_setpoint)
+            .filter_map(|p| match p.piece {
+                Piece::Hold { x, z } => Some((p.t0_s, p.t1_s(), x, z)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The planned path sampled every `dt_s` seconds, as (x, z) points.
+    pub fn path(&self, dt_s: f64) -> Vec<(f64, f64)> {
+        let n = (self.duration_s() / dt_s).ceil() as usize;
+        (0..=n)
+            .map(|i| {
+                let r = self.reference((i as f64 * dt_s).min(self.duration_s()));
+                (r.x, r.z)
+            })
+            .collect()
+    }
+
+    /// The gains the mission names, if any.
+    pub fn gains(&self) -> Result<Option<Gains>, FileError> {
+        self.gains_path.as_deref().map(load_gains).transpose()
+    }
+}
+
+/// Loads and validates a gains file (`[z]`, `[theta]`, `[x]`, each with `k1` .. `k4`).
+pub fn load_gains(path: &Path) -> Result<Gains, FileError> {
+    gains_from_source(&Source::read(path)?)
+}
+
+/// Parses and validates gains from TOML text.
+pub fn gains_from_source(src: &Source) -> Result<Gains, FileError> {
+    let g: Gains = src.parse()?;
+    for (l, i, v) in g.iter() {
+        if !v.is_finite() || v <= 0.0 {
+            let key = format!("k{i}");
+            return Err(src.error(
+                src.locate_key(Some(l), &key),
+                format!("[{l}] {key}: expected a finite gain > 0, got {v}"),
+            ));
+        }
+    }
+    Ok(g)
+}
+
+struct Compiler<'a> {
+    src: &'a Source,
+    segment: usize,
+}
+
+impl Compiler<'_> {
+    fn err(&self, key: Option<&str>, kind: &str, msg: String) -> FileError {
+        let loc = self.src.locate_in_array_table("segment", self.segment, key);
+        let field = key.map(|k| format!(" {k}")).unwrap_or_default();
+        self.src.error(
+            loc,
+            format!("segment {} ({kind}){field}: {msg}", self.segment + 1),
+        )
+    }
+
+    fn finite(&self, kind: &str, key: &str, v: f64) -> Result<f64, FileError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(
+                Some(key),
+                kind,
+                format!("expected a finite number, got {v}"),
+            ))
+        }
+    }
+
+    fn positive(&self, kind: &str, key: &str, v: f64) -> Result<f64, FileError> {
+        let v = self.finite(kind, key, v)?;
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                Some(key),
+                kind,
+                format!("expected a duration or size > 0, got {v}"),
+            ))
+        }
+    }
+
+    fn non_negative(&self, kind: &str, key: &str, v: f64) -> Result<f64, FileError> {
+        let v = self.finite(kind, key, v)?;
+        if v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(Some(key), kind, format!("expected a number >= 0, got {v}")))
+        }
+    }
+
+    fn altitude(&self, kind: &str, key: &str, v: f64) -> Result<f64, FileError> {
+        let v = self.finite(kind, key, v)?;
+        if v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                Some(key),
+                kind,
+                format!("expected z >= 0 (the ground is at z = 0), got {v}"),
+            ))
+        }
+    }
+}
+
+fn natural_start(spec: &SegmentSpec) -> (f64, f64) {
+    match spec {
+        SegmentSpec::Hover { x, z, .. } => (x.unwrap_or(0.0), z.unwrap_or(0.0)),
+        SegmentSpec::Waypoints { points, .. } => points.first().map_or((0.0, 0.0), |p| (p.x, p.z)),
+        SegmentSpec::Ellipse {
+            center,
+            semi_axes,
+            phase_deg,
+            ..
+        } => {
+            let (s, c) = phase_deg.unwrap_or(0.0).to_radians().sin_cos();
+            (center.x + semi_axes.x * s, center.z - semi_axes.z * c)
+        }
+        SegmentSpec::Takeoff { .. } | SegmentSpec::Land { .. } => (0.0, 0.0),
+    }
+}
+
+fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
+    let top =
+        |key: &str, msg: String| src.error(src.locate_key(None, key), format!("{key}: {msg}"));
+    if spec.segment.is_empty() {
+        return Err(src.error(None, "expected at least one [[segment]] (kind = \"hover\", \"waypoints\", \"ellipse\", \"takeoff\" or \"land\")"));
+    }
+    let settle_time_s = spec.settle_time_s.unwrap_or(5.0);
+    if !settle_time_s.is_finite() || settle_time_s < 0.0 {
+        return Err(top(
+            "settle_time_s",
+            format!("expected a finite time >= 0 s, got {settle_time_s}"),
+        ));
+    }
+    let params = spec.params.unwrap_or_default();
+    if let Err((key, msg)) = params.validate() {
+        return Err(src.error(
+            src.locate_key(Some("params"), key),
+            format!("[params] {key}: {msg}"),
+        ));
+    }
+    let control = spec.control.unwrap_or_default();
+    if let Err((key, msg)) = control.validate() {
+        return Err(src.error(
+            src.locate_key(Some("control"), key),
+            format!("[control] {key}: {msg}"),
+        ));
+    }
+    let start = match spec.start {
+        Some(p) => {
+            for (k, v) in [("x", p.x), ("z", p.z)] {
+                if !v.is_finite() {
+                    return Err(src.error(
+                        src.locate_key(Some("start"), k),
+                        format!("[start] {k}: expected a finite number, got {v}"),
+                    ));
+                }
+            }
+            if p.z < 0.0 {
+                return Err(src.error(
+                    src.locate_key(Some("start"), "z"),
+                    format!(
+                        "[start] z: expected z >= 0 (the ground is at z = 0), got {}",
+                        p.z
+                    ),
+                ));
+            }
+            (p.x, p.z)
+        }
+        None => natural_start(&spec.segment[0]),
+    };
+
+    let mut pieces = Vec::new();
+    let mut waypoints = Vec::new();
+    let mut t = 0.0;
+    let mut at = start;
+    for (i, seg) in spec.segment.iter().enumerate() {
+        let c = Compiler { src, segment: i };
+        let kind = seg.kind();
+        let mut push = |duration_s: f64, piece: Piece, is_setpoint: bool, t: &mut f64| {
+            pieces.push(TimedPiece {
+                t0_s: *t,
+                duration_s,
+                piece,
+                segment: i,
+                is_setpoint,
+            });
+            *t += duration_s;
+        };
+        match *seg {
+            SegmentSpec::Hover { x, z, duration_s } => {
+                let x = c.finite(kind, "x", x.unwrap_or(at.0))?;
+                let z = c.altitude(kind, "z", z.unwrap_or(at.1))?;
+                let d = c.positive(kind, "duration_s", duration_s)?;
+                push(d, Piece::Hold { x, z }, true, &mut t);
+                waypoints.push((x, z));
+                at = (x, z);
+            }
+            SegmentSpec::Waypoints {
+                ref points,
+                transition_s,
+            } => {
+                if points.is_empty() {
+                    return Err(c.err(
+                        Some("points"),
+                        kind,
+                        "expected at least one point { x = .., z = .., hold_s = .. }".into(),
+                    ));
+                }
+                let tr = c.non_negative(kind, "transition_s", transition_s.unwrap_or(0.0))?;
+                for (k, p) in points.iter().enumerate() {
+                    let item_err = |what: &str, v: f64, expected: &str| {
+                        let loc = src.locate_array_item("segment", i, "points", k);
+                        src.error(loc, format!("segment {} (waypoints) points[{k}].{what}: expected {expected}, got {v}", i + 1))
+                    };
+                    if !p.x.is_finite() {
+                        return Err(item_err("x", p.x, "a finite number"));
+                    }
+                    if !p.z.is_finite() || p.z < 0.0 {
+                        return Err(item_err(
+                            "z",
+                            p.z,
+                            "a finite z >= 0 (the ground is at z = 0)",
+                        ));
+                    }
+                    if !p.hold_s.is_finite() || p.hold_s <= 0.0 {
+                        return Err(item_err("hold_s", p.hold_s, "a finite hold time > 0 s"));
+                    }
+                    if tr > 0.0 {
+                        push(
+                            tr,
+                            Piece::Move {
+                                from: at,
+                                to: (p.x, p.z),
+                            },
+                            false,
+                            &mut t,
+                        );
+                    }
+                    push(p.hold_s, Piece::Hold { x: p.x, z: p.z }, true, &mut t);
+                    waypoints.push((p.x, p.z));
+                    at = (p.x, p.z);
+                }
+            }
+            SegmentSpec::Ellipse {
+                center,
+                semi_axes,
+                period_s,
+                phase_deg,
+                laps,
+            } => {
+                c.finite(kind, "center", center.x)?;
+                c.finite(kind, "center", center.z)?;
+                c.positive(kind, "semi_axes", semi_axes.x)?;
+                c.positive(kind, "semi_axes", semi_axes.z)?;
+                let period = c.positive(kind, "period_s", period_s)?;
+                let phase = c
+                    .finite(kind, "phase_deg", phase_deg.unwrap_or(0.0))?
+                    .to_radians();
+                let laps = c.positive(kind, "laps", laps.unwrap_or(1.0))?;
+                if center.z - semi_axes.z < 0.0 {
+                    return Err(c.err(
+                        Some("semi_axes"),
+                        kind,
+                        format!(
+                            "the lowest point z = center.z - semi_axes.z = {} is below the ground (expected >= 0)",
+                            center.z - semi_axes.z
+                        ),
+                    ));
+                }
+                let piece = TimedPiece {
+                    t0_s: t,
+                    duration_s: laps * period,
+                    piece: Piece::Ellipse {
+                        center: (center.x, center.z),
+                        semi_axes: (semi_axes.x, semi_axes.z),
+                        omega: TAU / period,
+                        phase,
+                    },
+                    segment: i,
+                    is_setpoint: false,
+                };
+                let end = piece.reference(piece.duration_s);
+                push(piece.duration_s, piece.piece, false, &mut t);
+                at = (end.x, end.z);
+            }
+            SegmentSpec::Takeoff {
+                altitude_m,
+                duration_s,
+            } => {
+                let alt = c.positive(kind, "altitude_m", altitude_m)?;
+                let d = c.positive(
+                    kind,
+                    "duration_s",
+                    duration_s.unwrap_or((2.0 * (alt - at.1).abs()).max(2.0)),
+                )?;
+                waypoints.push(at);
+                push(
+                    d,
+                    Piece::Move {
+                        from: at,
+                        to: (at.0, alt),
+                    },
+                    false,
+                    &mut t,
+                );
+                at = (at.0, alt);
+            }
+            SegmentSpec::Land { duration_s, hold_s } => {
+                let d = c.positive(
+                    kind,
+                    "duration_s",
+                    duration_s.unwrap_or((2.0 * at.1).max(2.0)),
+                )?;
+                let hold = c.non_negative(kind, "hold_s", hold_s.unwrap_or(2.0))?;
+                push(
+                    d,
+                    Piece::Move {
+                        from: at,
+                        to: (at.0, 0.0),
+                    },
+                    false,
+                    &mut t,
+                );
+                at = (at.0, 0.0);
+                if hold > 0.0 {
+                    push(hold, Piece::Hold { x: at.0, z: 0.0 }, false, &mut t);
+                }
+                waypoints.push(at);
+            }
+        }
+    }
+
+    let gains_path = spec.gains.as_deref().map(|g| relative_to(&src.path, g));
+    if let Some(g) = &gains_path
+        && !g.exists()
+    {
+        return Err(top(
+            "gains",
+            format!("gains file {} does not exist", g.display()),
+        ));
+    }
+    Ok(Mission {
+        name: spec.name.unwrap_or_else(|| {
+            src.path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        }),
+        path: src.path.clone(),
+        settle_time_s,
+        start,
+        params,
+        control,
+        gains_path,
+        pieces,
+        waypoints,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ellipse_matches_the_paper_and_its_derivatives() {
+        let src = Source::from_text(
+            "e.toml",
+            "[[segment]]\nkind = \"ellipse\"\ncenter = { x = 0, z = 1.5 }\nsemi_axes = { x = 3, z = 1 }\nperiod_s = 120\n",
+        );
+        let m = Mission::from_source(&src).unwrap();
+        assert_eq!(m.duration_s(), 120.0);
+        for t in [0.0, 13.0, 47.5, 90.0] {
+            let r = m.reference(t);
+            let w = std::f64::consts::PI / 60.0;
+            assert!((r.x - 3.0 * (w * t).sin()).abs() < 1e-12);
+            assert!((r.z - (1.5 - (w * t).cos())).abs() < 1e-12);
+            // Central differences of position give the analytic velocity.
+            let h = 1e-4;
+            let (a, b) = (m.reference(t + h), m.reference((t - h).max(0.0)));
+            let span = t + h - (t - h).max(0.0);
+            assert!(((a.x - b.x) / span - r.xdot).abs() < 1e-6);
+            assert!(((a.zdot - b.zdot) / span - r.zddot).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn min_jerk_moves_end_at_rest() {
+        let (s, sd, sdd) = min_jerk(1.0);
+        assert!((s - 1.0).abs() < 1e-12 && sd.abs() < 1e-12 && sdd.abs() < 1e-12);
+    }
+}

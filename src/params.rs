@@ -1,0 +1,182 @@
+//! Physical parameters of the vehicle (the paper's Table 1) and the simulation / control settings.
+
+use serde::{Deserialize, Serialize};
+
+/// Physical parameters of the PVTOL plant, eqs. 1-3 and the rotor geometry.
+///
+/// Defaults are the paper's Table 1 for the Parrot AR.Drone, with the thrust bound of section 3.4
+/// read as a thrust-to-weight ratio: `u_max = a m g`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicalParams {
+    /// Mass m, kg.
+    pub mass_kg: f64,
+    /// Gravity g, m/s^2.
+    pub gravity_mps2: f64,
+    /// Rotor lever arm k1 of `tau_theta = k1 (-f1 + f2 + f3 - f4)`, m.
+    pub k1_m: f64,
+    /// Drag-torque coefficient k2 (yaw; unused in the XZ plane), m.
+    pub k2_m: f64,
+    /// Moment of inertia about the body x axis (roll), kg m^2.
+    pub ixx_kgm2: f64,
+    /// Moment of inertia about the body y axis (pitch, eq. 3), kg m^2.
+    pub iyy_kgm2: f64,
+    /// Moment of inertia about the body z axis (yaw), kg m^2.
+    pub izz_kgm2: f64,
+    /// Thrust-to-weight ratio a of section 3.4: `u_max = a m g`.
+    pub thrust_to_weight: f64,
+}
+
+impl Default for PhysicalParams {
+    fn default() -> Self {
+        // Table 1.
+        Self {
+            mass_kg: 0.380,
+            gravity_mps2: 9.81,
+            k1_m: 0.1782,
+            k2_m: 0.0290,
+            ixx_kgm2: 9.57e-3,
+            iyy_kgm2: 18.57e-3,
+            izz_kgm2: 25.55e-3,
+            thrust_to_weight: 2.5,
+        }
+    }
+}
+
+impl PhysicalParams {
+    /// Maximum total thrust `u_max = a m g`, N.
+    pub fn u_max_n(&self) -> f64 {
+        self.thrust_to_weight * self.mass_kg * self.gravity_mps2
+    }
+
+    /// Maximum pitch torque with two rotors at full thrust and two at none: `2 k1 u_max / 4`, N m.
+    pub fn tau_max_nm(&self) -> f64 {
+        2.0 * self.k1_m * self.u_max_n() / 4.0
+    }
+
+    /// Every field with its name, for validation and display.
+    pub fn fields(&self) -> [(&'static str, f64); 8] {
+        [
+            ("mass_kg", self.mass_kg),
+            ("gravity_mps2", self.gravity_mps2),
+            ("k1_m", self.k1_m),
+            ("k2_m", self.k2_m),
+            ("ixx_kgm2", self.ixx_kgm2),
+            ("iyy_kgm2", self.iyy_kgm2),
+            ("izz_kgm2", self.izz_kgm2),
+            ("thrust_to_weight", self.thrust_to_weight),
+        ]
+    }
+
+    /// Checks that every parameter is finite and positive, and that the thrust bound exceeds the weight.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        for (name, v) in self.fields() {
+            if !v.is_finite() || v <= 0.0 {
+                return Err((name, format!("expected a finite number > 0, got {v}")));
+            }
+        }
+        if self.thrust_to_weight <= 1.0 {
+            return Err((
+                "thrust_to_weight",
+                format!(
+                    "expected a thrust-to-weight ratio above 1 (the drone must be able to lift itself), got {}",
+                    self.thrust_to_weight
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Rates and limits of the simulation and of the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlSettings {
+    /// Controller rate, Hz (the plant input is held constant between ticks).
+    pub rate_hz: f64,
+    /// Fixed RK4 physics step, s.
+    pub physics_step_s: f64,
+    /// Bound on the desired pitch theta_d, degrees.
+    pub theta_max_deg: f64,
+    /// Natural frequency of the critically damped filter that yields theta_d and its two derivatives, rad/s.
+    pub pitch_filter_rad_s: f64,
+    /// Bound on the filtered thetadot_d, rad/s.
+    pub thetadot_d_max_rad_s: f64,
+    /// Bound on the filtered thetaddot_d, rad/s^2.
+    pub thetaddot_d_max_rad_s2: f64,
+}
+
+impl Default for ControlSettings {
+    fn default() -> Self {
+        Self {
+            rate_hz: 200.0,
+            physics_step_s: 1e-3,
+            // The AR.Drone's default `control:euler_angle_max` (12 degrees).
+            theta_max_deg: 12.0,
+            pitch_filter_rad_s: 20.0,
+            thetadot_d_max_rad_s: 2.0,
+            thetaddot_d_max_rad_s2: 20.0,
+        }
+    }
+}
+
+impl ControlSettings {
+    /// Bound on theta_d, rad.
+    pub fn theta_max_rad(&self) -> f64 {
+        self.theta_max_deg.to_radians()
+    }
+
+    /// Control period in integer nanoseconds (the simulation clock).
+    pub fn control_period_ns(&self) -> i64 {
+        (1e9 / self.rate_hz).round() as i64
+    }
+
+    /// Physics step in integer nanoseconds.
+    pub fn physics_step_ns(&self) -> i64 {
+        (self.physics_step_s * 1e9).round() as i64
+    }
+
+    /// Checks ranges: positive finite rates, a physics step no longer than the control period,
+    /// and theta_max inside (0, 90) degrees.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        let all = [
+            ("rate_hz", self.rate_hz),
+            ("physics_step_s", self.physics_step_s),
+            ("theta_max_deg", self.theta_max_deg),
+            ("pitch_filter_rad_s", self.pitch_filter_rad_s),
+            ("thetadot_d_max_rad_s", self.thetadot_d_max_rad_s),
+            ("thetaddot_d_max_rad_s2", self.thetaddot_d_max_rad_s2),
+        ];
+        for (name, v) in all {
+            if !v.is_finite() || v <= 0.0 {
+                return Err((name, format!("expected a finite number > 0, got {v}")));
+            }
+        }
+        if self.theta_max_deg >= 90.0 {
+            return Err((
+                "theta_max_deg",
+                format!(
+                    "expected less than 90 degrees (eq. 7 divides by cos theta), got {}",
+                    self.theta_max_deg
+                ),
+            ));
+        }
+        if self.rate_hz > 10_000.0 {
+            return Err((
+                "rate_hz",
+                format!("expected at most 10000 Hz, got {}", self.rate_hz),
+            ));
+        }
+        if self.physics_step_ns() < 1_000 || self.physics_step_ns() > self.control_period_ns() {
+            return Err((
+                "physics_step_s",
+                format!(
+                    "expected between 1 us and the control period ({} s), got {}",
+                    1.0 / self.rate_hz,
+                    self.physics_step_s
+                ),
+            ));
+        }
+        Ok(())
+    }
+}

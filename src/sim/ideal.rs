@@ -1,0 +1,109 @@
+//! A mission flown on the ideal model: RK4 physics at a fixed step, the controller at its own rate with a
+//! zero-order hold between ticks, in simulated time.
+
+use super::{FlightObserver, TickRecord};
+use crate::control::{Controller, Gains};
+use crate::mission::Mission;
+use crate::model::{self, Plant, State};
+
+/// A flight of a mission on the ideal PVTOL plant.
+#[derive(Debug, Clone)]
+pub struct IdealFlight {
+    mission: Mission,
+    /// The controller (its gains may be changed between ticks).
+    pub controller: Controller,
+    /// The plant.
+    pub plant: Plant,
+    tick: u64,
+    last_tick: u64,
+}
+
+impl IdealFlight {
+    /// A flight starting at rest at the mission's start point.
+    pub fn new(mission: &Mission, gains: Gains) -> Self {
+        Self::with_state(
+            mission,
+            gains,
+            model::state_at_rest(mission.start.0, mission.start.1),
+        )
+    }
+
+    /// A flight starting from a given state.
+    pub fn with_state(mission: &Mission, gains: Gains, state: State) -> Self {
+        let controller = Controller::new(gains, mission.params, mission.control);
+        let period_ns = mission.control.control_period_ns();
+        let last_tick = ((mission.duration_s() * 1e9) / period_ns as f64).round() as u64;
+        Self {
+            mission: mission.clone(),
+            controller,
+            plant: Plant::new(mission.params, state),
+            tick: 0,
+            last_tick,
+        }
+    }
+
+    /// The mission being flown.
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    /// Number of control ticks in the whole flight (ticks at 0, T, ..., the mission's end).
+    pub fn total_ticks(&self) -> u64 {
+        self.last_tick + 1
+    }
+
+    /// Replaces the gains from the next tick on.
+    pub fn set_gains(&mut self, gains: Gains) {
+        self.controller.set_gains(gains);
+    }
+
+    /// Runs one control tick and integrates the plant to the next one; `None` once the mission is over.
+    pub fn step(&mut self) -> Option<TickRecord> {
+        if self.tick > self.last_tick {
+            return None;
+        }
+        let period_ns = self.mission.control.control_period_ns();
+        let t_ns = self.tick as i64 * period_ns;
+        let reference = self.mission.reference(t_ns as f64 * 1e-9);
+        let state = self.plant.state;
+        let control = self.controller.tick(&state, &reference);
+        let mixed = model::mix(&self.plant.params, control.u_n, control.tau_theta_nm);
+        let k1 = self.plant.params.k1_m;
+        let lyapunov = self.controller.lyapunov(
+            &state,
+            &reference,
+            &control,
+            mixed.rotors.thrust_n(),
+            mixed.rotors.tau_theta_nm(k1),
+        );
+        // Zero-order hold until the next tick, in physics steps (the last one shortened if needed).
+        let h_ns = self.mission.control.physics_step_ns();
+        let mut done = 0;
+        while done < period_ns {
+            let h = h_ns.min(period_ns - done);
+            self.plant.step(&mixed.rotors, h as f64 * 1e-9);
+            done += h;
+        }
+        let record = TickRecord {
+            tick: self.tick,
+            t_ns,
+            state,
+            reference,
+            control,
+            rotors: mixed.rotors,
+            rotor_bound_active: mixed.rotor_bound_active,
+            lyapunov,
+        };
+        self.tick += 1;
+        Some(record)
+    }
+
+    /// Flies the whole mission, as fast as the machine allows.
+    pub fn run(&mut self, observer: &mut dyn FlightObserver) {
+        observer.gains_changed(0, self.controller.gains(), "initial gains");
+        while let Some(r) = self.step() {
+            observer.tick(&r);
+        }
+        observer.finish();
+    }
+}

@@ -1,0 +1,78 @@
+//! Simulated flights. [`ideal`] flies a mission on the ideal PVTOL model of eqs. 1-3.
+
+pub mod ideal;
+
+use crate::control::{ControlOutput, Gains, LyapunovSample};
+use crate::mission::Reference;
+use crate::model::{RotorForces, State};
+
+/// Everything known about one control tick of a flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickRecord {
+    /// Tick number, from 0.
+    pub tick: u64,
+    /// Time since mission start, ns.
+    pub t_ns: i64,
+    /// Plant state at the tick.
+    pub state: State,
+    /// Reference at the tick.
+    pub reference: Reference,
+    /// What the controller computed.
+    pub control: ControlOutput,
+    /// Rotor forces applied until the next tick.
+    pub rotors: RotorForces,
+    /// Whether a rotor force was clamped to `[0, u_max / 4]`.
+    pub rotor_bound_active: bool,
+    /// Lyapunov functions at the tick.
+    pub lyapunov: LyapunovSample,
+}
+
+impl TickRecord {
+    /// Time since mission start, s.
+    pub fn t_s(&self) -> f64 {
+        self.t_ns as f64 * 1e-9
+    }
+}
+
+/// Receives a flight as it happens (metrics, telemetry, the window).
+pub trait FlightObserver {
+    /// One control tick.
+    fn tick(&mut self, record: &TickRecord);
+    /// The gains changed (or were set at the start); `why` says by whom.
+    fn gains_changed(&mut self, _t_ns: i64, _gains: &Gains, _why: &str) {}
+    /// The flight ended.
+    fn finish(&mut self) {}
+}
+
+impl<A: FlightObserver, B: FlightObserver> FlightObserver for (A, B) {
+    fn tick(&mut self, r: &TickRecord) {
+        self.0.tick(r);
+        self.1.tick(r);
+    }
+    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
+        self.0.gains_changed(t_ns, g, why);
+        self.1.gains_changed(t_ns, g, why);
+    }
+    fn finish(&mut self) {
+        self.0.finish();
+        self.1.finish();
+    }
+}
+
+impl<T: FlightObserver> FlightObserver for Option<T> {
+    fn tick(&mut self, r: &TickRecord) {
+        if let Some(o) = self {
+            o.tick(r);
+        }
+    }
+    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
+        if let Some(o) = self {
+            o.gains_changed(t_ns, g, why);
+        }
+    }
+    fn finish(&mut self) {
+        if let Some(o) = self {
+            o.finish();
+        }
+    }
+}

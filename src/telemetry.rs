@@ -1,0 +1,348 @@
+//! Telemetry to Rerun: every tick of a flight as scalars and 3-D entities on the `time` timeline, a
+//! blueprint laid out like the paper's figures, and the gains at the start and at every change.
+//!
+//! Samples are buffered and sent as columns (`send_columns`) every [`Telemetry::FLUSH_TICKS`] ticks:
+//! one sample per control tick without one log call per scalar.
+
+use std::path::{Path, PathBuf};
+
+use rerun::RecordingStream;
+use rerun::blueprint::{
+    Blueprint, ContainerLike, Horizontal, Spatial3DView, TextLogView, TimeSeriesView, Vertical,
+};
+
+use crate::control::Gains;
+use crate::mission::Mission;
+use crate::model;
+use crate::sim::{FlightObserver, TickRecord};
+
+/// The timeline: seconds since mission start.
+pub const TIMELINE: &str = "time";
+
+/// Application id of recordings.
+pub const APP_ID: &str = "pvtol-station";
+
+/// Default address of a running viewer's gRPC proxy.
+pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// AR.Drone 2.0 with its indoor hull: length, width, height, m.
+pub const DRONE_SIZE_M: [f32; 3] = [0.517, 0.451, 0.127];
+
+/// Entity of the drone body (a box, pitched).
+pub const DRONE_ENTITY: &str = "world/drone";
+
+/// Extractor of one scalar of a tick.
+pub type ScalarFn = fn(&TickRecord) -> f64;
+
+fn flag(b: bool) -> f64 {
+    if b { 1.0 } else { 0.0 }
+}
+
+/// Every per-tick scalar entity and how it is read from a tick. SI units (m, rad, N, N m).
+pub const SCALARS: &[(&str, ScalarFn)] = &[
+    ("pose/x", |r| r.state[model::X]),
+    ("pose/z", |r| r.state[model::Z]),
+    ("pose/theta", |r| r.state[model::THETA]),
+    ("reference/x", |r| r.reference.x),
+    ("reference/z", |r| r.reference.z),
+    ("reference/theta", |r| r.control.theta_d),
+    ("reference/theta_eq18", |r| r.control.theta_d_raw),
+    ("forces/u", |r| r.control.u_n),
+    ("forces/tau_theta", |r| r.control.tau_theta_nm),
+    ("forces/f1", |r| r.rotors.0[0]),
+    ("forces/f2", |r| r.rotors.0[1]),
+    ("forces/f3", |r| r.rotors.0[2]),
+    ("forces/f4", |r| r.rotors.0[3]),
+    ("lyapunov/v_z", |r| r.lyapunov.v_z),
+    ("lyapunov/v_theta", |r| r.lyapunov.v_theta),
+    ("lyapunov/v_z_dot", |r| r.lyapunov.v_z_dot),
+    ("lyapunov/v_theta_dot", |r| r.lyapunov.v_theta_dot),
+    ("lyapunov/v_x", |r| r.lyapunov.v_x),
+    ("bounds/thrust", |r| flag(r.control.thrust_bound_active)),
+    ("bounds/pitch", |r| flag(r.control.pitch_bound_active)),
+    ("bounds/rotor", |r| flag(r.rotor_bound_active)),
+];
+
+/// Where a recording goes.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Targets {
+    /// Save to this `.rrd` file.
+    pub save: Option<PathBuf>,
+    /// Stream to a viewer at this gRPC URL.
+    pub connect: Option<String>,
+}
+
+/// Errors of setting up a recording.
+#[derive(Debug, thiserror::Error)]
+pub enum TelemetryError {
+    /// The `.rrd` exists; we never overwrite a user's file.
+    #[error("{0}: already exists; choose another name (recordings are never overwritten)")]
+    Exists(PathBuf),
+    /// The Rerun SDK refused.
+    #[error("recording: {0}")]
+    Rerun(String),
+}
+
+fn rr<E: std::fmt::Display>(e: E) -> TelemetryError {
+    TelemetryError::Rerun(e.to_string())
+}
+
+/// Opens a recording stream to the targets. Refuses to overwrite an existing file.
+pub fn open_stream(
+    targets: &Targets,
+    recording_name: &str,
+) -> Result<RecordingStream, TelemetryError> {
+    let builder = rerun::RecordingStreamBuilder::new(APP_ID).recording_name(recording_name);
+    if let Some(p) = &targets.save
+        && p.exists()
+    {
+        return Err(TelemetryError::Exists(p.clone()));
+    }
+    let rec = match (&targets.save, &targets.connect) {
+        (Some(path), None) => builder.save(path).map_err(rr)?,
+        (None, Some(url)) => builder.connect_grpc_opts(url.clone()).map_err(rr)?,
+        (Some(path), Some(url)) => {
+            let file = rerun::sink::FileSink::new(path).map_err(rr)?;
+            let rerun::external::re_uri::RedapUri::Proxy(uri) = url.parse().map_err(rr)? else {
+                return Err(TelemetryError::Rerun(format!(
+                    "{url}: expected a viewer proxy URL like {DEFAULT_CONNECT_URL}"
+                )));
+            };
+            builder
+                .set_sinks((file, rerun::sink::GrpcSink::new(uri)))
+                .map_err(rr)?
+        }
+        (None, None) => builder.buffered().map_err(rr)?,
+    };
+    Ok(rec)
+}
+
+/// The viewer layout of the paper's figures: x, z and theta each against its reference; the abstract and
+/// rotor forces; the Lyapunov functions; the XZ view and the event log.
+pub fn blueprint() -> Blueprint {
+    let ts = |name: &str, contents: &[&str]| {
+        ContainerLike::from(TimeSeriesView::new(name).with_contents(contents.iter().copied()))
+    };
+    Blueprint::new(Horizontal::new(vec![
+        ContainerLike::from(Vertical::new(vec![
+            ts("x (m)", &["pose/x", "reference/x"]),
+            ts("z (m)", &["pose/z", "reference/z"]),
+            ts("theta (rad)", &["pose/theta", "reference/theta"]),
+        ])),
+        ContainerLike::from(Vertical::new(vec![
+            ts(
+                "abstract forces: u (N), tau_theta (N m)",
+                &["forces/u", "forces/tau_theta"],
+            ),
+            ts(
+                "rotor forces f1..f4 (N)",
+                &["forces/f1", "forces/f2", "forces/f3", "forces/f4"],
+            ),
+            ts("Lyapunov functions", &["lyapunov/**"]),
+        ])),
+        ContainerLike::from(Vertical::new(vec![
+            ContainerLike::from(Spatial3DView::new("XZ plane").with_origin("world")),
+            ContainerLike::from(TextLogView::new("events").with_contents(["events"])),
+        ])),
+    ]))
+}
+
+/// A [`FlightObserver`] that records a flight to Rerun.
+pub struct Telemetry {
+    rec: RecordingStream,
+    times_ns: Vec<i64>,
+    columns: Vec<Vec<f64>>,
+    translations: Vec<[f32; 3]>,
+    rotations: Vec<f32>,
+    trail: Vec<[f32; 3]>,
+    ticks: u64,
+    /// Last error from the SDK, if any (telemetry never stops a flight).
+    pub last_error: Option<String>,
+}
+
+impl Telemetry {
+    /// Ticks buffered before they are sent as columns.
+    pub const FLUSH_TICKS: usize = 200;
+    /// One trail point every this many ticks.
+    pub const TRAIL_EVERY: u64 = 20;
+
+    /// Starts a recording of `mission`: blueprint, world frame, planned path, waypoints, drone body.
+    pub fn new(rec: RecordingStream, mission: &Mission) -> Result<Self, TelemetryError> {
+        rec.send_blueprint_opts(&rerun::blueprint::BlueprintOpts {
+            blueprint: blueprint(),
+            activation: Default::default(),
+        })
+        .map_err(rr)?;
+        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
+            .map_err(rr)?;
+        let path: Vec<[f32; 3]> = mission
+            .path(0.05)
+            .into_iter()
+            .map(|(x, z)| [x as f32, 0.0, z as f32])
+            .collect();
+        rec.log_static(
+            "world/reference",
+            &rerun::LineStrips3D::new([path])
+                .with_colors([0x8888FFFF])
+                .with_radii([0.01]),
+        )
+        .map_err(rr)?;
+        let wps: Vec<[f32; 3]> = mission
+            .waypoints
+            .iter()
+            .map(|&(x, z)| [x as f32, 0.0, z as f32])
+            .collect();
+        rec.log_static(
+            "world/waypoints",
+            &rerun::Points3D::new(wps)
+                .with_colors([0xFFAA00FF])
+                .with_radii([0.05]),
+        )
+        .map_err(rr)?;
+        let [l, w, h] = DRONE_SIZE_M;
+        rec.log_static(
+            DRONE_ENTITY,
+            &rerun::Boxes3D::from_half_sizes([(l / 2.0, w / 2.0, h / 2.0)])
+                .with_colors([0x30C050FF])
+                .with_fill_mode(rerun::FillMode::Solid),
+        )
+        .map_err(rr)?;
+        rec.log_static(
+            "mission/settle_time_s",
+            &rerun::Scalars::single(mission.settle_time_s),
+        )
+        .map_err(rr)?;
+        rec.log_static(
+            "mission/file",
+            &rerun::TextDocument::new(mission.path.display().to_string()),
+        )
+        .map_err(rr)?;
+        Ok(Self {
+            rec,
+            times_ns: Vec::with_capacity(Self::FLUSH_TICKS),
+            columns: vec![Vec::with_capacity(Self::FLUSH_TICKS); SCALARS.len()],
+            translations: Vec::with_capacity(Self::FLUSH_TICKS),
+            rotations: Vec::with_capacity(Self::FLUSH_TICKS),
+            trail: Vec::new(),
+            ticks: 0,
+            last_error: None,
+        })
+    }
+
+    /// The underlying stream.
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    fn note<E: std::fmt::Display>(&mut self, r: Result<(), E>) {
+        if let Err(e) = r {
+            self.last_error = Some(e.to_string());
+        }
+    }
+
+    /// Sends the buffered ticks as columns.
+    pub fn flush_columns(&mut self) {
+        if self.times_ns.is_empty() {
+            return;
+        }
+        let times = std::mem::take(&mut self.times_ns);
+        let time_col = || rerun::TimeColumn::new_duration_nanos(TIMELINE, times.iter().copied());
+        for (i, (path, _)) in SCALARS.iter().enumerate() {
+            let values = std::mem::take(&mut self.columns[i]);
+            let r = rerun::Scalars::new(values)
+                .columns_of_unit_batches()
+                .map_err(|e| e.to_string())
+                .and_then(|cols| {
+                    self.rec
+                        .send_columns(*path, [time_col()], cols)
+                        .map_err(|e| e.to_string())
+                });
+            self.note(r);
+        }
+        let translations = std::mem::take(&mut self.translations);
+        let rotations = std::mem::take(&mut self.rotations);
+        let r = rerun::Transform3D::default()
+            .with_many_translation(translations)
+            .with_many_rotation_axis_angle(rotations.into_iter().map(|th| {
+                rerun::RotationAxisAngle::new([0.0, 1.0, 0.0], rerun::Angle::from_radians(th))
+            }))
+            .columns_of_unit_batches()
+            .map_err(|e| e.to_string())
+            .and_then(|cols| {
+                self.rec
+                    .send_columns(DRONE_ENTITY, [time_col()], cols)
+                    .map_err(|e| e.to_string())
+            });
+        self.note(r);
+        // The trail so far, as one strip at the last buffered time.
+        if let Some(&t) = times.last() {
+            self.rec.set_duration_secs(TIMELINE, t as f64 * 1e-9);
+            let r = self.rec.log(
+                "world/trail",
+                &rerun::LineStrips3D::new([self.trail.clone()])
+                    .with_colors([0x30C050FF])
+                    .with_radii([0.008]),
+            );
+            self.note(r);
+        }
+    }
+}
+
+impl FlightObserver for Telemetry {
+    fn tick(&mut self, r: &TickRecord) {
+        self.times_ns.push(r.t_ns);
+        for (col, (_, f)) in self.columns.iter_mut().zip(SCALARS) {
+            col.push(f(r));
+        }
+        let (x, z, th) = (
+            r.state[model::X] as f32,
+            r.state[model::Z] as f32,
+            r.state[model::THETA] as f32,
+        );
+        self.translations.push([x, 0.0, z]);
+        // Positive theta tilts the thrust towards +x: a right-handed rotation about +y.
+        self.rotations.push(th);
+        if self.ticks % Self::TRAIL_EVERY == 0 {
+            self.trail.push([x, 0.0, z]);
+        }
+        self.ticks += 1;
+        if self.times_ns.len() >= Self::FLUSH_TICKS {
+            self.flush_columns();
+        }
+    }
+
+    fn gains_changed(&mut self, t_ns: i64, gains: &Gains, why: &str) {
+        self.flush_columns();
+        self.rec.set_duration_secs(TIMELINE, t_ns as f64 * 1e-9);
+        let mut text = format!("gains ({why}):");
+        for (l, i, v) in gains.iter() {
+            let r = self
+                .rec
+                .log(format!("gains/{l}/k{i}"), &rerun::Scalars::single(v));
+            self.note(r);
+            text.push_str(&format!(" K{l}{i}={v:.6}"));
+        }
+        let r = self
+            .rec
+            .log("events", &rerun::TextLog::new(text).with_level("INFO"));
+        self.note(r);
+    }
+
+    fn finish(&mut self) {
+        self.flush_columns();
+        let r = self.rec.flush_blocking();
+        self.note(r);
+    }
+}
+
+/// A file name that does not exist yet: `stem.rrd`, else `stem-2.rrd`, `stem-3.rrd`, ...
+pub fn fresh_path(dir: &Path, stem: &str) -> PathBuf {
+    let first = dir.join(format!("{stem}.rrd"));
+    if !first.exists() {
+        return first;
+    }
+    (2..)
+        .map(|i| dir.join(format!("{stem}-{i}.rrd")))
+        .find(|p| !p.exists())
+        .unwrap_or(first)
+}
