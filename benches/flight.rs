@@ -1,1 +1,67 @@
-fn main() {}
+//! Speed of the controller tick, the physics step, and whole 120 s ellipse missions (1 ms physics,
+//! 200 Hz control) with and without recording to an `.rrd`.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use pvtol_station::cli::{default_gains, fly_mission};
+use pvtol_station::control::Controller;
+use pvtol_station::metrics::MetricsAccumulator;
+use pvtol_station::mission::Mission;
+use pvtol_station::model::{self, Plant};
+use pvtol_station::params::{ControlSettings, PhysicalParams};
+use pvtol_station::sim::ideal::IdealFlight;
+use pvtol_station::telemetry::Targets;
+
+fn ellipse() -> Mission {
+    Mission::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml")).unwrap()
+}
+
+fn benches(c: &mut Criterion) {
+    let m = ellipse();
+    let mut ctrl = Controller::new(
+        default_gains(),
+        PhysicalParams::default(),
+        ControlSettings::default(),
+    );
+    let state = model::State::new(0.1, 0.9, 0.02, 0.1, -0.05, 0.01);
+    let r = m.reference(17.0);
+    c.bench_function("controller tick", |b| {
+        b.iter(|| black_box(ctrl.tick(black_box(&state), black_box(&r))))
+    });
+
+    let mut plant = Plant::new(PhysicalParams::default(), model::state_at_rest(0.0, 1.0));
+    let rotors = model::mix(&PhysicalParams::default(), 3.8, 0.001).rotors;
+    c.bench_function("physics step (RK4, 1 ms)", |b| {
+        b.iter(|| plant.step(black_box(&rotors), 1e-3))
+    });
+
+    let mut g = c.benchmark_group("ellipse mission 120 s");
+    g.sample_size(20);
+    g.bench_function("without recording", |b| {
+        b.iter(|| {
+            let mut acc = MetricsAccumulator::new(m.settle_time_s);
+            IdealFlight::new(&m, default_gains()).run(&mut acc);
+            black_box(acc.summary())
+        })
+    });
+    let dir = std::env::temp_dir().join(format!("pvtol-station-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bench.rrd");
+    g.bench_function("with recording to .rrd", |b| {
+        b.iter(|| {
+            let _ = std::fs::remove_file(&path);
+            let targets = Targets {
+                save: Some(path.clone()),
+                connect: None,
+            };
+            black_box(fly_mission(&m, default_gains(), Some(&targets)).unwrap())
+        })
+    });
+    g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+criterion_group!(flight, benches);
+criterion_main!(flight);

@@ -456,7 +456,9 @@ fn check(a: &CheckArgs) -> Result<(), Failure> {
         ));
     }
     if failed.is_empty() {
-        println!("all bounds hold");
+        if !a.json {
+            println!("all bounds hold");
+        }
         Ok(())
     } else {
         Err(Failure {

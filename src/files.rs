@@ -151,6 +151,48 @@ impl Source {
         line_col(&self.text, range.0)
     }
 
+    /// The `n`-th `[[table]]` entry as a TOML text of its own, with the same byte offsets as the whole file
+    /// (everything else, its header and its `tag_key` line blanked), and the string value of `tag_key`.
+    pub fn isolate_array_table(
+        &self,
+        table: &str,
+        n: usize,
+        tag_key: &str,
+    ) -> Option<(String, String)> {
+        let (start, end) = self.nth_table_range(table, n)?;
+        let mut out = String::with_capacity(self.text.len());
+        let mut tag = String::new();
+        let mut offset = 0;
+        for line in self.text.split_inclusive('\n') {
+            let inside = offset > start && offset < end;
+            let is_tag = inside && find_key(line, tag_key).is_some();
+            if is_tag {
+                let value = line.split_once('=').map(|(_, v)| v).unwrap_or("");
+                tag = value
+                    .split('#')
+                    .next()
+                    .unwrap_or("")
+                    .trim()
+                    .trim_matches('"')
+                    .to_owned();
+            }
+            if inside && !is_tag {
+                out.push_str(line);
+            } else {
+                // Same byte length, so that spans in `out` are spans in the file.
+                for c in line.chars() {
+                    if c == '\n' {
+                        out.push('\n');
+                    } else {
+                        out.extend(std::iter::repeat_n(' ', c.len_utf8()));
+                    }
+                }
+            }
+            offset += line.len();
+        }
+        Some((out, tag))
+    }
+
     /// Location of `key` in the `n`-th `[[table]]` entry (or of the entry's header).
     pub fn locate_in_array_table(
         &self,

@@ -149,7 +149,7 @@ impl MetricsAccumulator {
         };
         Summary {
             ticks: self.ticks,
-            settle_time_s: self.settle_time_ns as f64 * 1e-9,
+            settle_time_s: self.settle_time_ns as f64 / 1e9,
             rms_position_error_m: rms(self.sum_sq_settled, self.settled),
             max_position_error_m: self.max_settled,
             rms_position_error_all_m: rms(self.sum_sq_all, self.ticks),
@@ -161,7 +161,7 @@ impl MetricsAccumulator {
             thrust_saturation_fraction: self.thrust_bound as f64 / n,
             pitch_saturation_fraction: self.pitch_bound as f64 / n,
             thrust_impulse_ns: self.impulse,
-            sim_time_s: span_ns as f64 * 1e-9,
+            sim_time_s: span_ns as f64 / 1e9,
         }
     }
 }

@@ -67,65 +67,111 @@ pub struct WaypointSpec {
     pub hold_s: f64,
 }
 
+/// `kind = "hover"` (or `"hold"`): hold a point (default: where the previous segment ended) for a time.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HoverSpec {
+    /// x, m.
+    pub x: Option<f64>,
+    /// z, m.
+    pub z: Option<f64>,
+    /// s.
+    pub duration_s: f64,
+}
+
+/// `kind = "waypoints"`: set-points flown one after the other: a step change of the reference (as in the
+/// paper), or a smooth minimum-jerk transition of `transition_s` seconds, then a hold.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointsSpec {
+    /// The set-points.
+    pub points: Vec<WaypointSpec>,
+    /// Transition time to each set-point, s (0 or absent: a step).
+    pub transition_s: Option<f64>,
+}
+
+/// `kind = "ellipse"`: `x = cx + ax sin(w t + phase)`, `z = cz - az cos(w t + phase)`, `w = 2 pi / period`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EllipseSpec {
+    /// Centre, m.
+    pub center: PointSpec,
+    /// Semi-axes along x and z, m.
+    pub semi_axes: PointSpec,
+    /// Period of one lap, s.
+    pub period_s: f64,
+    /// Phase at the start of the segment, degrees.
+    pub phase_deg: Option<f64>,
+    /// Number of laps (may be fractional).
+    pub laps: Option<f64>,
+}
+
+/// `kind = "takeoff"`: climb vertically to `altitude_m` over `duration_s` (smoothly).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TakeoffSpec {
+    /// Target altitude, m.
+    pub altitude_m: f64,
+    /// Climb time, s (default 2 s per metre, at least 2 s).
+    pub duration_s: Option<f64>,
+}
+
+/// `kind = "land"`: descend vertically to the ground over `duration_s`, then stay there for `hold_s`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LandSpec {
+    /// Descent time, s (default 2 s per metre, at least 2 s).
+    pub duration_s: Option<f64>,
+    /// Time on the ground at the end, s (default 2).
+    pub hold_s: Option<f64>,
+}
+
 /// A segment as written in a mission file (`[[segment]]` with a `kind`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 pub enum SegmentSpec {
-    /// Hold a point (default: where the previous segment ended) for a time.
+    /// Hold a point.
     #[serde(alias = "hold")]
-    Hover {
-        /// x, m.
-        x: Option<f64>,
-        /// z, m.
-        z: Option<f64>,
-        /// s.
-        duration_s: f64,
-    },
-    /// Set-points flown one after the other: a step change of the reference (as in the paper), or a smooth
-    /// minimum-jerk transition of `transition_s` seconds, then a hold.
-    Waypoints {
-        /// The set-points.
-        points: Vec<WaypointSpec>,
-        /// Transition time to each set-point, s (0 or absent: a step).
-        transition_s: Option<f64>,
-    },
-    /// `x = cx + ax sin(w t + phase)`, `z = cz - az cos(w t + phase)` with `w = 2 pi / period`.
-    Ellipse {
-        /// Centre, m.
-        center: PointSpec,
-        /// Semi-axes along x and z, m.
-        semi_axes: PointSpec,
-        /// Period of one lap, s.
-        period_s: f64,
-        /// Phase at the start of the segment, degrees.
-        phase_deg: Option<f64>,
-        /// Number of laps (may be fractional).
-        laps: Option<f64>,
-    },
-    /// Climb vertically to `altitude_m` over `duration_s` (smoothly).
-    Takeoff {
-        /// Target altitude, m.
-        altitude_m: f64,
-        /// Climb time, s (default 2 s per metre, at least 2 s).
-        duration_s: Option<f64>,
-    },
-    /// Descend vertically to the ground over `duration_s`, then stay on the ground for `hold_s`.
-    Land {
-        /// Descent time, s (default 2 s per metre, at least 2 s).
-        duration_s: Option<f64>,
-        /// Time on the ground at the end, s (default 2).
-        hold_s: Option<f64>,
-    },
+    Hover(HoverSpec),
+    /// Set-points.
+    Waypoints(WaypointsSpec),
+    /// Ellipse.
+    Ellipse(EllipseSpec),
+    /// Take-off.
+    Takeoff(TakeoffSpec),
+    /// Landing.
+    Land(LandSpec),
+}
+
+/// Re-parses segment `n` alone as its kind's struct, so that a type error gets the line and column of the
+/// field (the tagged enum loses them). Returns that error, if any.
+fn segment_error(src: &Source, n: usize) -> Option<FileError> {
+    let (text, kind) = src.isolate_array_table("segment", n, "kind")?;
+    let result = match kind.as_str() {
+        "hover" | "hold" => toml::from_str::<HoverSpec>(&text).err(),
+        "waypoints" => toml::from_str::<WaypointsSpec>(&text).err(),
+        "ellipse" => toml::from_str::<EllipseSpec>(&text).err(),
+        "takeoff" => toml::from_str::<TakeoffSpec>(&text).err(),
+        "land" => toml::from_str::<LandSpec>(&text).err(),
+        _ => None,
+    }?;
+    let location = result
+        .span()
+        .map(|s| crate::files::line_col(&src.text, s.start));
+    Some(src.error(
+        location,
+        format!("segment {} ({kind}): {}", n + 1, result.message().trim()),
+    ))
 }
 
 impl SegmentSpec {
     fn kind(&self) -> &'static str {
         match self {
-            Self::Hover { .. } => "hover",
-            Self::Waypoints { .. } => "waypoints",
-            Self::Ellipse { .. } => "ellipse",
-            Self::Takeoff { .. } => "takeoff",
-            Self::Land { .. } => "land",
+            Self::Hover(_) => "hover",
+            Self::Waypoints(_) => "waypoints",
+            Self::Ellipse(_) => "ellipse",
+            Self::Takeoff(_) => "takeoff",
+            Self::Land(_) => "land",
         }
     }
 }
@@ -285,7 +331,12 @@ impl Mission {
 
     /// Parses and validates a mission from its source text.
     pub fn from_source(src: &Source) -> Result<Self, FileError> {
-        let spec: MissionSpec = src.parse()?;
+        let spec: MissionSpec = src.parse().map_err(|e| {
+            (0..)
+                .map_while(|n| src.isolate_array_table("segment", n, "kind").map(|_| n))
+                .find_map(|n| segment_error(src, n))
+                .unwrap_or(e)
+        })?;
         compile(src, spec)
     }
 
@@ -423,18 +474,20 @@ impl Compiler<'_> {
 
 fn natural_start(spec: &SegmentSpec) -> (f64, f64) {
     match spec {
-        SegmentSpec::Hover { x, z, .. } => (x.unwrap_or(0.0), z.unwrap_or(0.0)),
-        SegmentSpec::Waypoints { points, .. } => points.first().map_or((0.0, 0.0), |p| (p.x, p.z)),
-        SegmentSpec::Ellipse {
+        SegmentSpec::Hover(HoverSpec { x, z, .. }) => (x.unwrap_or(0.0), z.unwrap_or(0.0)),
+        SegmentSpec::Waypoints(WaypointsSpec { points, .. }) => {
+            points.first().map_or((0.0, 0.0), |p| (p.x, p.z))
+        }
+        SegmentSpec::Ellipse(EllipseSpec {
             center,
             semi_axes,
             phase_deg,
             ..
-        } => {
+        }) => {
             let (s, c) = phase_deg.unwrap_or(0.0).to_radians().sin_cos();
             (center.x + semi_axes.x * s, center.z - semi_axes.z * c)
         }
-        SegmentSpec::Takeoff { .. } | SegmentSpec::Land { .. } => (0.0, 0.0),
+        SegmentSpec::Takeoff(_) | SegmentSpec::Land(_) => (0.0, 0.0),
     }
 }
 
@@ -507,7 +560,7 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
             *t += duration_s;
         };
         match *seg {
-            SegmentSpec::Hover { x, z, duration_s } => {
+            SegmentSpec::Hover(HoverSpec { x, z, duration_s }) => {
                 let x = c.finite(kind, "x", x.unwrap_or(at.0))?;
                 let z = c.altitude(kind, "z", z.unwrap_or(at.1))?;
                 let d = c.positive(kind, "duration_s", duration_s)?;
@@ -515,10 +568,10 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                 waypoints.push((x, z));
                 at = (x, z);
             }
-            SegmentSpec::Waypoints {
+            SegmentSpec::Waypoints(WaypointsSpec {
                 ref points,
                 transition_s,
-            } => {
+            }) => {
                 if points.is_empty() {
                     return Err(c.err(
                         Some("points"),
@@ -561,13 +614,13 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                     at = (p.x, p.z);
                 }
             }
-            SegmentSpec::Ellipse {
+            SegmentSpec::Ellipse(EllipseSpec {
                 center,
                 semi_axes,
                 period_s,
                 phase_deg,
                 laps,
-            } => {
+            }) => {
                 c.finite(kind, "center", center.x)?;
                 c.finite(kind, "center", center.z)?;
                 c.positive(kind, "semi_axes", semi_axes.x)?;
@@ -603,10 +656,10 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                 push(piece.duration_s, piece.piece, false, &mut t);
                 at = (end.x, end.z);
             }
-            SegmentSpec::Takeoff {
+            SegmentSpec::Takeoff(TakeoffSpec {
                 altitude_m,
                 duration_s,
-            } => {
+            }) => {
                 let alt = c.positive(kind, "altitude_m", altitude_m)?;
                 let d = c.positive(
                     kind,
@@ -625,7 +678,7 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                 );
                 at = (at.0, alt);
             }
-            SegmentSpec::Land { duration_s, hold_s } => {
+            SegmentSpec::Land(LandSpec { duration_s, hold_s }) => {
                 let d = c.positive(
                     kind,
                     "duration_s",

@@ -302,7 +302,7 @@ impl FlightObserver for Telemetry {
         self.translations.push([x, 0.0, z]);
         // Positive theta tilts the thrust towards +x: a right-handed rotation about +y.
         self.rotations.push(th);
-        if self.ticks % Self::TRAIL_EVERY == 0 {
+        if self.ticks.is_multiple_of(Self::TRAIL_EVERY) {
             self.trail.push([x, 0.0, z]);
         }
         self.ticks += 1;

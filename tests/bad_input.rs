@@ -1,0 +1,120 @@
+//! Malformed and invalid mission and gains files: each gets an error naming the file, the line (and column)
+//! and what was expected; the program exits 2 and never panics.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn scratch() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pvtol-station-bad-input-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+const SEG: &str = "[[segment]]\nkind = \"hover\"\nduration_s = 5.0\n";
+
+const GAINS_OK: &str = "[z]\nk1 = 5.0\nk2 = 8.0\nk3 = 6.25\nk4 = 16.0\n[theta]\nk1 = 11.0\nk2 = 6.0\nk3 = 30.25\nk4 = 9.0\n[x]\nk1 = 1.5\nk2 = 1.0\nk3 = 0.5625\nk4 = 1.9\n";
+
+/// (file name, contents, command, expected fragments of stderr).
+fn cases() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
+    vec![
+        ("syntax.toml", "name = \"x\"\n[[segment]\nkind = \"hover\"\n".into(), "fly", vec!["syntax.toml:2:11", "unclosed array table, expected `]`"]),
+        ("no_segments.toml", "name = \"empty\"\n".into(), "fly", vec!["no_segments.toml", "expected at least one [[segment]]"]),
+        (
+            "unknown_kind.toml",
+            "[[segment]]\nkind = \"elipse\"\nduration_s = 3\n".into(),
+            "fly",
+            vec!["unknown_kind.toml:2:8", "unknown variant `elipse`", "expected one of"],
+        ),
+        (
+            "negative_duration.toml",
+            format!("{SEG}\n[[segment]]\nkind = \"hover\"\nduration_s = -2.0\n"),
+            "fly",
+            vec!["negative_duration.toml:7:1", "segment 2 (hover) duration_s", "expected a duration or size > 0, got -2"],
+        ),
+        (
+            "below_ground.toml",
+            "[[segment]]\nkind = \"waypoints\"\npoints = [\n  { x = 0.0, z = 1.0, hold_s = 5 },\n  { x = 1.0, z = -0.5, hold_s = 5 },\n]\n".into(),
+            "fly",
+            vec!["below_ground.toml:5:3", "points[1].z", "z >= 0", "got -0.5"],
+        ),
+        (
+            "nan.toml",
+            "[[segment]]\nkind = \"hover\"\nx = nan\nz = 1.0\nduration_s = 1\n".into(),
+            "fly",
+            vec!["nan.toml:3:1", "segment 1 (hover) x", "expected a finite number, got NaN"],
+        ),
+        (
+            "ellipse_ground.toml",
+            "[[segment]]\nkind = \"ellipse\"\ncenter = { x = 0, z = 0.5 }\nsemi_axes = { x = 3, z = 1 }\nperiod_s = 120\n".into(),
+            "fly",
+            vec!["ellipse_ground.toml:4:1", "below the ground"],
+        ),
+        (
+            "zero_period.toml",
+            "[[segment]]\nkind = \"ellipse\"\ncenter = { x = 0, z = 1.5 }\nsemi_axes = { x = 3, z = 1 }\nperiod_s = 0\n".into(),
+            "fly",
+            vec!["zero_period.toml:5:1", "period_s", "expected a duration or size > 0, got 0"],
+        ),
+        (
+            "wrong_type.toml",
+            "[[segment]]\nkind = \"hover\"\nduration_s = \"ten\"\n".into(),
+            "fly",
+            vec!["wrong_type.toml:3:14", "segment 1 (hover)", "invalid type: string \"ten\", expected f64"],
+        ),
+        (
+            "typo_field.toml",
+            "[[segment]]\nkind = \"hover\"\nduraton_s = 4\n".into(),
+            "fly",
+            vec!["typo_field.toml:", "unknown field `duraton_s`", "duration_s"],
+        ),
+        (
+            "bad_params.toml",
+            format!("[params]\nmass_kg = 0.38\niyy_kgm2 = -1.0\n\n{SEG}"),
+            "fly",
+            vec!["bad_params.toml:3:1", "[params] iyy_kgm2", "expected a finite number > 0"],
+        ),
+        (
+            "missing_gains.toml",
+            format!("gains = \"nowhere/gains.toml\"\n{SEG}"),
+            "fly",
+            vec!["missing_gains.toml:1:1", "gains file", "does not exist"],
+        ),
+        ("negative_gain.toml", GAINS_OK.replace("k3 = 30.25", "k3 = -30.25"), "gains check", vec!["negative_gain.toml:9:1", "[theta] k3", "expected a finite gain > 0, got -30.25"]),
+        ("missing_gain.toml", GAINS_OK.replace("k4 = 1.9\n", ""), "gains check", vec!["missing_gain.toml:", "missing field `k4`"]),
+        ("missing_loop.toml", GAINS_OK.split("[x]").next().unwrap().to_owned(), "gains check", vec!["missing_loop.toml", "missing field `x`"]),
+        ("gains_unknown_key.toml", GAINS_OK.replace("k2 = 8.0", "k5 = 8.0"), "gains check", vec!["gains_unknown_key.toml:3:1", "unknown field `k5`", "expected one of `k1`, `k2`, `k3`, `k4`"]),
+        ("not_utf8.toml", String::from_utf8_lossy(b"name = \"a\"\n").into_owned() + "\u{0}", "fly", vec!["not_utf8.toml"]),
+    ]
+}
+
+#[test]
+fn every_malformed_file_gets_a_located_error_and_exit_code_2() {
+    let dir = scratch();
+    let cases = cases();
+    assert!(cases.len() >= 10);
+    for (name, text, cmd, expected) in cases {
+        let path = dir.join(name);
+        std::fs::write(&path, &text).unwrap();
+        let mut c = Command::new(env!("CARGO_BIN_EXE_pvtol-station"));
+        c.args(cmd.split(' ')).arg(&path);
+        let out = c.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{name}: exit {:?}, stderr: {err}",
+            out.status.code()
+        );
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        for e in expected {
+            assert!(err.contains(e), "{name}: expected `{e}` in:\n{err}");
+        }
+    }
+    // A file that does not exist is bad input too.
+    let out = Command::new(env!("CARGO_BIN_EXE_pvtol-station"))
+        .args(["fly", "/nonexistent/m.toml"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/m.toml: cannot read"));
+}

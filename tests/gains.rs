@@ -1,0 +1,142 @@
+//! `gains design` and `gains check`: the closed-form design of section 3.4 and the check of its conditions.
+
+use std::process::Command;
+
+use pvtol_station::control::Gains;
+
+fn bin(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_pvtol-station"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn rel_eq(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
+}
+
+#[test]
+fn design_output_meets_the_section_3_4_equalities_and_bounds() {
+    let out = bin(&[
+        "gains",
+        "design",
+        "--kz2",
+        "7",
+        "--kt2",
+        "5",
+        "--kx2",
+        "1.5",
+        "--theta-max-deg",
+        "15",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let g: Gains = toml::from_str(&String::from_utf8_lossy(&out.stdout)).unwrap();
+    assert_eq!(
+        (g.z.k2, g.theta.k2, g.x.k2),
+        (7.0, 5.0, 1.5),
+        "free gains as given"
+    );
+    // The paper's Table 1 vehicle, a = 2.5, and the design's default reference accelerations (0.1 m/s^2).
+    let (m, grav, k1, iyy, a, th) = (0.380, 9.81, 0.1782, 18.57e-3, 2.5, 15f64.to_radians());
+    let b_z = (a * th.cos() - 1.0) * grav - 0.1;
+    let b_t = 2.0 * k1 * (a * m * grav) / 4.0 / iyy;
+    let b_x = 0.1 + grav * th.tan();
+    for (name, l, b) in [("z", g.z, b_z), ("theta", g.theta, b_t), ("x", g.x, b_x)] {
+        assert!(rel_eq(l.k3, l.k1 * l.k1 / 4.0), "{name}: K3 = K1^2/4");
+        assert!(
+            l.k1 + l.k3 <= b * (1.0 + 1e-12),
+            "{name}: K1 + K3 = {} > {b}",
+            l.k1 + l.k3
+        );
+        assert!(
+            rel_eq(l.k1 + l.k3, b),
+            "{name}: the design sits on its bound"
+        );
+    }
+    for l in [g.z, g.theta] {
+        assert!(
+            rel_eq(l.k3 * l.k3 / l.k4, (l.k1 * l.k1 / l.k2).powi(2) / 4.0),
+            "linear zone critically damped"
+        );
+    }
+    assert!(rel_eq(
+        g.x.k1 + g.x.k3,
+        (4.0 * g.x.k3 * g.x.k4).sqrt() / g.x.k2
+    ));
+}
+
+#[test]
+fn shipped_default_gains_are_the_default_design() {
+    let out = bin(&["gains", "design"]);
+    assert!(out.status.success());
+    let designed: Gains = toml::from_str(&String::from_utf8_lossy(&out.stdout)).unwrap();
+    let shipped = pvtol_station::cli::default_gains();
+    for ((l, i, a), (_, _, b)) in designed.iter().zip(shipped.iter()) {
+        assert!(rel_eq(a, b), "K{l}{i}: designed {a}, shipped {b}");
+    }
+    let out = bin(&["gains", "check", "assets/gains.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        text.matches("held").count(),
+        9,
+        "nine conditions, all held:\n{text}"
+    );
+}
+
+#[test]
+fn check_flags_a_violated_bound_and_names_it() {
+    let dir = std::env::temp_dir().join(format!("pvtol-station-gains-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("hot.toml");
+    // Kz1 + Kz3 = 20 > B_z = 14.08: the altitude loop can ask for more than u_max.
+    let mut g = pvtol_station::cli::default_gains();
+    g.z.k1 = 8.0;
+    g.z.k3 = 12.0;
+    std::fs::write(&path, g.to_toml()).unwrap();
+    let out = bin(&["gains", "check", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("Kz1 + Kz3 <= B_z"))
+        .unwrap();
+    assert!(
+        line.contains("VIOLATED") && line.contains("20.000000000"),
+        "{line}"
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("bound violated: Kz1 + Kz3 <= B_z"));
+    // Kz3 = 12 is not Kz1^2 / 4 = 16 either: the saturated-zone equality is flagged too.
+    assert!(
+        stdout
+            .lines()
+            .any(|l| l.contains("Kz3 = Kz1^2 / 4") && l.contains("VIOLATED"))
+    );
+    // Other loops untouched.
+    assert!(
+        stdout
+            .lines()
+            .filter(|l| l.starts_with("  [x]"))
+            .all(|l| l.contains("held"))
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn design_refuses_impossible_inputs_and_never_overwrites() {
+    let out = bin(&["gains", "design", "--a", "1.0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("B_z"));
+    let out = bin(&["gains", "design", "--out", "assets/gains.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("already exists"));
+}
