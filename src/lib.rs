@@ -9,6 +9,7 @@
 pub mod cli;
 pub mod control;
 pub mod files;
+pub mod link;
 pub mod metrics;
 pub mod mission;
 pub mod model;
