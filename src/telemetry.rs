@@ -155,6 +155,7 @@ pub struct Telemetry {
     translations: Vec<[f32; 3]>,
     rotations: Vec<f32>,
     trail: Vec<[f32; 3]>,
+    extra: Vec<(&'static str, Vec<f64>)>,
     ticks: u64,
     /// Last error from the SDK, if any (telemetry never stops a flight).
     pub last_error: Option<String>,
@@ -224,6 +225,7 @@ impl Telemetry {
             translations: Vec::with_capacity(Self::FLUSH_TICKS),
             rotations: Vec::with_capacity(Self::FLUSH_TICKS),
             trail: Vec::new(),
+            extra: Vec::new(),
             ticks: 0,
             last_error: None,
         })
@@ -259,6 +261,19 @@ impl Telemetry {
                 });
             self.note(r);
         }
+        for i in 0..self.extra.len() {
+            let path = self.extra[i].0;
+            let values = std::mem::take(&mut self.extra[i].1);
+            let r = rerun::Scalars::new(values)
+                .columns_of_unit_batches()
+                .map_err(|e| e.to_string())
+                .and_then(|cols| {
+                    self.rec
+                        .send_columns(path, [time_col()], cols)
+                        .map_err(|e| e.to_string())
+                });
+            self.note(r);
+        }
         let translations = std::mem::take(&mut self.translations);
         let rotations = std::mem::take(&mut self.rotations);
         let r = rerun::Transform3D::default()
@@ -288,8 +303,32 @@ impl Telemetry {
     }
 }
 
-impl FlightObserver for Telemetry {
-    fn tick(&mut self, r: &TickRecord) {
+impl Telemetry {
+    /// One tick with extra scalars (the same names, in the same order, at every tick).
+    pub fn tick_with(&mut self, r: &TickRecord, extra: &[(&'static str, f64)]) {
+        if self.extra.len() != extra.len() {
+            self.flush_columns();
+            self.extra = extra
+                .iter()
+                .map(|(n, _)| (*n, Vec::with_capacity(Self::FLUSH_TICKS)))
+                .collect();
+        }
+        for ((_, col), (_, v)) in self.extra.iter_mut().zip(extra) {
+            col.push(*v);
+        }
+        self.push_tick(r);
+    }
+
+    /// A text event at `t_ns` on the timeline.
+    pub fn event(&mut self, t_ns: i64, level: &str, text: &str) {
+        self.rec.set_duration_secs(TIMELINE, t_ns as f64 * 1e-9);
+        let r = self
+            .rec
+            .log("events", &rerun::TextLog::new(text).with_level(level));
+        self.note(r);
+    }
+
+    fn push_tick(&mut self, r: &TickRecord) {
         self.times_ns.push(r.t_ns);
         for (col, (_, f)) in self.columns.iter_mut().zip(SCALARS) {
             col.push(f(r));
@@ -309,6 +348,16 @@ impl FlightObserver for Telemetry {
         if self.times_ns.len() >= Self::FLUSH_TICKS {
             self.flush_columns();
         }
+    }
+}
+
+impl FlightObserver for Telemetry {
+    fn tick(&mut self, r: &TickRecord) {
+        if !self.extra.is_empty() {
+            self.flush_columns();
+            self.extra.clear();
+        }
+        self.push_tick(r);
     }
 
     fn gains_changed(&mut self, t_ns: i64, gains: &Gains, why: &str) {
@@ -345,4 +394,83 @@ pub fn fresh_path(dir: &Path, stem: &str) -> PathBuf {
         .map(|i| dir.join(format!("{stem}-{i}.rrd")))
         .find(|p| !p.exists())
         .unwrap_or(first)
+}
+
+/// Records a flight through the link: metrics of the estimate and of the truth, and the telemetry of the
+/// ideal runs plus the real inputs sent, navdata, link health, the uncontrolled variables and the truth.
+pub struct DroneRecorder {
+    /// Metrics from the estimated pose (what the recording's `pose/*` holds).
+    pub metrics: crate::metrics::MetricsAccumulator,
+    /// Metrics from the true pose, where the emulator runs in the same process.
+    pub truth_metrics: crate::metrics::MetricsAccumulator,
+    /// The recording, if any.
+    pub telemetry: Option<Telemetry>,
+    /// Every event: (mission time, warning?, text).
+    pub events: Vec<(f64, bool, String)>,
+    /// Every tick, if kept (tests).
+    pub ticks: Option<Vec<crate::link::flight::DroneTick>>,
+}
+
+impl DroneRecorder {
+    /// A recorder with the mission's settle time.
+    pub fn new(settle_time_s: f64, telemetry: Option<Telemetry>) -> Self {
+        Self {
+            metrics: crate::metrics::MetricsAccumulator::new(settle_time_s),
+            truth_metrics: crate::metrics::MetricsAccumulator::new(settle_time_s),
+            telemetry,
+            events: Vec::new(),
+            ticks: None,
+        }
+    }
+
+    /// Flushes the recording.
+    pub fn finish(&mut self) {
+        if let Some(t) = &mut self.telemetry {
+            t.finish();
+        }
+    }
+}
+
+impl crate::sim::inproc::DroneObserver for DroneRecorder {
+    fn tick(&mut self, t: &crate::link::flight::DroneTick) {
+        let r = &t.record;
+        self.metrics.add(crate::metrics::MetricSample::from_tick(r));
+        if let Some((x, z, theta)) = t.truth {
+            let mut s = crate::metrics::MetricSample::from_tick(r);
+            (s.x, s.z, s.theta) = (x, z, theta);
+            self.truth_metrics.add(s);
+        }
+        if let Some(tel) = &mut self.telemetry {
+            let mut extra: Vec<(&'static str, f64)> = vec![
+                ("inputs/roll", t.sent.roll as f64),
+                ("inputs/pitch", t.sent.pitch as f64),
+                ("inputs/yaw_rate", t.sent.yaw as f64),
+                ("inputs/vz", t.sent.gaz as f64),
+                ("navdata/battery", t.battery_percent),
+                ("navdata/altitude", t.altitude_m),
+                ("navdata/state", t.state_bits as f64),
+                ("link/rate_hz", t.health.rate_hz),
+                ("link/loss", t.health.loss),
+                ("link/age_ms", t.health.age_ms),
+                ("uncontrolled/y", t.uncontrolled.y),
+                ("uncontrolled/phi", t.uncontrolled.phi),
+                ("uncontrolled/psi", t.uncontrolled.psi),
+            ];
+            if let Some((x, z, theta)) = t.truth {
+                extra.extend([("truth/x", x), ("truth/z", z), ("truth/theta", theta)]);
+            }
+            tel.tick_with(r, &extra);
+        }
+        if let Some(ticks) = &mut self.ticks {
+            ticks.push(*t);
+        }
+    }
+
+    fn event(&mut self, t_s: f64, level: crate::link::flight::Level, text: &str) {
+        let warn = level == crate::link::flight::Level::Warn;
+        if let Some(tel) = &mut self.telemetry {
+            tel.event((t_s * 1e9) as i64, if warn { "WARN" } else { "INFO" }, text);
+        }
+        self.events.push((t_s, warn, text.to_owned()));
+    }
 }

@@ -3,6 +3,7 @@
 
 pub mod design;
 pub mod gains;
+pub mod inputs;
 pub mod lyapunov;
 
 mod controller;

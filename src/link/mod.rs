@@ -2,4 +2,7 @@
 //! The codecs and the client are sans-IO; [`udp`] moves their bytes through tokio sockets.
 
 pub mod at;
+pub mod client;
+pub mod estimate;
+pub mod flight;
 pub mod navdata;

@@ -1,6 +1,10 @@
 //! Simulated flights. [`ideal`] flies a mission on the ideal PVTOL model of eqs. 1-3.
 
+pub mod ardrone;
 pub mod ideal;
+pub mod inproc;
+pub mod network;
+pub mod rng;
 
 use crate::control::{ControlOutput, Gains, LyapunovSample};
 use crate::mission::Reference;

@@ -1,0 +1,524 @@
+//! The link client as a sans-IO state machine (in the manner of quinn-proto): it is handed datagrams and the
+//! current time, and hands back datagrams to send and events. Sockets live elsewhere ([`super::udp`]);
+//! the in-process emulator drives the same machine in simulated time.
+//!
+//! What it does: wakes the navdata stream and repeats the wake-up until data flows; switches the drone to
+//! demo mode (or full mode on request) with the CONFIG + ACK handshake; sends FTRIM when landed before a
+//! take-off; REF for take-off, landing and emergency; PCMD every `pcmd_period` carrying the latest command;
+//! COMWDG when the drone raises its com-watchdog bit; ignores datagrams from anywhere but the drone's navdata
+//! address; drops navdata whose sequence is not newer; and runs the failsafes.
+
+use std::collections::VecDeque;
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use super::at::{AtCommand, AtEncoder, Pcmd};
+use super::navdata::{self, ControlState, Navdata, StateBit};
+
+/// The wake-up the SDK sends to the navdata port: the int32 1.
+pub const WAKE_UP: [u8; 4] = [1, 0, 0, 0];
+
+/// Thresholds and periods of the link.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkConfig {
+    /// PCMD period (default 30 ms).
+    pub pcmd_period: Duration,
+    /// Wake-up and handshake retry period.
+    pub retry_period: Duration,
+    /// No fresh navdata for this long: hover command and an event (default 300 ms).
+    pub hover_after: Duration,
+    /// No fresh navdata for this long: land (default 2 s).
+    pub land_after: Duration,
+    /// Battery at or under this percentage: land (default 15).
+    pub battery_land_percent: u32,
+    /// Ask for the full ~200 Hz navdata stream instead of the 15 Hz demo stream.
+    pub full_navdata: bool,
+}
+
+impl Default for LinkConfig {
+    fn default() -> Self {
+        Self {
+            pcmd_period: Duration::from_millis(30),
+            retry_period: Duration::from_millis(100),
+            hover_after: Duration::from_millis(300),
+            land_after: Duration::from_secs(2),
+            battery_land_percent: 15,
+            full_navdata: false,
+        }
+    }
+}
+
+/// Where a datagram goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dest {
+    /// The drone's AT port (5556).
+    At,
+    /// The drone's navdata port (5554).
+    Navdata,
+}
+
+/// A datagram to send.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Transmit {
+    /// Destination port.
+    pub dest: Dest,
+    /// Bytes.
+    pub payload: Vec<u8>,
+}
+
+/// A failsafe that fired.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Failsafe {
+    /// Navdata went stale: the hover command is sent.
+    StaleHover,
+    /// Navdata stale for too long: landing.
+    StaleLand,
+    /// Battery low: landing.
+    BatteryLand,
+    /// A non-finite command was replaced by the hover command.
+    NonFinite,
+}
+
+/// Something the owner of the link should know.
+#[derive(Debug, Clone, PartialEq)]
+pub enum LinkEvent {
+    /// The first navdata arrived.
+    Connected,
+    /// The drone streams in the requested mode.
+    Ready {
+        /// Full (~200 Hz) rather than demo mode.
+        full: bool,
+    },
+    /// A fresh navdata packet.
+    Navdata(Box<Navdata>),
+    /// The major control state changed.
+    StateChanged {
+        /// Before (None at the first packet).
+        from: Option<ControlState>,
+        /// After.
+        to: ControlState,
+    },
+    /// A failsafe fired.
+    Failsafe(Failsafe),
+    /// Fresh navdata again after a stale-hover failsafe.
+    Recovered,
+    /// A datagram from another address was ignored.
+    IgnoredForeign(SocketAddr),
+    /// A navdata packet that did not parse.
+    Malformed(navdata::NavdataError),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Phase {
+    Waking,
+    AwaitAck,
+    AwaitAckClear,
+    Ready,
+}
+
+/// What the pilot (the flight loop or the operator) asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Wish {
+    Landed,
+    Flying,
+}
+
+/// Link health at a glance.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LinkHealth {
+    /// Fresh navdata packets per second over the last second.
+    pub rate_hz: f64,
+    /// Fraction lost (from sequence gaps) over the last second.
+    pub loss: f64,
+    /// Age of the last fresh packet, ms (infinite before the first).
+    pub age_ms: f64,
+}
+
+/// The sans-IO link client.
+#[derive(Debug)]
+pub struct LinkClient {
+    cfg: LinkConfig,
+    navdata_addr: SocketAddr,
+    encoder: AtEncoder,
+    phase: Phase,
+    last_retry: Option<Duration>,
+    last_pcmd: Option<Duration>,
+    last_fresh: Option<Duration>,
+    last_seq: Option<u32>,
+    arrivals: VecDeque<(Duration, u32)>,
+    latest: Option<Navdata>,
+    command: Pcmd,
+    wish: Wish,
+    emergency_pending: bool,
+    ftrim_pending: bool,
+    stale_hover: bool,
+    stale_land: bool,
+    battery_land: bool,
+    non_finite: bool,
+    queued: Vec<AtCommand>,
+    transmits: VecDeque<Transmit>,
+    events: VecDeque<LinkEvent>,
+}
+
+impl LinkClient {
+    /// A client for the drone whose navdata comes from `navdata_addr` (its IP and navdata port).
+    pub fn new(cfg: LinkConfig, navdata_addr: SocketAddr) -> Self {
+        Self {
+            cfg,
+            navdata_addr,
+            encoder: AtEncoder::default(),
+            phase: Phase::Waking,
+            last_retry: None,
+            last_pcmd: None,
+            last_fresh: None,
+            last_seq: None,
+            arrivals: VecDeque::new(),
+            latest: None,
+            command: Pcmd::HOVER,
+            wish: Wish::Landed,
+            emergency_pending: false,
+            ftrim_pending: false,
+            stale_hover: false,
+            stale_land: false,
+            battery_land: false,
+            non_finite: false,
+            queued: Vec::new(),
+            transmits: VecDeque::new(),
+            events: VecDeque::new(),
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &LinkConfig {
+        &self.cfg
+    }
+
+    /// Whether the handshake is done and navdata flows in the requested mode.
+    pub fn is_ready(&self) -> bool {
+        self.phase == Phase::Ready
+    }
+
+    /// The latest fresh navdata.
+    pub fn latest(&self) -> Option<&Navdata> {
+        self.latest.as_ref()
+    }
+
+    /// The major control state of the latest navdata.
+    pub fn control_state(&self) -> Option<ControlState> {
+        self.latest
+            .as_ref()
+            .and_then(|n| n.demo)
+            .and_then(|d| d.control_state())
+    }
+
+    /// Whether a failsafe has taken the drone out of the flight loop's hands (stale navdata or battery).
+    pub fn failsafe_active(&self) -> bool {
+        self.stale_hover || self.stale_land || self.battery_land
+    }
+
+    /// Whether a failsafe landing was commanded.
+    pub fn failsafe_landing(&self) -> bool {
+        self.stale_land || self.battery_land
+    }
+
+    /// Asks for take-off (FTRIM first when landed).
+    pub fn takeoff(&mut self) {
+        if self.wish == Wish::Landed
+            && matches!(self.control_state(), Some(ControlState::Landed) | None)
+        {
+            self.ftrim_pending = true;
+        }
+        self.wish = Wish::Flying;
+        self.command = Pcmd::HOVER;
+    }
+
+    /// Asks for landing.
+    pub fn land(&mut self) {
+        self.wish = Wish::Landed;
+        self.command = Pcmd::HOVER;
+    }
+
+    /// Emergency: cuts the motors (sent until the drone reports it).
+    pub fn emergency(&mut self) {
+        self.emergency_pending = true;
+        self.wish = Wish::Landed;
+        self.command = Pcmd::HOVER;
+    }
+
+    /// Hover in place now (PCMD flag 0) until the next command.
+    pub fn hover(&mut self) {
+        self.command = Pcmd::HOVER;
+    }
+
+    /// Sets the command carried by the next PCMDs. Any non-finite value makes it the hover command and
+    /// raises a [`Failsafe::NonFinite`] event; finite values are clamped to [-1, 1].
+    pub fn set_command(&mut self, roll: f64, pitch: f64, gaz: f64, yaw: f64) {
+        if [roll, pitch, gaz, yaw].iter().any(|v| !v.is_finite()) {
+            if !self.non_finite {
+                self.events
+                    .push_back(LinkEvent::Failsafe(Failsafe::NonFinite));
+            }
+            self.non_finite = true;
+            self.command = Pcmd::HOVER;
+            return;
+        }
+        self.non_finite = false;
+        self.command = Pcmd::progressive(roll, pitch, gaz, yaw);
+    }
+
+    /// The command the next PCMD will carry (after failsafes).
+    pub fn outgoing_pcmd(&self) -> Pcmd {
+        if self.failsafe_active() || self.wish == Wish::Landed {
+            Pcmd::HOVER
+        } else {
+            self.command
+        }
+    }
+
+    /// Queues an arbitrary AT command (e.g. a CONFIG) for the next send.
+    pub fn send(&mut self, cmd: AtCommand) {
+        self.queued.push(cmd);
+    }
+
+    /// Link health at `now`.
+    pub fn health(&self, now: Duration) -> LinkHealth {
+        let window = Duration::from_secs(1);
+        let recent: Vec<_> = self
+            .arrivals
+            .iter()
+            .filter(|(t, _)| now.saturating_sub(*t) <= window)
+            .collect();
+        let received = recent.len() as f64;
+        let gaps: f64 = recent.iter().map(|(_, g)| *g as f64).sum();
+        LinkHealth {
+            rate_hz: received / window.as_secs_f64(),
+            loss: if received + gaps > 0.0 {
+                gaps / (received + gaps)
+            } else {
+                0.0
+            },
+            age_ms: self
+                .last_fresh
+                .map_or(f64::INFINITY, |t| now.saturating_sub(t).as_secs_f64() * 1e3),
+        }
+    }
+
+    /// A datagram arrived on the navdata socket from `from`.
+    pub fn handle_datagram(&mut self, now: Duration, from: SocketAddr, bytes: &[u8]) {
+        if from != self.navdata_addr {
+            self.events.push_back(LinkEvent::IgnoredForeign(from));
+            return;
+        }
+        let nd = match navdata::parse(bytes) {
+            Ok(nd) => nd,
+            Err(e) => {
+                self.events.push_back(LinkEvent::Malformed(e));
+                return;
+            }
+        };
+        if let Some(last) = self.last_seq
+            && nd.sequence <= last
+            // A drone that rebooted starts again at 1.
+            && !(nd.sequence == 1 && last > 1)
+        {
+            return;
+        }
+        let gap = self
+            .last_seq
+            .map_or(0, |l| nd.sequence.saturating_sub(l).saturating_sub(1));
+        self.last_seq = Some(nd.sequence);
+        self.arrivals.push_back((now, gap.min(1000)));
+        while self
+            .arrivals
+            .front()
+            .is_some_and(|(t, _)| now.saturating_sub(*t) > Duration::from_secs(2))
+        {
+            self.arrivals.pop_front();
+        }
+        if self.last_fresh.is_none() {
+            self.events.push_back(LinkEvent::Connected);
+        }
+        self.last_fresh = Some(now);
+        if self.stale_hover && !self.stale_land {
+            self.stale_hover = false;
+            self.events.push_back(LinkEvent::Recovered);
+        }
+        let before = self.control_state();
+        let state = nd.state;
+        self.latest = Some(nd.clone());
+        if let Some(to) = self.control_state()
+            && Some(to) != before
+        {
+            self.events
+                .push_back(LinkEvent::StateChanged { from: before, to });
+        }
+        if state.get(StateBit::ComWatchdog) {
+            self.queued.push(AtCommand::Comwdg);
+        }
+        if state.get(StateBit::Emergency) && self.emergency_pending && self.wish == Wish::Landed {
+            self.emergency_pending = false;
+        }
+        if let Some(d) = nd.demo
+            && d.battery_percent <= self.cfg.battery_land_percent
+            && !self.battery_land
+            && self.wish == Wish::Flying
+        {
+            self.battery_land = true;
+            self.wish = Wish::Landed;
+            self.events
+                .push_back(LinkEvent::Failsafe(Failsafe::BatteryLand));
+        }
+        self.advance_handshake(now, &nd);
+        self.events.push_back(LinkEvent::Navdata(Box::new(nd)));
+    }
+
+    fn advance_handshake(&mut self, now: Duration, nd: &Navdata) {
+        let ack = nd.state.get(StateBit::CommandAck);
+        let bootstrap = nd.state.get(StateBit::NavdataBootstrap);
+        let demo_bit = nd.state.get(StateBit::NavdataDemo);
+        let in_mode = !bootstrap && nd.demo.is_some() && demo_bit != self.cfg.full_navdata;
+        match self.phase {
+            Phase::Waking => {
+                if in_mode {
+                    self.enter_ready();
+                } else {
+                    self.phase = Phase::AwaitAck;
+                    self.send_config();
+                    self.last_retry = Some(now);
+                }
+            }
+            Phase::AwaitAck if ack => {
+                self.phase = Phase::AwaitAckClear;
+                self.queued.push(AtCommand::Ctrl { mode: 5, arg: 0 });
+                self.last_retry = Some(now);
+            }
+            Phase::AwaitAckClear if !ack => {
+                if in_mode {
+                    self.enter_ready();
+                } else {
+                    self.phase = Phase::AwaitAck;
+                    self.send_config();
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn enter_ready(&mut self) {
+        self.phase = Phase::Ready;
+        self.events.push_back(LinkEvent::Ready {
+            full: self.cfg.full_navdata,
+        });
+    }
+
+    fn send_config(&mut self) {
+        let value = if self.cfg.full_navdata {
+            "FALSE"
+        } else {
+            "TRUE"
+        };
+        self.queued.push(AtCommand::Config {
+            key: "general:navdata_demo".into(),
+            value: value.into(),
+        });
+    }
+
+    /// When [`Self::handle_timeout`] should next be called.
+    pub fn poll_timeout(&self) -> Duration {
+        let next_pcmd = self
+            .last_pcmd
+            .map_or(Duration::ZERO, |t| t + self.cfg.pcmd_period);
+        let next_retry = self
+            .last_retry
+            .map_or(Duration::ZERO, |t| t + self.cfg.retry_period);
+        let stale = self.last_fresh.map(|t| {
+            t + if self.stale_hover {
+                self.cfg.land_after
+            } else {
+                self.cfg.hover_after
+            }
+        });
+        [Some(next_pcmd), Some(next_retry), stale]
+            .into_iter()
+            .flatten()
+            .min()
+            .unwrap_or(Duration::ZERO)
+    }
+
+    /// Drives timers: wake-ups and handshake retries, failsafes, and the periodic REF + PCMD.
+    pub fn handle_timeout(&mut self, now: Duration) {
+        let age = self.last_fresh.map(|t| now.saturating_sub(t));
+        let retry_due = self
+            .last_retry
+            .is_none_or(|t| now.saturating_sub(t) >= self.cfg.retry_period);
+        // Wake the navdata stream until data flows, and again whenever it went stale.
+        let stale = age.is_none_or(|a| a >= self.cfg.hover_after);
+        if stale && retry_due {
+            self.transmits.push_back(Transmit {
+                dest: Dest::Navdata,
+                payload: WAKE_UP.to_vec(),
+            });
+            if self.phase == Phase::AwaitAck {
+                self.send_config();
+            }
+            self.last_retry = Some(now);
+        } else if retry_due && self.phase == Phase::AwaitAckClear {
+            self.queued.push(AtCommand::Ctrl { mode: 5, arg: 0 });
+            self.last_retry = Some(now);
+        } else if retry_due && self.phase == Phase::AwaitAck {
+            self.send_config();
+            self.last_retry = Some(now);
+        }
+        if let Some(a) = age {
+            let airborne = self.wish == Wish::Flying;
+            if a >= self.cfg.hover_after && !self.stale_hover && airborne {
+                self.stale_hover = true;
+                self.events
+                    .push_back(LinkEvent::Failsafe(Failsafe::StaleHover));
+            }
+            if a >= self.cfg.land_after && !self.stale_land && airborne {
+                self.stale_land = true;
+                self.wish = Wish::Landed;
+                self.events
+                    .push_back(LinkEvent::Failsafe(Failsafe::StaleLand));
+            }
+        }
+        let pcmd_due = self
+            .last_pcmd
+            .is_none_or(|t| now.saturating_sub(t) >= self.cfg.pcmd_period);
+        if pcmd_due && self.last_fresh.is_some() {
+            self.last_pcmd = Some(now);
+            let landed = matches!(self.control_state(), Some(ControlState::Landed));
+            if self.ftrim_pending && landed {
+                self.queued.push(AtCommand::Ftrim);
+            }
+            self.ftrim_pending = false;
+            let r = match (self.emergency_pending, self.wish) {
+                (true, _) => AtCommand::emergency(),
+                (false, Wish::Flying) => AtCommand::takeoff(),
+                (false, Wish::Landed) => AtCommand::land(),
+            };
+            self.queued.push(r);
+            self.queued.push(AtCommand::Pcmd(self.outgoing_pcmd()));
+        }
+        if !self.queued.is_empty() {
+            let cmds = std::mem::take(&mut self.queued);
+            for payload in self.encoder.encode(&cmds) {
+                self.transmits.push_back(Transmit {
+                    dest: Dest::At,
+                    payload,
+                });
+            }
+        }
+    }
+
+    /// The next datagram to send.
+    pub fn poll_transmit(&mut self) -> Option<Transmit> {
+        self.transmits.pop_front()
+    }
+
+    /// The next event.
+    pub fn poll_event(&mut self) -> Option<LinkEvent> {
+        self.events.pop_front()
+    }
+}

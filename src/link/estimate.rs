@@ -1,0 +1,123 @@
+//! State estimation from navdata: theta from the drone's pitch (opposite sign), altitude from the sonar,
+//! x by dead reckoning (body velocity rotated by psi, integrated), rates by filtered differentiation where
+//! navdata has none (thetadot, zdot). y, phi and psi are kept as the paper's uncontrolled variables.
+//! Between packets the estimate is extrapolated to the controller's tick.
+
+use std::time::Duration;
+
+use super::navdata::NavdataDemo;
+use crate::control::inputs::paper_theta_from_drone_pitch;
+use crate::model::State;
+
+/// Time constant of the first-order filters on differentiated signals, s.
+pub const RATE_FILTER_S: f64 = 0.1;
+
+/// The estimate.
+#[derive(Debug, Clone, Default)]
+pub struct Estimator {
+    t: Option<Duration>,
+    x: f64,
+    y: f64,
+    z: f64,
+    theta: f64,
+    xdot: f64,
+    ydot: f64,
+    zdot: f64,
+    thetadot: f64,
+    phi: f64,
+    psi: f64,
+    psi0: Option<f64>,
+}
+
+/// The paper's uncontrolled variables.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Uncontrolled {
+    /// y by dead reckoning, m.
+    pub y: f64,
+    /// Roll, rad.
+    pub phi: f64,
+    /// Yaw relative to the first packet's heading, rad.
+    pub psi: f64,
+}
+
+impl Estimator {
+    /// Updates with a demo packet received at `now`.
+    pub fn update(&mut self, now: Duration, d: &NavdataDemo) {
+        let theta = paper_theta_from_drone_pitch((d.theta_mdeg as f64 * 1e-3).to_radians());
+        let z = d.altitude_mm as f64 * 1e-3;
+        let psi_abs = (d.psi_mdeg as f64 * 1e-3).to_radians();
+        let psi0 = *self.psi0.get_or_insert(psi_abs);
+        let psi = psi_abs - psi0;
+        // Body velocity (forward, right) into the world frame of the first heading (x forward, y left).
+        let (vf, vr) = (d.vx_mmps as f64 * 1e-3, d.vy_mmps as f64 * 1e-3);
+        let (c, s) = (psi.cos(), psi.sin());
+        let (vx, vy) = (vf * c + vr * s, vf * s - vr * c);
+        match self.t {
+            None => {
+                *self = Self {
+                    t: Some(now),
+                    z,
+                    theta,
+                    xdot: vx,
+                    ydot: vy,
+                    psi0: self.psi0,
+                    ..Default::default()
+                };
+            }
+            Some(t0) => {
+                let dt = now.saturating_sub(t0).as_secs_f64();
+                if dt <= 0.0 {
+                    return;
+                }
+                // Dead reckoning: trapezoid of the world velocity.
+                self.x += 0.5 * (self.xdot + vx) * dt;
+                self.y += 0.5 * (self.ydot + vy) * dt;
+                let a = dt / (RATE_FILTER_S + dt);
+                self.zdot += a * ((z - self.z) / dt - self.zdot);
+                self.thetadot += a * ((theta - self.theta) / dt - self.thetadot);
+                self.z = z;
+                self.theta = theta;
+                self.xdot = vx;
+                self.ydot = vy;
+                self.t = Some(now);
+            }
+        }
+        self.phi = (d.phi_mdeg as f64 * 1e-3).to_radians();
+        self.psi = psi;
+    }
+
+    /// Whether a packet has been seen.
+    pub fn has_data(&self) -> bool {
+        self.t.is_some()
+    }
+
+    /// Sets the dead-reckoning origin: x (and y) are measured from here on.
+    pub fn zero_horizontal(&mut self) {
+        self.x = 0.0;
+        self.y = 0.0;
+    }
+
+    /// The state `[x z theta xdot zdot thetadot]` extrapolated to `now`.
+    pub fn state(&self, now: Duration) -> State {
+        let dt = self
+            .t
+            .map_or(0.0, |t| now.saturating_sub(t).as_secs_f64().min(0.2));
+        State::new(
+            self.x + self.xdot * dt,
+            (self.z + self.zdot * dt).max(0.0),
+            self.theta + self.thetadot * dt,
+            self.xdot,
+            self.zdot,
+            self.thetadot,
+        )
+    }
+
+    /// y, phi, psi.
+    pub fn uncontrolled(&self) -> Uncontrolled {
+        Uncontrolled {
+            y: self.y,
+            phi: self.phi,
+            psi: self.psi,
+        }
+    }
+}

@@ -1,0 +1,475 @@
+//! A mission flown through the link, sans-IO: the link client, the estimator, the paper's controller and the
+//! abstract-to-real input conversion in one state machine that is handed navdata datagrams and the time, and
+//! hands back AT datagrams, per-tick records and events. UDP sockets ([`super::udp`]) or the in-process
+//! emulator ([`crate::sim::inproc`]) drive it.
+//!
+//! Phases: connect (wake-up, handshake) -> take off (FTRIM, REF) -> the mission -> land (REF) -> done.
+//! On a drone, a mission's leading `takeoff` and trailing `land` segments are flown by the drone's own
+//! automatic take-off and landing; the mission clock starts when the drone reports flight.
+
+use std::collections::VecDeque;
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use super::at::Pcmd;
+use super::client::{Failsafe, LinkClient, LinkConfig, LinkEvent, LinkHealth, Transmit};
+use super::estimate::{Estimator, Uncontrolled};
+use super::navdata::ControlState;
+use crate::control::inputs::{self, InnerLoopModel, RealInputs};
+use crate::control::{Controller, Gains};
+use crate::mission::{Mission, Piece};
+use crate::model;
+use crate::sim::TickRecord;
+
+/// Settings of a flight through the link.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightConfig {
+    /// Link thresholds.
+    pub link: LinkConfig,
+    /// The drone must report flight within this time of the take-off command (default 10 s).
+    pub takeoff_timeout: Duration,
+    /// The drone must answer (navdata) within this time of the first wake-up (default 5 s).
+    pub answer_timeout: Duration,
+    /// The drone must report landed within this time of the landing command (default 20 s).
+    pub landing_timeout: Duration,
+    /// Model of the onboard loops for the input conversion.
+    pub inner: InnerLoopModel,
+}
+
+impl Default for FlightConfig {
+    fn default() -> Self {
+        Self {
+            link: LinkConfig::default(),
+            takeoff_timeout: Duration::from_secs(10),
+            answer_timeout: Duration::from_secs(5),
+            landing_timeout: Duration::from_secs(20),
+            inner: InnerLoopModel::default(),
+        }
+    }
+}
+
+/// Where the flight is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Waking the navdata stream and switching its mode.
+    Connecting,
+    /// Take-off commanded at the given time.
+    TakingOff(Duration),
+    /// The mission, started at the given time.
+    Mission(Duration),
+    /// Landing commanded at the given time.
+    Landing(Duration),
+    /// Landed; the flight is over.
+    Done,
+}
+
+/// One control tick of a flight through the link.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DroneTick {
+    /// What the ideal runs record (the state is the estimate).
+    pub record: TickRecord,
+    /// The real inputs computed.
+    pub inputs: RealInputs,
+    /// The PCMD values actually sent (after failsafes).
+    pub sent: Pcmd,
+    /// Battery, percent.
+    pub battery_percent: f64,
+    /// Sonar altitude, m.
+    pub altitude_m: f64,
+    /// Drone state bits.
+    pub state_bits: u32,
+    /// Link health.
+    pub health: LinkHealth,
+    /// y, phi, psi.
+    pub uncontrolled: Uncontrolled,
+    /// True pose (x, z, theta), where the emulator runs in the same process.
+    pub truth: Option<(f64, f64, f64)>,
+}
+
+/// Severity of an event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    /// Normal progress.
+    Info,
+    /// A failsafe or a problem.
+    Warn,
+}
+
+/// The flight state machine.
+#[derive(Debug)]
+pub struct DroneFlight {
+    cfg: FlightConfig,
+    link: LinkClient,
+    est: Estimator,
+    controller: Controller,
+    mission: Mission,
+    mission_begin_s: f64,
+    mission_end_s: f64,
+    phase: Phase,
+    started: Option<Duration>,
+    next_tick: Duration,
+    tick: u64,
+    ticks: VecDeque<DroneTick>,
+    events: VecDeque<(Duration, Level, String)>,
+    error: Option<String>,
+    last_state: Option<ControlState>,
+    mission_t0: Option<Duration>,
+}
+
+impl DroneFlight {
+    /// A flight of `mission` with `gains` to the drone whose navdata comes from `navdata_addr`.
+    pub fn new(
+        mission: &Mission,
+        gains: Gains,
+        cfg: FlightConfig,
+        navdata_addr: SocketAddr,
+    ) -> Self {
+        let lead = mission
+            .pieces
+            .iter()
+            .take_while(|p| is_vertical_move(p, true))
+            .map(|p| p.duration_s)
+            .sum::<f64>();
+        let tail = mission
+            .pieces
+            .iter()
+            .rev()
+            .take_while(|p| is_vertical_move(p, false))
+            .map(|p| p.duration_s)
+            .sum::<f64>();
+        let end = (mission.duration_s() - tail).max(lead);
+        Self {
+            cfg,
+            link: LinkClient::new(cfg.link, navdata_addr),
+            est: Estimator::default(),
+            controller: Controller::new(gains, mission.params, mission.control),
+            mission: mission.clone(),
+            mission_begin_s: lead,
+            mission_end_s: end,
+            phase: Phase::Connecting,
+            started: None,
+            next_tick: Duration::ZERO,
+            tick: 0,
+            ticks: VecDeque::new(),
+            events: VecDeque::new(),
+            error: None,
+            last_state: None,
+            mission_t0: None,
+        }
+    }
+
+    /// The phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The link client.
+    pub fn link(&self) -> &LinkClient {
+        &self.link
+    }
+
+    /// The controller (gains can be changed between ticks).
+    pub fn controller_mut(&mut self) -> &mut Controller {
+        &mut self.controller
+    }
+
+    /// Whether the flight is over (landed, or failed).
+    pub fn is_done(&self) -> bool {
+        self.phase == Phase::Done
+    }
+
+    /// The error that ended the flight, if any.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    /// Mission time (the recording's timeline) at `now`, s; negative before the mission.
+    pub fn mission_time_s(&self, now: Duration) -> f64 {
+        self.mission_t0
+            .map_or(0.0, |t0| now.saturating_sub(t0).as_secs_f64())
+    }
+
+    /// The duration the mission clock runs on the drone (without its take-off and landing segments), s.
+    pub fn mission_span_s(&self) -> f64 {
+        self.mission_end_s - self.mission_begin_s
+    }
+
+    fn event(&mut self, now: Duration, level: Level, text: impl Into<String>) {
+        self.events.push_back((now, level, text.into()));
+    }
+
+    fn fail(&mut self, now: Duration, text: String) {
+        self.event(now, Level::Warn, text.clone());
+        if self.error.is_none() {
+            self.error = Some(text);
+        }
+        self.land(now);
+    }
+
+    /// Commands a landing now (operator, Ctrl-C, end of mission or failure).
+    pub fn land(&mut self, now: Duration) {
+        self.link.land();
+        if !matches!(self.phase, Phase::Landing(_) | Phase::Done) {
+            let airborne = matches!(self.phase, Phase::TakingOff(_) | Phase::Mission(_));
+            self.phase = if airborne {
+                Phase::Landing(now)
+            } else {
+                Phase::Done
+            };
+            self.event(now, Level::Info, "landing commanded");
+        }
+    }
+
+    /// Emergency: motors off now.
+    pub fn emergency(&mut self, now: Duration) {
+        self.link.emergency();
+        self.event(now, Level::Warn, "EMERGENCY commanded");
+        self.phase = Phase::Landing(now);
+    }
+
+    /// A datagram arrived on the navdata socket.
+    pub fn handle_datagram(&mut self, now: Duration, from: SocketAddr, bytes: &[u8]) {
+        self.link.handle_datagram(now, from, bytes);
+        self.drain_link(now);
+    }
+
+    fn drain_link(&mut self, now: Duration) {
+        while let Some(e) = self.link.poll_event() {
+            match e {
+                LinkEvent::Navdata(nd) => {
+                    if let Some(d) = nd.demo {
+                        self.est.update(now, &d);
+                    }
+                }
+                LinkEvent::Connected => self.event(now, Level::Info, "navdata flowing"),
+                LinkEvent::Ready { full } => self.event(
+                    now,
+                    Level::Info,
+                    format!(
+                        "link ready ({} navdata)",
+                        if full { "full" } else { "demo" }
+                    ),
+                ),
+                LinkEvent::StateChanged { from, to } => {
+                    self.last_state = Some(to);
+                    self.event(now, Level::Info, format!("drone state {from:?} -> {to:?}"));
+                }
+                LinkEvent::Failsafe(f) => {
+                    let text = match f {
+                        Failsafe::StaleHover => {
+                            "failsafe: no fresh navdata for 300 ms, hover command sent"
+                        }
+                        Failsafe::StaleLand => "failsafe: no fresh navdata for 2 s, landing",
+                        Failsafe::BatteryLand => "failsafe: battery low, landing",
+                        Failsafe::NonFinite => {
+                            "failsafe: non-finite command replaced by the hover command"
+                        }
+                    };
+                    self.event(now, Level::Warn, text);
+                    if matches!(f, Failsafe::StaleLand | Failsafe::BatteryLand)
+                        && matches!(self.phase, Phase::Mission(_) | Phase::TakingOff(_))
+                    {
+                        self.phase = Phase::Landing(now);
+                    }
+                }
+                LinkEvent::Recovered => {
+                    self.event(now, Level::Info, "navdata fresh again, resuming")
+                }
+                LinkEvent::IgnoredForeign(a) => self.event(
+                    now,
+                    Level::Warn,
+                    format!("ignored a datagram from {a} (not the drone)"),
+                ),
+                LinkEvent::Malformed(e) => {
+                    self.event(now, Level::Warn, format!("malformed navdata: {e}"))
+                }
+            }
+        }
+    }
+
+    /// When [`Self::handle_timeout`] should next be called.
+    pub fn poll_timeout(&self) -> Duration {
+        let link = self.link.poll_timeout();
+        match self.phase {
+            Phase::Mission(_) => link.min(self.next_tick),
+            _ => link,
+        }
+    }
+
+    /// Drives the flight at `now`.
+    pub fn handle_timeout(&mut self, now: Duration) {
+        let started = *self.started.get_or_insert(now);
+        let state = self.link.control_state();
+        match self.phase {
+            Phase::Connecting => {
+                if self.link.is_ready() && self.est.has_data() {
+                    match state {
+                        Some(ControlState::Flying | ControlState::Hovering) => {
+                            self.start_mission(now)
+                        }
+                        _ => {
+                            self.link.takeoff();
+                            self.phase = Phase::TakingOff(now);
+                            self.event(now, Level::Info, "take-off commanded");
+                        }
+                    }
+                } else if now.saturating_sub(started) > self.cfg.answer_timeout {
+                    let seen = if self.link.latest().is_some() {
+                        "navdata arrived but the demo/full-mode handshake did not complete"
+                    } else {
+                        "no navdata at all"
+                    };
+                    self.fail(
+                        now,
+                        format!(
+                            "the drone did not answer within {:.1} s: {seen}; expected navdata from the drone's navdata port after the wake-up",
+                            self.cfg.answer_timeout.as_secs_f64()
+                        ),
+                    );
+                    self.phase = Phase::Done;
+                }
+            }
+            Phase::TakingOff(since) => {
+                if matches!(state, Some(ControlState::Flying | ControlState::Hovering)) {
+                    self.start_mission(now);
+                } else if now.saturating_sub(since) > self.cfg.takeoff_timeout {
+                    self.fail(
+                        now,
+                        format!(
+                            "the drone did not reach flight within {:.1} s of the take-off command: last control state {:?}, expected Flying or Hovering",
+                            self.cfg.takeoff_timeout.as_secs_f64(),
+                            state
+                        ),
+                    );
+                }
+            }
+            Phase::Mission(t0) => {
+                if self.link.failsafe_landing() {
+                    self.phase = Phase::Landing(now);
+                } else {
+                    while now >= self.next_tick {
+                        self.control_tick(self.next_tick, t0);
+                        self.next_tick +=
+                            Duration::from_nanos(self.mission.control.control_period_ns() as u64);
+                    }
+                    if now.saturating_sub(t0).as_secs_f64() > self.mission_span_s() {
+                        self.event(now, Level::Info, "mission complete");
+                        self.land(now);
+                    }
+                }
+            }
+            Phase::Landing(since) => {
+                if matches!(state, Some(ControlState::Landed))
+                    || self
+                        .link
+                        .latest()
+                        .is_some_and(|n| n.state.get(super::navdata::StateBit::Emergency))
+                {
+                    self.event(now, Level::Info, "landed");
+                    self.phase = Phase::Done;
+                } else if now.saturating_sub(since) > self.cfg.landing_timeout {
+                    let text = format!(
+                        "the drone did not report landed within {:.0} s of the landing command (last state {state:?})",
+                        self.cfg.landing_timeout.as_secs_f64()
+                    );
+                    self.event(now, Level::Warn, text.clone());
+                    self.error.get_or_insert(text);
+                    self.phase = Phase::Done;
+                }
+            }
+            Phase::Done => {}
+        }
+        self.link.handle_timeout(now);
+        self.drain_link(now);
+    }
+
+    fn start_mission(&mut self, now: Duration) {
+        self.est.zero_horizontal();
+        self.controller.reset();
+        self.phase = Phase::Mission(now);
+        self.mission_t0 = Some(now);
+        self.next_tick = now;
+        self.event(now, Level::Info, "mission started");
+    }
+
+    fn control_tick(&mut self, now: Duration, t0: Duration) {
+        let t_ns = now.saturating_sub(t0).as_nanos() as i64;
+        let t_s = t_ns as f64 * 1e-9;
+        let reference = self.mission.reference(self.mission_begin_s + t_s);
+        let state = self.est.state(now);
+        let control = self.controller.tick(&state, &reference);
+        let p = self.mission.params;
+        let inp = inputs::real_inputs(
+            &p,
+            &self.cfg.inner,
+            &state,
+            control.u_n,
+            control.tau_theta_nm,
+        );
+        if self.link.failsafe_active() {
+            // The link is sending the hover command; keep the loop's output out of it.
+        } else if inp.finite {
+            self.link
+                .set_command(inp.roll, inp.pitch, inp.vz, inp.yaw_rate);
+        } else {
+            self.link.set_command(f64::NAN, 0.0, 0.0, 0.0);
+        }
+        let mixed = model::mix(&p, control.u_n, control.tau_theta_nm);
+        let lyapunov = self.controller.lyapunov(
+            &state,
+            &reference,
+            &control,
+            mixed.rotors.thrust_n(),
+            mixed.rotors.tau_theta_nm(p.k1_m),
+        );
+        let nd = self.link.latest();
+        let demo = nd.and_then(|n| n.demo);
+        let record = TickRecord {
+            tick: self.tick,
+            t_ns,
+            state,
+            reference,
+            control,
+            rotors: mixed.rotors,
+            rotor_bound_active: mixed.rotor_bound_active,
+            lyapunov,
+        };
+        self.tick += 1;
+        self.ticks.push_back(DroneTick {
+            record,
+            inputs: inp,
+            sent: self.link.outgoing_pcmd(),
+            battery_percent: demo.map_or(f64::NAN, |d| d.battery_percent as f64),
+            altitude_m: demo.map_or(f64::NAN, |d| d.altitude_mm as f64 * 1e-3),
+            state_bits: nd.map_or(0, |n| n.state.0),
+            health: self.link.health(now),
+            uncontrolled: self.est.uncontrolled(),
+            truth: None,
+        });
+    }
+
+    /// The next datagram to send.
+    pub fn poll_transmit(&mut self) -> Option<Transmit> {
+        self.link.poll_transmit()
+    }
+
+    /// The next control tick record.
+    pub fn poll_tick(&mut self) -> Option<DroneTick> {
+        self.ticks.pop_front()
+    }
+
+    /// The next event: (time, level, text).
+    pub fn poll_event(&mut self) -> Option<(Duration, Level, String)> {
+        self.events.pop_front()
+    }
+}
+
+fn is_vertical_move(p: &crate::mission::TimedPiece, up: bool) -> bool {
+    match p.piece {
+        Piece::Move { from, to } => {
+            from.0 == to.0 && if up { to.1 > from.1 } else { to.1 < from.1 }
+        }
+        Piece::Hold { z, .. } => !up && z == 0.0,
+        _ => false,
+    }
+}

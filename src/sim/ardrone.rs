@@ -1,0 +1,507 @@
+//! The emulated AR.Drone: a rigid body with Table 1's mass and inertia under the drone's own inner loops,
+//! answering the real protocol. Sans-IO like the link client: it is handed AT datagrams, navdata-port
+//! requests and time, and hands back navdata datagrams. `sim-drone` puts it behind UDP sockets; in-process
+//! flights drive it directly in simulated time.
+//!
+//! Inner loops (identified models in `ardrone-protocol.md`): tilt follows its command with a 0.1 s time
+//! constant (`dphi/dt = (phi_cmd - phi) / 0.1`, `phi_cmd = roll x euler_angle_max`); the vertical speed follows
+//! `gaz x control_vz_max` with 0.7 s (`d2z/dt2 = 1.4 (vz_cmd - dz/dt)`); yaw `d2psi/dt2 = 10 (yaw x
+//! control_yaw - dpsi/dt)`; horizontally the thrust tilted by the attitude accelerates the body against a
+//! linear drag of 0.58 1/s. Take-off climbs to 1 m; landing descends at 0.5 m/s. Pitch in navdata follows the
+//! drone's convention (+ nose up, so that a negative pitch command flies forward).
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use super::rng::Rng;
+use crate::link::at::{self, AtCommand, Pcmd, RefRequest};
+use crate::link::navdata::{
+    self, ControlState, DroneState, Navdata, NavdataDemo, NavdataTime, StateBit,
+};
+use crate::params::PhysicalParams;
+
+/// Settings of the emulated drone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmulatorConfig {
+    /// Mass and inertia (Table 1).
+    pub params: PhysicalParams,
+    /// `control:euler_angle_max`, rad.
+    pub euler_angle_max_rad: f64,
+    /// `control:control_vz_max`, mm/s.
+    pub control_vz_max_mmps: f64,
+    /// `control:control_yaw`, rad/s.
+    pub control_yaw_rad_s: f64,
+    /// `control:altitude_max`, mm.
+    pub altitude_max_mm: f64,
+    /// Tilt time constant of the onboard attitude loop, s.
+    pub tilt_time_constant_s: f64,
+    /// Time constant of the onboard vertical-speed loop, s.
+    pub vz_time_constant_s: f64,
+    /// Linear horizontal drag, 1/s.
+    pub drag_per_s: f64,
+    /// Altitude the take-off climbs to, m.
+    pub takeoff_altitude_m: f64,
+    /// Battery at start, percent.
+    pub battery_start_percent: f64,
+    /// Battery drain while the motors run, percent per minute.
+    pub battery_drain_per_min: f64,
+    /// Sonar noise (1 sigma), m.
+    pub sonar_noise_m: f64,
+    /// Body-velocity noise (1 sigma), m/s.
+    pub velocity_noise_mps: f64,
+    /// Random walk of the body-velocity bias (IMU drift), m/s per sqrt(s).
+    pub velocity_bias_walk: f64,
+    /// Pitch/roll measurement noise (1 sigma), rad.
+    pub attitude_noise_rad: f64,
+    /// Horizontal wind gust acceleration amplitude, m/s^2 (0: calm).
+    pub gust_mps2: f64,
+    /// Seed of all noise.
+    pub seed: u64,
+}
+
+impl Default for EmulatorConfig {
+    fn default() -> Self {
+        Self {
+            params: PhysicalParams::default(),
+            euler_angle_max_rad: 0.2094,
+            control_vz_max_mmps: 700.0,
+            control_yaw_rad_s: 1.745,
+            altitude_max_mm: 3000.0,
+            tilt_time_constant_s: 0.1,
+            vz_time_constant_s: 1.0 / 1.4,
+            drag_per_s: 0.58,
+            takeoff_altitude_m: 1.0,
+            battery_start_percent: 100.0,
+            battery_drain_per_min: 6.0,
+            sonar_noise_m: 0.003,
+            velocity_noise_mps: 0.01,
+            velocity_bias_walk: 0.0005,
+            attitude_noise_rad: 0.001,
+            gust_mps2: 0.0,
+            seed: 1,
+        }
+    }
+}
+
+/// The true state of the emulated body (world frame: x forward at take-off heading, z up).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Truth {
+    /// Position, m.
+    pub pos: [f64; 3],
+    /// Velocity, m/s.
+    pub vel: [f64; 3],
+    /// Roll phi, rad.
+    pub phi: f64,
+    /// Pitch in the paper's convention (+ tilts the thrust towards +x), rad.
+    pub theta: f64,
+    /// Yaw psi, rad.
+    pub psi: f64,
+    /// Yaw rate, rad/s.
+    pub psi_rate: f64,
+}
+
+/// The emulated drone.
+#[derive(Debug, Clone)]
+pub struct EmulatedDrone {
+    /// Settings (some change through AT*CONFIG).
+    pub cfg: EmulatorConfig,
+    truth: Truth,
+    control: ControlState,
+    emergency: bool,
+    battery: f64,
+    rng: Rng,
+    bias: [f64; 2],
+    last_seq: u32,
+    last_at: Option<Duration>,
+    com_lost: bool,
+    client: Option<SocketAddr>,
+    bootstrap: bool,
+    demo: bool,
+    ack: bool,
+    sequence: u32,
+    next_navdata: Duration,
+    pcmd: Pcmd,
+    last_ref_emergency: bool,
+    /// When false the drone sends nothing (fault injection: the drone stops answering).
+    pub answering: bool,
+    trimmed: bool,
+    time: Duration,
+}
+
+impl EmulatedDrone {
+    /// A drone on the ground at the origin, booted (bootstrap navdata), battery full.
+    pub fn new(cfg: EmulatorConfig) -> Self {
+        Self {
+            cfg,
+            truth: Truth::default(),
+            control: ControlState::Landed,
+            emergency: false,
+            battery: cfg.battery_start_percent,
+            rng: Rng::new(cfg.seed),
+            bias: [0.0; 2],
+            last_seq: 0,
+            last_at: None,
+            com_lost: false,
+            client: None,
+            bootstrap: true,
+            demo: false,
+            ack: false,
+            sequence: 0,
+            next_navdata: Duration::ZERO,
+            pcmd: Pcmd::HOVER,
+            last_ref_emergency: false,
+            answering: true,
+            trimmed: false,
+            time: Duration::ZERO,
+        }
+    }
+
+    /// The true state.
+    pub fn truth(&self) -> &Truth {
+        &self.truth
+    }
+
+    /// The major control state.
+    pub fn control_state(&self) -> ControlState {
+        self.control
+    }
+
+    /// Battery, percent.
+    pub fn battery_percent(&self) -> f64 {
+        self.battery
+    }
+
+    /// Whether FTRIM was received while landed.
+    pub fn trimmed(&self) -> bool {
+        self.trimmed
+    }
+
+    /// Whether the emergency state is on.
+    pub fn in_emergency(&self) -> bool {
+        self.emergency
+    }
+
+    /// The address navdata goes to (learned from the last request on the navdata port).
+    pub fn client(&self) -> Option<SocketAddr> {
+        self.client
+    }
+
+    /// A datagram arrived on the navdata port from `from`: the client asks for navdata there.
+    pub fn handle_navdata_request(&mut self, _now: Duration, from: SocketAddr, _bytes: &[u8]) {
+        self.client = Some(from);
+    }
+
+    /// A datagram arrived on the AT port. Malformed commands are rejected (and returned with their reason);
+    /// commands whose sequence number is not above the last accepted one are ignored (seq 1 resets).
+    pub fn handle_at(&mut self, now: Duration, bytes: &[u8]) -> Vec<at::AtError> {
+        let mut errors = Vec::new();
+        for r in at::decode_datagram(bytes) {
+            match r {
+                Ok((seq, cmd)) => {
+                    if seq <= self.last_seq && seq != 1 {
+                        continue;
+                    }
+                    self.last_seq = seq;
+                    self.last_at = Some(now);
+                    self.com_lost = false;
+                    self.apply(cmd);
+                }
+                Err(e) => errors.push(e),
+            }
+        }
+        errors
+    }
+
+    fn apply(&mut self, cmd: AtCommand) {
+        match cmd {
+            AtCommand::Ref { input } => {
+                let req = at::ref_request(input);
+                let emergency_bit = req == RefRequest::Emergency;
+                if emergency_bit && !self.last_ref_emergency {
+                    // The emergency bit toggles: cut the motors, or clear a past emergency.
+                    if self.emergency {
+                        self.emergency = false;
+                    } else {
+                        self.emergency = true;
+                        self.control = ControlState::Landed;
+                        self.truth.vel = [0.0; 3];
+                    }
+                }
+                self.last_ref_emergency = emergency_bit;
+                if self.emergency || emergency_bit {
+                    return;
+                }
+                match (req, self.control) {
+                    (RefRequest::TakeOff, ControlState::Landed) if self.battery > 0.0 => {
+                        self.control = ControlState::TakingOff
+                    }
+                    (
+                        RefRequest::Land,
+                        ControlState::Flying | ControlState::Hovering | ControlState::TakingOff,
+                    ) => self.control = ControlState::Landing,
+                    _ => {}
+                }
+            }
+            AtCommand::Pcmd(p) | AtCommand::PcmdMag { pcmd: p, .. } => self.pcmd = p.sanitized(),
+            AtCommand::Ftrim => {
+                if self.control == ControlState::Landed {
+                    self.trimmed = true;
+                }
+            }
+            AtCommand::Config { key, value } => {
+                let v = value.trim();
+                let num = v.parse::<f64>().ok().filter(|x| x.is_finite());
+                match (key.as_str(), num) {
+                    ("general:navdata_demo", _) => {
+                        self.demo = v.eq_ignore_ascii_case("TRUE");
+                        self.bootstrap = false;
+                    }
+                    ("control:euler_angle_max", Some(x)) => {
+                        self.cfg.euler_angle_max_rad = x.clamp(0.0, 0.52)
+                    }
+                    ("control:control_vz_max", Some(x)) => {
+                        self.cfg.control_vz_max_mmps = x.clamp(200.0, 2000.0)
+                    }
+                    ("control:control_yaw", Some(x)) => {
+                        self.cfg.control_yaw_rad_s = x.clamp(0.7, 6.11)
+                    }
+                    ("control:altitude_max", Some(x)) => {
+                        self.cfg.altitude_max_mm = x.clamp(500.0, 100_000.0)
+                    }
+                    _ => {}
+                }
+                self.ack = true;
+            }
+            AtCommand::Ctrl { mode: 5, .. } => self.ack = false,
+            AtCommand::Ctrl { .. }
+            | AtCommand::ConfigIds { .. }
+            | AtCommand::Calib { .. }
+            | AtCommand::Comwdg => {}
+        }
+    }
+
+    fn state_bits(&self) -> DroneState {
+        let mut s = DroneState::default();
+        let airborne = matches!(
+            self.control,
+            ControlState::Flying
+                | ControlState::Hovering
+                | ControlState::TakingOff
+                | ControlState::Landing
+        );
+        s.set(StateBit::Flying, airborne);
+        s.set(StateBit::ControlAlgorithm, true);
+        s.set(StateBit::AltitudeControl, true);
+        s.set(StateBit::CommandAck, self.ack);
+        s.set(StateBit::NavdataDemo, self.demo);
+        s.set(StateBit::NavdataBootstrap, self.bootstrap);
+        s.set(StateBit::BatteryLow, self.battery < 20.0);
+        s.set(StateBit::CommunicationLost, self.com_lost);
+        s.set(StateBit::PicVersionOk, true);
+        s.set(StateBit::AtCodecThreadOn, true);
+        s.set(StateBit::NavdataThreadOn, true);
+        s.set(StateBit::AcquisitionThreadOn, true);
+        let silent = self
+            .last_at
+            .is_none_or(|t| self.time.saturating_sub(t) > Duration::from_millis(50));
+        s.set(StateBit::ComWatchdog, silent && self.last_at.is_some());
+        s.set(StateBit::Emergency, self.emergency);
+        s
+    }
+
+    /// Advances the body and the onboard state machine by `dt` (call at 1 ms or finer).
+    pub fn step(&mut self, now: Duration, dt: Duration) {
+        self.time = now;
+        let h = dt.as_secs_f64();
+        let g = self.cfg.params.gravity_mps2;
+        // The 2 s watchdog: no command for 2 s while airborne -> communication lost, land.
+        if let Some(t) = self.last_at
+            && now.saturating_sub(t) > Duration::from_secs(2)
+            && matches!(
+                self.control,
+                ControlState::Flying | ControlState::Hovering | ControlState::TakingOff
+            )
+        {
+            self.com_lost = true;
+            self.control = ControlState::Landing;
+        }
+        let motors = matches!(
+            self.control,
+            ControlState::Flying
+                | ControlState::Hovering
+                | ControlState::TakingOff
+                | ControlState::Landing
+        );
+        if motors {
+            self.battery = (self.battery - self.cfg.battery_drain_per_min * h / 60.0).max(0.0);
+            if self.battery <= 0.0 {
+                self.control = ControlState::Landing;
+            }
+        }
+        // Commands of the onboard loops.
+        let (mut theta_cmd, mut phi_cmd, mut vz_cmd, mut yaw_rate_cmd) = (0.0, 0.0, 0.0, 0.0);
+        let t = &self.truth;
+        let (c, s) = (t.psi.cos(), t.psi.sin());
+        // Body-frame horizontal velocity: forward and right.
+        let v_fwd = t.vel[0] * c + t.vel[1] * s;
+        let v_left = -t.vel[0] * s + t.vel[1] * c;
+        match self.control {
+            ControlState::TakingOff => {
+                vz_cmd = 0.7;
+                if t.pos[2] >= self.cfg.takeoff_altitude_m {
+                    self.control = ControlState::Hovering;
+                }
+            }
+            ControlState::Landing => {
+                vz_cmd = -0.5;
+            }
+            ControlState::Flying | ControlState::Hovering => {
+                let p = self.pcmd;
+                if p.flag & at::PCMD_PROGRESSIVE != 0 {
+                    self.control = ControlState::Flying;
+                    theta_cmd = -(p.pitch as f64) * self.cfg.euler_angle_max_rad;
+                    phi_cmd = p.roll as f64 * self.cfg.euler_angle_max_rad;
+                    vz_cmd = p.gaz as f64 * self.cfg.control_vz_max_mmps * 1e-3;
+                    yaw_rate_cmd = p.yaw as f64 * self.cfg.control_yaw_rad_s;
+                } else {
+                    // Hover in place: the onboard loop brakes the horizontal velocity.
+                    self.control = ControlState::Hovering;
+                    let brake = |v: f64| {
+                        (-0.5 * v)
+                            .clamp(-self.cfg.euler_angle_max_rad, self.cfg.euler_angle_max_rad)
+                    };
+                    theta_cmd = brake(v_fwd);
+                    phi_cmd = -brake(v_left);
+                }
+            }
+            _ => {}
+        }
+        if t.pos[2] * 1e3 >= self.cfg.altitude_max_mm {
+            vz_cmd = vz_cmd.min(0.0);
+        }
+        let t = &mut self.truth;
+        if !motors {
+            t.vel = [0.0; 3];
+            t.theta += (0.0 - t.theta) * (h / 0.05).min(1.0);
+            t.phi += (0.0 - t.phi) * (h / 0.05).min(1.0);
+            t.pos[2] = 0.0;
+            return;
+        }
+        // Onboard loops, first order.
+        let tau = self.cfg.tilt_time_constant_s;
+        t.theta += (theta_cmd - t.theta) * h / tau;
+        t.phi += (phi_cmd - t.phi) * h / tau;
+        let psi_acc = 10.0 * (yaw_rate_cmd - t.psi_rate);
+        t.psi_rate += psi_acc * h;
+        t.psi += t.psi_rate * h;
+        let zdd = (vz_cmd - t.vel[2]) / self.cfg.vz_time_constant_s;
+        // Thrust per unit mass that gives this vertical acceleration at this attitude.
+        let thrust = (zdd + g) / (t.theta.cos() * t.phi.cos()).max(0.2);
+        let a_fwd = thrust * t.theta.sin();
+        let a_right = thrust * t.phi.sin();
+        let gust = if self.cfg.gust_mps2 > 0.0 {
+            self.cfg.gust_mps2 * (0.7 * now.as_secs_f64()).sin() * (0.23 * now.as_secs_f64()).sin()
+        } else {
+            0.0
+        };
+        let ax = a_fwd * c + a_right * s - self.cfg.drag_per_s * t.vel[0] + gust;
+        let ay = a_fwd * s - a_right * c - self.cfg.drag_per_s * t.vel[1];
+        t.vel[0] += ax * h;
+        t.vel[1] += ay * h;
+        t.vel[2] += zdd * h;
+        for i in 0..3 {
+            t.pos[i] += t.vel[i] * h;
+        }
+        if t.pos[2] <= 0.0 {
+            t.pos[2] = 0.0;
+            t.vel = [0.0; 3];
+            if self.control == ControlState::Landing {
+                self.control = ControlState::Landed;
+                t.theta = 0.0;
+                t.phi = 0.0;
+            }
+        }
+        // IMU drift: a random walk of the body-velocity bias.
+        let walk = self.cfg.velocity_bias_walk * h.sqrt();
+        self.bias[0] += walk * self.rng.normal();
+        self.bias[1] += walk * self.rng.normal();
+    }
+
+    /// The navdata packet the drone sends now.
+    pub fn navdata(&mut self, now: Duration) -> Navdata {
+        self.time = now;
+        self.sequence += 1;
+        let state = self.state_bits();
+        if self.bootstrap {
+            return Navdata {
+                header: navdata::HEADER,
+                state,
+                sequence: self.sequence,
+                ..Default::default()
+            };
+        }
+        let t = self.truth;
+        let (c, s) = (t.psi.cos(), t.psi.sin());
+        let n = |rng: &mut Rng, sigma: f64| sigma * rng.normal();
+        let v_fwd = t.vel[0] * c
+            + t.vel[1] * s
+            + self.bias[0]
+            + n(&mut self.rng, self.cfg.velocity_noise_mps);
+        let v_right = t.vel[0] * s - t.vel[1] * c
+            + self.bias[1]
+            + n(&mut self.rng, self.cfg.velocity_noise_mps);
+        let theta_drone = -(t.theta + n(&mut self.rng, self.cfg.attitude_noise_rad));
+        let phi = t.phi + n(&mut self.rng, self.cfg.attitude_noise_rad);
+        let sonar = if t.pos[2] > 0.0 {
+            (t.pos[2] + n(&mut self.rng, self.cfg.sonar_noise_m)).max(0.0)
+        } else {
+            0.0
+        };
+        let demo = NavdataDemo {
+            ctrl_state: self.control.ctrl_state(),
+            battery_percent: self.battery.ceil() as u32,
+            theta_mdeg: (theta_drone.to_degrees() * 1e3) as f32,
+            phi_mdeg: (phi.to_degrees() * 1e3) as f32,
+            psi_mdeg: (t.psi.to_degrees() * 1e3) as f32,
+            altitude_mm: (sonar * 1e3).round() as i32,
+            vx_mmps: (v_fwd * 1e3) as f32,
+            vy_mmps: (v_right * 1e3) as f32,
+            vz_mmps: (t.vel[2] * 1e3) as f32,
+            ..Default::default()
+        };
+        Navdata {
+            header: navdata::HEADER,
+            state,
+            sequence: self.sequence,
+            vision_defined: 0,
+            demo: Some(demo),
+            time: Some(NavdataTime::from_secs(now.as_secs_f64())),
+            unknown: Vec::new(),
+        }
+    }
+
+    /// Navdata period in the current mode: 15 Hz demo (and bootstrap), 200 Hz full.
+    pub fn navdata_period(&self) -> Duration {
+        if self.demo || self.bootstrap {
+            Duration::from_micros(66_667)
+        } else {
+            Duration::from_millis(5)
+        }
+    }
+
+    /// The next navdata datagram if one is due at `now`: `(destination, bytes)`.
+    pub fn poll_transmit(&mut self, now: Duration) -> Option<(SocketAddr, Vec<u8>)> {
+        let client = self.client?;
+        if !self.answering || now < self.next_navdata {
+            return None;
+        }
+        self.next_navdata = now + self.navdata_period();
+        let nd = self.navdata(now);
+        Some((client, navdata::encode(&nd)))
+    }
+
+    /// When the next navdata is due.
+    pub fn next_navdata_at(&self) -> Duration {
+        self.next_navdata
+    }
+}
