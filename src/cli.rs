@@ -49,6 +49,52 @@ pub enum Command {
     Gains(GainsCommand),
     /// Recompute a saved flight's metrics from its recording and check them against bounds.
     Check(CheckArgs),
+    /// Run the emulated AR.Drone on UDP (AT commands in, navdata out) until Ctrl-C.
+    SimDrone(SimDroneArgs),
+}
+
+/// Which vehicle `fly` flies without `--drone`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Model {
+    /// The ideal PVTOL model of eqs. 1-3.
+    Ideal,
+    /// The emulated AR.Drone in this process, through the real codecs and link state machine, without sockets.
+    Ardrone,
+}
+
+/// `sim-drone` arguments.
+#[derive(Debug, Args)]
+pub struct SimDroneArgs {
+    /// Address to bind.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: std::net::IpAddr,
+    /// AT command port (0: any free port).
+    #[arg(long, default_value_t = 5556)]
+    pub at_port: u16,
+    /// Navdata port (0: any free port).
+    #[arg(long, default_value_t = 5554)]
+    pub navdata_port: u16,
+    /// Fraction of datagrams lost, each direction.
+    #[arg(long, default_value_t = 0.0)]
+    pub loss: f64,
+    /// One-way latency, ms.
+    #[arg(long, default_value_t = 0.0)]
+    pub latency_ms: f64,
+    /// Extra uniform latency up to this, ms.
+    #[arg(long, default_value_t = 0.0)]
+    pub jitter_ms: f64,
+    /// Fraction of datagrams delivered twice.
+    #[arg(long, default_value_t = 0.0)]
+    pub duplicate: f64,
+    /// Fraction of datagrams held back (reordered).
+    #[arg(long, default_value_t = 0.0)]
+    pub reorder: f64,
+    /// Seed of the faults and of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Record the emulator's own true state to this .rrd (never overwritten).
+    #[arg(long)]
+    pub save: Option<PathBuf>,
 }
 
 /// `fly` arguments.
@@ -68,6 +114,24 @@ pub struct FlyArgs {
     /// Print the summary as one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Vehicle to fly when no `--drone` is given.
+    #[arg(long, value_enum, default_value_t = Model::Ideal)]
+    pub model: Model,
+    /// Fly a real (or emulated) AR.Drone at this address over UDP.
+    #[arg(long)]
+    pub drone: Option<std::net::IpAddr>,
+    /// The drone's AT port.
+    #[arg(long, default_value_t = 5556)]
+    pub at_port: u16,
+    /// The drone's navdata port.
+    #[arg(long, default_value_t = 5554)]
+    pub navdata_port: u16,
+    /// Ask for the full ~200 Hz navdata stream instead of the 15 Hz demo stream.
+    #[arg(long)]
+    pub full_navdata: bool,
+    /// Seconds the drone has to reach flight after the take-off command.
+    #[arg(long, default_value_t = 10.0)]
+    pub takeoff_timeout_s: f64,
 }
 
 /// `gains` subcommands.
@@ -171,6 +235,10 @@ pub struct FlyReport {
     pub wall_time_s: f64,
     /// The recording written, if any.
     pub recording: Option<PathBuf>,
+    /// Metrics of the true pose, where the emulated drone ran in this process (`--model ardrone`).
+    pub truth: Option<Summary>,
+    /// Events of a flight through the link (failsafes, state changes), with their mission time.
+    pub events: Vec<String>,
 }
 
 /// A failure of a command: exit code and message.
@@ -208,6 +276,7 @@ pub fn main_with(cli: Cli) -> i32 {
         }
         Some(Command::Gains(GainsCommand::Check { file, inputs })) => gains_check(&file, &inputs),
         Some(Command::Check(a)) => check(&a),
+        Some(Command::SimDrone(a)) => sim_drone(&a),
     };
     match result {
         Ok(()) => 0,
@@ -235,7 +304,25 @@ pub fn fly(a: &FlyArgs) -> Result<FlyReport, Failure> {
         connect: a.connect.clone(),
     };
     let recording = targets.save.is_some() || targets.connect.is_some();
-    let report = fly_mission(&m, gains, recording.then_some(&targets))?;
+    let targets = recording.then_some(&targets);
+    let report = if a.drone.is_some() || a.model == Model::Ardrone {
+        fly_link(a, &m, gains, targets)
+    } else {
+        fly_mission(&m, gains, targets).map_err(|f| (f, None))
+    };
+    let report = match report {
+        Ok(r) => r,
+        Err((f, r)) => {
+            if let Some(r) = r {
+                if a.json {
+                    println!("{}", serde_json::to_string(&r).unwrap_or_default());
+                } else {
+                    print_report(&r);
+                }
+            }
+            return Err(f);
+        }
+    };
     if a.json {
         println!("{}", serde_json::to_string(&report).unwrap_or_default());
     } else {
@@ -271,6 +358,201 @@ pub fn fly_mission(
         summary: observers.0.summary(),
         wall_time_s: start.elapsed().as_secs_f64(),
         recording: targets.and_then(|t| t.save.clone()),
+        truth: None,
+        events: Vec::new(),
+    })
+}
+
+/// Flies `m` through the link: over UDP to `--drone`, or to the in-process emulator (`--model ardrone`).
+/// A failed flight still returns its report (after the landing), with the error.
+pub fn fly_link(
+    a: &FlyArgs,
+    m: &Mission,
+    gains: Gains,
+    targets: Option<&Targets>,
+) -> Result<FlyReport, (Failure, Option<FlyReport>)> {
+    use crate::link::flight::{DroneFlight, FlightConfig};
+    use crate::link::udp::DroneAddress;
+    use crate::sim::inproc::InProcess;
+    let start = Instant::now();
+    if !(a.takeoff_timeout_s.is_finite() && a.takeoff_timeout_s > 0.0) {
+        return Err((
+            bad_input(format!(
+                "--takeoff-timeout-s: expected a positive number of seconds, got {}",
+                a.takeoff_timeout_s
+            )),
+            None,
+        ));
+    }
+    let mut cfg = FlightConfig::default();
+    cfg.link.full_navdata = a.full_navdata;
+    cfg.takeoff_timeout = std::time::Duration::from_secs_f64(a.takeoff_timeout_s);
+    let telemetry = match targets {
+        Some(t) => {
+            let rec =
+                telemetry::open_stream(t, &m.name).map_err(|e| (bad_input(e.to_string()), None))?;
+            Some(Telemetry::new(rec, m).map_err(|e| (bad_input(e.to_string()), None))?)
+        }
+        None => None,
+    };
+    let mut recorder = telemetry::DroneRecorder::new(m.settle_time_s, telemetry);
+    let result = match a.drone {
+        Some(ip) => {
+            let drone = DroneAddress {
+                ip,
+                at_port: a.at_port,
+                navdata_port: a.navdata_port,
+            };
+            let mut flight = DroneFlight::new(m, gains, cfg, drone.navdata());
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .map_err(|e| (bad_input(e.to_string()), None))?;
+            let io = rt.block_on(crate::link::udp::fly(
+                &mut flight,
+                drone,
+                &mut recorder,
+                None,
+                async {
+                    let _ = tokio::signal::ctrl_c().await;
+                },
+            ));
+            match (io, flight.error()) {
+                (Err(e), _) => Err(format!("UDP: {e}")),
+                (Ok(()), Some(e)) => Err(e.to_owned()),
+                (Ok(()), None) => Ok(()),
+            }
+        }
+        None => {
+            let flight = DroneFlight::new(m, gains, cfg, InProcess::drone_navdata_addr());
+            let mut rig = InProcess::new(
+                flight,
+                crate::sim::ardrone::EmulatorConfig::default(),
+                Default::default(),
+                1,
+            );
+            let limit = std::time::Duration::from_secs_f64(m.duration_s() + 120.0);
+            rig.run(&mut recorder, limit)
+        }
+    };
+    recorder.finish();
+    let in_process = a.drone.is_none();
+    let report = FlyReport {
+        mission: m.name.clone(),
+        summary: recorder.metrics.summary(),
+        wall_time_s: start.elapsed().as_secs_f64(),
+        recording: targets.and_then(|t| t.save.clone()),
+        truth: in_process.then(|| recorder.truth_metrics.summary()),
+        events: recorder
+            .events
+            .iter()
+            .map(|(t, w, e)| format!("{t:.3} s {}{e}", if *w { "WARN " } else { "" }))
+            .collect(),
+    };
+    if let Some(e) = recorder
+        .telemetry
+        .as_ref()
+        .and_then(|t| t.last_error.clone())
+    {
+        return Err((
+            Failure {
+                code: 1,
+                message: format!("recording failed: {e}"),
+            },
+            Some(report),
+        ));
+    }
+    match result {
+        Ok(()) => Ok(report),
+        Err(e) => Err((
+            Failure {
+                code: 1,
+                message: format!("flight failed: {e}"),
+            },
+            Some(report),
+        )),
+    }
+}
+
+fn sim_drone(a: &SimDroneArgs) -> Result<(), Failure> {
+    use crate::link::udp::{SimDroneOptions, SimDroneServer};
+    use crate::sim::ardrone::{EmulatedDrone, EmulatorConfig};
+    use crate::sim::network::Faults;
+    for (name, v) in [
+        ("--loss", a.loss),
+        ("--duplicate", a.duplicate),
+        ("--reorder", a.reorder),
+    ] {
+        if !(0.0..=1.0).contains(&v) {
+            return Err(bad_input(format!(
+                "{name}: expected a fraction in [0, 1], got {v}"
+            )));
+        }
+    }
+    for (name, v) in [("--latency-ms", a.latency_ms), ("--jitter-ms", a.jitter_ms)] {
+        if !(v.is_finite() && (0.0..=10_000.0).contains(&v)) {
+            return Err(bad_input(format!(
+                "{name}: expected milliseconds in [0, 10000], got {v}"
+            )));
+        }
+    }
+    let faults = Faults {
+        loss: a.loss,
+        latency: std::time::Duration::from_secs_f64(a.latency_ms / 1e3),
+        jitter: std::time::Duration::from_secs_f64(a.jitter_ms / 1e3),
+        duplicate: a.duplicate,
+        reorder: a.reorder,
+    };
+    let opts = SimDroneOptions {
+        bind: a.bind,
+        at_port: a.at_port,
+        navdata_port: a.navdata_port,
+        faults,
+        seed: a.seed,
+    };
+    let rec = match &a.save {
+        Some(p) => Some(
+            telemetry::open_stream(
+                &Targets {
+                    save: Some(p.clone()),
+                    connect: None,
+                },
+                "sim-drone",
+            )
+            .map_err(|e| bad_input(e.to_string()))?,
+        ),
+        None => None,
+    };
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| bad_input(e.to_string()))?;
+    rt.block_on(async {
+        let drone = EmulatedDrone::new(EmulatorConfig {
+            seed: a.seed,
+            ..Default::default()
+        });
+        let server = SimDroneServer::bind(opts, drone)
+            .await
+            .map_err(|e| bad_input(format!("cannot bind {}: {e}", a.bind)))?;
+        let (at, nav) = server.local_addrs().map_err(|e| bad_input(e.to_string()))?;
+        println!("sim-drone: AT commands on {at}, navdata on {nav}");
+        use std::io::Write as _;
+        let _ = std::io::stdout().flush();
+        let mut truth = telemetry::TruthRecorder::new(rec);
+        let r = server
+            .run(
+                async {
+                    let _ = tokio::signal::ctrl_c().await;
+                },
+                |t, d| truth.step(t, d),
+            )
+            .await;
+        truth.finish();
+        r.map_err(|e| Failure {
+            code: 1,
+            message: format!("sim-drone: {e}"),
+        })
     })
 }
 
@@ -312,7 +594,14 @@ fn print_summary(s: &Summary) {
 
 fn print_report(r: &FlyReport) {
     println!("mission: {}", r.mission);
+    for e in &r.events {
+        println!("  event {e}");
+    }
     print_summary(&r.summary);
+    if let Some(t) = &r.truth {
+        println!("  true pose (emulator):");
+        print_summary(t);
+    }
     println!("  wall time                     {:.3} s", r.wall_time_s);
     if let Some(p) = &r.recording {
         println!("  recording                     {}", p.display());
@@ -322,14 +611,19 @@ fn print_report(r: &FlyReport) {
 fn fly_default() -> Result<(), Failure> {
     let mission = PathBuf::from("missions/ellipse.toml");
     let save = telemetry::fresh_path(Path::new("."), "ellipse");
-    let report = fly(&FlyArgs {
+    fly(&FlyArgs {
         mission,
         gains: None,
         save: Some(save.clone()),
         connect: None,
         json: false,
+        model: Model::Ideal,
+        drone: None,
+        at_port: 5556,
+        navdata_port: 5554,
+        full_navdata: false,
+        takeoff_timeout_s: 10.0,
     })?;
-    let _ = report;
     println!();
     println!("Open the recording in the Rerun viewer of the matching version:");
     println!(

@@ -474,3 +474,86 @@ impl crate::sim::inproc::DroneObserver for DroneRecorder {
         self.events.push((t_s, warn, text.to_owned()));
     }
 }
+
+/// Records the emulated drone's own true state (`sim-drone --save`), at 200 Hz on the `time` timeline
+/// (seconds since the emulator started).
+pub struct TruthRecorder {
+    rec: Option<RecordingStream>,
+    times_ns: Vec<i64>,
+    columns: [Vec<f64>; 7],
+    last_ns: i64,
+}
+
+impl TruthRecorder {
+    const NAMES: [&'static str; 7] = [
+        "truth/x",
+        "truth/z",
+        "truth/theta",
+        "uncontrolled/y",
+        "uncontrolled/phi",
+        "uncontrolled/psi",
+        "navdata/battery",
+    ];
+
+    /// A recorder to `rec` (or none).
+    pub fn new(rec: Option<RecordingStream>) -> Self {
+        Self {
+            rec,
+            times_ns: Vec::new(),
+            columns: Default::default(),
+            last_ns: i64::MIN,
+        }
+    }
+
+    /// After a physics step at `t`.
+    pub fn step(&mut self, t: std::time::Duration, d: &crate::sim::ardrone::EmulatedDrone) {
+        let t_ns = t.as_nanos() as i64;
+        if self.rec.is_none() || t_ns - self.last_ns < 5_000_000 {
+            return;
+        }
+        self.last_ns = t_ns;
+        let tr = d.truth();
+        let v = [
+            tr.pos[0],
+            tr.pos[2],
+            tr.theta,
+            tr.pos[1],
+            tr.phi,
+            tr.psi,
+            d.battery_percent(),
+        ];
+        self.times_ns.push(t_ns);
+        for (c, x) in self.columns.iter_mut().zip(v) {
+            c.push(x);
+        }
+        if self.times_ns.len() >= 200 {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        let Some(rec) = &self.rec else { return };
+        let times = std::mem::take(&mut self.times_ns);
+        for (name, col) in Self::NAMES.iter().zip(self.columns.iter_mut()) {
+            let values = std::mem::take(col);
+            if let Ok(cols) = rerun::Scalars::new(values).columns_of_unit_batches() {
+                let _ = rec.send_columns(
+                    *name,
+                    [rerun::TimeColumn::new_duration_nanos(
+                        TIMELINE,
+                        times.iter().copied(),
+                    )],
+                    cols,
+                );
+            }
+        }
+    }
+
+    /// Flushes and closes the recording.
+    pub fn finish(&mut self) {
+        self.flush();
+        if let Some(rec) = &self.rec {
+            let _ = rec.flush_blocking();
+        }
+    }
+}

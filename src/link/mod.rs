@@ -6,3 +6,4 @@ pub mod client;
 pub mod estimate;
 pub mod flight;
 pub mod navdata;
+pub mod udp;
