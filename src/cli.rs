@@ -391,7 +391,16 @@ pub fn fly_link(
         Some(t) => {
             let rec =
                 telemetry::open_stream(t, &m.name).map_err(|e| (bad_input(e.to_string()), None))?;
-            Some(Telemetry::new(rec, m).map_err(|e| (bad_input(e.to_string()), None))?)
+            let live = if a.drone.is_some() {
+                Telemetry::LIVE_FLUSH_TICKS
+            } else {
+                Telemetry::FLUSH_TICKS
+            };
+            Some(
+                Telemetry::new(rec, m)
+                    .map_err(|e| (bad_input(e.to_string()), None))?
+                    .with_flush_ticks(live),
+            )
         }
         None => None,
     };

@@ -20,6 +20,8 @@ pub struct Series {
     pub t_ns: Vec<i64>,
     /// The value of each sample for scalar entities (empty for others).
     pub values: Vec<f64>,
+    /// The text of each sample for text-log entities (empty for others).
+    pub texts: Vec<String>,
 }
 
 /// What a recording holds.
@@ -96,6 +98,9 @@ fn read_series(
     let scalar_idx = selected.iter().position(|(_, d)| {
         matches!(d, rerun::dataframe::external::re_chunk_store::ColumnDescriptor::Component(c) if c.component.as_str().ends_with("scalars"))
     });
+    let text_idx = selected.iter().position(|(_, d)| {
+        matches!(d, rerun::dataframe::external::re_chunk_store::ColumnDescriptor::Component(c) if c.component.as_str() == "TextLog:text")
+    });
     let mut series = Series::default();
     while let Some(row) = handle.next_row() {
         if let Some(i) = time_idx {
@@ -104,6 +109,19 @@ fn read_series(
             for k in 0..col.len() {
                 if col.is_valid(k) {
                     series.t_ns.push(col.value(k));
+                }
+            }
+        }
+        if let Some(i) = text_idx
+            && let Some(list) = row[i].as_list_opt::<i32>()
+        {
+            for k in 0..list.len() {
+                if list.is_valid(k) {
+                    let v = cast(&list.value(k), &DataType::Utf8).map_err(|e| e.to_string())?;
+                    let v = v.as_string::<i32>();
+                    if !v.is_empty() {
+                        series.texts.push(v.value(0).to_owned());
+                    }
                 }
             }
         }

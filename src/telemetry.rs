@@ -155,15 +155,22 @@ pub struct Telemetry {
     translations: Vec<[f32; 3]>,
     rotations: Vec<f32>,
     trail: Vec<[f32; 3]>,
+    trail_rows: Vec<(i64, Vec<[f32; 3]>)>,
     extra: Vec<(&'static str, Vec<f64>)>,
+    flush_ticks: usize,
     ticks: u64,
     /// Last error from the SDK, if any (telemetry never stops a flight).
     pub last_error: Option<String>,
 }
 
 impl Telemetry {
-    /// Ticks buffered before they are sent as columns.
-    pub const FLUSH_TICKS: usize = 200;
+    /// Ticks buffered before they are sent as columns, for flights that run as fast as the machine allows
+    /// (10 s of flight per chunk: few large chunks keep recording cheap).
+    pub const FLUSH_TICKS: usize = 2000;
+    /// Ticks buffered for flights in real time (0.2 s: the viewer stays live).
+    pub const LIVE_FLUSH_TICKS: usize = 40;
+    /// One row of the trail (the path so far) every this many ticks.
+    pub const TRAIL_ROW_EVERY: u64 = 200;
     /// One trail point every this many ticks.
     pub const TRAIL_EVERY: u64 = 20;
 
@@ -202,6 +209,13 @@ impl Telemetry {
         .map_err(rr)?;
         let [l, w, h] = DRONE_SIZE_M;
         rec.log_static(
+            "world/trail",
+            &rerun::LineStrips3D::update_fields()
+                .with_colors([0x30C050FF])
+                .with_radii([0.008]),
+        )
+        .map_err(rr)?;
+        rec.log_static(
             DRONE_ENTITY,
             &rerun::Boxes3D::from_half_sizes([(l / 2.0, w / 2.0, h / 2.0)])
                 .with_colors([0x30C050FF])
@@ -225,10 +239,18 @@ impl Telemetry {
             translations: Vec::with_capacity(Self::FLUSH_TICKS),
             rotations: Vec::with_capacity(Self::FLUSH_TICKS),
             trail: Vec::new(),
+            trail_rows: Vec::new(),
             extra: Vec::new(),
+            flush_ticks: Self::FLUSH_TICKS,
             ticks: 0,
             last_error: None,
         })
+    }
+
+    /// Sets how many ticks are buffered before they are sent.
+    pub fn with_flush_ticks(mut self, ticks: usize) -> Self {
+        self.flush_ticks = ticks.max(1);
+        self
     }
 
     /// The underlying stream.
@@ -289,15 +311,21 @@ impl Telemetry {
                     .map_err(|e| e.to_string())
             });
         self.note(r);
-        // The trail so far, as one strip at the last buffered time.
-        if let Some(&t) = times.last() {
-            self.rec.set_duration_secs(TIMELINE, t as f64 * 1e-9);
-            let r = self.rec.log(
-                "world/trail",
-                &rerun::LineStrips3D::new([self.trail.clone()])
-                    .with_colors([0x30C050FF])
-                    .with_radii([0.008]),
-            );
+        // The trail: one row per second of flight, each the whole path so far.
+        let rows = std::mem::take(&mut self.trail_rows);
+        if !rows.is_empty() {
+            let times =
+                rerun::TimeColumn::new_duration_nanos(TIMELINE, rows.iter().map(|(t, _)| *t));
+            let n = rows.len();
+            let r = rerun::LineStrips3D::update_fields()
+                .with_strips(rows.into_iter().map(|(_, strip)| strip))
+                .columns(std::iter::repeat_n(1, n))
+                .map_err(|e| e.to_string())
+                .and_then(|cols| {
+                    self.rec
+                        .send_columns("world/trail", [times], cols)
+                        .map_err(|e| e.to_string())
+                });
             self.note(r);
         }
     }
@@ -344,8 +372,11 @@ impl Telemetry {
         if self.ticks.is_multiple_of(Self::TRAIL_EVERY) {
             self.trail.push([x, 0.0, z]);
         }
+        if self.ticks.is_multiple_of(Self::TRAIL_ROW_EVERY) {
+            self.trail_rows.push((r.t_ns, self.trail.clone()));
+        }
         self.ticks += 1;
-        if self.times_ns.len() >= Self::FLUSH_TICKS {
+        if self.times_ns.len() >= self.flush_ticks {
             self.flush_columns();
         }
     }

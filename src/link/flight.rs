@@ -270,6 +270,8 @@ impl DroneFlight {
                         && matches!(self.phase, Phase::Mission(_) | Phase::TakingOff(_))
                     {
                         self.phase = Phase::Landing(now);
+                        self.error
+                            .get_or_insert_with(|| format!("mission aborted by a {text}"));
                     }
                 }
                 LinkEvent::Recovered => {

@@ -55,6 +55,8 @@ pub struct EmulatorConfig {
     pub attitude_noise_rad: f64,
     /// Horizontal wind gust acceleration amplitude, m/s^2 (0: calm).
     pub gust_mps2: f64,
+    /// Fault: the motors do not start (state bit 12), so the drone never takes off.
+    pub motor_fault: bool,
     /// Seed of all noise.
     pub seed: u64,
 }
@@ -78,6 +80,7 @@ impl Default for EmulatorConfig {
             velocity_bias_walk: 0.0005,
             attitude_noise_rad: 0.001,
             gust_mps2: 0.0,
+            motor_fault: false,
             seed: 1,
         }
     }
@@ -232,7 +235,9 @@ impl EmulatedDrone {
                     return;
                 }
                 match (req, self.control) {
-                    (RefRequest::TakeOff, ControlState::Landed) if self.battery > 0.0 => {
+                    (RefRequest::TakeOff, ControlState::Landed)
+                        if self.battery > 0.0 && !self.cfg.motor_fault =>
+                    {
                         self.control = ControlState::TakingOff
                     }
                     (
@@ -296,6 +301,7 @@ impl EmulatedDrone {
         s.set(StateBit::NavdataDemo, self.demo);
         s.set(StateBit::NavdataBootstrap, self.bootstrap);
         s.set(StateBit::BatteryLow, self.battery < 20.0);
+        s.set(StateBit::MotorsProblem, self.cfg.motor_fault);
         s.set(StateBit::CommunicationLost, self.com_lost);
         s.set(StateBit::PicVersionOk, true);
         s.set(StateBit::AtCodecThreadOn, true);

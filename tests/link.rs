@@ -1,0 +1,433 @@
+//! The link client and the emulated drone together, in simulated time (sans-IO, deterministic).
+
+use std::net::SocketAddr;
+use std::path::Path;
+use std::time::Duration;
+
+use pvtol_station::cli::default_gains;
+use pvtol_station::link::at::{self, AtCommand};
+use pvtol_station::link::client::{Dest, LinkClient, LinkConfig, LinkEvent, Transmit, WAKE_UP};
+use pvtol_station::link::flight::{DroneFlight, FlightConfig};
+use pvtol_station::link::navdata::{
+    self, ControlState, DroneState, Navdata, NavdataDemo, StateBit,
+};
+use pvtol_station::mission::Mission;
+use pvtol_station::model;
+use pvtol_station::readback;
+use pvtol_station::sim::ardrone::EmulatorConfig;
+use pvtol_station::sim::inproc::InProcess;
+use pvtol_station::sim::network::Faults;
+use pvtol_station::telemetry::{self, DroneRecorder, Targets, Telemetry};
+
+fn mission(name: &str) -> Mission {
+    Mission::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("missions")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn drone() -> SocketAddr {
+    "127.0.0.1:5554".parse().unwrap()
+}
+
+fn packet(seq: u32, bits: &[StateBit], demo: bool) -> Vec<u8> {
+    let mut state = DroneState::default();
+    for b in bits {
+        state.set(*b, true);
+    }
+    let demo = demo.then(|| NavdataDemo {
+        ctrl_state: ControlState::Landed.ctrl_state(),
+        battery_percent: 90,
+        ..Default::default()
+    });
+    navdata::encode(&Navdata {
+        header: navdata::HEADER,
+        state,
+        sequence: seq,
+        demo,
+        ..Default::default()
+    })
+}
+
+fn at_commands(t: &[Transmit]) -> Vec<AtCommand> {
+    t.iter()
+        .filter(|t| t.dest == Dest::At)
+        .flat_map(|t| at::decode_datagram(&t.payload))
+        .map(|r| r.unwrap().1)
+        .collect()
+}
+
+fn drain(c: &mut LinkClient) -> (Vec<Transmit>, Vec<LinkEvent>) {
+    let mut t = Vec::new();
+    while let Some(x) = c.poll_transmit() {
+        t.push(x);
+    }
+    let mut e = Vec::new();
+    while let Some(x) = c.poll_event() {
+        e.push(x);
+    }
+    (t, e)
+}
+
+#[test]
+fn handshake_wakes_configures_acknowledges_and_answers_the_watchdog() {
+    let mut c = LinkClient::new(LinkConfig::default(), drone());
+    let ms = Duration::from_millis;
+    // Wake-ups repeat every 100 ms while nothing comes back.
+    let mut wakes = 0;
+    for t in (0..=250).step_by(10) {
+        c.handle_timeout(ms(t));
+        wakes += drain(&mut c)
+            .0
+            .iter()
+            .filter(|t| t.dest == Dest::Navdata && t.payload == WAKE_UP)
+            .count();
+    }
+    assert_eq!(wakes, 3, "wake-ups at 0, 100 and 200 ms");
+    // Bootstrap navdata -> CONFIG general:navdata_demo TRUE.
+    c.handle_datagram(
+        ms(260),
+        drone(),
+        &packet(1, &[StateBit::NavdataBootstrap], false),
+    );
+    c.handle_timeout(ms(261));
+    let (t, e) = drain(&mut c);
+    assert!(e.contains(&LinkEvent::Connected));
+    assert!(at_commands(&t).contains(&AtCommand::Config {
+        key: "general:navdata_demo".into(),
+        value: "TRUE".into()
+    }));
+    // ACK set -> CTRL 5.
+    c.handle_datagram(
+        ms(300),
+        drone(),
+        &packet(2, &[StateBit::CommandAck, StateBit::NavdataDemo], true),
+    );
+    c.handle_timeout(ms(301));
+    assert!(at_commands(&drain(&mut c).0).contains(&AtCommand::Ctrl { mode: 5, arg: 0 }));
+    assert!(!c.is_ready());
+    // ACK cleared, demo mode -> ready.
+    c.handle_datagram(ms(340), drone(), &packet(3, &[StateBit::NavdataDemo], true));
+    let (_, e) = drain(&mut c);
+    assert!(e.contains(&LinkEvent::Ready { full: false }), "{e:?}");
+    assert!(c.is_ready());
+    // The com-watchdog bit is answered with COMWDG.
+    c.handle_datagram(
+        ms(400),
+        drone(),
+        &packet(4, &[StateBit::NavdataDemo, StateBit::ComWatchdog], true),
+    );
+    c.handle_timeout(ms(401));
+    assert!(at_commands(&drain(&mut c).0).contains(&AtCommand::Comwdg));
+    // Navdata whose sequence is not newer is dropped.
+    c.handle_datagram(ms(410), drone(), &packet(4, &[StateBit::NavdataDemo], true));
+    c.handle_datagram(ms(411), drone(), &packet(2, &[StateBit::NavdataDemo], true));
+    assert!(
+        !drain(&mut c)
+            .1
+            .iter()
+            .any(|e| matches!(e, LinkEvent::Navdata(_)))
+    );
+    // A gap counts as loss: 5 then 8 loses 6 and 7.
+    c.handle_datagram(ms(420), drone(), &packet(5, &[StateBit::NavdataDemo], true));
+    c.handle_datagram(ms(430), drone(), &packet(8, &[StateBit::NavdataDemo], true));
+    let h = c.health(ms(430));
+    assert!(h.loss > 0.0 && h.age_ms == 0.0, "{h:?}");
+}
+
+#[test]
+fn navdata_from_another_port_is_ignored() {
+    let mut c = LinkClient::new(LinkConfig::default(), drone());
+    c.handle_datagram(
+        Duration::ZERO,
+        drone(),
+        &packet(1, &[StateBit::NavdataDemo], true),
+    );
+    drain(&mut c);
+    let rogue: SocketAddr = "127.0.0.1:40000".parse().unwrap();
+    // A rogue packet claiming an emergency and a newer sequence.
+    c.handle_datagram(
+        Duration::from_millis(5),
+        rogue,
+        &packet(99, &[StateBit::Emergency], true),
+    );
+    let (_, e) = drain(&mut c);
+    assert_eq!(e, vec![LinkEvent::IgnoredForeign(rogue)]);
+    assert_eq!(c.latest().unwrap().sequence, 1);
+    assert!(!c.latest().unwrap().state.get(StateBit::Emergency));
+}
+
+fn rig(m: &Mission, emulator: EmulatorConfig, faults: Faults) -> InProcess {
+    let flight = DroneFlight::new(
+        m,
+        default_gains(),
+        FlightConfig::default(),
+        InProcess::drone_navdata_addr(),
+    );
+    let mut r = InProcess::new(flight, emulator, faults, 7);
+    r.sent = Some(Vec::new());
+    r
+}
+
+fn pcmds(sent: &[(Duration, Transmit)]) -> Vec<(Duration, AtCommand)> {
+    sent.iter()
+        .filter(|(_, t)| t.dest == Dest::At)
+        .flat_map(|(time, t)| {
+            at::decode_datagram(&t.payload)
+                .into_iter()
+                .map(move |r| (*time, r.unwrap().1))
+        })
+        .collect()
+}
+
+fn assert_everything_sent_is_bounded(sent: &[(Duration, Transmit)]) {
+    for (_, c) in pcmds(sent) {
+        if let AtCommand::Pcmd(p) = c {
+            assert!(p.is_valid(), "sent {p:?}");
+        }
+    }
+}
+
+#[test]
+fn in_process_ellipse_through_the_link_tracks_the_truth_within_10_cm() {
+    let m = mission("ellipse.toml");
+    let mut r = rig(&m, EmulatorConfig::default(), Faults::default());
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    r.run(&mut rec, Duration::from_secs(300)).unwrap();
+    let truth = rec.truth_metrics.summary();
+    assert_eq!(truth.ticks, 24_001);
+    assert!(
+        truth.rms_position_error_m < 0.10,
+        "true RMS {} m",
+        truth.rms_position_error_m
+    );
+    assert!(r.drone.trimmed(), "FTRIM was sent while landed");
+    assert_eq!(r.drone.control_state(), ControlState::Landed);
+    assert!(
+        !rec.events.iter().any(|(_, warn, _)| *warn),
+        "{:?}",
+        rec.events
+    );
+    assert_everything_sent_is_bounded(r.sent.as_ref().unwrap());
+}
+
+#[test]
+fn in_process_positioning_reaches_every_setpoint_within_15_cm_of_the_truth() {
+    let m = mission("positioning.toml");
+    let mut r = rig(&m, EmulatorConfig::default(), Faults::default());
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    rec.ticks = Some(Vec::new());
+    r.run(&mut rec, Duration::from_secs(300)).unwrap();
+    let ticks = rec.ticks.unwrap();
+    for (t0, t1, x, z) in m.setpoint_windows() {
+        let last = ticks
+            .iter()
+            .rev()
+            .find(|t| t.record.t_s() < t1 - 1e-9 && t.record.t_s() >= t0)
+            .unwrap();
+        let (tx, tz, _) = last.truth.unwrap();
+        let err = (x - tx).hypot(z - tz);
+        assert!(
+            err < 0.15,
+            "set-point ({x}, {z}) at {t0} s: true error {err} m"
+        );
+    }
+}
+
+#[test]
+fn ten_percent_loss_and_50_ms_latency_complete_the_ellipse_without_failsafe() {
+    let m = mission("ellipse.toml");
+    let faults = Faults {
+        loss: 0.10,
+        latency: Duration::from_millis(50),
+        ..Default::default()
+    };
+    let mut r = rig(&m, EmulatorConfig::default(), faults);
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    r.run(&mut rec, Duration::from_secs(300)).unwrap();
+    assert!(
+        !rec.events.iter().any(|(_, _, e)| e.contains("failsafe")),
+        "{:?}",
+        rec.events
+    );
+    let truth = rec.truth_metrics.summary();
+    assert_eq!(truth.ticks, 24_001, "the whole lap");
+    assert!(
+        truth.rms_position_error_m < 0.20,
+        "true RMS {} m",
+        truth.rms_position_error_m
+    );
+    let h = rec.metrics.summary();
+    assert!(h.rms_position_error_m.is_finite());
+    assert_everything_sent_is_bounded(r.sent.as_ref().unwrap());
+}
+
+#[test]
+fn drone_that_stops_answering_gets_hover_within_300_ms_and_land_within_2_5_s() {
+    let m = mission("ellipse.toml");
+    let dir = std::env::temp_dir().join(format!("pvtol-station-link-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rrd = dir.join("silent.rrd");
+    let _ = std::fs::remove_file(&rrd);
+    let stream = telemetry::open_stream(
+        &Targets {
+            save: Some(rrd.clone()),
+            connect: None,
+        },
+        "silent",
+    )
+    .unwrap();
+    let mut rec = DroneRecorder::new(m.settle_time_s, Some(Telemetry::new(stream, &m).unwrap()));
+    let mut r = rig(&m, EmulatorConfig::default(), Faults::default());
+    while !(r.in_mission() && r.flight.mission_time_s(r.now) > 20.0) {
+        r.advance(&mut rec);
+    }
+    let stop = r.now;
+    r.drone.answering = false;
+    let _ = r.run(&mut rec, stop + Duration::from_secs(60));
+    rec.finish();
+    let after: Vec<_> = pcmds(r.sent.as_ref().unwrap())
+        .into_iter()
+        .filter(|(t, _)| *t > stop)
+        .collect();
+    let hover = after
+        .iter()
+        .find(|(_, c)| matches!(c, AtCommand::Pcmd(p) if p.flag == 0))
+        .expect("a hover PCMD")
+        .0;
+    let land = after
+        .iter()
+        .find(|(_, c)| *c == AtCommand::land())
+        .expect("a land REF")
+        .0;
+    assert!(
+        hover - stop <= Duration::from_millis(300),
+        "hover after {:?}",
+        hover - stop
+    );
+    assert!(
+        land - stop <= Duration::from_millis(2500),
+        "land after {:?}",
+        land - stop
+    );
+    // Before the failsafe the loop's own commands were sent (flag 1).
+    assert!(
+        after
+            .iter()
+            .any(|(t, c)| *t < hover && matches!(c, AtCommand::Pcmd(p) if p.flag == 1))
+    );
+    // The recording shows both, as events and as the values sent.
+    let back = readback::read(&rrd).unwrap();
+    let texts = &back.temporal["events"].texts;
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.contains("no fresh navdata for 300 ms")),
+        "{texts:?}"
+    );
+    assert!(
+        texts
+            .iter()
+            .any(|t| t.contains("no fresh navdata for 2 s, landing")),
+        "{texts:?}"
+    );
+    let pitch = &back.temporal["inputs/pitch"];
+    let t_stop_ns = pitch
+        .t_ns
+        .iter()
+        .zip(&back.temporal["link/age_ms"].values)
+        .find(|(_, age)| **age > 300.0)
+        .map(|(t, _)| *t)
+        .unwrap();
+    let k = pitch
+        .t_ns
+        .iter()
+        .position(|t| *t > t_stop_ns + 50_000_000)
+        .unwrap();
+    assert!(
+        pitch.values[k..].iter().all(|v| *v == 0.0),
+        "hover command recorded after the failsafe"
+    );
+    for e in [
+        "inputs/roll",
+        "inputs/yaw_rate",
+        "inputs/vz",
+        "navdata/battery",
+        "navdata/altitude",
+        "navdata/state",
+        "link/rate_hz",
+        "link/loss",
+        "uncontrolled/y",
+        "uncontrolled/phi",
+        "uncontrolled/psi",
+        "truth/x",
+        "truth/z",
+        "truth/theta",
+    ] {
+        assert!(back.temporal.contains_key(e), "{e} missing");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_drone_that_cannot_take_off_ends_the_flight_with_a_clear_error_after_a_landing() {
+    let m = mission("hover.toml");
+    let emulator = EmulatorConfig {
+        motor_fault: true,
+        ..Default::default()
+    };
+    let mut r = rig(&m, emulator, Faults::default());
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    let err = r.run(&mut rec, Duration::from_secs(60)).unwrap_err();
+    assert!(
+        err.contains("did not reach flight within 10.0 s of the take-off command"),
+        "{err}"
+    );
+    assert!(
+        err.contains("last control state Some(Landed)")
+            && err.contains("expected Flying or Hovering"),
+        "{err}"
+    );
+    let cmds = pcmds(r.sent.as_ref().unwrap());
+    let takeoff = cmds
+        .iter()
+        .find(|(_, c)| *c == AtCommand::takeoff())
+        .unwrap()
+        .0;
+    assert!(
+        cmds.iter()
+            .any(|(t, c)| *t > takeoff + Duration::from_secs(10) && *c == AtCommand::land())
+    );
+}
+
+#[test]
+fn non_finite_controller_output_sends_the_hover_command_and_an_event() {
+    let mut c = LinkClient::new(LinkConfig::default(), drone());
+    c.handle_datagram(
+        Duration::ZERO,
+        drone(),
+        &packet(1, &[StateBit::NavdataDemo], true),
+    );
+    c.takeoff();
+    c.set_command(0.1, f64::NAN, 0.0, 0.0);
+    c.handle_timeout(Duration::from_millis(1));
+    let (t, e) = drain(&mut c);
+    assert!(e.iter().any(|e| matches!(
+        e,
+        LinkEvent::Failsafe(pvtol_station::link::client::Failsafe::NonFinite)
+    )));
+    let sent: Vec<_> = at_commands(&t)
+        .into_iter()
+        .filter_map(|c| {
+            if let AtCommand::Pcmd(p) = c {
+                Some(p)
+            } else {
+                None
+            }
+        })
+        .collect();
+    assert_eq!(sent, vec![pvtol_station::link::at::Pcmd::HOVER]);
+    let _ = model::X;
+}
