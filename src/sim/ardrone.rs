@@ -77,7 +77,7 @@ impl Default for EmulatorConfig {
             battery_drain_per_min: 6.0,
             sonar_noise_m: 0.003,
             velocity_noise_mps: 0.01,
-            velocity_bias_walk: 0.0005,
+            velocity_bias_walk: 0.0001,
             attitude_noise_rad: 0.001,
             gust_mps2: 0.0,
             motor_fault: false,

@@ -1,0 +1,268 @@
+//! End to end over real UDP on loopback: the emulated drone behind tokio sockets on ephemeral ports, the
+//! ground station flying missions to it in real time.
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use pvtol_station::cli::default_gains;
+use pvtol_station::link::flight::{DroneFlight, FlightConfig};
+use pvtol_station::link::udp::{self, DroneAddress, SimDroneOptions, SimDroneServer};
+use pvtol_station::mission::Mission;
+use pvtol_station::sim::ardrone::{EmulatedDrone, EmulatorConfig};
+use pvtol_station::telemetry::DroneRecorder;
+
+fn mission(name: &str) -> Mission {
+    Mission::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("missions")
+            .join(name),
+    )
+    .unwrap()
+}
+
+/// Flies `m` over UDP loopback against an emulated drone in this process; returns the recorder.
+fn fly_over_loopback(m: &Mission) -> DroneRecorder {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let opts = SimDroneOptions {
+            at_port: 0,
+            navdata_port: 0,
+            ..Default::default()
+        };
+        let server = SimDroneServer::bind(opts, EmulatedDrone::new(EmulatorConfig::default()))
+            .await
+            .unwrap();
+        let (at, nav) = server.local_addrs().unwrap();
+        let shared: Arc<Mutex<EmulatedDrone>> = server.drone.clone();
+        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let serving = tokio::spawn(server.run(
+            async {
+                let _ = stop_rx.await;
+            },
+            |_, _| {},
+        ));
+        let drone = DroneAddress {
+            ip: at.ip(),
+            at_port: at.port(),
+            navdata_port: nav.port(),
+        };
+        let mut flight =
+            DroneFlight::new(m, default_gains(), FlightConfig::default(), drone.navdata());
+        let mut rec = DroneRecorder::new(m.settle_time_s, None);
+        rec.ticks = Some(Vec::new());
+        let truth = move || {
+            let d = shared.lock().unwrap();
+            let t = d.truth();
+            (t.pos[0], t.pos[2], t.theta)
+        };
+        udp::fly(
+            &mut flight,
+            drone,
+            &mut rec,
+            Some(&truth),
+            std::future::pending(),
+        )
+        .await
+        .unwrap();
+        assert_eq!(flight.error(), None, "{:?}", rec.events);
+        let _ = stop_tx.send(());
+        serving.await.unwrap().unwrap();
+        rec
+    })
+}
+
+#[test]
+fn ellipse_over_udp_takes_off_flies_the_lap_and_lands_within_10_cm_of_the_truth() {
+    let m = mission("ellipse.toml");
+    let rec = fly_over_loopback(&m);
+    let s = rec.truth_metrics.summary();
+    assert!(
+        s.ticks >= 23_900,
+        "the whole lap was flown: {} ticks",
+        s.ticks
+    );
+    assert!(
+        s.rms_position_error_m < 0.10,
+        "true RMS after settling {} m",
+        s.rms_position_error_m
+    );
+    let texts: Vec<&str> = rec.events.iter().map(|(_, _, t)| t.as_str()).collect();
+    for e in [
+        "take-off commanded",
+        "mission started",
+        "mission complete",
+        "landed",
+    ] {
+        assert!(texts.contains(&e), "{e} not in {texts:?}");
+    }
+    assert!(!texts.iter().any(|t| t.contains("failsafe")), "{texts:?}");
+}
+
+#[test]
+fn positioning_over_udp_reaches_every_setpoint_within_15_cm_of_the_truth() {
+    let m = mission("positioning.toml");
+    let rec = fly_over_loopback(&m);
+    let ticks = rec.ticks.unwrap();
+    for (t0, t1, x, z) in m.setpoint_windows() {
+        let last = ticks
+            .iter()
+            .rev()
+            .find(|t| t.record.t_s() < t1 - 0.01 && t.record.t_s() >= t0)
+            .unwrap();
+        let (tx, tz, _) = last.truth.unwrap();
+        let err = (x - tx).hypot(z - tz);
+        assert!(
+            err < 0.15,
+            "set-point ({x}, {z}) at {t0} s: true error {err} m"
+        );
+    }
+}
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_pvtol-station"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+#[test]
+fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
+    let mut sim = bin()
+        .args([
+            "sim-drone",
+            "--at-port",
+            "0",
+            "--navdata-port",
+            "0",
+            "--seed",
+            "3",
+        ])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(sim.stdout.take().unwrap()),
+        &mut line,
+    )
+    .unwrap();
+    let ports: Vec<&str> = line
+        .split_whitespace()
+        .filter(|w| w.starts_with("127.0.0.1:"))
+        .map(|w| w.trim_end_matches(','))
+        .collect();
+    assert_eq!(ports.len(), 2, "{line}");
+    let port = |i: usize| ports[i].rsplit(':').next().unwrap().to_owned();
+    let dir = std::env::temp_dir().join(format!("pvtol-station-loopback-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rrd = dir.join("hover.rrd");
+    let _ = std::fs::remove_file(&rrd);
+    let out = bin()
+        .args([
+            "fly",
+            "missions/hover.toml",
+            "--drone",
+            "127.0.0.1",
+            "--at-port",
+            &port(0),
+            "--navdata-port",
+            &port(1),
+            "--json",
+            "--save",
+        ])
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    let _ = sim.kill();
+    let _ = sim.wait();
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    // The hover mission's take-off and landing are the drone's own; the 10 s hold is the mission.
+    let ticks = report["ticks"].as_u64().unwrap();
+    assert!((1990..=2010).contains(&ticks), "{ticks}");
+    let events: Vec<String> = report["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e.as_str().unwrap().to_owned())
+        .collect();
+    assert!(events.iter().any(|e| e.ends_with("landed")), "{events:?}");
+    assert!(report["rms_position_error_m"].as_f64().unwrap() < 0.05);
+    let back = pvtol_station::readback::read(&rrd).unwrap();
+    for e in [
+        "inputs/roll",
+        "inputs/pitch",
+        "inputs/yaw_rate",
+        "inputs/vz",
+        "navdata/battery",
+        "navdata/altitude",
+        "navdata/state",
+        "link/rate_hz",
+        "link/loss",
+        "link/age_ms",
+        "uncontrolled/y",
+        "uncontrolled/phi",
+        "uncontrolled/psi",
+        "pose/x",
+        "forces/u",
+    ] {
+        assert_eq!(back.temporal[e].values.len() as u64, ticks, "{e}");
+    }
+    let rate = &back.temporal["link/rate_hz"].values;
+    assert!(
+        rate[rate.len() / 2] > 12.0 && rate[rate.len() / 2] < 18.0,
+        "demo navdata at about 15 Hz: {}",
+        rate[rate.len() / 2]
+    );
+    let battery = &back.temporal["navdata/battery"].values;
+    assert!(battery.iter().all(|b| *b > 90.0 && *b <= 100.0));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_drone_that_does_not_answer_is_a_clear_error() {
+    // Bind a socket and never answer on it.
+    let silent = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = silent.local_addr().unwrap().port().to_string();
+    let started = std::time::Instant::now();
+    let out = bin()
+        .args([
+            "fly",
+            "missions/hover.toml",
+            "--drone",
+            "127.0.0.1",
+            "--at-port",
+            &port,
+            "--navdata-port",
+            &port,
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("the drone did not answer within 5.0 s: no navdata at all"),
+        "{err}"
+    );
+    assert!(started.elapsed() < Duration::from_secs(30));
+    // It did try: wake-ups arrived on the navdata port.
+    silent
+        .set_read_timeout(Some(Duration::from_millis(100)))
+        .unwrap();
+    let mut buf = [0u8; 64];
+    let mut wakes = 0;
+    while let Ok(n) = silent.recv(&mut buf) {
+        wakes += usize::from(buf[..n] == [1, 0, 0, 0]);
+    }
+    assert!(wakes >= 10, "{wakes} wake-ups");
+}
