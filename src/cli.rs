@@ -365,6 +365,8 @@ pub fn fly_mission(
 
 /// Flies `m` through the link: over UDP to `--drone`, or to the in-process emulator (`--model ardrone`).
 /// A failed flight still returns its report (after the landing), with the error.
+// The error carries the report of the failed flight; it is returned once per run, so its size is no cost.
+#[allow(clippy::result_large_err)]
 pub fn fly_link(
     a: &FlyArgs,
     m: &Mission,

@@ -33,6 +33,9 @@ pub struct LinkConfig {
     pub battery_land_percent: u32,
     /// Ask for the full ~200 Hz navdata stream instead of the 15 Hz demo stream.
     pub full_navdata: bool,
+    /// Also send REF + PCMD right after each fresh navdata packet (the command computed at the last control
+    /// tick), so that the drone hears an answer to what it reported without waiting for the period.
+    pub pcmd_on_navdata: bool,
 }
 
 impl Default for LinkConfig {
@@ -44,6 +47,7 @@ impl Default for LinkConfig {
             land_after: Duration::from_secs(2),
             battery_land_percent: 15,
             full_navdata: false,
+            pcmd_on_navdata: true,
         }
     }
 }
@@ -155,6 +159,7 @@ pub struct LinkClient {
     stale_land: bool,
     battery_land: bool,
     non_finite: bool,
+    pcmd_now: bool,
     queued: Vec<AtCommand>,
     transmits: VecDeque<Transmit>,
     events: VecDeque<LinkEvent>,
@@ -182,6 +187,7 @@ impl LinkClient {
             stale_land: false,
             battery_land: false,
             non_finite: false,
+            pcmd_now: false,
             queued: Vec::new(),
             transmits: VecDeque::new(),
             events: VecDeque::new(),
@@ -369,6 +375,7 @@ impl LinkClient {
                 .push_back(LinkEvent::Failsafe(Failsafe::BatteryLand));
         }
         self.advance_handshake(now, &nd);
+        self.pcmd_now |= self.cfg.pcmd_on_navdata && self.phase == Phase::Ready;
         self.events.push_back(LinkEvent::Navdata(Box::new(nd)));
     }
 
@@ -425,6 +432,9 @@ impl LinkClient {
 
     /// When [`Self::handle_timeout`] should next be called.
     pub fn poll_timeout(&self) -> Duration {
+        if self.pcmd_now || !self.queued.is_empty() {
+            return Duration::ZERO;
+        }
         let next_pcmd = self
             .last_pcmd
             .map_or(Duration::ZERO, |t| t + self.cfg.pcmd_period);
@@ -483,9 +493,10 @@ impl LinkClient {
                     .push_back(LinkEvent::Failsafe(Failsafe::StaleLand));
             }
         }
-        let pcmd_due = self
-            .last_pcmd
-            .is_none_or(|t| now.saturating_sub(t) >= self.cfg.pcmd_period);
+        let pcmd_due = std::mem::take(&mut self.pcmd_now)
+            || self
+                .last_pcmd
+                .is_none_or(|t| now.saturating_sub(t) >= self.cfg.pcmd_period);
         if pcmd_due && self.last_fresh.is_some() {
             self.last_pcmd = Some(now);
             let landed = matches!(self.control_state(), Some(ControlState::Landed));

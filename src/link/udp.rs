@@ -46,7 +46,7 @@ pub type TruthFn<'a> = &'a (dyn Fn() -> (f64, f64, f64) + Sync);
 pub async fn fly(
     flight: &mut DroneFlight,
     drone: DroneAddress,
-    observer: &mut dyn DroneObserver,
+    observer: &mut (dyn DroneObserver + Send),
     truth: Option<TruthFn<'_>>,
     stop: impl Future<Output = ()>,
 ) -> std::io::Result<()> {

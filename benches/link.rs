@@ -1,0 +1,175 @@
+//! Speed of the link: codec throughput, the in-process `--model ardrone` ellipse, and the latency from a
+//! navdata datagram sent by the drone to the PCMD that answers it, over UDP loopback with recording on.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, Throughput};
+use pvtol_station::cli::default_gains;
+use pvtol_station::link::at::{AtCommand, AtEncoder, Pcmd};
+use pvtol_station::link::flight::{DroneFlight, FlightConfig};
+use pvtol_station::link::navdata::{self, ControlState, DroneState, Navdata, NavdataDemo};
+use pvtol_station::link::udp::{self, DroneAddress};
+use pvtol_station::mission::Mission;
+use pvtol_station::sim::ardrone::{EmulatedDrone, EmulatorConfig};
+use pvtol_station::sim::inproc::InProcess;
+use pvtol_station::telemetry::{self, DroneRecorder, Targets, Telemetry};
+
+fn mission(name: &str) -> Mission {
+    Mission::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("missions")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn codecs(c: &mut Criterion) {
+    let nd = Navdata {
+        header: navdata::HEADER,
+        state: DroneState(0x0F80_0411),
+        sequence: 1234,
+        vision_defined: 0,
+        demo: Some(NavdataDemo {
+            ctrl_state: ControlState::Flying.ctrl_state(),
+            battery_percent: 80,
+            altitude_mm: 1200,
+            ..Default::default()
+        }),
+        time: Some(navdata::NavdataTime::from_secs(3.5)),
+        unknown: vec![],
+    };
+    let bytes = navdata::encode(&nd);
+    let mut g = c.benchmark_group("codecs");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("navdata parse (demo + time)", |b| {
+        b.iter(|| black_box(navdata::parse(black_box(&bytes)).unwrap()))
+    });
+    g.bench_function("navdata encode (demo + time)", |b| {
+        b.iter(|| black_box(navdata::encode(black_box(&nd))))
+    });
+    let mut enc = AtEncoder::default();
+    let cmds = [
+        AtCommand::takeoff(),
+        AtCommand::Pcmd(Pcmd::progressive(0.0, -0.3, 0.1, 0.0)),
+    ];
+    g.bench_function("AT encode REF + PCMD datagram", |b| {
+        b.iter(|| black_box(enc.encode(black_box(&cmds))))
+    });
+    let dgram = AtEncoder::default().encode(&cmds).remove(0);
+    g.bench_function("AT decode REF + PCMD datagram", |b| {
+        b.iter(|| black_box(pvtol_station::link::at::decode_datagram(black_box(&dgram))))
+    });
+    g.finish();
+}
+
+fn in_process(c: &mut Criterion) {
+    let m = mission("ellipse.toml");
+    let mut g = c.benchmark_group("ellipse mission 120 s");
+    g.sample_size(10);
+    g.bench_function("--model ardrone (in-process emulator, no recording)", |b| {
+        b.iter(|| {
+            let flight = DroneFlight::new(
+                &m,
+                default_gains(),
+                FlightConfig::default(),
+                InProcess::drone_navdata_addr(),
+            );
+            let mut rig = InProcess::new(flight, EmulatorConfig::default(), Default::default(), 1);
+            let mut rec = DroneRecorder::new(m.settle_time_s, None);
+            rig.run(&mut rec, Duration::from_secs(300)).unwrap();
+            black_box(rec.truth_metrics.summary())
+        })
+    });
+    g.finish();
+}
+
+/// The harness plays the drone (the emulator, sans-IO) on two loopback sockets and times each navdata
+/// datagram it sends until the next AT datagram carrying a PCMD arrives.
+fn loopback_latency() -> Vec<Duration> {
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let at = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
+        let nav = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
+        let drone = DroneAddress { ip: [127, 0, 0, 1].into(), at_port: at.local_addr().unwrap().port(), navdata_port: nav.local_addr().unwrap().port() };
+        let m = mission("hover.toml");
+        let dir = std::env::temp_dir().join(format!("pvtol-station-latency-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let rrd = dir.join("latency.rrd");
+        let _ = std::fs::remove_file(&rrd);
+        let stream = telemetry::open_stream(&Targets { save: Some(rrd), connect: None }, "latency").unwrap();
+        let tel = Telemetry::new(stream, &m).unwrap().with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS);
+        let flying = tokio::spawn(async move {
+            let mut flight = DroneFlight::new(&m, default_gains(), FlightConfig::default(), drone.navdata());
+            let mut rec = DroneRecorder::new(m.settle_time_s, Some(tel));
+            udp::fly(&mut flight, drone, &mut rec, None, std::future::pending()).await.unwrap();
+            rec.finish();
+        });
+        let mut emu = EmulatedDrone::new(EmulatorConfig::default());
+        let t0 = Instant::now();
+        let mut sim = Duration::ZERO;
+        let mut ticker = tokio::time::interval(Duration::from_millis(1));
+        let mut pending: Option<Instant> = None;
+        let mut latencies = Vec::new();
+        let (mut b1, mut b2) = (vec![0u8; 4096], vec![0u8; 4096]);
+        while !flying.is_finished() {
+            tokio::select! {
+                r = at.recv_from(&mut b1) => {
+                    let (n, _) = r.unwrap();
+                    let arrived = Instant::now();
+                    let _ = emu.handle_at(t0.elapsed(), &b1[..n]);
+                    let has_pcmd = b1[..n].windows(7).any(|w| w == b"AT*PCMD");
+                    if has_pcmd && emu.control_state() == ControlState::Flying && let Some(sent) = pending.take() {
+                        latencies.push(arrived - sent);
+                    }
+                }
+                r = nav.recv_from(&mut b2) => {
+                    let (n, from) = r.unwrap();
+                    emu.handle_navdata_request(t0.elapsed(), from, &b2[..n]);
+                }
+                _ = ticker.tick() => {
+                    let now = t0.elapsed();
+                    while sim + Duration::from_millis(1) <= now {
+                        sim += Duration::from_millis(1);
+                        emu.step(sim, Duration::from_millis(1));
+                    }
+                    if let Some((to, bytes)) = emu.poll_transmit(now) {
+                        pending = Some(Instant::now());
+                        nav.send_to(&bytes, to).await.unwrap();
+                    }
+                }
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+        latencies
+    })
+}
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args();
+    codecs(&mut c);
+    in_process(&mut c);
+    c.final_summary();
+    if std::env::args().any(|a| a == "--test" || a == "--list") {
+        return;
+    }
+    let mut l = loopback_latency();
+    l.sort();
+    if l.is_empty() {
+        eprintln!("loopback latency: no samples");
+        return;
+    }
+    let p = |q: f64| l[((l.len() - 1) as f64 * q).round() as usize];
+    println!(
+        "loopback navdata -> PCMD with recording on: {} samples, p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+        l.len(),
+        p(0.5).as_secs_f64() * 1e3,
+        p(0.99).as_secs_f64() * 1e3,
+        l[l.len() - 1].as_secs_f64() * 1e3
+    );
+}
