@@ -1,6 +1,7 @@
 //! Flights of the shipped missions on the ideal model with the default gains.
 
-use std::path::Path;
+mod common;
+use common::*;
 
 use pvtol_station::cli::default_gains;
 use pvtol_station::metrics::MetricsAccumulator;
@@ -8,15 +9,6 @@ use pvtol_station::mission::Mission;
 use pvtol_station::model;
 use pvtol_station::sim::ideal::IdealFlight;
 use pvtol_station::sim::{FlightObserver, TickRecord};
-
-fn mission(name: &str) -> Mission {
-    Mission::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("missions")
-            .join(name),
-    )
-    .unwrap()
-}
 
 #[derive(Default)]
 struct Log(Vec<TickRecord>);

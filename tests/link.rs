@@ -1,7 +1,9 @@
 //! The link client and the emulated drone together, in simulated time (sans-IO, deterministic).
 
+mod common;
+use common::*;
+
 use std::net::SocketAddr;
-use std::path::Path;
 use std::time::Duration;
 
 use pvtol_station::cli::default_gains;
@@ -18,15 +20,6 @@ use pvtol_station::sim::ardrone::EmulatorConfig;
 use pvtol_station::sim::inproc::InProcess;
 use pvtol_station::sim::network::Faults;
 use pvtol_station::telemetry::{self, DroneRecorder, Targets, Telemetry};
-
-fn mission(name: &str) -> Mission {
-    Mission::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("missions")
-            .join(name),
-    )
-    .unwrap()
-}
 
 fn drone() -> SocketAddr {
     "127.0.0.1:5554".parse().unwrap()

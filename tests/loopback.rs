@@ -1,8 +1,11 @@
 //! End to end over real UDP on loopback: the emulated drone behind tokio sockets on ephemeral ports, the
 //! ground station flying missions to it in real time.
 
+mod common;
+use common::*;
+
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -122,12 +125,6 @@ fn positioning_over_udp_reaches_every_setpoint_within_15_cm_of_the_truth() {
             "set-point ({x}, {z}) at {t0} s: true error {err} m"
         );
     }
-}
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_pvtol-station"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
 }
 
 #[test]

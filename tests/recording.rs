@@ -1,24 +1,12 @@
 //! A flight saved to `.rrd` through the Rerun SDK and read back through its dataframe API.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::*;
+
+use std::path::Path;
 
 use pvtol_station::readback;
 use pvtol_station::telemetry::SCALARS;
-
-fn bin() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_pvtol-station"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("pvtol-station-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn json(out: &std::process::Output) -> serde_json::Value {
     let text = String::from_utf8_lossy(&out.stdout);

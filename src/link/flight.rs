@@ -18,7 +18,6 @@ use super::navdata::ControlState;
 use crate::control::inputs::{self, InnerLoopModel, RealInputs};
 use crate::control::{Controller, Gains};
 use crate::mission::{Mission, Piece};
-use crate::model;
 use crate::sim::TickRecord;
 
 /// Settings of a flight through the link.
@@ -398,8 +397,14 @@ impl DroneFlight {
         let t_ns = now.saturating_sub(t0).as_nanos() as i64;
         let t_s = t_ns as f64 * 1e-9;
         let reference = self.mission.reference(self.mission_begin_s + t_s);
-        let state = self.est.state(now);
-        let control = self.controller.tick(&state, &reference);
+        let record = TickRecord::compute(
+            &mut self.controller,
+            self.tick,
+            t_ns,
+            self.est.state(now),
+            reference,
+        );
+        let (state, control) = (record.state, record.control);
         let p = self.mission.params;
         let inp = inputs::real_inputs(
             &p,
@@ -416,26 +421,8 @@ impl DroneFlight {
         } else {
             self.link.set_command(f64::NAN, 0.0, 0.0, 0.0);
         }
-        let mixed = model::mix(&p, control.u_n, control.tau_theta_nm);
-        let lyapunov = self.controller.lyapunov(
-            &state,
-            &reference,
-            &control,
-            mixed.rotors.thrust_n(),
-            mixed.rotors.tau_theta_nm(p.k1_m),
-        );
         let nd = self.link.latest();
         let demo = nd.and_then(|n| n.demo);
-        let record = TickRecord {
-            tick: self.tick,
-            t_ns,
-            state,
-            reference,
-            control,
-            rotors: mixed.rotors,
-            rotor_bound_active: mixed.rotor_bound_active,
-            lyapunov,
-        };
         self.tick += 1;
         self.ticks.push_back(DroneTick {
             record,

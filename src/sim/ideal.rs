@@ -65,35 +65,21 @@ impl IdealFlight {
         let period_ns = self.mission.control.control_period_ns();
         let t_ns = self.tick as i64 * period_ns;
         let reference = self.mission.reference(t_ns as f64 * 1e-9);
-        let state = self.plant.state;
-        let control = self.controller.tick(&state, &reference);
-        let mixed = model::mix(&self.plant.params, control.u_n, control.tau_theta_nm);
-        let k1 = self.plant.params.k1_m;
-        let lyapunov = self.controller.lyapunov(
-            &state,
-            &reference,
-            &control,
-            mixed.rotors.thrust_n(),
-            mixed.rotors.tau_theta_nm(k1),
+        let record = TickRecord::compute(
+            &mut self.controller,
+            self.tick,
+            t_ns,
+            self.plant.state,
+            reference,
         );
         // Zero-order hold until the next tick, in physics steps (the last one shortened if needed).
         let h_ns = self.mission.control.physics_step_ns();
         let mut done = 0;
         while done < period_ns {
             let h = h_ns.min(period_ns - done);
-            self.plant.step(&mixed.rotors, h as f64 * 1e-9);
+            self.plant.step(&record.rotors, h as f64 * 1e-9);
             done += h;
         }
-        let record = TickRecord {
-            tick: self.tick,
-            t_ns,
-            state,
-            reference,
-            control,
-            rotors: mixed.rotors,
-            rotor_bound_active: mixed.rotor_bound_active,
-            lyapunov,
-        };
         self.tick += 1;
         Some(record)
     }

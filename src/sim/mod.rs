@@ -6,9 +6,9 @@ pub mod inproc;
 pub mod network;
 pub mod rng;
 
-use crate::control::{ControlOutput, Gains, LyapunovSample};
+use crate::control::{ControlOutput, Controller, Gains, LyapunovSample};
 use crate::mission::Reference;
-use crate::model::{RotorForces, State};
+use crate::model::{self, RotorForces, State};
 
 /// Everything known about one control tick of a flight.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,6 +32,32 @@ pub struct TickRecord {
 }
 
 impl TickRecord {
+    /// One control tick at `t_ns` on the (measured or estimated) `state`: the controller's output, the rotor
+    /// forces it maps to, and the Lyapunov functions under those forces.
+    pub fn compute(
+        controller: &mut Controller,
+        tick: u64,
+        t_ns: i64,
+        state: State,
+        reference: Reference,
+    ) -> Self {
+        let control = controller.tick(&state, &reference);
+        let p = controller.params;
+        let mixed = model::mix(&p, control.u_n, control.tau_theta_nm);
+        let (u, tau) = (mixed.rotors.thrust_n(), mixed.rotors.tau_theta_nm(p.k1_m));
+        let lyapunov = controller.lyapunov(&state, &reference, &control, u, tau);
+        Self {
+            tick,
+            t_ns,
+            state,
+            reference,
+            control,
+            rotors: mixed.rotors,
+            rotor_bound_active: mixed.rotor_bound_active,
+            lyapunov,
+        }
+    }
+
     /// Time since mission start, s.
     pub fn t_s(&self) -> f64 {
         self.t_ns as f64 * 1e-9

@@ -1,0 +1,33 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use pvtol_station::mission::Mission;
+
+/// A shipped mission, by file name.
+pub fn mission(name: &str) -> Mission {
+    Mission::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("missions")
+            .join(name),
+    )
+    .unwrap()
+}
+
+/// The `pvtol-station` binary, run from the repository's top.
+pub fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_pvtol-station"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+/// A fresh, empty scratch directory for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir =
+        std::env::temp_dir().join(format!("pvtol-station-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
