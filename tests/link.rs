@@ -424,3 +424,62 @@ fn non_finite_controller_output_sends_the_hover_command_and_an_event() {
     assert_eq!(sent, vec![pvtol_station::link::at::Pcmd::HOVER]);
     let _ = model::X;
 }
+
+#[test]
+fn an_operator_takes_off_starts_pauses_resumes_aborts_and_lands() {
+    use pvtol_station::link::flight::{Action, Phase};
+    let m = mission("ellipse.toml");
+    let cfg = FlightConfig {
+        auto: false,
+        ..Default::default()
+    };
+    let flight = DroneFlight::new(&m, default_gains(), cfg, InProcess::drone_navdata_addr());
+    let mut r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), 3);
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    let mut run_for = |r: &mut InProcess, rec: &mut DroneRecorder, s: f64| {
+        let until = r.now + Duration::from_secs_f64(s);
+        while r.now < until {
+            r.advance(rec);
+        }
+    };
+    run_for(&mut r, &mut rec, 1.0);
+    assert_eq!(
+        r.flight.phase(),
+        Phase::Idle,
+        "connected and waiting for the operator"
+    );
+    assert_eq!(r.flight.can(Action::Start), Err("take off first"));
+    assert_eq!(r.flight.act(r.now, Action::Land), Err("not airborne"));
+    r.flight.act(r.now, Action::TakeOff).unwrap();
+    run_for(&mut r, &mut rec, 3.0);
+    assert_eq!(r.flight.phase(), Phase::Holding);
+    assert_eq!(r.drone.control_state(), ControlState::Hovering);
+    r.flight.act(r.now, Action::Start).unwrap();
+    run_for(&mut r, &mut rec, 10.0);
+    let t_before = r.flight.mission_time_s(r.now);
+    r.flight.act(r.now, Action::Pause).unwrap();
+    run_for(&mut r, &mut rec, 2.0);
+    assert_eq!(
+        r.drone.control_state(),
+        ControlState::Hovering,
+        "a paused mission hovers (PCMD flag 0)"
+    );
+    r.flight.act(r.now, Action::Resume).unwrap();
+    assert!(
+        (r.flight.mission_time_s(r.now) - t_before).abs() < 0.01,
+        "the mission clock stood still while paused"
+    );
+    run_for(&mut r, &mut rec, 2.0);
+    assert_eq!(r.drone.control_state(), ControlState::Flying);
+    r.flight.act(r.now, Action::Abort).unwrap();
+    assert_eq!(r.flight.phase(), Phase::Holding);
+    r.flight.act(r.now, Action::Land).unwrap();
+    run_for(&mut r, &mut rec, 5.0);
+    assert_eq!(
+        r.flight.phase(),
+        Phase::Idle,
+        "landed, ready to take off again"
+    );
+    assert_eq!(r.drone.control_state(), ControlState::Landed);
+    r.flight.act(r.now, Action::Emergency).unwrap();
+}

@@ -33,6 +33,9 @@ pub struct FlightConfig {
     pub landing_timeout: Duration,
     /// Model of the onboard loops for the input conversion.
     pub inner: InnerLoopModel,
+    /// Fly unattended: take off when connected, start the mission when airborne, land at its end and finish
+    /// (the command line). Without it the operator takes off, starts, pauses and lands (the window).
+    pub auto: bool,
 }
 
 impl Default for FlightConfig {
@@ -43,6 +46,7 @@ impl Default for FlightConfig {
             answer_timeout: Duration::from_secs(5),
             landing_timeout: Duration::from_secs(20),
             inner: InnerLoopModel::default(),
+            auto: true,
         }
     }
 }
@@ -52,6 +56,12 @@ impl Default for FlightConfig {
 pub enum Phase {
     /// Waking the navdata stream and switching its mode.
     Connecting,
+    /// Connected and landed, waiting for the operator.
+    Idle,
+    /// Airborne in the drone's own hover, waiting for the operator.
+    Holding,
+    /// The mission clock is stopped and the drone hovers: (mission start, pause start).
+    Paused(Duration, Duration),
     /// Take-off commanded at the given time.
     TakingOff(Duration),
     /// The mission, started at the given time.
@@ -60,6 +70,27 @@ pub enum Phase {
     Landing(Duration),
     /// Landed; the flight is over.
     Done,
+}
+
+/// What an operator can ask of a flight.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Action {
+    /// Take off.
+    TakeOff,
+    /// Start the mission from its beginning.
+    Start,
+    /// Stop the mission clock and hover.
+    Pause,
+    /// Resume a paused mission.
+    Resume,
+    /// End the mission and hover.
+    Abort,
+    /// Hover in place now.
+    Hover,
+    /// Land.
+    Land,
+    /// Motors off.
+    Emergency,
 }
 
 /// One control tick of a flight through the link.
@@ -113,6 +144,7 @@ pub struct DroneFlight {
     error: Option<String>,
     last_state: Option<ControlState>,
     mission_t0: Option<Duration>,
+    link_navdata_addr: SocketAddr,
 }
 
 impl DroneFlight {
@@ -154,6 +186,7 @@ impl DroneFlight {
             error: None,
             last_state: None,
             mission_t0: None,
+            link_navdata_addr: navdata_addr,
         }
     }
 
@@ -170,6 +203,103 @@ impl DroneFlight {
     /// The controller (gains can be changed between ticks).
     pub fn controller_mut(&mut self) -> &mut Controller {
         &mut self.controller
+    }
+
+    /// Whether `action` can act now, or why not.
+    pub fn can(&self, action: Action) -> Result<(), &'static str> {
+        let p = self.phase;
+        let ok = match action {
+            Action::TakeOff => matches!(p, Phase::Idle),
+            Action::Start => matches!(p, Phase::Holding),
+            Action::Pause => matches!(p, Phase::Mission(_)),
+            Action::Resume => matches!(p, Phase::Paused(..)),
+            Action::Abort => matches!(p, Phase::Mission(_) | Phase::Paused(..)),
+            Action::Hover => matches!(p, Phase::Mission(_) | Phase::Holding | Phase::TakingOff(_)),
+            Action::Land => matches!(
+                p,
+                Phase::Mission(_) | Phase::Paused(..) | Phase::Holding | Phase::TakingOff(_)
+            ),
+            Action::Emergency => true,
+        };
+        if ok {
+            return Ok(());
+        }
+        Err(match (action, p) {
+            (_, Phase::Connecting) => "not connected: waiting for navdata and the mode handshake",
+            (_, Phase::Done) => "the flight is over",
+            (Action::TakeOff, _) => "only when landed",
+            (Action::Start, Phase::Idle) => "take off first",
+            (Action::Start, _) => "only while hovering with no mission running",
+            (Action::Pause, _) | (Action::Abort, _) => "no mission is running",
+            (Action::Resume, _) => "the mission is not paused",
+            (Action::Hover, _) | (Action::Land, _) => "not airborne",
+            (Action::Emergency, _) => "",
+        })
+    }
+
+    /// Carries out an operator's action at `now`; an action that cannot act is refused with the reason.
+    pub fn act(&mut self, now: Duration, action: Action) -> Result<(), &'static str> {
+        self.can(action)?;
+        match action {
+            Action::TakeOff => {
+                self.link.takeoff();
+                self.phase = Phase::TakingOff(now);
+                self.event(now, Level::Info, "take-off commanded");
+            }
+            Action::Start => self.start_mission(now),
+            Action::Pause | Action::Hover if matches!(self.phase, Phase::Mission(_)) => {
+                if let Phase::Mission(t0) = self.phase {
+                    self.link.hover();
+                    self.phase = Phase::Paused(t0, now);
+                    self.event(now, Level::Info, "mission paused: hovering");
+                }
+            }
+            Action::Pause | Action::Hover => {
+                self.link.hover();
+                self.event(now, Level::Info, "hover commanded");
+            }
+            Action::Resume => {
+                if let Phase::Paused(t0, since) = self.phase {
+                    let t0 = t0 + now.saturating_sub(since);
+                    self.phase = Phase::Mission(t0);
+                    self.mission_t0 = Some(t0);
+                    self.next_tick = now;
+                    self.event(now, Level::Info, "mission resumed");
+                }
+            }
+            Action::Abort => {
+                self.link.hover();
+                self.phase = Phase::Holding;
+                self.event(now, Level::Info, "mission aborted: hovering");
+            }
+            Action::Land => self.land(now),
+            Action::Emergency => self.emergency(now),
+        }
+        Ok(())
+    }
+
+    /// Replaces the mission (when no mission is running).
+    pub fn set_mission(&mut self, mission: &Mission) -> Result<(), &'static str> {
+        if matches!(self.phase, Phase::Mission(_) | Phase::Paused(..)) {
+            return Err("a mission is running: abort it first");
+        }
+        let gains = *self.controller.gains();
+        let fresh = Self::new(mission, gains, self.cfg, self.link_navdata_addr);
+        self.mission = fresh.mission;
+        self.mission_begin_s = fresh.mission_begin_s;
+        self.mission_end_s = fresh.mission_end_s;
+        self.controller = Controller::new(gains, mission.params, mission.control);
+        Ok(())
+    }
+
+    /// The mission.
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    /// The current state estimate at `now`.
+    pub fn estimate(&self, now: Duration) -> crate::model::State {
+        self.est.state(now)
     }
 
     /// Whether the flight is over (landed, or failed).
@@ -209,11 +339,16 @@ impl DroneFlight {
     pub fn land(&mut self, now: Duration) {
         self.link.land();
         if !matches!(self.phase, Phase::Landing(_) | Phase::Done) {
-            let airborne = matches!(self.phase, Phase::TakingOff(_) | Phase::Mission(_));
+            let airborne = matches!(
+                self.phase,
+                Phase::TakingOff(_) | Phase::Mission(_) | Phase::Paused(..) | Phase::Holding
+            );
             self.phase = if airborne {
                 Phase::Landing(now)
-            } else {
+            } else if self.cfg.auto {
                 Phase::Done
+            } else {
+                self.phase
             };
             self.event(now, Level::Info, "landing commanded");
         }
@@ -266,7 +401,13 @@ impl DroneFlight {
                     };
                     self.event(now, Level::Warn, text);
                     if matches!(f, Failsafe::StaleLand | Failsafe::BatteryLand)
-                        && matches!(self.phase, Phase::Mission(_) | Phase::TakingOff(_))
+                        && matches!(
+                            self.phase,
+                            Phase::Mission(_)
+                                | Phase::TakingOff(_)
+                                | Phase::Paused(..)
+                                | Phase::Holding
+                        )
                     {
                         self.phase = Phase::Landing(now);
                         self.error
@@ -305,9 +446,13 @@ impl DroneFlight {
             Phase::Connecting => {
                 if self.link.is_ready() && self.est.has_data() {
                     match state {
-                        Some(ControlState::Flying | ControlState::Hovering) => {
+                        Some(ControlState::Flying | ControlState::Hovering) if self.cfg.auto => {
                             self.start_mission(now)
                         }
+                        Some(ControlState::Flying | ControlState::Hovering) => {
+                            self.phase = Phase::Holding
+                        }
+                        _ if !self.cfg.auto => self.phase = Phase::Idle,
                         _ => {
                             self.link.takeoff();
                             self.phase = Phase::TakingOff(now);
@@ -332,7 +477,12 @@ impl DroneFlight {
             }
             Phase::TakingOff(since) => {
                 if matches!(state, Some(ControlState::Flying | ControlState::Hovering)) {
-                    self.start_mission(now);
+                    if self.cfg.auto {
+                        self.start_mission(now);
+                    } else {
+                        self.phase = Phase::Holding;
+                        self.event(now, Level::Info, "airborne: hovering");
+                    }
                 } else if now.saturating_sub(since) > self.cfg.takeoff_timeout {
                     self.fail(
                         now,
@@ -355,7 +505,12 @@ impl DroneFlight {
                     }
                     if now.saturating_sub(t0).as_secs_f64() > self.mission_span_s() {
                         self.event(now, Level::Info, "mission complete");
-                        self.land(now);
+                        if self.cfg.auto {
+                            self.land(now);
+                        } else {
+                            self.link.hover();
+                            self.phase = Phase::Holding;
+                        }
                     }
                 }
             }
@@ -367,7 +522,11 @@ impl DroneFlight {
                         .is_some_and(|n| n.state.get(super::navdata::StateBit::Emergency))
                 {
                     self.event(now, Level::Info, "landed");
-                    self.phase = Phase::Done;
+                    self.phase = if self.cfg.auto {
+                        Phase::Done
+                    } else {
+                        Phase::Idle
+                    };
                 } else if now.saturating_sub(since) > self.cfg.landing_timeout {
                     let text = format!(
                         "the drone did not report landed within {:.0} s of the landing command (last state {state:?})",
@@ -376,6 +535,11 @@ impl DroneFlight {
                     self.event(now, Level::Warn, text.clone());
                     self.error.get_or_insert(text);
                     self.phase = Phase::Done;
+                }
+            }
+            Phase::Idle | Phase::Holding | Phase::Paused(..) => {
+                if self.link.failsafe_landing() && !matches!(self.phase, Phase::Idle) {
+                    self.phase = Phase::Landing(now);
                 }
             }
             Phase::Done => {}
