@@ -34,9 +34,24 @@ pub fn default_gains() -> Gains {
 #[derive(Debug, Parser)]
 #[command(name = "pvtol-station", version, about)]
 pub struct Cli {
-    /// What to do; without a command, flies missions/ellipse.toml headless and saves ellipse.rrd.
+    /// What to do; without a command, opens the operator's window on missions/ellipse.toml.
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Without a command: fly missions/ellipse.toml headless and save ellipse.rrd instead of opening the window.
+    #[arg(long)]
+    pub headless: bool,
+    /// Open the window, fly for a few seconds, save a screenshot here and close.
+    #[arg(long)]
+    pub screenshot_to: Option<PathBuf>,
+    /// Window size, WxH.
+    #[arg(long, default_value = "1600x1000")]
+    pub window_size: String,
+    /// Where the window streams telemetry: spawn (a `rerun` viewer on the PATH), web, connect=URL, none.
+    #[arg(long)]
+    pub viewer: Option<String>,
+    /// Mission the window opens.
+    #[arg(long, default_value = "missions/ellipse.toml")]
+    pub mission: PathBuf,
 }
 
 /// Subcommands.
@@ -269,7 +284,8 @@ fn bad_input(message: impl Into<String>) -> Failure {
 /// Runs the command line; returns the exit code.
 pub fn main_with(cli: Cli) -> i32 {
     let result = match cli.command {
-        None => fly_default(),
+        None if cli.headless => fly_default(),
+        None => window(&cli),
         Some(Command::Fly(a)) => fly(&a).map(|_| ()),
         Some(Command::Gains(GainsCommand::Design { inputs, out })) => {
             gains_design(&inputs, out.as_deref())
@@ -616,6 +632,92 @@ fn print_report(r: &FlyReport) {
     println!("  wall time                     {:.3} s", r.wall_time_s);
     if let Some(p) = &r.recording {
         println!("  recording                     {}", p.display());
+    }
+}
+
+fn parse_size(s: &str) -> Result<(f32, f32), Failure> {
+    let bad = || {
+        bad_input(format!(
+            "--window-size: expected WIDTHxHEIGHT in pixels like 1600x1000, got `{s}`"
+        ))
+    };
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h) = (
+        w.trim().parse::<f32>().map_err(|_| bad())?,
+        h.trim().parse::<f32>().map_err(|_| bad())?,
+    );
+    if !(200.0..=10_000.0).contains(&w) || !(200.0..=10_000.0).contains(&h) {
+        return Err(bad());
+    }
+    Ok((w, h))
+}
+
+/// Chooses where the window streams: returns (gRPC URL to connect to, what to show).
+fn viewer(choice: Option<&str>) -> Result<(Option<String>, String), Failure> {
+    let on_path = std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file()));
+    let choice = choice.unwrap_or(if on_path { "spawn" } else { "none" });
+    match choice {
+        "none" => Ok((
+            None,
+            if on_path {
+                "none".into()
+            } else {
+                "none (no `rerun` on the PATH; pip install rerun-sdk==0.36.3)".into()
+            },
+        )),
+        "spawn" => {
+            rerun::spawn(&rerun::SpawnOptions::default()).map_err(|e| Failure {
+                code: 1,
+                message: format!("--viewer spawn: {e}"),
+            })?;
+            Ok((
+                Some(telemetry::DEFAULT_CONNECT_URL.to_owned()),
+                format!("spawned rerun at {}", telemetry::DEFAULT_CONNECT_URL),
+            ))
+        }
+        "web" => Err(bad_input(
+            "--viewer web: the bundled web viewer is not built into this version yet; use spawn, connect=URL or none",
+        )),
+        c if c.starts_with("connect") => {
+            let url = c
+                .strip_prefix("connect=")
+                .unwrap_or(telemetry::DEFAULT_CONNECT_URL)
+                .to_owned();
+            Ok((Some(url.clone()), format!("connected to {url}")))
+        }
+        other => Err(bad_input(format!(
+            "--viewer: expected spawn, web, connect=URL or none, got `{other}`"
+        ))),
+    }
+}
+
+fn window(cli: &Cli) -> Result<(), Failure> {
+    let size = parse_size(&cli.window_size)?;
+    let m = Mission::load(&cli.mission)?;
+    let gains = resolve_gains(&m, None)?;
+    let (connect, viewer) = viewer(cli.viewer.as_deref())?;
+    let opts = crate::app::WindowOptions {
+        app: crate::app::AppConfig {
+            mission_path: cli.mission.clone(),
+            gains,
+            connect,
+            viewer,
+            speed: 1.0,
+        },
+        screenshot: cli.screenshot_to.clone(),
+        size,
+    };
+    match crate::app::run_window(opts) {
+        Ok(()) => Ok(()),
+        Err(e) if cli.screenshot_to.is_none() && e.starts_with("cannot open the window") => {
+            eprintln!("{e}\n(no display? flying headless instead; `--headless` skips the window)");
+            fly_default()
+        }
+        Err(e) => Err(Failure {
+            code: 1,
+            message: e,
+        }),
     }
 }
 

@@ -6,6 +6,7 @@
 //! gains) -> [`model`] / [`sim`] (the vehicle) -> [`telemetry`] (Rerun) -> [`readback`] (recordings as
 //! regression tests) and [`cli`].
 
+pub mod app;
 pub mod cli;
 pub mod control;
 pub mod files;

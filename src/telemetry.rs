@@ -427,6 +427,29 @@ pub fn fresh_path(dir: &Path, stem: &str) -> PathBuf {
         .unwrap_or(first)
 }
 
+/// The per-tick entities of a flight through the link, beyond those of the ideal runs.
+pub fn drone_extras(t: &crate::link::flight::DroneTick) -> Vec<(&'static str, f64)> {
+    let mut extra: Vec<(&'static str, f64)> = vec![
+        ("inputs/roll", t.sent.roll as f64),
+        ("inputs/pitch", t.sent.pitch as f64),
+        ("inputs/yaw_rate", t.sent.yaw as f64),
+        ("inputs/vz", t.sent.gaz as f64),
+        ("navdata/battery", t.battery_percent),
+        ("navdata/altitude", t.altitude_m),
+        ("navdata/state", t.state_bits as f64),
+        ("link/rate_hz", t.health.rate_hz),
+        ("link/loss", t.health.loss),
+        ("link/age_ms", t.health.age_ms),
+        ("uncontrolled/y", t.uncontrolled.y),
+        ("uncontrolled/phi", t.uncontrolled.phi),
+        ("uncontrolled/psi", t.uncontrolled.psi),
+    ];
+    if let Some((x, z, theta)) = t.truth {
+        extra.extend([("truth/x", x), ("truth/z", z), ("truth/theta", theta)]);
+    }
+    extra
+}
+
 /// Records a flight through the link: metrics of the estimate and of the truth, and the telemetry of the
 /// ideal runs plus the real inputs sent, navdata, link health, the uncontrolled variables and the truth.
 pub struct DroneRecorder {
@@ -472,24 +495,7 @@ impl crate::sim::inproc::DroneObserver for DroneRecorder {
             self.truth_metrics.add(s);
         }
         if let Some(tel) = &mut self.telemetry {
-            let mut extra: Vec<(&'static str, f64)> = vec![
-                ("inputs/roll", t.sent.roll as f64),
-                ("inputs/pitch", t.sent.pitch as f64),
-                ("inputs/yaw_rate", t.sent.yaw as f64),
-                ("inputs/vz", t.sent.gaz as f64),
-                ("navdata/battery", t.battery_percent),
-                ("navdata/altitude", t.altitude_m),
-                ("navdata/state", t.state_bits as f64),
-                ("link/rate_hz", t.health.rate_hz),
-                ("link/loss", t.health.loss),
-                ("link/age_ms", t.health.age_ms),
-                ("uncontrolled/y", t.uncontrolled.y),
-                ("uncontrolled/phi", t.uncontrolled.phi),
-                ("uncontrolled/psi", t.uncontrolled.psi),
-            ];
-            if let Some((x, z, theta)) = t.truth {
-                extra.extend([("truth/x", x), ("truth/z", z), ("truth/theta", theta)]);
-            }
+            let extra = drone_extras(t);
             tel.tick_with(r, &extra);
         }
         if let Some(ticks) = &mut self.ticks {

@@ -436,7 +436,7 @@ fn an_operator_takes_off_starts_pauses_resumes_aborts_and_lands() {
     let flight = DroneFlight::new(&m, default_gains(), cfg, InProcess::drone_navdata_addr());
     let mut r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), 3);
     let mut rec = DroneRecorder::new(m.settle_time_s, None);
-    let mut run_for = |r: &mut InProcess, rec: &mut DroneRecorder, s: f64| {
+    let run_for = |r: &mut InProcess, rec: &mut DroneRecorder, s: f64| {
         let until = r.now + Duration::from_secs_f64(s);
         while r.now < until {
             r.advance(rec);

@@ -27,6 +27,7 @@ pub struct Estimator {
     phi: f64,
     psi: f64,
     psi0: Option<f64>,
+    drone_t: Option<f64>,
 }
 
 /// The paper's uncontrolled variables.
@@ -43,6 +44,13 @@ pub struct Uncontrolled {
 impl Estimator {
     /// Updates with a demo packet received at `now`.
     pub fn update(&mut self, now: Duration, d: &NavdataDemo) {
+        self.update_timed(now, d, None);
+    }
+
+    /// Updates with a demo packet received at `now` and stamped `drone_time_s` by the drone (its time
+    /// option). Integration and differentiation use the drone's own time step when it is plausible, so that
+    /// jitter in the arrival times does not enter the dead reckoning.
+    pub fn update_timed(&mut self, now: Duration, d: &NavdataDemo, drone_time_s: Option<f64>) {
         let theta = paper_theta_from_drone_pitch((d.theta_mdeg as f64 * 1e-3).to_radians());
         let z = d.altitude_mm as f64 * 1e-3;
         let psi_abs = (d.psi_mdeg as f64 * 1e-3).to_radians();
@@ -61,14 +69,21 @@ impl Estimator {
                     xdot: vx,
                     ydot: vy,
                     psi0: self.psi0,
+                    drone_t: drone_time_s,
                     ..Default::default()
                 };
             }
             Some(t0) => {
-                let dt = now.saturating_sub(t0).as_secs_f64();
+                let arrival_dt = now.saturating_sub(t0).as_secs_f64();
+                let stamped_dt = match (self.drone_t, drone_time_s) {
+                    (Some(a), Some(b)) => Some(b - a).filter(|dt| *dt > 0.0 && *dt < 1.0),
+                    _ => None,
+                };
+                let dt = stamped_dt.unwrap_or(arrival_dt);
                 if dt <= 0.0 {
                     return;
                 }
+                self.drone_t = drone_time_s;
                 // Dead reckoning: trapezoid of the world velocity.
                 self.x += 0.5 * (self.xdot + vx) * dt;
                 self.y += 0.5 * (self.ydot + vy) * dt;

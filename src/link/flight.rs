@@ -372,7 +372,7 @@ impl DroneFlight {
             match e {
                 LinkEvent::Navdata(nd) => {
                     if let Some(d) = nd.demo {
-                        self.est.update(now, &d);
+                        self.est.update_timed(now, &d, nd.time.map(|t| t.secs()));
                     }
                 }
                 LinkEvent::Connected => self.event(now, Level::Info, "navdata flowing"),

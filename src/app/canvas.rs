@@ -1,0 +1,216 @@
+//! The XZ canvas: the planned path, the waypoints, the drone and its trail, drawn with egui's painter.
+//! Click to add a waypoint, drag one to move it, click one to select it.
+
+use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
+
+use super::mission_editor::Editor;
+use super::panels::History;
+use crate::mission::Mission;
+
+/// The world window the canvas shows, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    /// x range.
+    pub x: (f64, f64),
+    /// z range.
+    pub z: (f64, f64),
+}
+
+impl Default for View {
+    fn default() -> Self {
+        Self {
+            x: (-4.0, 4.0),
+            z: (-0.3, 3.0),
+        }
+    }
+}
+
+impl View {
+    /// Screen position of a world point in `rect` (equal scale on both axes, centred).
+    pub fn to_screen(&self, rect: Rect, x: f64, z: f64) -> Pos2 {
+        let (s, o) = self.scale(rect);
+        Pos2::new(
+            o.x + ((x - self.x.0) * s) as f32,
+            o.y - ((z - self.z.0) * s) as f32,
+        )
+    }
+
+    /// World point of a screen position.
+    pub fn to_world(&self, rect: Rect, p: Pos2) -> (f64, f64) {
+        let (s, o) = self.scale(rect);
+        (
+            self.x.0 + (p.x - o.x) as f64 / s,
+            self.z.0 + (o.y - p.y) as f64 / s,
+        )
+    }
+
+    fn scale(&self, rect: Rect) -> (f64, Pos2) {
+        let w = self.x.1 - self.x.0;
+        let h = self.z.1 - self.z.0;
+        let s = (rect.width() as f64 / w).min(rect.height() as f64 / h);
+        let used = Vec2::new((w * s) as f32, (h * s) as f32);
+        let left_bottom = Pos2::new(
+            rect.center().x - used.x / 2.0,
+            rect.center().y + used.y / 2.0,
+        );
+        (s, left_bottom)
+    }
+}
+
+/// The canvas and its interaction state.
+#[derive(Debug, Clone, Default)]
+pub struct XzCanvas {
+    /// What it shows.
+    pub view: View,
+    /// The rectangle it last drew in (tests use it to place clicks).
+    pub rect: Option<Rect>,
+    dragging: Option<usize>,
+}
+
+impl XzCanvas {
+    /// Grab radius of a waypoint, points.
+    pub const GRAB: f32 = 10.0;
+
+    /// Draws the canvas: `preview` is the editor's draft compiled (if valid), `drone` the pose.
+    pub fn ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        editor: &mut Editor,
+        preview: Option<&Mission>,
+        history: &History,
+        drone: Option<(f64, f64, f64)>,
+    ) {
+        let size = Vec2::new(
+            ui.available_width(),
+            (ui.available_width() * 0.42)
+                .min(ui.available_height())
+                .max(120.0),
+        );
+        let (response, painter) = ui.allocate_painter(size, Sense::click_and_drag());
+        let rect = response.rect;
+        self.rect = Some(rect);
+        let v = self.view;
+        painter.rect_filled(rect, 4.0, Color32::from_gray(24));
+        // Ground and a 1 m grid.
+        for xi in (v.x.0.ceil() as i32)..=(v.x.1.floor() as i32) {
+            painter.line_segment(
+                [
+                    v.to_screen(rect, xi as f64, v.z.0),
+                    v.to_screen(rect, xi as f64, v.z.1),
+                ],
+                Stroke::new(0.5, Color32::from_gray(50)),
+            );
+        }
+        for zi in 0..=(v.z.1.floor() as i32) {
+            let c = if zi == 0 {
+                Color32::from_rgb(120, 90, 60)
+            } else {
+                Color32::from_gray(50)
+            };
+            painter.line_segment(
+                [
+                    v.to_screen(rect, v.x.0, zi as f64),
+                    v.to_screen(rect, v.x.1, zi as f64),
+                ],
+                Stroke::new(if zi == 0 { 2.0 } else { 0.5 }, c),
+            );
+        }
+        if let Some(m) = preview {
+            let path: Vec<Pos2> = m
+                .path(0.25)
+                .into_iter()
+                .map(|(x, z)| v.to_screen(rect, x, z))
+                .collect();
+            painter.add(egui::Shape::line(
+                path,
+                Stroke::new(1.5, Color32::from_rgb(130, 130, 255)),
+            ));
+        }
+        let trail: Vec<Pos2> = history
+            .rows
+            .iter()
+            .map(|r| v.to_screen(rect, r[1], r[2]))
+            .collect();
+        if trail.len() > 1 {
+            painter.add(egui::Shape::line(
+                trail,
+                Stroke::new(1.5, Color32::from_rgb(60, 200, 90)),
+            ));
+        }
+        for (i, w) in editor.draft.waypoints.iter().enumerate() {
+            let p = v.to_screen(rect, w.x, w.z);
+            let selected = editor.selected == Some(i);
+            painter.circle(
+                p,
+                6.0,
+                if selected {
+                    Color32::from_rgb(255, 200, 0)
+                } else {
+                    Color32::from_rgb(255, 140, 0)
+                },
+                Stroke::new(1.0, Color32::BLACK),
+            );
+            painter.text(
+                p + Vec2::new(8.0, -8.0),
+                egui::Align2::LEFT_BOTTOM,
+                format!("{}", i + 1),
+                egui::FontId::proportional(12.0),
+                Color32::WHITE,
+            );
+        }
+        if let Some((x, z, th)) = drone {
+            // The body, 0.52 m long, pitched by theta (positive theta tilts the thrust towards +x).
+            let c = v.to_screen(rect, x, z);
+            let half = (0.26 * v.scale(rect).0) as f32;
+            let d = Vec2::new(half * th.cos() as f32, half * th.sin() as f32);
+            painter.line_segment(
+                [c - d, c + d],
+                Stroke::new(4.0, Color32::from_rgb(40, 220, 80)),
+            );
+            let up = Vec2::new(th.sin() as f32, -(th.cos() as f32)) * 12.0;
+            painter.arrow(c, up, Stroke::new(1.5, Color32::WHITE));
+        }
+        // Interaction.
+        let nearest = |editor: &Editor, pos: Pos2| {
+            editor
+                .draft
+                .waypoints
+                .iter()
+                .enumerate()
+                .map(|(i, w)| (i, v.to_screen(rect, w.x, w.z).distance(pos)))
+                .filter(|(_, d)| *d <= Self::GRAB)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map(|(i, _)| i)
+        };
+        // A drag grabs the waypoint under the point where the button went down.
+        let press_origin = ui.input(|i| i.pointer.press_origin());
+        if response.drag_started()
+            && let Some(pos) = press_origin.or(response.interact_pointer_pos())
+            && let Some(i) = nearest(editor, pos)
+        {
+            editor.checkpoint();
+            editor.selected = Some(i);
+            self.dragging = Some(i);
+        }
+        if let (Some(i), Some(pos)) = (self.dragging, response.interact_pointer_pos())
+            && response.dragged()
+        {
+            let (x, z) = v.to_world(rect, pos);
+            editor.move_to(i, x, z);
+        }
+        if response.drag_stopped() {
+            self.dragging = None;
+        }
+        if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            match nearest(editor, pos) {
+                Some(i) => editor.selected = Some(i),
+                None => {
+                    let (x, z) = v.to_world(rect, pos);
+                    editor.add((x * 10.0).round() / 10.0, (z * 10.0).round() / 10.0);
+                }
+            }
+        }
+    }
+}

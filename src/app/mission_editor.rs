@@ -1,0 +1,261 @@
+//! The mission editor: set-point waypoints and an optional ellipse, edited in a list and on the XZ canvas,
+//! with undo and redo, loaded from and saved to the mission TOML of the foundation. Validation is the
+//! foundation's: the editor writes TOML and compiles it with [`Mission::from_source`].
+
+use std::path::{Path, PathBuf};
+
+use crate::files::{FileError, Source};
+use crate::mission::{Mission, MissionSpec, SegmentSpec};
+
+/// One set-point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Waypoint {
+    /// x, m.
+    pub x: f64,
+    /// z, m.
+    pub z: f64,
+    /// Hold time, s.
+    pub hold_s: f64,
+}
+
+/// An ellipse segment flown after the waypoints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EllipseEdit {
+    /// Centre (x, z), m.
+    pub center: (f64, f64),
+    /// Semi-axes (x, z), m.
+    pub semi_axes: (f64, f64),
+    /// Period, s.
+    pub period_s: f64,
+    /// Phase, degrees.
+    pub phase_deg: f64,
+    /// Laps.
+    pub laps: f64,
+}
+
+impl Default for EllipseEdit {
+    fn default() -> Self {
+        // The paper's Fig. 3 lap.
+        Self {
+            center: (0.0, 1.5),
+            semi_axes: (3.0, 1.0),
+            period_s: 120.0,
+            phase_deg: 0.0,
+            laps: 1.0,
+        }
+    }
+}
+
+/// What the editor edits.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MissionDraft {
+    /// Name.
+    pub name: String,
+    /// Set-points, flown in order (step changes, or smooth moves of `transition_s`).
+    pub waypoints: Vec<Waypoint>,
+    /// Transition time to each set-point, s (0: a step).
+    pub transition_s: f64,
+    /// The ellipse, if any.
+    pub ellipse: Option<EllipseEdit>,
+    /// Settle time of the metrics, s.
+    pub settle_time_s: f64,
+}
+
+impl MissionDraft {
+    /// The draft as mission TOML.
+    pub fn to_toml(&self) -> String {
+        let mut s = format!(
+            "name = {:?}\nsettle_time_s = {}\n",
+            self.name, self.settle_time_s
+        );
+        if !self.waypoints.is_empty() {
+            s.push_str(&format!(
+                "\n[[segment]]\nkind = \"waypoints\"\ntransition_s = {:?}\npoints = [\n",
+                self.transition_s
+            ));
+            for w in &self.waypoints {
+                s.push_str(&format!(
+                    "  {{ x = {:?}, z = {:?}, hold_s = {:?} }},\n",
+                    w.x, w.z, w.hold_s
+                ));
+            }
+            s.push_str("]\n");
+        }
+        if let Some(e) = &self.ellipse {
+            s.push_str(&format!(
+                "\n[[segment]]\nkind = \"ellipse\"\ncenter = {{ x = {:?}, z = {:?} }}\nsemi_axes = {{ x = {:?}, z = {:?} }}\nperiod_s = {:?}\nphase_deg = {:?}\nlaps = {:?}\n",
+                e.center.0, e.center.1, e.semi_axes.0, e.semi_axes.1, e.period_s, e.phase_deg, e.laps
+            ));
+        }
+        s
+    }
+
+    /// Compiles the draft with the foundation's validation; `path` names it in errors.
+    pub fn compile(&self, path: &Path) -> Result<Mission, FileError> {
+        Mission::from_source(&Source::from_text(path, self.to_toml()))
+    }
+
+    /// A draft from a mission file: its waypoints (and hover points) and its first ellipse. Take-off and
+    /// landing segments are flown by the drone itself and are not part of the draft.
+    pub fn load(path: &Path) -> Result<Self, FileError> {
+        let src = Source::read(path)?;
+        // Validate the whole file first, so that a malformed file is reported as the foundation reports it.
+        Mission::from_source(&src)?;
+        let spec: MissionSpec = src.parse()?;
+        let mut d = MissionDraft {
+            name: spec.name.unwrap_or_default(),
+            settle_time_s: spec.settle_time_s.unwrap_or(5.0),
+            ..Default::default()
+        };
+        let mut at = spec.start.map(|p| (p.x, p.z)).unwrap_or((0.0, 0.0));
+        for seg in spec.segment {
+            match seg {
+                SegmentSpec::Hover(h) => {
+                    at = (h.x.unwrap_or(at.0), h.z.unwrap_or(at.1));
+                    d.waypoints.push(Waypoint {
+                        x: at.0,
+                        z: at.1,
+                        hold_s: h.duration_s,
+                    });
+                }
+                SegmentSpec::Waypoints(w) => {
+                    d.transition_s = w.transition_s.unwrap_or(0.0);
+                    for p in w.points {
+                        d.waypoints.push(Waypoint {
+                            x: p.x,
+                            z: p.z,
+                            hold_s: p.hold_s,
+                        });
+                        at = (p.x, p.z);
+                    }
+                }
+                SegmentSpec::Ellipse(e) if d.ellipse.is_none() => {
+                    d.ellipse = Some(EllipseEdit {
+                        center: (e.center.x, e.center.z),
+                        semi_axes: (e.semi_axes.x, e.semi_axes.z),
+                        period_s: e.period_s,
+                        phase_deg: e.phase_deg.unwrap_or(0.0),
+                        laps: e.laps.unwrap_or(1.0),
+                    });
+                }
+                _ => {}
+            }
+        }
+        Ok(d)
+    }
+}
+
+/// Saves mission TOML to `path` through a temporary file and a rename, so that a failed save leaves the
+/// file on disk as it was.
+pub fn save_atomically(path: &Path, text: &str) -> std::io::Result<()> {
+    let tmp: PathBuf = path.with_extension("toml.saving");
+    std::fs::write(&tmp, text)?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+/// The draft with its undo history and selection.
+#[derive(Debug, Clone, Default)]
+pub struct Editor {
+    /// The draft being edited.
+    pub draft: MissionDraft,
+    /// Selected waypoint.
+    pub selected: Option<usize>,
+    undo: Vec<MissionDraft>,
+    redo: Vec<MissionDraft>,
+}
+
+impl Editor {
+    /// An editor of `draft`.
+    pub fn new(draft: MissionDraft) -> Self {
+        Self {
+            draft,
+            ..Default::default()
+        }
+    }
+
+    /// Records the current draft before a change (call once per user action).
+    pub fn checkpoint(&mut self) {
+        self.undo.push(self.draft.clone());
+        if self.undo.len() > 200 {
+            self.undo.remove(0);
+        }
+        self.redo.clear();
+    }
+
+    /// Undoes the last change.
+    pub fn undo(&mut self) -> bool {
+        match self.undo.pop() {
+            Some(d) => {
+                self.redo.push(std::mem::replace(&mut self.draft, d));
+                self.clamp_selection();
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Redoes the last undone change.
+    pub fn redo(&mut self) -> bool {
+        match self.redo.pop() {
+            Some(d) => {
+                self.undo.push(std::mem::replace(&mut self.draft, d));
+                self.clamp_selection();
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Whether there is something to undo / redo.
+    pub fn can_undo(&self) -> (bool, bool) {
+        (!self.undo.is_empty(), !self.redo.is_empty())
+    }
+
+    fn clamp_selection(&mut self) {
+        if self
+            .selected
+            .is_some_and(|i| i >= self.draft.waypoints.len())
+        {
+            self.selected = None;
+        }
+    }
+
+    /// Adds a waypoint (20 s hold) and selects it.
+    pub fn add(&mut self, x: f64, z: f64) {
+        self.checkpoint();
+        self.draft.waypoints.push(Waypoint {
+            x,
+            z: z.max(0.0),
+            hold_s: 20.0,
+        });
+        self.selected = Some(self.draft.waypoints.len() - 1);
+    }
+
+    /// Moves waypoint `i` (no checkpoint: call [`Self::checkpoint`] when the drag starts).
+    pub fn move_to(&mut self, i: usize, x: f64, z: f64) {
+        if let Some(w) = self.draft.waypoints.get_mut(i) {
+            w.x = x;
+            w.z = z.max(0.0);
+        }
+    }
+
+    /// Deletes waypoint `i`.
+    pub fn delete(&mut self, i: usize) {
+        if i < self.draft.waypoints.len() {
+            self.checkpoint();
+            self.draft.waypoints.remove(i);
+            self.selected = None;
+        }
+    }
+
+    /// Swaps waypoint `i` with the next one.
+    pub fn move_down(&mut self, i: usize) {
+        if i + 1 < self.draft.waypoints.len() {
+            self.checkpoint();
+            self.draft.waypoints.swap(i, i + 1);
+            self.selected = Some(i + 1);
+        }
+    }
+}

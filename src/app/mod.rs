@@ -1,0 +1,400 @@
+//! The operator's window (eframe): link, flight controls, mission editor, live gain tuning, the XZ canvas
+//! and compact plots. It holds no flight logic: the flight runs in [`flight_loop`], reached through a
+//! command channel, and reports through snapshots; the loop never waits for the window.
+
+pub mod canvas;
+pub mod flight_loop;
+pub mod mission_editor;
+pub mod panels;
+
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use egui::{Key, Modifiers, RichText};
+
+use self::canvas::XzCanvas;
+use self::flight_loop::{Command, FlightHandle, LoopConfig, Snapshot};
+use self::mission_editor::MissionDraft;
+use self::panels::{
+    ControlsPanel, GainsPanel, History, LinkPanel, MissionPanel, PlotsPanel, SHORTCUTS, Shared,
+};
+use crate::control::Gains;
+use crate::link::flight::Action;
+use crate::mission::Mission;
+
+/// Frame-time statistics of our panels (the time spent in [`App::show`]).
+#[derive(Debug, Clone, Default)]
+pub struct FrameStats {
+    /// Frames measured.
+    pub frames: u64,
+    /// Longest, ms.
+    pub max_ms: f64,
+    /// Sum, ms.
+    pub total_ms: f64,
+    /// The last 600 frame times, ms.
+    pub recent: VecDeque<f64>,
+}
+
+impl FrameStats {
+    fn add(&mut self, ms: f64) {
+        self.frames += 1;
+        self.max_ms = self.max_ms.max(ms);
+        self.total_ms += ms;
+        if self.recent.len() == 600 {
+            self.recent.pop_front();
+        }
+        self.recent.push_back(ms);
+    }
+
+    /// The 99th percentile of the recent frames, ms.
+    pub fn p99_ms(&self) -> f64 {
+        let mut v: Vec<f64> = self.recent.iter().copied().collect();
+        v.sort_by(f64::total_cmp);
+        v.get(((v.len() as f64 - 1.0) * 0.99).round().max(0.0) as usize)
+            .copied()
+            .unwrap_or(0.0)
+    }
+}
+
+/// The application state.
+pub struct App {
+    /// The flight loop.
+    pub flight: FlightHandle,
+    /// The latest snapshot.
+    pub snapshot: Option<Snapshot>,
+    /// Bounded plot history.
+    pub history: History,
+    /// Recent events (bounded).
+    pub events: VecDeque<String>,
+    /// Link panel.
+    pub link: LinkPanel,
+    /// Flight controls.
+    pub controls: ControlsPanel,
+    /// Gains panel.
+    pub gains: GainsPanel,
+    /// Mission editor.
+    pub mission: MissionPanel,
+    /// The XZ canvas.
+    pub canvas: XzCanvas,
+    /// Plots.
+    pub plots: PlotsPanel,
+    /// Recording path field.
+    pub record_path: String,
+    /// Message about recording.
+    pub record_message: Option<String>,
+    /// Frame times.
+    pub frames: FrameStats,
+    /// Where telemetry streams live, for display.
+    pub viewer: String,
+}
+
+/// How the window starts.
+#[derive(Debug, Clone)]
+pub struct AppConfig {
+    /// The mission file loaded at start.
+    pub mission_path: PathBuf,
+    /// The gains at start.
+    pub gains: Gains,
+    /// Stream telemetry to a viewer at this gRPC URL.
+    pub connect: Option<String>,
+    /// What the viewer line says.
+    pub viewer: String,
+    /// Simulated seconds per wall second.
+    pub speed: f64,
+}
+
+impl App {
+    /// Loads the mission and starts the flight loop.
+    pub fn new(cfg: AppConfig) -> Result<Self, crate::files::FileError> {
+        let mission = Mission::load(&cfg.mission_path)?;
+        let draft = MissionDraft::load(&cfg.mission_path)?;
+        let flight = flight_loop::spawn(LoopConfig {
+            mission,
+            gains: cfg.gains,
+            connect: cfg.connect.clone(),
+            speed: cfg.speed,
+        });
+        Ok(Self {
+            flight,
+            snapshot: None,
+            history: History::default(),
+            events: VecDeque::new(),
+            link: LinkPanel::default(),
+            controls: ControlsPanel,
+            gains: GainsPanel::new(cfg.gains),
+            mission: MissionPanel::new(draft, cfg.mission_path.display().to_string()),
+            canvas: XzCanvas::default(),
+            plots: PlotsPanel,
+            record_path: "flight.rrd".into(),
+            record_message: None,
+            frames: FrameStats::default(),
+            viewer: cfg.viewer,
+        })
+    }
+
+    /// Takes every snapshot the loop has sent.
+    pub fn poll(&mut self) {
+        while let Ok(s) = self.flight.snapshots.try_recv() {
+            self.history.push(&s);
+            for (t, warn, e) in &s.events {
+                if self.events.len() == 200 {
+                    self.events.pop_front();
+                }
+                self.events.push_back(format!(
+                    "{t:8.2} s  {}{e}",
+                    if *warn { "WARN " } else { "" }
+                ));
+            }
+            if let Some(e) = &s.error {
+                self.events.push_back(format!("refused: {e}"));
+            }
+            self.snapshot = Some(s);
+        }
+    }
+
+    fn shortcuts(&mut self, ctx: &egui::Context) {
+        let keys = [
+            (Key::E, Action::Emergency),
+            (Key::T, Action::TakeOff),
+            (Key::L, Action::Land),
+            (Key::H, Action::Hover),
+        ];
+        for (k, a) in keys {
+            // Consumed before any widget sees it, so it works whatever has focus, text fields included.
+            if ctx.input_mut(|i| i.consume_key(Modifiers::CTRL, k)) {
+                self.flight.send(Command::Act(a));
+            }
+        }
+    }
+
+    /// The whole window's contents.
+    pub fn show(&mut self, ui: &mut egui::Ui) {
+        let started = Instant::now();
+        self.shortcuts(ui.ctx());
+        self.poll();
+        let snap = self.snapshot.as_ref();
+        let sh = Shared {
+            snap,
+            tx: &self.flight.commands,
+        };
+        egui::Panel::top("status").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label(RichText::new("pvtol-station").strong());
+                ui.separator();
+                ui.label(format!("viewer: {}", self.viewer));
+                ui.separator();
+                ui.label(format!(
+                    "frame {:.1} ms (max {:.1})",
+                    self.frames.recent.back().copied().unwrap_or(0.0),
+                    self.frames.max_ms
+                ));
+                ui.separator();
+                ui.label(format!(
+                    "shortcuts: {}",
+                    SHORTCUTS
+                        .iter()
+                        .map(|(k, a)| format!("{k} {a:?}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ));
+            });
+        });
+        egui::Panel::left("left")
+            .default_size(300.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    self.link.ui(ui, &sh);
+                    ui.separator();
+                    self.controls.ui(ui, &sh);
+                    ui.separator();
+                    ui.heading("Recording");
+                    ui.horizontal(|ui| {
+                        let l = ui.label("Recording file");
+                        ui.text_edit_singleline(&mut self.record_path)
+                            .labelled_by(l.id);
+                    });
+                    let recording = snap.and_then(|s| s.recording.clone());
+                    ui.horizontal(|ui| {
+                        if recording.is_none() && ui.button("Start recording").clicked() {
+                            let p = PathBuf::from(&self.record_path);
+                            if p.exists() {
+                                self.record_message = Some(format!(
+                                    "{} exists: not overwritten; choose another name",
+                                    p.display()
+                                ));
+                            } else {
+                                sh.tx.send(Command::Record(Some(p))).ok();
+                                self.record_message = None;
+                            }
+                        }
+                        if let Some(r) = &recording {
+                            if ui.button("Stop recording").clicked() {
+                                sh.tx.send(Command::Record(None)).ok();
+                            }
+                            ui.label(format!("recording {}", r.display()));
+                        }
+                    });
+                    if let Some(m) = &self.record_message {
+                        ui.colored_label(panels::AMBER, m);
+                    }
+                });
+            });
+        egui::Panel::right("right")
+            .default_size(330.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.gains.ui(ui, &sh));
+            });
+        egui::Panel::bottom("events")
+            .default_size(110.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical()
+                    .stick_to_bottom(true)
+                    .show(ui, |ui| {
+                        for e in &self.events {
+                            ui.label(RichText::new(e).monospace().small());
+                        }
+                    });
+            });
+        egui::CentralPanel::default().show(ui, |ui| {
+            let preview = self
+                .mission
+                .editor
+                .draft
+                .compile(Path::new(&self.mission.path))
+                .ok();
+            let drone = snap.map(|s| (s.estimate[0], s.estimate[1], s.estimate[2]));
+            self.canvas.ui(
+                ui,
+                &mut self.mission.editor,
+                preview.as_ref(),
+                &self.history,
+                drone,
+            );
+            ui.columns(2, |cols| {
+                egui::ScrollArea::vertical()
+                    .id_salt("mission")
+                    .show(&mut cols[0], |ui| self.mission.ui(ui, &sh));
+                self.plots.ui(&mut cols[1], &self.history);
+            });
+        });
+        self.frames.add(started.elapsed().as_secs_f64() * 1e3);
+        ui.ctx()
+            .request_repaint_after(std::time::Duration::from_millis(20));
+    }
+}
+
+/// The window for eframe, with an optional timed screenshot.
+pub struct Window {
+    /// The app.
+    pub app: App,
+    /// Save a screenshot here after `screenshot_after_s`, then close.
+    pub screenshot: Option<PathBuf>,
+    /// Seconds before the screenshot.
+    pub screenshot_after_s: f64,
+    opened: Instant,
+    requested: bool,
+    /// Result of the screenshot.
+    pub screenshot_result: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
+}
+
+impl eframe::App for Window {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        self.app.show(ui);
+        if let Some(path) = self.screenshot.clone() {
+            if !self.requested && self.opened.elapsed().as_secs_f64() >= self.screenshot_after_s {
+                self.requested = true;
+                ui.ctx()
+                    .send_viewport_cmd(egui::ViewportCommand::Screenshot(Default::default()));
+            }
+            let shot = ui.input(|i| {
+                i.raw.events.iter().find_map(|e| match e {
+                    egui::Event::Screenshot { image, .. } => Some(image.clone()),
+                    _ => None,
+                })
+            });
+            if let Some(image) = shot {
+                let r = save_png(&path, &image);
+                *self
+                    .screenshot_result
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner()) = Some(r);
+                ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+        }
+    }
+}
+
+fn save_png(path: &Path, image: &egui::ColorImage) -> Result<(), String> {
+    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let [w, h] = image.size;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w as u32, h as u32);
+    enc.set_color(png::ColorType::Rgba);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header().map_err(|e| e.to_string())?;
+    let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+    writer.write_image_data(&bytes).map_err(|e| e.to_string())
+}
+
+/// Options of the window.
+#[derive(Debug, Clone)]
+pub struct WindowOptions {
+    /// App configuration.
+    pub app: AppConfig,
+    /// Screenshot file, if any.
+    pub screenshot: Option<PathBuf>,
+    /// Window size.
+    pub size: (f32, f32),
+}
+
+/// Opens the window and runs until it is closed.
+pub fn run_window(opts: WindowOptions) -> Result<(), String> {
+    let app = App::new(opts.app).map_err(|e| e.to_string())?;
+    let result = std::sync::Arc::new(std::sync::Mutex::new(None));
+    let window = Window {
+        app,
+        screenshot: opts.screenshot.clone(),
+        screenshot_after_s: 6.0,
+        opened: Instant::now(),
+        requested: false,
+        screenshot_result: result.clone(),
+    };
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([opts.size.0, opts.size.1])
+            .with_title("pvtol-station"),
+        renderer: eframe::Renderer::Glow,
+        ..Default::default()
+    };
+    let mut window = Some(window);
+    eframe::run_native(
+        "pvtol-station",
+        native,
+        Box::new(move |cc| {
+            let w = window.take().ok_or("the window was created twice")?;
+            // Start flying at once when a screenshot is asked for, so that it shows a flight.
+            if w.screenshot.is_some() {
+                w.app.flight.send(Command::Act(Action::TakeOff));
+                let tx = w.app.flight.commands.clone();
+                std::thread::spawn(move || {
+                    std::thread::sleep(std::time::Duration::from_secs(3));
+                    let _ = tx.send(Command::Act(Action::Start));
+                });
+            }
+            let _ = cc;
+            Ok(Box::new(w))
+        }),
+    )
+    .map_err(|e| format!("cannot open the window: {e}"))?;
+    match (
+        opts.screenshot,
+        result.lock().unwrap_or_else(|p| p.into_inner()).take(),
+    ) {
+        (Some(p), None) => Err(format!(
+            "{}: the window closed before the screenshot was taken",
+            p.display()
+        )),
+        (_, Some(Err(e))) => Err(e),
+        _ => Ok(()),
+    }
+}

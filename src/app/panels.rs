@@ -1,0 +1,643 @@
+//! The window's panels: structs with a `ui` method, as in egui's demo app. They hold what the operator is
+//! editing; the flight loop is reached only through [`Command`]s, and what it reports arrives as
+//! [`Snapshot`]s.
+
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::mpsc::Sender;
+
+use egui::{Color32, RichText};
+
+use super::flight_loop::{ACTIONS, Command, Snapshot};
+use super::mission_editor::{Editor, EllipseEdit, MissionDraft, save_atomically};
+use crate::control::Gains;
+use crate::control::design::{self, DesignInputs};
+use crate::link::flight::{Action, Phase};
+use crate::params::PhysicalParams;
+
+/// Green, amber and red of the status displays.
+pub const GREEN: Color32 = Color32::from_rgb(80, 200, 120);
+/// Amber.
+pub const AMBER: Color32 = Color32::from_rgb(240, 180, 40);
+/// Red.
+pub const RED: Color32 = Color32::from_rgb(230, 70, 60);
+
+/// What every panel may read and send.
+pub struct Shared<'a> {
+    /// The latest snapshot of the flight loop.
+    pub snap: Option<&'a Snapshot>,
+    /// Commands to the flight loop.
+    pub tx: &'a Sender<Command>,
+}
+
+impl Shared<'_> {
+    fn send(&self, c: Command) {
+        let _ = self.tx.send(c);
+    }
+
+    /// Whether `a` can act now, or why not.
+    pub fn can(&self, a: Action) -> Result<(), &'static str> {
+        match self.snap {
+            None => Err("waiting for the flight loop"),
+            Some(s) => ACTIONS
+                .iter()
+                .position(|x| *x == a)
+                .map_or(Err("unknown"), |i| s.can[i]),
+        }
+    }
+}
+
+fn level(v: f64, amber: f64, red: f64, higher_is_worse: bool) -> Color32 {
+    let (a, r) = if higher_is_worse {
+        (v >= amber, v >= red)
+    } else {
+        (v <= amber, v <= red)
+    };
+    if r {
+        RED
+    } else if a {
+        AMBER
+    } else {
+        GREEN
+    }
+}
+
+/// The link: which drone, its state and link health at a glance, and the emulator's fault knobs.
+#[derive(Debug, Clone)]
+pub struct LinkPanel {
+    /// Real drone address typed by the operator.
+    pub address: String,
+    /// Fault knobs of the emulator.
+    pub loss: f64,
+    /// Latency, ms.
+    pub latency_ms: f64,
+    /// Gust, m/s^2.
+    pub gust_mps2: f64,
+    /// Sensor noise multiplier.
+    pub noise: f64,
+}
+
+impl Default for LinkPanel {
+    fn default() -> Self {
+        Self {
+            address: "192.168.1.1".into(),
+            loss: 0.0,
+            latency_ms: 0.0,
+            gust_mps2: 0.0,
+            noise: 1.0,
+        }
+    }
+}
+
+impl LinkPanel {
+    /// Draws the panel.
+    pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
+        ui.heading("Link");
+        ui.horizontal(|ui| {
+            ui.label("Drone:");
+            ui.label(RichText::new("emulated AR.Drone (in process)").strong());
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("Real drone address");
+            ui.add_enabled(false, egui::TextEdit::singleline(&mut self.address).desired_width(110.0))
+                .labelled_by(l.id)
+                .on_disabled_hover_text("flying a real drone from the window is not built yet: use `pvtol-station fly MISSION --drone ADDR`");
+        });
+        match sh.snap {
+            None => {
+                ui.colored_label(AMBER, "flight loop starting");
+            }
+            Some(s) => {
+                let state = s
+                    .control_state
+                    .map_or("unknown".to_owned(), |c| format!("{c:?}"));
+                ui.label(format!("State: {state}   phase: {}", phase_name(s.phase)));
+                let b = s.battery_percent.unwrap_or(f64::NAN);
+                ui.colored_label(level(b, 30.0, 15.0, false), format!("Battery: {b:.0} %"));
+                let h = s.health;
+                ui.colored_label(
+                    level(h.rate_hz, 10.0, 5.0, false),
+                    format!("Navdata rate: {:.1} Hz", h.rate_hz),
+                );
+                ui.colored_label(
+                    level(h.loss * 100.0, 5.0, 20.0, true),
+                    format!("Loss: {:.1} %", h.loss * 100.0),
+                );
+                ui.colored_label(
+                    level(h.age_ms, 150.0, 300.0, true),
+                    format!("Last packet: {:.0} ms ago", h.age_ms),
+                );
+            }
+        }
+        ui.separator();
+        ui.label(RichText::new("Emulator faults").strong());
+        let mut changed = false;
+        changed |= ui
+            .add(egui::Slider::new(&mut self.loss, 0.0..=0.5).text("loss"))
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut self.latency_ms, 0.0..=300.0).text("latency (ms)"))
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut self.gust_mps2, 0.0..=2.0).text("wind gust (m/s²)"))
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut self.noise, 0.0..=10.0).text("sensor noise (x)"))
+            .changed();
+        if changed {
+            sh.send(Command::Faults {
+                loss: self.loss,
+                latency_ms: self.latency_ms,
+                gust_mps2: self.gust_mps2,
+                noise: self.noise,
+            });
+        }
+    }
+}
+
+/// Name of a phase for the operator.
+pub fn phase_name(p: Phase) -> &'static str {
+    match p {
+        Phase::Connecting => "connecting",
+        Phase::Idle => "landed",
+        Phase::Holding => "hovering",
+        Phase::Paused(..) => "mission paused",
+        Phase::TakingOff(_) => "taking off",
+        Phase::Mission(_) => "mission running",
+        Phase::Landing(_) => "landing",
+        Phase::Done => "done",
+    }
+}
+
+/// The keyboard shortcuts (they work whatever has focus).
+pub const SHORTCUTS: [(&str, Action); 4] = [
+    ("Ctrl+E", Action::Emergency),
+    ("Ctrl+T", Action::TakeOff),
+    ("Ctrl+L", Action::Land),
+    ("Ctrl+H", Action::Hover),
+];
+
+/// Flight controls: take off, start / pause / resume / abort, hover, land, emergency.
+#[derive(Debug, Clone, Default)]
+pub struct ControlsPanel;
+
+impl ControlsPanel {
+    /// Draws the panel.
+    pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
+        ui.heading("Flight");
+        let button = |ui: &mut egui::Ui, label: &str, a: Action| {
+            let can = sh.can(a);
+            let r = ui.add_enabled(can.is_ok(), egui::Button::new(label));
+            let r = match can {
+                Err(why) => r.on_disabled_hover_text(why),
+                Ok(()) => r,
+            };
+            if r.clicked() {
+                sh.send(Command::Act(a));
+            }
+        };
+        ui.horizontal(|ui| {
+            button(ui, "Take off", Action::TakeOff);
+            button(ui, "Land", Action::Land);
+            button(ui, "Hover now", Action::Hover);
+        });
+        ui.horizontal(|ui| {
+            button(ui, "Start mission", Action::Start);
+            button(ui, "Pause", Action::Pause);
+            button(ui, "Resume", Action::Resume);
+            button(ui, "Abort mission", Action::Abort);
+        });
+        let e = ui.add_sized(
+            [ui.available_width(), 44.0],
+            egui::Button::new(
+                RichText::new("EMERGENCY")
+                    .size(22.0)
+                    .strong()
+                    .color(Color32::WHITE),
+            )
+            .fill(RED),
+        );
+        if e.clicked() {
+            sh.send(Command::Act(Action::Emergency));
+        }
+        ui.label(
+            RichText::new(
+                SHORTCUTS
+                    .iter()
+                    .map(|(k, a)| format!("{k}: {a:?}"))
+                    .collect::<Vec<_>>()
+                    .join("   "),
+            )
+            .small(),
+        );
+    }
+}
+
+/// Live gain tuning: the twelve K gains, the section-3.4 conditions beside them, design, save and load.
+#[derive(Debug, Clone)]
+pub struct GainsPanel {
+    /// The gains being edited (sent to the loop on every change).
+    pub gains: Gains,
+    /// The last saved or loaded set.
+    pub saved: Gains,
+    /// Inputs of the section-3.4 design.
+    pub inputs: DesignInputs,
+    /// Gains file path.
+    pub path: String,
+    /// The last message (saved, loaded, error).
+    pub message: Option<(bool, String)>,
+}
+
+impl GainsPanel {
+    /// A panel for `gains`.
+    pub fn new(gains: Gains) -> Self {
+        Self {
+            gains,
+            saved: gains,
+            inputs: DesignInputs::default(),
+            path: "gains.toml".into(),
+            message: None,
+        }
+    }
+
+    fn apply(&mut self, sh: &Shared<'_>, why: String) {
+        sh.send(Command::SetGains(self.gains, why));
+    }
+
+    /// Draws the panel.
+    pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
+        ui.heading("Gains");
+        let conditions = design::check(&self.gains, &PhysicalParams::default(), &self.inputs);
+        for (loop_name, short) in [("z", "z"), ("theta", "t"), ("x", "x")] {
+            ui.label(RichText::new(format!("[{loop_name}]")).strong());
+            for i in 1..=4 {
+                ui.horizontal(|ui| {
+                    let label = ui.label(format!("K{short}{i}"));
+                    let Some(v) = self
+                        .gains
+                        .loop_gains_mut(loop_name)
+                        .and_then(|g| g.get_mut(i))
+                    else {
+                        return;
+                    };
+                    let before = *v;
+                    let r = ui
+                        .add(
+                            egui::DragValue::new(v)
+                                .speed(before.abs() * 0.005 + 1e-3)
+                                .range(1e-6..=1e6)
+                                .max_decimals(6),
+                        )
+                        .labelled_by(label.id);
+                    ui.add(
+                        egui::Slider::new(v, (before * 0.5).max(1e-6)..=(before * 2.0).max(1e-3))
+                            .show_value(false)
+                            .logarithmic(true),
+                    );
+                    let after = *v;
+                    if r.changed() || after != before {
+                        self.apply(
+                            sh,
+                            format!("K{short}{i} {before:.6} -> {after:.6} (window)"),
+                        );
+                    }
+                });
+            }
+            for c in conditions.iter().filter(|c| c.loop_name == loop_name) {
+                let color = if c.holds() { GREEN } else { RED };
+                ui.colored_label(color, format!("{}: {:.4} vs {:.4}", c.text, c.lhs, c.rhs))
+                    .on_hover_text(c.meaning);
+            }
+        }
+        ui.separator();
+        ui.label(RichText::new("Design (section 3.4)").strong());
+        let mut theta_deg = self.inputs.theta_max_rad.to_degrees();
+        ui.add(egui::Slider::new(&mut self.inputs.a, 1.1..=4.0).text("a"));
+        ui.add(egui::Slider::new(&mut theta_deg, 2.0..=45.0).text("theta_max (deg)"));
+        self.inputs.theta_max_rad = theta_deg.to_radians();
+        ui.add(egui::Slider::new(&mut self.inputs.kz2, 0.5..=50.0).text("Kz2"));
+        ui.add(egui::Slider::new(&mut self.inputs.kt2, 0.5..=50.0).text("Kt2"));
+        ui.add(egui::Slider::new(&mut self.inputs.kx2, 0.1..=10.0).text("Kx2"));
+        ui.horizontal(|ui| {
+            if ui.button("Design").clicked() {
+                match design::design(&PhysicalParams::default(), &self.inputs) {
+                    Ok(g) => {
+                        self.gains = g;
+                        self.apply(sh, "section-3.4 design (window)".into());
+                        self.message = Some((true, "designed".into()));
+                    }
+                    Err(e) => self.message = Some((false, e)),
+                }
+            }
+            if ui.button("Reset to last saved").clicked() {
+                self.gains = self.saved;
+                self.apply(sh, "reset to the last saved set (window)".into());
+            }
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("Gains file");
+            ui.text_edit_singleline(&mut self.path).labelled_by(l.id);
+        });
+        ui.horizontal(|ui| {
+            if ui.button("Save gains").clicked() {
+                let p = PathBuf::from(&self.path);
+                self.message = Some(match save_atomically(&p, &self.gains.to_toml()) {
+                    Ok(()) => {
+                        self.saved = self.gains;
+                        (true, format!("saved {}", p.display()))
+                    }
+                    Err(e) => (false, format!("{}: {e}", p.display())),
+                });
+            }
+            if ui.button("Load gains").clicked() {
+                match crate::mission::load_gains(&PathBuf::from(&self.path)) {
+                    Ok(g) => {
+                        self.gains = g;
+                        self.saved = g;
+                        self.apply(sh, format!("loaded {} (window)", self.path));
+                        self.message = Some((true, format!("loaded {}", self.path)));
+                    }
+                    Err(e) => self.message = Some((false, e.to_string())),
+                }
+            }
+        });
+        if let Some((ok, m)) = &self.message {
+            ui.colored_label(if *ok { GREEN } else { RED }, m);
+        }
+    }
+}
+
+/// A bounded history of what the window plots (the viewer and the `.rrd` keep everything).
+#[derive(Debug, Clone, Default)]
+pub struct History {
+    /// (time s, x, z, theta, x_d, z_d, theta_d).
+    pub rows: VecDeque<[f64; 7]>,
+}
+
+impl History {
+    /// Rows kept: 2 minutes at 50 Hz.
+    pub const CAPACITY: usize = 6000;
+
+    /// Adds a snapshot.
+    pub fn push(&mut self, s: &Snapshot) {
+        let (x, z, th) = (s.estimate[0], s.estimate[1], s.estimate[2]);
+        let (xd, zd, thd) = match (s.reference, s.tick) {
+            (Some(r), Some(t)) if matches!(s.phase, Phase::Mission(_)) => {
+                (r.x, r.z, t.record.control.theta_d)
+            }
+            _ => (f64::NAN, f64::NAN, f64::NAN),
+        };
+        if self.rows.len() == Self::CAPACITY {
+            self.rows.pop_front();
+        }
+        self.rows.push_back([s.time_s, x, z, th, xd, zd, thd]);
+    }
+}
+
+/// Compact live plots of x, z and theta against their references.
+#[derive(Debug, Clone, Default)]
+pub struct PlotsPanel;
+
+impl PlotsPanel {
+    /// Draws the plots.
+    pub fn ui(&mut self, ui: &mut egui::Ui, history: &History) {
+        let h = ((ui.available_height() - 20.0) / 3.0).max(60.0);
+        for (name, i, j) in [("x (m)", 1, 4), ("z (m)", 2, 5), ("theta (rad)", 3, 6)] {
+            let actual: Vec<[f64; 2]> = history.rows.iter().map(|r| [r[0], r[i]]).collect();
+            let reference: Vec<[f64; 2]> = history
+                .rows
+                .iter()
+                .filter(|r| r[j].is_finite())
+                .map(|r| [r[0], r[j]])
+                .collect();
+            egui_plot::Plot::new(name)
+                .height(h)
+                .legend(egui_plot::Legend::default())
+                .show(ui, |p| {
+                    p.line(egui_plot::Line::new(
+                        name,
+                        egui_plot::PlotPoints::from(actual),
+                    ));
+                    p.line(egui_plot::Line::new(
+                        "reference",
+                        egui_plot::PlotPoints::from(reference),
+                    ));
+                });
+        }
+    }
+}
+
+/// The mission editor panel: list, ellipse, file, apply.
+#[derive(Debug, Clone)]
+pub struct MissionPanel {
+    /// The editor.
+    pub editor: Editor,
+    /// Mission file path.
+    pub path: String,
+    /// Validation or file error to show.
+    pub error: Option<String>,
+    /// Last message.
+    pub message: Option<String>,
+}
+
+impl MissionPanel {
+    /// A panel editing `draft`, from `path`.
+    pub fn new(draft: MissionDraft, path: String) -> Self {
+        Self {
+            editor: Editor::new(draft),
+            path,
+            error: None,
+            message: None,
+        }
+    }
+
+    /// Draws the panel.
+    pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
+        ui.heading("Mission");
+        ui.horizontal(|ui| {
+            let l = ui.label("Mission file");
+            ui.text_edit_singleline(&mut self.path).labelled_by(l.id);
+            if ui.button("Load mission").clicked() {
+                match MissionDraft::load(&PathBuf::from(&self.path)) {
+                    Ok(d) => {
+                        self.editor.checkpoint();
+                        self.editor.draft = d;
+                        self.error = None;
+                        self.message = Some(format!("loaded {}", self.path));
+                    }
+                    Err(e) => self.error = Some(e.to_string()),
+                }
+            }
+            if ui.button("Save mission").clicked() {
+                let p = PathBuf::from(&self.path);
+                match self.editor.draft.compile(&p) {
+                    Err(e) => self.error = Some(e.to_string()),
+                    Ok(_) => match save_atomically(&p, &self.editor.draft.to_toml()) {
+                        Ok(()) => {
+                            self.error = None;
+                            self.message = Some(format!("saved {}", p.display()));
+                        }
+                        Err(e) => {
+                            self.error = Some(format!(
+                                "{}: cannot save: {e} (the file on disk is unchanged)",
+                                p.display()
+                            ))
+                        }
+                    },
+                }
+            }
+        });
+        ui.horizontal(|ui| {
+            let (u, r) = self.editor.can_undo();
+            if ui.add_enabled(u, egui::Button::new("Undo")).clicked() {
+                self.editor.undo();
+            }
+            if ui.add_enabled(r, egui::Button::new("Redo")).clicked() {
+                self.editor.redo();
+            }
+            let running = sh
+                .snap
+                .is_some_and(|s| matches!(s.phase, Phase::Mission(_) | Phase::Paused(..)));
+            let apply = ui.add_enabled(!running, egui::Button::new("Use this mission"));
+            let apply = if running {
+                apply.on_disabled_hover_text(
+                    "a mission is running: abort it (or let it end) to switch",
+                )
+            } else {
+                apply
+            };
+            if apply.clicked() {
+                match self.editor.draft.compile(&PathBuf::from(&self.path)) {
+                    Ok(m) => {
+                        sh.send(Command::SetMission(Box::new(m)));
+                        self.error = None;
+                        self.message = Some("mission sent to the flight".into());
+                    }
+                    Err(e) => self.error = Some(e.to_string()),
+                }
+            }
+        });
+        if let Some(e) = &self.error {
+            ui.colored_label(RED, e);
+        } else if let Some(m) = &self.message {
+            ui.colored_label(GREEN, m);
+        }
+        ui.label("Waypoints (click the canvas to add, drag to move):");
+        let mut action: Option<(usize, &str)> = None;
+        let n = self.editor.draft.waypoints.len();
+        egui::ScrollArea::vertical()
+            .max_height(180.0)
+            .show(ui, |ui| {
+                for i in 0..n {
+                    ui.horizontal(|ui| {
+                        let selected = self.editor.selected == Some(i);
+                        if ui
+                            .selectable_label(selected, format!("#{}", i + 1))
+                            .clicked()
+                        {
+                            self.editor.selected = Some(i);
+                        }
+                        let before = self.editor.draft.clone();
+                        let w = &mut self.editor.draft.waypoints[i];
+                        let lx = ui.label("x");
+                        let c1 = ui
+                            .add(egui::DragValue::new(&mut w.x).speed(0.05))
+                            .labelled_by(lx.id);
+                        let lz = ui.label("z");
+                        let c2 = ui
+                            .add(
+                                egui::DragValue::new(&mut w.z)
+                                    .speed(0.05)
+                                    .range(0.0..=100.0),
+                            )
+                            .labelled_by(lz.id);
+                        let lh = ui.label("hold s");
+                        let c3 = ui
+                            .add(
+                                egui::DragValue::new(&mut w.hold_s)
+                                    .speed(0.5)
+                                    .range(0.1..=3600.0),
+                            )
+                            .labelled_by(lh.id);
+                        if c1.drag_started()
+                            || c2.drag_started()
+                            || c3.drag_started()
+                            || ((c1.changed() || c2.changed() || c3.changed())
+                                && !(c1.dragged() || c2.dragged() || c3.dragged()))
+                        {
+                            // One undo step per edit: record the draft as it was before it.
+                            self.editor.push_undo(before);
+                        }
+                        if ui.small_button("down").clicked() {
+                            action = Some((i, "down"));
+                        }
+                        if ui.small_button("delete").clicked() {
+                            action = Some((i, "delete"));
+                        }
+                    });
+                }
+            });
+        match action {
+            Some((i, "down")) => self.editor.move_down(i),
+            Some((i, _)) => self.editor.delete(i),
+            None => {}
+        }
+        if let Some(i) = self.editor.selected
+            && ui.button("Delete selected waypoint").clicked()
+        {
+            self.editor.delete(i);
+        }
+        ui.separator();
+        let mut has = self.editor.draft.ellipse.is_some();
+        if ui
+            .checkbox(&mut has, "Ellipse after the waypoints")
+            .changed()
+        {
+            self.editor.checkpoint();
+            self.editor.draft.ellipse = has.then(EllipseEdit::default);
+        }
+        if let Some(e) = &mut self.editor.draft.ellipse {
+            ui.horizontal(|ui| {
+                ui.label("centre");
+                ui.add(egui::DragValue::new(&mut e.center.0).speed(0.05));
+                ui.add(egui::DragValue::new(&mut e.center.1).speed(0.05));
+                ui.label("semi-axes");
+                ui.add(
+                    egui::DragValue::new(&mut e.semi_axes.0)
+                        .speed(0.05)
+                        .range(0.01..=50.0),
+                );
+                ui.add(
+                    egui::DragValue::new(&mut e.semi_axes.1)
+                        .speed(0.05)
+                        .range(0.01..=50.0),
+                );
+            });
+            ui.horizontal(|ui| {
+                ui.label("period s");
+                ui.add(
+                    egui::DragValue::new(&mut e.period_s)
+                        .speed(1.0)
+                        .range(1.0..=3600.0),
+                );
+                ui.label("phase deg");
+                ui.add(egui::DragValue::new(&mut e.phase_deg).speed(1.0));
+                ui.label("laps");
+                ui.add(
+                    egui::DragValue::new(&mut e.laps)
+                        .speed(0.1)
+                        .range(0.1..=100.0),
+                );
+            });
+        }
+    }
+}
+
+impl Editor {
+    /// Records `before` as the state to undo to (for edits made in place by widgets).
+    pub fn push_undo(&mut self, before: MissionDraft) {
+        let current = std::mem::replace(&mut self.draft, before);
+        self.checkpoint();
+        self.draft = current;
+    }
+}

@@ -1,0 +1,217 @@
+//! The operator's window, driven through its accessibility labels with egui_kittest (no display needed).
+//! The flight loop behind it flies the emulated AR.Drone in real time.
+
+mod common;
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::{NodeT, Queryable};
+use pvtol_station::app::{App, AppConfig};
+use pvtol_station::cli::default_gains;
+use pvtol_station::link::flight::Phase;
+use pvtol_station::link::navdata::ControlState;
+
+fn app() -> App {
+    App::new(AppConfig {
+        mission_path: Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml"),
+        gains: default_gains(),
+        connect: None,
+        viewer: "none".into(),
+        speed: 1.0,
+    })
+    .unwrap()
+}
+
+fn harness(app: App) -> Harness<'static, App> {
+    Harness::builder()
+        .with_size(egui::Vec2::new(1600.0, 1000.0))
+        .build_ui_state(|ui, app: &mut App| app.show(ui), app)
+}
+
+/// Steps the window until `done` holds of the app (the flight runs in real time behind it).
+fn wait_for(h: &mut Harness<'_, App>, what: &str, timeout: Duration, done: impl Fn(&App) -> bool) {
+    let start = Instant::now();
+    while !done(h.state()) {
+        assert!(
+            start.elapsed() < timeout,
+            "timed out waiting for {what}; last snapshot: {:?}",
+            h.state()
+                .snapshot
+                .as_ref()
+                .map(|s| (s.phase, s.control_state))
+        );
+        h.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn phase(a: &App) -> Option<Phase> {
+    a.snapshot.as_ref().map(|s| s.phase)
+}
+
+#[test]
+fn take_off_from_the_window_and_the_emulator_reports_flying() {
+    let mut h = harness(app());
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    h.get_by_label("Take off").click();
+    h.step();
+    wait_for(&mut h, "flight", Duration::from_secs(10), |a| {
+        a.snapshot.as_ref().is_some_and(|s| {
+            matches!(
+                s.control_state,
+                Some(ControlState::Hovering | ControlState::Flying)
+            )
+        })
+    });
+    assert_eq!(phase(h.state()), Some(Phase::Holding));
+    // A button that cannot act is disabled: take off again while airborne.
+    assert!(h.get_by_label("Take off").accesskit_node().is_disabled());
+}
+
+#[test]
+fn a_gain_changed_in_the_window_is_used_by_the_controller_at_the_next_tick() {
+    let mut h = harness(app());
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    let field = h.get_by_label("Kz1");
+    field.click();
+    h.step();
+    h.get_by_label("Kz1").type_text("4.25");
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.step();
+    h.step();
+    assert_eq!(h.state().gains.gains.z.k1, 4.25, "the field took the value");
+    wait_for(
+        &mut h,
+        "the loop's controller",
+        Duration::from_secs(5),
+        |a| a.snapshot.as_ref().is_some_and(|s| s.gains.z.k1 == 4.25),
+    );
+    // The section-3.4 conditions beside the gains follow the edit: Kz3 = Kz1^2/4 no longer holds.
+    assert!(
+        h.query_by_label_contains("Kz3 = Kz1^2 / 4: 8.3127 vs 4.5156")
+            .is_some()
+    );
+}
+
+#[test]
+fn add_drag_and_delete_a_waypoint_then_undo() {
+    let mut h = harness(app());
+    h.step();
+    h.step();
+    let before = h.state().mission.editor.draft.waypoints.len();
+    let rect = h.state().canvas.rect.expect("the canvas was drawn");
+    let view = h.state().canvas.view;
+    // Click an empty spot of the canvas: a waypoint at (1, 2).
+    let p = view.to_screen(rect, 1.0, 2.0);
+    h.hover_at(p);
+    h.drag_at(p);
+    h.step();
+    h.drop_at(p);
+    h.step();
+    let wps = &h.state().mission.editor.draft.waypoints;
+    assert_eq!(wps.len(), before + 1);
+    let w = wps[before];
+    assert!(
+        (w.x - 1.0).abs() < 0.06 && (w.z - 2.0).abs() < 0.06,
+        "{w:?}"
+    );
+    // Drag it to (-1.5, 1).
+    let to = view.to_screen(rect, -1.5, 1.0);
+    h.hover_at(p);
+    h.drag_at(p);
+    h.step();
+    for k in 1..=10 {
+        h.hover_at(p + (to - p) * (k as f32 / 10.0));
+        h.step();
+    }
+    h.drop_at(to);
+    h.step();
+    let w = h.state().mission.editor.draft.waypoints[before];
+    assert!(
+        (w.x + 1.5).abs() < 0.06 && (w.z - 1.0).abs() < 0.06,
+        "dragged to {w:?}"
+    );
+    // Delete the selected waypoint, then undo the deletion.
+    h.get_by_label("Delete selected waypoint").click();
+    h.step();
+    assert_eq!(h.state().mission.editor.draft.waypoints.len(), before);
+    h.get_by_label("Undo").click();
+    h.step();
+    let w = h.state().mission.editor.draft.waypoints[before];
+    assert!((w.x + 1.5).abs() < 0.06, "the deletion was undone: {w:?}");
+    h.get_by_label("Undo").click();
+    h.step();
+    let w = h.state().mission.editor.draft.waypoints[before];
+    assert!((w.x - 1.0).abs() < 0.06, "the drag was undone: {w:?}");
+}
+
+#[test]
+fn loading_missions_shows_errors_next_to_the_file_and_never_crashes() {
+    let dir = common::scratch("window-load");
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[[segment]]\nkind = \"hover\"\nduration_s = -3\n").unwrap();
+    let mut h = harness(app());
+    h.step();
+    h.state_mut().mission.path = bad.display().to_string();
+    h.step();
+    h.get_by_label("Load mission").click();
+    h.step();
+    h.step();
+    let err = h.state().mission.error.clone().expect("an error is shown");
+    assert!(
+        err.contains("bad.toml:3:1") && err.contains("duration_s"),
+        "{err}"
+    );
+    assert!(
+        h.query_by_label_contains("expected a duration or size > 0")
+            .is_some(),
+        "the error is on screen"
+    );
+    // A good file loads: the paper's positioning set-points.
+    h.state_mut().mission.path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("missions/positioning.toml")
+        .display()
+        .to_string();
+    h.step();
+    h.get_by_label("Load mission").click();
+    h.step();
+    assert_eq!(h.state().mission.editor.draft.waypoints.len(), 6);
+    assert!(h.state().mission.error.is_none());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn emergency_from_the_keyboard_even_while_typing_in_a_field() {
+    let mut h = harness(app());
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    h.get_by_label("Take off").click();
+    h.step();
+    wait_for(&mut h, "flight", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Holding)
+    });
+    // Focus a text field, then press the shortcut.
+    h.get_by_label("Recording file").click();
+    h.step();
+    assert!(h.get_by_label("Recording file").is_focused());
+    h.key_press_modifiers(egui::Modifiers::CTRL, egui::Key::E);
+    h.step();
+    wait_for(&mut h, "the emergency event", Duration::from_secs(5), |a| {
+        a.events.iter().any(|e| e.contains("EMERGENCY commanded"))
+    });
+    wait_for(&mut h, "motors off", Duration::from_secs(5), |a| {
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| s.control_state == Some(ControlState::Landed))
+    });
+    // The text field kept its text: the shortcut did not type into it.
+    assert_eq!(h.state().record_path, "flight.rrd");
+}
