@@ -155,7 +155,9 @@ fn main() {
     codecs(&mut c);
     in_process(&mut c);
     c.final_summary();
-    if std::env::args().any(|a| a == "--test" || a == "--list") {
+    // `cargo bench` passes --bench; under `cargo test` the benchmarks above ran once as tests, and the
+    // real-time latency flight is skipped.
+    if !std::env::args().any(|a| a == "--bench") {
         return;
     }
     let mut l = loopback_latency();

@@ -294,6 +294,8 @@ pub struct Window {
     pub screenshot_after_s: f64,
     opened: Instant,
     requested: bool,
+    took_off: bool,
+    started: bool,
     /// Result of the screenshot.
     pub screenshot_result: std::sync::Arc<std::sync::Mutex<Option<Result<(), String>>>>,
 }
@@ -302,6 +304,18 @@ impl eframe::App for Window {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         self.app.show(ui);
         if let Some(path) = self.screenshot.clone() {
+            // Fly for the screenshot: take off as soon as the link is up, start the mission once airborne.
+            match self.app.snapshot.as_ref().map(|s| s.phase) {
+                Some(crate::link::flight::Phase::Idle) if !self.took_off => {
+                    self.took_off = true;
+                    self.app.flight.send(Command::Act(Action::TakeOff));
+                }
+                Some(crate::link::flight::Phase::Holding) if !self.started => {
+                    self.started = true;
+                    self.app.flight.send(Command::Act(Action::Start));
+                }
+                _ => {}
+            }
             if !self.requested && self.opened.elapsed().as_secs_f64() >= self.screenshot_after_s {
                 self.requested = true;
                 ui.ctx()
@@ -321,6 +335,21 @@ impl eframe::App for Window {
                     .unwrap_or_else(|p| p.into_inner()) = Some(r);
                 ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
             }
+        }
+    }
+}
+
+impl Drop for Window {
+    fn drop(&mut self) {
+        let f = &self.app.frames;
+        if f.frames > 0 {
+            eprintln!(
+                "window: {} frames, panels took {:.2} ms on average, p99 {:.2} ms, max {:.2} ms",
+                f.frames,
+                f.total_ms / f.frames as f64,
+                f.p99_ms(),
+                f.max_ms
+            );
         }
     }
 }
@@ -354,9 +383,11 @@ pub fn run_window(opts: WindowOptions) -> Result<(), String> {
     let window = Window {
         app,
         screenshot: opts.screenshot.clone(),
-        screenshot_after_s: 6.0,
+        screenshot_after_s: 9.0,
         opened: Instant::now(),
         requested: false,
+        took_off: false,
+        started: false,
         screenshot_result: result.clone(),
     };
     let native = eframe::NativeOptions {
@@ -372,15 +403,6 @@ pub fn run_window(opts: WindowOptions) -> Result<(), String> {
         native,
         Box::new(move |cc| {
             let w = window.take().ok_or("the window was created twice")?;
-            // Start flying at once when a screenshot is asked for, so that it shows a flight.
-            if w.screenshot.is_some() {
-                w.app.flight.send(Command::Act(Action::TakeOff));
-                let tx = w.app.flight.commands.clone();
-                std::thread::spawn(move || {
-                    std::thread::sleep(std::time::Duration::from_secs(3));
-                    let _ = tx.send(Command::Act(Action::Start));
-                });
-            }
             let _ = cc;
             Ok(Box::new(w))
         }),
