@@ -85,6 +85,11 @@ fn ellipse_over_udp_takes_off_flies_the_lap_and_lands_within_10_cm_of_the_truth(
     let m = mission("ellipse.toml");
     let rec = fly_over_loopback(&m);
     let s = rec.truth_metrics.summary();
+    eprintln!(
+        "ellipse over UDP: true RMS after settling {:.4} m (estimate {:.4} m)",
+        s.rms_position_error_m,
+        rec.metrics.summary().rms_position_error_m
+    );
     assert!(
         s.ticks >= 23_900,
         "the whole lap was flown: {} ticks",
@@ -120,6 +125,7 @@ fn positioning_over_udp_reaches_every_setpoint_within_15_cm_of_the_truth() {
             .unwrap();
         let (tx, tz, _) = last.truth.unwrap();
         let err = (x - tx).hypot(z - tz);
+        eprintln!("positioning over UDP: set-point ({x}, {z}) from {t0} s: true error {err:.4} m");
         assert!(
             err < 0.15,
             "set-point ({x}, {z}) at {t0} s: true error {err} m"
