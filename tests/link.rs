@@ -14,7 +14,6 @@ use pvtol_station::link::navdata::{
     self, ControlState, DroneState, Navdata, NavdataDemo, StateBit,
 };
 use pvtol_station::mission::Mission;
-use pvtol_station::model;
 use pvtol_station::readback;
 use pvtol_station::sim::ardrone::EmulatorConfig;
 use pvtol_station::sim::inproc::InProcess;
@@ -422,7 +421,6 @@ fn non_finite_controller_output_sends_the_hover_command_and_an_event() {
         })
         .collect();
     assert_eq!(sent, vec![pvtol_station::link::at::Pcmd::HOVER]);
-    let _ = model::X;
 }
 
 #[test]

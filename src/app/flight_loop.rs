@@ -143,8 +143,9 @@ struct Observer {
 
 impl DroneObserver for Observer {
     fn tick(&mut self, t: &DroneTick) {
+        let extra = telemetry::drone_extras(t);
         for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            crate::sim::inproc::DroneObserver::tick(&mut DroneTelemetry(tel), t);
+            tel.tick_with(&t.record, &extra);
         }
         self.last_tick = Some(*t);
     }
@@ -160,16 +161,6 @@ impl DroneObserver for Observer {
         self.events
             .push((t_s, level == Level::Warn, text.to_owned()));
     }
-}
-
-/// Adapts a [`Telemetry`] to a [`DroneObserver`] (the link flight's extra entities).
-struct DroneTelemetry<'a>(&'a mut Telemetry);
-
-impl DroneObserver for DroneTelemetry<'_> {
-    fn tick(&mut self, t: &DroneTick) {
-        self.0.tick_with(&t.record, &telemetry::drone_extras(t));
-    }
-    fn event(&mut self, _t_s: f64, _level: Level, _text: &str) {}
 }
 
 /// Starts the loop thread.
@@ -213,9 +204,8 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         flight_cfg,
         InProcess::drone_navdata_addr(),
     );
-    let mut emulator = EmulatorConfig::default();
-    let base = emulator;
-    let mut rig = InProcess::new(flight, emulator, Faults::default(), 11);
+    let base = EmulatorConfig::default();
+    let mut rig = InProcess::new(flight, base, Faults::default(), 11);
     let mut obs = Observer {
         telemetry: None,
         live: open_live(&cfg),
@@ -269,15 +259,12 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
                     };
                     rig.uplink.faults = f;
                     rig.downlink.faults = f;
-                    emulator.gust_mps2 = gust_mps2.max(0.0);
                     let k = noise.clamp(0.0, 100.0);
-                    emulator.sonar_noise_m = base.sonar_noise_m * k;
-                    emulator.velocity_noise_mps = base.velocity_noise_mps * k;
-                    emulator.attitude_noise_rad = base.attitude_noise_rad * k;
-                    rig.drone.cfg.gust_mps2 = emulator.gust_mps2;
-                    rig.drone.cfg.sonar_noise_m = emulator.sonar_noise_m;
-                    rig.drone.cfg.velocity_noise_mps = emulator.velocity_noise_mps;
-                    rig.drone.cfg.attitude_noise_rad = emulator.attitude_noise_rad;
+                    let d = &mut rig.drone.cfg;
+                    d.gust_mps2 = gust_mps2.max(0.0);
+                    d.sonar_noise_m = base.sonar_noise_m * k;
+                    d.velocity_noise_mps = base.velocity_noise_mps * k;
+                    d.attitude_noise_rad = base.attitude_noise_rad * k;
                 }
                 Command::Record(path) => {
                     if let Some(t) = &mut obs.telemetry {
