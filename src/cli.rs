@@ -652,63 +652,34 @@ fn parse_size(s: &str) -> Result<(f32, f32), Failure> {
     Ok((w, h))
 }
 
-/// Chooses where the window streams: returns (gRPC URL to connect to, what to show).
-fn viewer(choice: Option<&str>) -> Result<(Option<String>, String), Failure> {
-    let on_path = std::env::var_os("PATH")
-        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file()));
-    let choice = choice.unwrap_or(if on_path { "spawn" } else { "none" });
-    match choice {
-        "none" => Ok((
-            None,
-            if on_path {
-                "none".into()
-            } else {
-                "none (no `rerun` on the PATH; pip install rerun-sdk==0.36.3)".into()
-            },
-        )),
-        "spawn" => {
-            rerun::spawn(&rerun::SpawnOptions::default()).map_err(|e| Failure {
-                code: 1,
-                message: format!("--viewer spawn: {e}"),
-            })?;
-            Ok((
-                Some(telemetry::DEFAULT_CONNECT_URL.to_owned()),
-                format!("spawned rerun at {}", telemetry::DEFAULT_CONNECT_URL),
-            ))
-        }
-        "web" => Err(bad_input(
-            "--viewer web: the bundled web viewer is not built into this version yet; use spawn, connect=URL or none",
-        )),
-        c if c.starts_with("connect") => {
-            let url = c
-                .strip_prefix("connect=")
-                .unwrap_or(telemetry::DEFAULT_CONNECT_URL)
-                .to_owned();
-            Ok((Some(url.clone()), format!("connected to {url}")))
-        }
-        other => Err(bad_input(format!(
-            "--viewer: expected spawn, web, connect=URL or none, got `{other}`"
-        ))),
-    }
-}
-
 fn window(cli: &Cli) -> Result<(), Failure> {
     let size = parse_size(&cli.window_size)?;
     let m = Mission::load(&cli.mission)?;
     let gains = resolve_gains(&m, None)?;
-    let (connect, viewer) = viewer(cli.viewer.as_deref())?;
+    // A screenshot is for the docs: no viewer unless one is asked for.
+    let choice = cli
+        .viewer
+        .as_deref()
+        .or(cli.screenshot_to.is_some().then_some("none"));
+    let live = crate::app::viewer::start(choice, &m.name).map_err(bad_input)?;
+    if let Some(w) = &live.web {
+        println!("web viewer: {}", w.url);
+    }
     let opts = crate::app::WindowOptions {
         app: crate::app::AppConfig {
             mission_path: cli.mission.clone(),
             gains,
-            connect,
-            viewer,
+            live: live.stream.clone(),
+            viewer: live.description.clone(),
+            web_url: live.web.as_ref().map(|w| w.url.clone()),
             speed: 1.0,
         },
         screenshot: cli.screenshot_to.clone(),
         size,
     };
-    match crate::app::run_window(opts) {
+    let result = crate::app::run_window(opts);
+    drop(live);
+    match result {
         Ok(()) => Ok(()),
         Err(e) if cli.screenshot_to.is_none() && e.starts_with("cannot open the window") => {
             eprintln!("{e}\n(no display? flying headless instead; `--headless` skips the window)");

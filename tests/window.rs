@@ -17,8 +17,9 @@ fn app() -> App {
     App::new(AppConfig {
         mission_path: Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml"),
         gains: default_gains(),
-        connect: None,
+        live: None,
         viewer: "none".into(),
+        web_url: None,
         speed: 1.0,
     })
     .unwrap()

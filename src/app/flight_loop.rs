@@ -128,8 +128,8 @@ pub struct LoopConfig {
     pub mission: Mission,
     /// The gains at start.
     pub gains: Gains,
-    /// Stream to a viewer here (gRPC URL), if any.
-    pub connect: Option<String>,
+    /// Stream live to this recording stream (a viewer), if any.
+    pub live: Option<rerun::RecordingStream>,
     /// Simulated seconds per wall second (1 = real time; tests run faster).
     pub speed: f64,
 }
@@ -179,15 +179,7 @@ pub fn spawn(cfg: LoopConfig) -> FlightHandle {
 }
 
 fn open_live(cfg: &LoopConfig) -> Option<Telemetry> {
-    let url = cfg.connect.clone()?;
-    let rec = telemetry::open_stream(
-        &Targets {
-            save: None,
-            connect: Some(url),
-        },
-        &cfg.mission.name,
-    )
-    .ok()?;
+    let rec = cfg.live.clone()?;
     Telemetry::new(rec, &cfg.mission)
         .ok()
         .map(|t| t.with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS))

@@ -6,6 +6,7 @@ pub mod canvas;
 pub mod flight_loop;
 pub mod mission_editor;
 pub mod panels;
+pub mod viewer;
 
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
@@ -87,6 +88,8 @@ pub struct App {
     pub frames: FrameStats,
     /// Where telemetry streams live, for display.
     pub viewer: String,
+    /// The web viewer's address.
+    pub web_url: Option<String>,
 }
 
 /// How the window starts.
@@ -96,10 +99,12 @@ pub struct AppConfig {
     pub mission_path: PathBuf,
     /// The gains at start.
     pub gains: Gains,
-    /// Stream telemetry to a viewer at this gRPC URL.
-    pub connect: Option<String>,
+    /// Where telemetry streams live (see [`viewer::start`]).
+    pub live: Option<rerun::RecordingStream>,
     /// What the viewer line says.
     pub viewer: String,
+    /// The web viewer's address, for the "open in browser" button.
+    pub web_url: Option<String>,
     /// Simulated seconds per wall second.
     pub speed: f64,
 }
@@ -112,7 +117,7 @@ impl App {
         let flight = flight_loop::spawn(LoopConfig {
             mission,
             gains: cfg.gains,
-            connect: cfg.connect.clone(),
+            live: cfg.live.clone(),
             speed: cfg.speed,
         });
         Ok(Self {
@@ -130,6 +135,7 @@ impl App {
             record_message: None,
             frames: FrameStats::default(),
             viewer: cfg.viewer,
+            web_url: cfg.web_url,
         })
     }
 
@@ -183,6 +189,11 @@ impl App {
                 ui.label(RichText::new("pvtol-station").strong());
                 ui.separator();
                 ui.label(format!("viewer: {}", self.viewer));
+                if let Some(url) = &self.web_url
+                    && ui.button("Open the viewer in the browser").clicked()
+                {
+                    ui.ctx().open_url(egui::OpenUrl::new_tab(url));
+                }
                 ui.separator();
                 ui.label(format!(
                     "frame {:.1} ms (max {:.1})",

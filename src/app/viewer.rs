@@ -1,0 +1,132 @@
+//! Where the window's telemetry streams: a `rerun` viewer spawned from the PATH, one already running
+//! (connect), or Rerun's bundled web viewer served on loopback (the `rerun` crate's `web_viewer` feature ships
+//! it, so it works offline) with the flight's own gRPC server behind it.
+
+use rerun::RecordingStream;
+
+use crate::telemetry::{self, APP_ID, Targets};
+
+/// Rerun's web viewer and the gRPC server it reads from, both on loopback.
+pub struct WebViewer {
+    /// Address of the web viewer page, already pointing at the gRPC server.
+    pub url: String,
+    /// The gRPC proxy the page connects to.
+    pub grpc_url: String,
+    /// The HTTP server (dropping it stops the page).
+    _server: re_web_viewer_server::WebViewerServer,
+}
+
+/// The live stream and what the window says about it.
+pub struct Live {
+    /// The recording stream the flight loop logs to.
+    pub stream: Option<RecordingStream>,
+    /// One line for the status bar.
+    pub description: String,
+    /// The web viewer, when serving one.
+    pub web: Option<WebViewer>,
+}
+
+fn free_port() -> Result<u16, String> {
+    let l = std::net::TcpListener::bind("127.0.0.1:0")
+        .map_err(|e| format!("no free port on 127.0.0.1: {e}"))?;
+    l.local_addr().map(|a| a.port()).map_err(|e| e.to_string())
+}
+
+/// Serves the flight's telemetry over gRPC and Rerun's web viewer over HTTP, both on 127.0.0.1.
+pub fn serve_web(name: &str) -> Result<(RecordingStream, WebViewer), String> {
+    let grpc_port = free_port()?;
+    let stream = rerun::RecordingStreamBuilder::new(APP_ID)
+        .recording_name(name)
+        .serve_grpc_opts("127.0.0.1", grpc_port, Default::default())
+        .map_err(|e| format!("cannot serve gRPC on 127.0.0.1:{grpc_port}: {e}"))?;
+    let grpc_url = format!("rerun+http://127.0.0.1:{grpc_port}/proxy");
+    let server = rerun::serve_web_viewer(rerun::web_viewer::WebViewerConfig {
+        bind_ip: "127.0.0.1".into(),
+        web_port: re_web_viewer_server::WebViewerServerPort::AUTO,
+        connect_to: vec![grpc_url.clone()],
+        open_browser: false,
+        ..Default::default()
+    })
+    .map_err(|e| format!("cannot serve the web viewer: {e}"))?;
+    let url = format!("{}?url={}", server.server_url(), percent(&grpc_url));
+    Ok((
+        stream,
+        WebViewer {
+            url,
+            grpc_url,
+            _server: server,
+        },
+    ))
+}
+
+fn percent(s: &str) -> String {
+    s.bytes()
+        .map(|b| {
+            if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
+                (b as char).to_string()
+            } else {
+                format!("%{b:02X}")
+            }
+        })
+        .collect()
+}
+
+/// Whether a `rerun` executable is on the PATH.
+pub fn rerun_on_path() -> bool {
+    std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file()))
+}
+
+/// Starts the viewer chosen by `--viewer spawn|web|connect=URL|none` (default: spawn when `rerun` is on the
+/// PATH, else web).
+pub fn start(choice: Option<&str>, name: &str) -> Result<Live, String> {
+    let choice = choice.unwrap_or(if rerun_on_path() { "spawn" } else { "web" });
+    let connect = |url: String, description: String| -> Result<Live, String> {
+        let stream = telemetry::open_stream(
+            &Targets {
+                save: None,
+                connect: Some(url),
+            },
+            name,
+        )
+        .map_err(|e| e.to_string())?;
+        Ok(Live {
+            stream: Some(stream),
+            description,
+            web: None,
+        })
+    };
+    match choice {
+        "none" => Ok(Live {
+            stream: None,
+            description: "none".into(),
+            web: None,
+        }),
+        "spawn" => {
+            rerun::spawn(&rerun::SpawnOptions::default())
+                .map_err(|e| format!("--viewer spawn: {e}"))?;
+            connect(
+                telemetry::DEFAULT_CONNECT_URL.to_owned(),
+                format!("rerun viewer at {}", telemetry::DEFAULT_CONNECT_URL),
+            )
+        }
+        "web" => {
+            let (stream, web) = serve_web(name)?;
+            Ok(Live {
+                stream: Some(stream),
+                description: format!("web viewer at {}", web.url),
+                web: Some(web),
+            })
+        }
+        c if c == "connect" || c.starts_with("connect=") => {
+            let url = c
+                .strip_prefix("connect=")
+                .unwrap_or(telemetry::DEFAULT_CONNECT_URL)
+                .to_owned();
+            connect(url.clone(), format!("connected to {url}"))
+        }
+        other => Err(format!(
+            "--viewer: expected spawn, web, connect=URL or none, got `{other}`"
+        )),
+    }
+}

@@ -1,0 +1,66 @@
+//! The bundled web viewer, served on loopback with the flight's gRPC server behind it: its page and the gRPC
+//! endpoint answer over plain TCP.
+
+use std::io::{Read, Write};
+use std::net::TcpStream;
+use std::time::Duration;
+
+fn http_get(host_port: &str, path: &str) -> String {
+    let mut s =
+        TcpStream::connect(host_port).unwrap_or_else(|e| panic!("connect {host_port}: {e}"));
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    write!(
+        s,
+        "GET {path} HTTP/1.1\r\nHost: {host_port}\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut buf = Vec::new();
+    let _ = s.read_to_end(&mut buf);
+    String::from_utf8_lossy(&buf).into_owned()
+}
+
+fn host_port(url: &str) -> String {
+    let rest = url.split("://").nth(1).unwrap();
+    rest.split(['/', '?']).next().unwrap().to_owned()
+}
+
+#[test]
+fn the_web_viewer_page_and_the_grpc_endpoint_answer_on_loopback() {
+    let (stream, web) = pvtol_station::app::viewer::serve_web("web-viewer-test").unwrap();
+    assert!(web.url.starts_with("http://127.0.0.1:"), "{}", web.url);
+    assert!(
+        web.url.contains("url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A"),
+        "the page points at our gRPC server: {}",
+        web.url
+    );
+    // The page.
+    let page = http_get(&host_port(&web.url), "/");
+    assert!(
+        page.starts_with("HTTP/1.1 200"),
+        "{}",
+        &page[..page.len().min(300)]
+    );
+    assert!(
+        page.to_lowercase().contains("<html") && page.contains("rerun"),
+        "{}",
+        &page[..page.len().min(600)]
+    );
+    // The wasm viewer itself is served too.
+    let wasm = http_get(&host_port(&web.url), "/re_viewer_bg.wasm");
+    assert!(
+        wasm.starts_with("HTTP/1.1 200"),
+        "{}",
+        &wasm[..wasm.len().min(300)]
+    );
+    // The gRPC endpoint: an HTTP request gets an HTTP answer from the server (gRPC needs HTTP/2 or gRPC-web).
+    let grpc = host_port(&web.grpc_url);
+    let answer = http_get(&grpc, "/");
+    assert!(answer.starts_with("HTTP/1.1 "), "{answer}");
+    // And a real gRPC client (another recording stream) can connect to it and send.
+    let client = rerun::RecordingStreamBuilder::new("pvtol-station")
+        .connect_grpc_opts(web.grpc_url.clone())
+        .unwrap();
+    client.log("probe", &rerun::Scalars::single(1.0)).unwrap();
+    client.flush_with_timeout(Duration::from_secs(10)).unwrap();
+    stream.log("pose/x", &rerun::Scalars::single(0.5)).unwrap();
+}
