@@ -342,22 +342,10 @@ fn drone_that_stops_answering_gets_hover_within_300_ms_and_land_within_2_5_s() {
         pitch.values[k..].iter().all(|v| *v == 0.0),
         "hover command recorded after the failsafe"
     );
-    for e in [
-        "inputs/roll",
-        "inputs/yaw_rate",
-        "inputs/vz",
-        "navdata/battery",
-        "navdata/altitude",
-        "navdata/state",
-        "link/rate_hz",
-        "link/loss",
-        "uncontrolled/y",
-        "uncontrolled/phi",
-        "uncontrolled/psi",
-        "truth/x",
-        "truth/z",
-        "truth/theta",
-    ] {
+    for e in LINK_ENTITIES
+        .into_iter()
+        .chain(["truth/x", "truth/z", "truth/theta"])
+    {
         assert!(back.temporal.contains_key(e), "{e} missing");
     }
     let _ = std::fs::remove_dir_all(&dir);

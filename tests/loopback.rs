@@ -161,10 +161,8 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
         .collect();
     assert_eq!(ports.len(), 2, "{line}");
     let port = |i: usize| ports[i].rsplit(':').next().unwrap().to_owned();
-    let dir = std::env::temp_dir().join(format!("pvtol-station-loopback-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("loopback-hover");
     let rrd = dir.join("hover.rrd");
-    let _ = std::fs::remove_file(&rrd);
     let out = bin()
         .args([
             "fly",
@@ -202,23 +200,7 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
     assert!(events.iter().any(|e| e.ends_with("landed")), "{events:?}");
     assert!(report["rms_position_error_m"].as_f64().unwrap() < 0.05);
     let back = pvtol_station::readback::read(&rrd).unwrap();
-    for e in [
-        "inputs/roll",
-        "inputs/pitch",
-        "inputs/yaw_rate",
-        "inputs/vz",
-        "navdata/battery",
-        "navdata/altitude",
-        "navdata/state",
-        "link/rate_hz",
-        "link/loss",
-        "link/age_ms",
-        "uncontrolled/y",
-        "uncontrolled/phi",
-        "uncontrolled/psi",
-        "pose/x",
-        "forces/u",
-    ] {
+    for e in LINK_ENTITIES.into_iter().chain(["pose/x", "forces/u"]) {
         assert_eq!(back.temporal[e].values.len() as u64, ticks, "{e}");
     }
     let rate = &back.temporal["link/rate_hz"].values;

@@ -144,7 +144,6 @@ pub struct DroneFlight {
     error: Option<String>,
     last_state: Option<ControlState>,
     mission_t0: Option<Duration>,
-    link_navdata_addr: SocketAddr,
 }
 
 impl DroneFlight {
@@ -155,20 +154,7 @@ impl DroneFlight {
         cfg: FlightConfig,
         navdata_addr: SocketAddr,
     ) -> Self {
-        let lead = mission
-            .pieces
-            .iter()
-            .take_while(|p| is_vertical_move(p, true))
-            .map(|p| p.duration_s)
-            .sum::<f64>();
-        let tail = mission
-            .pieces
-            .iter()
-            .rev()
-            .take_while(|p| is_vertical_move(p, false))
-            .map(|p| p.duration_s)
-            .sum::<f64>();
-        let end = (mission.duration_s() - tail).max(lead);
+        let (lead, end) = drone_window(mission);
         Self {
             cfg,
             link: LinkClient::new(cfg.link, navdata_addr),
@@ -186,7 +172,6 @@ impl DroneFlight {
             error: None,
             last_state: None,
             mission_t0: None,
-            link_navdata_addr: navdata_addr,
         }
     }
 
@@ -284,10 +269,8 @@ impl DroneFlight {
             return Err("a mission is running: abort it first");
         }
         let gains = *self.controller.gains();
-        let fresh = Self::new(mission, gains, self.cfg, self.link_navdata_addr);
-        self.mission = fresh.mission;
-        self.mission_begin_s = fresh.mission_begin_s;
-        self.mission_end_s = fresh.mission_end_s;
+        (self.mission_begin_s, self.mission_end_s) = drone_window(mission);
+        self.mission = mission.clone();
         self.controller = Controller::new(gains, mission.params, mission.control);
         Ok(())
     }
@@ -615,6 +598,25 @@ impl DroneFlight {
     pub fn poll_event(&mut self) -> Option<(Duration, Level, String)> {
         self.events.pop_front()
     }
+}
+
+/// The part of `mission` flown under the controller on a drone, (begin, end) in mission seconds: without the
+/// leading take-off and trailing landing segments, which the drone flies itself.
+fn drone_window(mission: &Mission) -> (f64, f64) {
+    let lead: f64 = mission
+        .pieces
+        .iter()
+        .take_while(|p| is_vertical_move(p, true))
+        .map(|p| p.duration_s)
+        .sum();
+    let tail: f64 = mission
+        .pieces
+        .iter()
+        .rev()
+        .take_while(|p| is_vertical_move(p, false))
+        .map(|p| p.duration_s)
+        .sum();
+    (lead, (mission.duration_s() - tail).max(lead))
 }
 
 fn is_vertical_move(p: &crate::mission::TimedPiece, up: bool) -> bool {

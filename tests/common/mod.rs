@@ -31,3 +31,20 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// Entities a flight through the link records beyond those of the ideal runs (the list).
+pub const LINK_ENTITIES: [&str; 13] = [
+    "inputs/roll",
+    "inputs/pitch",
+    "inputs/yaw_rate",
+    "inputs/vz",
+    "navdata/battery",
+    "navdata/altitude",
+    "navdata/state",
+    "link/rate_hz",
+    "link/loss",
+    "link/age_ms",
+    "uncontrolled/y",
+    "uncontrolled/phi",
+    "uncontrolled/psi",
+];
