@@ -52,6 +52,15 @@ pub struct Cli {
     /// Mission the window opens.
     #[arg(long, default_value = "missions/ellipse.toml")]
     pub mission: PathBuf,
+    /// The window connects to the AR.Drone at this IP (192.168.1.1 on its own Wi-Fi) instead of the emulator.
+    #[arg(long)]
+    pub drone: Option<std::net::IpAddr>,
+    /// The drone's AT port (with --drone).
+    #[arg(long, default_value_t = 5556)]
+    pub at_port: u16,
+    /// The drone's navdata port (with --drone).
+    #[arg(long, default_value_t = 5554)]
+    pub navdata_port: u16,
 }
 
 /// Subcommands.
@@ -673,6 +682,16 @@ fn window(cli: &Cli) -> Result<(), Failure> {
             viewer: live.description.clone(),
             web_url: live.web.as_ref().map(|w| w.url.clone()),
             speed: 1.0,
+            connect: match cli.drone {
+                Some(ip) => {
+                    crate::app::flight_loop::Connection::Drone(crate::link::udp::DroneAddress {
+                        ip,
+                        at_port: cli.at_port,
+                        navdata_port: cli.navdata_port,
+                    })
+                }
+                None => crate::app::flight_loop::Connection::Emulated,
+            },
         },
         screenshot: cli.screenshot_to.clone(),
         size,
@@ -681,7 +700,11 @@ fn window(cli: &Cli) -> Result<(), Failure> {
     drop(live);
     match result {
         Ok(()) => Ok(()),
-        Err(e) if cli.screenshot_to.is_none() && e.starts_with("cannot open the window") => {
+        Err(e)
+            if cli.screenshot_to.is_none()
+                && cli.drone.is_none()
+                && e.starts_with("cannot open the window") =>
+        {
             eprintln!("{e}\n(no display? flying headless instead; `--headless` skips the window)");
             fly_default()
         }

@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
+use pvtol_station::app::flight_loop::Connection;
 use pvtol_station::app::{App, AppConfig};
 use pvtol_station::cli::default_gains;
 use pvtol_station::link::flight::Phase;
@@ -21,6 +22,7 @@ fn app() -> App {
         viewer: "none".into(),
         web_url: None,
         speed: 1.0,
+        connect: Connection::Emulated,
     })
     .unwrap()
 }
@@ -215,4 +217,215 @@ fn emergency_from_the_keyboard_even_while_typing_in_a_field() {
     });
     // The text field kept its text: the shortcut did not type into it.
     assert_eq!(h.state().record_path, "flight.rrd");
+}
+
+/// The emulated drone behind UDP sockets on ephemeral loopback ports (what `sim-drone` runs), served from a
+/// thread of its own until the returned sender is dropped or used.
+struct SimDrone {
+    at_port: u16,
+    navdata_port: u16,
+    drone: std::sync::Arc<std::sync::Mutex<pvtol_station::sim::ardrone::EmulatedDrone>>,
+    stop: Option<tokio::sync::oneshot::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl SimDrone {
+    fn start() -> Self {
+        use pvtol_station::link::udp::{SimDroneOptions, SimDroneServer};
+        use pvtol_station::sim::ardrone::{EmulatedDrone, EmulatorConfig};
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
+        let thread = std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .unwrap();
+            rt.block_on(async {
+                let opts = SimDroneOptions {
+                    at_port: 0,
+                    navdata_port: 0,
+                    ..Default::default()
+                };
+                let server =
+                    SimDroneServer::bind(opts, EmulatedDrone::new(EmulatorConfig::default()))
+                        .await
+                        .unwrap();
+                let (at, nav) = server.local_addrs().unwrap();
+                tx.send((at.port(), nav.port(), server.drone.clone()))
+                    .unwrap();
+                server
+                    .run(
+                        async {
+                            let _ = stop_rx.await;
+                        },
+                        |_, _| {},
+                    )
+                    .await
+                    .unwrap();
+            });
+        });
+        let (at_port, navdata_port, drone) = rx.recv().unwrap();
+        Self {
+            at_port,
+            navdata_port,
+            drone,
+            stop: Some(stop),
+            thread: Some(thread),
+        }
+    }
+
+    fn control_state(&self) -> ControlState {
+        self.drone.lock().unwrap().control_state()
+    }
+}
+
+impl Drop for SimDrone {
+    fn drop(&mut self) {
+        if let Some(s) = self.stop.take() {
+            let _ = s.send(());
+        }
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn connected(a: &App) -> Option<Connection> {
+    a.snapshot.as_ref().and_then(|s| s.connection)
+}
+
+/// Leaves the emulator the window starts with and picks "AR.Drone over UDP".
+fn disconnect_and_choose_udp(h: &mut Harness<'_, App>) {
+    wait_for(h, "the emulator's link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    assert!(
+        h.get_by_label("Connect").accesskit_node().is_disabled(),
+        "connected already: Connect is disabled"
+    );
+    h.get_by_label("Disconnect").click();
+    h.step();
+    wait_for(h, "the disconnection", Duration::from_secs(5), |a| {
+        connected(a).is_none()
+    });
+    assert!(
+        h.get_by_label("Take off").accesskit_node().is_disabled(),
+        "nothing to take off while disconnected"
+    );
+    h.get_by_label("AR.Drone over UDP").click();
+    h.step();
+}
+
+#[test]
+fn fly_a_drone_over_udp_from_the_window_connect_take_off_land_disconnect() {
+    let sim = SimDrone::start();
+    let mut h = harness(app());
+    disconnect_and_choose_udp(&mut h);
+    // A malformed address is refused with a message, and nothing is sent.
+    h.get_by_label("Drone address").click();
+    h.step();
+    h.get_by_label("Drone address").type_text("x");
+    h.step();
+    h.get_by_label("Connect").click();
+    h.step();
+    assert!(
+        h.query_by_label_contains("expected an IP address such as 192.168.1.1")
+            .is_some(),
+        "the address error is on screen"
+    );
+    assert!(connected(h.state()).is_none());
+    // The drone on loopback.
+    {
+        let link = &mut h.state_mut().link;
+        link.address = "127.0.0.1".into();
+        link.at_port = sim.at_port;
+        link.navdata_port = sim.navdata_port;
+    }
+    h.step();
+    h.get_by_label("Connect").click();
+    h.step();
+    wait_for(&mut h, "the UDP link", Duration::from_secs(10), |a| {
+        matches!(connected(a), Some(Connection::Drone(_))) && phase(a) == Some(Phase::Idle)
+    });
+    assert!(h.state().link.address_error.is_none());
+    assert!(
+        h.query_by_label_contains("Connected: AR.Drone at 127.0.0.1")
+            .is_some()
+    );
+    h.get_by_label("Take off").click();
+    h.step();
+    let start = Instant::now();
+    while !matches!(
+        sim.control_state(),
+        ControlState::Flying | ControlState::Hovering
+    ) {
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "the drone over UDP did not take off: {:?}",
+            sim.control_state()
+        );
+        h.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    wait_for(&mut h, "hovering", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Holding)
+    });
+    // The link cannot be dropped with the drone in the air.
+    assert!(h.get_by_label("Disconnect").accesskit_node().is_disabled());
+    // The estimate follows the drone's climb (dead reckoning on its navdata).
+    let z = h.state().snapshot.as_ref().unwrap().estimate[1];
+    let truth_z = sim.drone.lock().unwrap().truth().pos[2];
+    assert!(
+        (z - truth_z).abs() < 0.15,
+        "estimate z {z:.3} m vs the drone's {truth_z:.3} m"
+    );
+    h.get_by_label("Land").click();
+    h.step();
+    wait_for(&mut h, "landed", Duration::from_secs(15), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    assert_eq!(sim.control_state(), ControlState::Landed);
+    h.get_by_label("Disconnect").click();
+    h.step();
+    wait_for(&mut h, "the disconnection", Duration::from_secs(5), |a| {
+        connected(a).is_none()
+    });
+    assert!(
+        h.state()
+            .events
+            .iter()
+            .any(|e| e.contains("disconnected from AR.Drone at 127.0.0.1")),
+        "{:?}",
+        h.state().events
+    );
+}
+
+#[test]
+fn a_drone_that_does_not_answer_is_reported_and_the_link_can_be_dropped() {
+    // A port that nothing listens on: bind one, learn its number, close it.
+    let silent = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = silent.local_addr().unwrap().port();
+    drop(silent);
+    let mut h = harness(app());
+    disconnect_and_choose_udp(&mut h);
+    {
+        let link = &mut h.state_mut().link;
+        link.address = "127.0.0.1".into();
+        link.at_port = port;
+        link.navdata_port = port;
+    }
+    h.step();
+    h.get_by_label("Connect").click();
+    h.step();
+    wait_for(&mut h, "the answer timeout", Duration::from_secs(15), |a| {
+        a.events.iter().any(|e| e.contains("did not answer"))
+    });
+    assert_eq!(phase(h.state()), Some(Phase::Done));
+    assert!(h.get_by_label("Take off").accesskit_node().is_disabled());
+    assert!(!h.get_by_label("Disconnect").accesskit_node().is_disabled());
+    h.get_by_label("Disconnect").click();
+    h.step();
+    wait_for(&mut h, "the disconnection", Duration::from_secs(5), |a| {
+        connected(a).is_none()
+    });
 }

@@ -1,7 +1,8 @@
-//! The flight loop of the window: a thread that flies the emulated AR.Drone (through the real codecs and
-//! link state machine) in real time, takes the operator's commands from a channel and publishes snapshots on
-//! another. It never waits for the window: snapshots are offered with `try_send` and dropped when the window
-//! is behind; the recording (and a live viewer) gets every tick.
+//! The flight loop of the window: a thread that flies the emulated AR.Drone in this process (through the real
+//! codecs and link state machine, in real time) or a drone over UDP (a real AR.Drone, or `sim-drone`), takes
+//! the operator's commands from a channel and publishes snapshots on another. It never waits for the window:
+//! snapshots are offered with `try_send` and dropped when the window is behind; the recording (and a live
+//! viewer) gets every tick. Tokio appears only where the UDP sockets need it ([`UdpLink`]).
 
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender, TrySendError};
 use std::thread::JoinHandle;
@@ -11,6 +12,7 @@ use crate::control::Gains;
 use crate::link::client::LinkHealth;
 use crate::link::flight::{Action, DroneFlight, DroneTick, FlightConfig, Level, Phase};
 use crate::link::navdata::ControlState;
+use crate::link::udp::{DroneAddress, UdpLink};
 use crate::mission::{Mission, Reference};
 use crate::model::State;
 use crate::sim::ardrone::EmulatorConfig;
@@ -30,36 +32,109 @@ pub const ACTIONS: [Action; 8] = [
     Action::Emergency,
 ];
 
+/// Which drone the loop flies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Connection {
+    /// The emulated AR.Drone, in this process.
+    Emulated,
+    /// A drone over UDP: a real AR.Drone (192.168.1.1, ports 5556 and 5554) or `sim-drone`.
+    Drone(DroneAddress),
+}
+
+impl std::fmt::Display for Connection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Connection::Emulated => write!(f, "emulated AR.Drone (in process)"),
+            Connection::Drone(d) => write!(
+                f,
+                "AR.Drone at {} (AT {}, navdata {})",
+                d.ip, d.at_port, d.navdata_port
+            ),
+        }
+    }
+}
+
+/// Why the link cannot be dropped while the drone is in the air.
+pub const AIRBORNE: &str = "the drone is in the air: land it first (or use the emergency stop)";
+
 /// What the window asks of the loop.
 #[derive(Debug, Clone)]
 pub enum Command {
+    /// Connect to this drone (refused while connected).
+    Connect(Connection),
+    /// Drop the link (refused while the drone is airborne).
+    Disconnect,
     /// An operator action.
     Act(Action),
     /// New gains, from the next control tick on; the text says what changed.
     SetGains(Gains, String),
     /// A new mission (refused while one runs).
     SetMission(Box<Mission>),
-    /// Emulator fault knobs.
-    Faults {
-        /// Datagram loss, each way.
-        loss: f64,
-        /// One-way latency, ms.
-        latency_ms: f64,
-        /// Horizontal gust amplitude, m/s^2.
-        gust_mps2: f64,
-        /// Sensor-noise multiplier (1 = the emulator's defaults).
-        noise: f64,
-    },
+    /// Emulator fault knobs (kept for the next emulated connection).
+    Faults(FaultKnobs),
     /// Start recording to this new `.rrd` file, or stop (None).
     Record(Option<std::path::PathBuf>),
     /// End the loop.
     Quit,
 }
 
+/// The emulator's fault knobs of the link panel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultKnobs {
+    /// Datagram loss, each way.
+    pub loss: f64,
+    /// One-way latency, ms.
+    pub latency_ms: f64,
+    /// Horizontal gust amplitude, m/s^2.
+    pub gust_mps2: f64,
+    /// Sensor-noise multiplier (1 = the emulator's defaults).
+    pub noise: f64,
+}
+
+impl Default for FaultKnobs {
+    fn default() -> Self {
+        Self {
+            loss: 0.0,
+            latency_ms: 0.0,
+            gust_mps2: 0.0,
+            noise: 1.0,
+        }
+    }
+}
+
+impl FaultKnobs {
+    /// Sets the rig's channels and emulator from the knobs (clamped to what the emulator accepts).
+    fn apply(&self, rig: &mut InProcess, base: &EmulatorConfig) {
+        let f = Faults {
+            loss: finite_or(self.loss, 0.0).clamp(0.0, 1.0),
+            latency: Duration::from_secs_f64(
+                finite_or(self.latency_ms, 0.0).clamp(0.0, 5000.0) / 1e3,
+            ),
+            ..Default::default()
+        };
+        rig.uplink.faults = f;
+        rig.downlink.faults = f;
+        let k = finite_or(self.noise, 1.0).clamp(0.0, 100.0);
+        let d = &mut rig.drone.cfg;
+        d.gust_mps2 = finite_or(self.gust_mps2, 0.0).clamp(0.0, 20.0);
+        d.sonar_noise_m = base.sonar_noise_m * k;
+        d.velocity_noise_mps = base.velocity_noise_mps * k;
+        d.attitude_noise_rad = base.attitude_noise_rad * k;
+    }
+}
+
+fn finite_or(v: f64, default: f64) -> f64 {
+    if v.is_finite() { v } else { default }
+}
+
 /// What the loop tells the window, about 50 times a second.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
-    /// Time since the loop started, s.
+    /// The drone flown, or None while disconnected (the other fields then describe the last connection).
+    pub connection: Option<Connection>,
+    /// Whether the link can be dropped now, or why not.
+    pub can_disconnect: Result<(), &'static str>,
+    /// Time since the connection, s.
     pub time_s: f64,
     /// Flight phase.
     pub phase: Phase,
@@ -67,8 +142,8 @@ pub struct Snapshot {
     pub mission_time_s: f64,
     /// State estimate.
     pub estimate: State,
-    /// True pose of the emulator (x, z, theta).
-    pub truth: (f64, f64, f64),
+    /// True pose of the emulator (x, z, theta), when the emulator runs in this process.
+    pub truth: Option<(f64, f64, f64)>,
     /// The latest control tick (during a mission).
     pub tick: Option<DroneTick>,
     /// Reference at the latest tick.
@@ -132,6 +207,8 @@ pub struct LoopConfig {
     pub live: Option<rerun::RecordingStream>,
     /// Simulated seconds per wall second (1 = real time; tests run faster).
     pub speed: f64,
+    /// The drone to connect to at start.
+    pub connect: Connection,
 }
 
 struct Observer {
@@ -185,19 +262,342 @@ fn open_live(cfg: &LoopConfig) -> Option<Telemetry> {
         .map(|t| t.with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS))
 }
 
+/// The drone being flown.
+enum Drone {
+    /// The emulator in this process, advanced to the wall clock (scaled) from `since`.
+    Emulated { rig: Box<InProcess>, since: Instant },
+    /// A drone over UDP.
+    Udp {
+        flight: Box<DroneFlight>,
+        link: UdpLink,
+    },
+}
+
+impl Drone {
+    fn flight(&self) -> &DroneFlight {
+        match self {
+            Drone::Emulated { rig, .. } => &rig.flight,
+            Drone::Udp { flight, .. } => flight,
+        }
+    }
+
+    fn flight_mut(&mut self) -> &mut DroneFlight {
+        match self {
+            Drone::Emulated { rig, .. } => &mut rig.flight,
+            Drone::Udp { flight, .. } => flight,
+        }
+    }
+
+    fn now(&self) -> Duration {
+        match self {
+            Drone::Emulated { rig, .. } => rig.now,
+            Drone::Udp { link, .. } => link.now(),
+        }
+    }
+
+    fn connection(&self) -> Connection {
+        match self {
+            Drone::Emulated { .. } => Connection::Emulated,
+            Drone::Udp { link, .. } => Connection::Drone(link.drone()),
+        }
+    }
+
+    fn truth(&self) -> Option<(f64, f64, f64)> {
+        match self {
+            Drone::Emulated { rig, .. } => {
+                let t = rig.drone.truth();
+                Some((t.pos[0], t.pos[2], t.theta))
+            }
+            Drone::Udp { .. } => None,
+        }
+    }
+
+    /// Whether the link may be dropped: only with the drone on the ground (or the flight over).
+    fn can_disconnect(&self) -> Result<(), &'static str> {
+        match self.flight().phase() {
+            Phase::Connecting | Phase::Idle | Phase::Done => Ok(()),
+            _ => Err(AIRBORNE),
+        }
+    }
+}
+
+/// The loop's state between commands.
+struct Loop {
+    cfg: LoopConfig,
+    base: EmulatorConfig,
+    knobs: FaultKnobs,
+    drone: Option<Drone>,
+    obs: Observer,
+    mission: Mission,
+    gains: Gains,
+    recording: Option<std::path::PathBuf>,
+    error: Option<String>,
+    last: Option<Snapshot>,
+    rt: Option<tokio::runtime::Runtime>,
+}
+
+impl Loop {
+    fn connect(&mut self, to: Connection) {
+        if let Some(d) = &self.drone {
+            self.error = Some(format!(
+                "connect: already connected to {}; disconnect first",
+                d.connection()
+            ));
+            return;
+        }
+        let flight_cfg = FlightConfig {
+            auto: false,
+            ..Default::default()
+        };
+        match to {
+            Connection::Emulated => {
+                let flight = DroneFlight::new(
+                    &self.mission,
+                    self.gains,
+                    flight_cfg,
+                    InProcess::drone_navdata_addr(),
+                );
+                let mut rig = Box::new(InProcess::new(flight, self.base, Faults::default(), 11));
+                self.knobs.apply(&mut rig, &self.base);
+                self.drone = Some(Drone::Emulated {
+                    rig,
+                    since: Instant::now(),
+                });
+            }
+            Connection::Drone(addr) => {
+                let rt = match &self.rt {
+                    Some(rt) => rt,
+                    None => match tokio::runtime::Builder::new_current_thread()
+                        .enable_all()
+                        .build()
+                    {
+                        Ok(rt) => self.rt.insert(rt),
+                        Err(e) => {
+                            self.error =
+                                Some(format!("connect: cannot start the UDP runtime: {e}"));
+                            return;
+                        }
+                    },
+                };
+                match rt.block_on(UdpLink::bind(addr)) {
+                    Ok(link) => {
+                        let flight =
+                            DroneFlight::new(&self.mission, self.gains, flight_cfg, addr.navdata());
+                        self.drone = Some(Drone::Udp {
+                            flight: Box::new(flight),
+                            link,
+                        });
+                    }
+                    Err(e) => {
+                        self.error = Some(format!("connect to {}: {e}", to));
+                        return;
+                    }
+                }
+            }
+        }
+        self.obs
+            .event(0.0, Level::Info, &format!("connected to {to}"));
+    }
+
+    fn disconnect(&mut self) {
+        let Some(d) = &self.drone else {
+            self.error = Some("disconnect: not connected".into());
+            return;
+        };
+        if let Err(why) = d.can_disconnect() {
+            self.error = Some(format!("disconnect: {why}"));
+            return;
+        }
+        let t = d.flight().mission_time_s(d.now());
+        let text = format!("disconnected from {}", d.connection());
+        self.drone = None;
+        self.obs.event(t, Level::Info, &text);
+    }
+
+    fn finish_recordings(&mut self) {
+        for t in [&mut self.obs.telemetry, &mut self.obs.live]
+            .into_iter()
+            .flatten()
+        {
+            crate::sim::FlightObserver::finish(t);
+        }
+    }
+
+    fn record(&mut self, path: Option<std::path::PathBuf>) {
+        if let Some(t) = &mut self.obs.telemetry {
+            crate::sim::FlightObserver::finish(t);
+        }
+        self.obs.telemetry = None;
+        self.recording = None;
+        let Some(p) = path else { return };
+        match telemetry::open_stream(
+            &Targets {
+                save: Some(p.clone()),
+                connect: None,
+            },
+            &self.mission.name,
+        )
+        .and_then(|rec| Telemetry::new(rec, &self.mission))
+        {
+            Ok(mut t) => {
+                crate::sim::FlightObserver::gains_changed(
+                    &mut t,
+                    0,
+                    &self.gains,
+                    "gains at the start of the recording",
+                );
+                self.obs.telemetry = Some(t.with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS));
+                self.recording = Some(p);
+            }
+            Err(e) => self.error = Some(e.to_string()),
+        }
+    }
+
+    /// Serves one command; false when the loop must end.
+    fn command(&mut self, c: Command) -> bool {
+        match c {
+            Command::Quit => {
+                self.finish_recordings();
+                return false;
+            }
+            Command::Connect(to) => self.connect(to),
+            Command::Disconnect => self.disconnect(),
+            Command::Act(a) => match &mut self.drone {
+                Some(d) => {
+                    let now = d.now();
+                    if let Err(why) = d.flight_mut().act(now, a) {
+                        self.error = Some(format!("{a:?}: {why}"));
+                    }
+                }
+                None => self.error = Some(format!("{a:?}: not connected")),
+            },
+            Command::SetGains(g, why) => {
+                self.gains = g;
+                let mut t_ns = 0;
+                if let Some(d) = &mut self.drone {
+                    let now = d.now();
+                    d.flight_mut().controller_mut().set_gains(g);
+                    t_ns = (d.flight().mission_time_s(now) * 1e9) as i64;
+                }
+                for t in [&mut self.obs.telemetry, &mut self.obs.live]
+                    .into_iter()
+                    .flatten()
+                {
+                    crate::sim::FlightObserver::gains_changed(t, t_ns, &g, &why);
+                }
+            }
+            Command::SetMission(m) => match &mut self.drone {
+                Some(d) => match d.flight_mut().set_mission(&m) {
+                    Ok(()) => self.mission = *m,
+                    Err(why) => self.error = Some(why.to_owned()),
+                },
+                None => self.mission = *m,
+            },
+            Command::Faults(k) => {
+                self.knobs = k;
+                if let Some(Drone::Emulated { rig, .. }) = &mut self.drone {
+                    k.apply(rig, &self.base);
+                }
+            }
+            Command::Record(path) => self.record(path),
+        }
+        true
+    }
+
+    /// Advances the drone: the emulator up to the (scaled) wall clock, at most 200 physics steps; a drone
+    /// over UDP by one round of its link, waiting at most 2 ms for navdata. False when nothing was due.
+    fn advance(&mut self) -> bool {
+        match &mut self.drone {
+            None => false,
+            Some(Drone::Emulated { rig, since }) => {
+                let target =
+                    Duration::from_secs_f64(since.elapsed().as_secs_f64() * self.cfg.speed);
+                let mut steps = 0;
+                while rig.now < target && steps < 200 {
+                    rig.advance(&mut self.obs);
+                    steps += 1;
+                }
+                steps > 0
+            }
+            Some(Drone::Udp { flight, link }) => {
+                if let Some(rt) = &self.rt {
+                    rt.block_on(link.step(flight, &mut self.obs, Duration::from_millis(2)));
+                }
+                true
+            }
+        }
+    }
+
+    fn snapshot(&mut self) -> Snapshot {
+        let events = std::mem::take(&mut self.obs.events);
+        let error = self.error.take();
+        let recording = self.recording.clone();
+        let Some(d) = &self.drone else {
+            // Disconnected: the last connection's figures, nothing can act.
+            let mut s = self.last.clone().unwrap_or_else(|| Snapshot {
+                connection: None,
+                can_disconnect: Ok(()),
+                time_s: 0.0,
+                phase: Phase::Done,
+                mission_time_s: 0.0,
+                estimate: State::zeros(),
+                truth: None,
+                tick: None,
+                reference: None,
+                control_state: None,
+                battery_percent: None,
+                health: LinkHealth::default(),
+                gains: self.gains,
+                can: ACTIONS.map(|_| Err("")),
+                events: Vec::new(),
+                recording: None,
+                error: None,
+            });
+            s.connection = None;
+            s.can_disconnect = Err("not connected");
+            s.health = LinkHealth::default();
+            s.can = ACTIONS.map(|_| Err("not connected: connect to a drone first"));
+            s.gains = self.gains;
+            s.events = events;
+            s.recording = recording;
+            s.error = error;
+            return s;
+        };
+        let now = d.now();
+        let flight = d.flight();
+        let link = flight.link();
+        let s = Snapshot {
+            connection: Some(d.connection()),
+            can_disconnect: d.can_disconnect(),
+            time_s: now.as_secs_f64(),
+            phase: flight.phase(),
+            mission_time_s: flight.mission_time_s(now),
+            estimate: flight.estimate(now),
+            truth: d.truth(),
+            tick: self.obs.last_tick,
+            reference: self.obs.last_tick.map(|t| t.record.reference),
+            control_state: link.control_state(),
+            battery_percent: link
+                .latest()
+                .and_then(|n| n.demo)
+                .map(|d| d.battery_percent as f64),
+            health: link.health(now),
+            gains: *flight.controller().gains(),
+            can: ACTIONS.map(|a| flight.can(a)),
+            events,
+            recording,
+            error,
+        };
+        self.last = Some(Snapshot {
+            events: Vec::new(),
+            error: None,
+            ..s.clone()
+        });
+        s
+    }
+}
+
 fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snapshot>) {
-    let flight_cfg = FlightConfig {
-        auto: false,
-        ..Default::default()
-    };
-    let flight = DroneFlight::new(
-        &cfg.mission,
-        cfg.gains,
-        flight_cfg,
-        InProcess::drone_navdata_addr(),
-    );
-    let base = EmulatorConfig::default();
-    let mut rig = InProcess::new(flight, base, Faults::default(), 11);
     let mut obs = Observer {
         telemetry: None,
         live: open_live(&cfg),
@@ -207,129 +607,38 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
     if let Some(l) = &mut obs.live {
         crate::sim::FlightObserver::gains_changed(l, 0, &cfg.gains, "initial gains");
     }
-    let mut recording: Option<std::path::PathBuf> = None;
-    let mut mission = cfg.mission.clone();
-    let mut error: Option<String> = None;
-    let start = Instant::now();
+    let mut lp = Loop {
+        mission: cfg.mission.clone(),
+        gains: cfg.gains,
+        cfg,
+        base: EmulatorConfig::default(),
+        knobs: FaultKnobs::default(),
+        drone: None,
+        obs,
+        recording: None,
+        error: None,
+        last: None,
+        rt: None,
+    };
+    let first = lp.cfg.connect;
+    lp.connect(first);
     let mut last_snapshot = Instant::now() - Duration::from_secs(1);
     loop {
         while let Ok(c) = commands.try_recv() {
-            let now = rig.now;
-            match c {
-                Command::Quit => {
-                    for t in [&mut obs.telemetry, &mut obs.live].into_iter().flatten() {
-                        crate::sim::FlightObserver::finish(t);
-                    }
-                    return;
-                }
-                Command::Act(a) => {
-                    if let Err(why) = rig.flight.act(now, a) {
-                        error = Some(format!("{a:?}: {why}"));
-                    }
-                }
-                Command::SetGains(g, why) => {
-                    rig.flight.controller_mut().set_gains(g);
-                    let t_ns = (rig.flight.mission_time_s(now) * 1e9) as i64;
-                    for t in [&mut obs.telemetry, &mut obs.live].into_iter().flatten() {
-                        crate::sim::FlightObserver::gains_changed(t, t_ns, &g, &why);
-                    }
-                }
-                Command::SetMission(m) => match rig.flight.set_mission(&m) {
-                    Ok(()) => mission = *m,
-                    Err(why) => error = Some(why.to_owned()),
-                },
-                Command::Faults {
-                    loss,
-                    latency_ms,
-                    gust_mps2,
-                    noise,
-                } => {
-                    let f = Faults {
-                        loss: loss.clamp(0.0, 1.0),
-                        latency: Duration::from_secs_f64(latency_ms.clamp(0.0, 5000.0) / 1e3),
-                        ..Default::default()
-                    };
-                    rig.uplink.faults = f;
-                    rig.downlink.faults = f;
-                    let k = noise.clamp(0.0, 100.0);
-                    let d = &mut rig.drone.cfg;
-                    d.gust_mps2 = gust_mps2.max(0.0);
-                    d.sonar_noise_m = base.sonar_noise_m * k;
-                    d.velocity_noise_mps = base.velocity_noise_mps * k;
-                    d.attitude_noise_rad = base.attitude_noise_rad * k;
-                }
-                Command::Record(path) => {
-                    if let Some(t) = &mut obs.telemetry {
-                        crate::sim::FlightObserver::finish(t);
-                    }
-                    obs.telemetry = None;
-                    recording = None;
-                    if let Some(p) = path {
-                        match telemetry::open_stream(
-                            &Targets {
-                                save: Some(p.clone()),
-                                connect: None,
-                            },
-                            &mission.name,
-                        )
-                        .and_then(|rec| Telemetry::new(rec, &mission))
-                        {
-                            Ok(mut t) => {
-                                crate::sim::FlightObserver::gains_changed(
-                                    &mut t,
-                                    0,
-                                    rig.flight.controller_mut().gains(),
-                                    "gains at the start of the recording",
-                                );
-                                obs.telemetry =
-                                    Some(t.with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS));
-                                recording = Some(p);
-                            }
-                            Err(e) => error = Some(e.to_string()),
-                        }
-                    }
-                }
+            if !lp.command(c) {
+                return;
             }
         }
-        // Advance simulated time to the wall clock (scaled), one physics step at a time.
-        let target = Duration::from_secs_f64(start.elapsed().as_secs_f64() * cfg.speed);
-        let mut steps = 0;
-        while rig.now < target && steps < 200 {
-            rig.advance(&mut obs);
-            steps += 1;
-        }
+        let busy = lp.advance();
         if last_snapshot.elapsed() >= Duration::from_millis(20) {
             last_snapshot = Instant::now();
-            let now = rig.now;
-            let link = rig.flight.link();
-            let t = rig.drone.truth();
-            let snap = Snapshot {
-                time_s: now.as_secs_f64(),
-                phase: rig.flight.phase(),
-                mission_time_s: rig.flight.mission_time_s(now),
-                estimate: rig.flight.estimate(now),
-                truth: (t.pos[0], t.pos[2], t.theta),
-                tick: obs.last_tick,
-                reference: obs.last_tick.map(|t| t.record.reference),
-                control_state: link.control_state(),
-                battery_percent: link
-                    .latest()
-                    .and_then(|n| n.demo)
-                    .map(|d| d.battery_percent as f64),
-                health: link.health(now),
-                gains: *rig.flight.controller_mut().gains(),
-                can: ACTIONS.map(|a| rig.flight.can(a)),
-                events: std::mem::take(&mut obs.events),
-                recording: recording.clone(),
-                error: error.take(),
-            };
-            match snapshots.try_send(snap) {
+            match snapshots.try_send(lp.snapshot()) {
                 Ok(()) => {}
-                Err(TrySendError::Full(s)) => obs.events = s.events,
+                Err(TrySendError::Full(s)) => lp.obs.events = s.events,
                 Err(TrySendError::Disconnected(_)) => return,
             }
         }
-        if steps == 0 {
+        if !busy {
             std::thread::sleep(Duration::from_micros(500));
         }
     }

@@ -107,6 +107,8 @@ pub struct AppConfig {
     pub web_url: Option<String>,
     /// Simulated seconds per wall second.
     pub speed: f64,
+    /// The drone the window connects to at start.
+    pub connect: flight_loop::Connection,
 }
 
 impl App {
@@ -119,13 +121,21 @@ impl App {
             gains: cfg.gains,
             live: cfg.live.clone(),
             speed: cfg.speed,
+            connect: cfg.connect,
         });
+        let mut link = LinkPanel::default();
+        if let flight_loop::Connection::Drone(d) = cfg.connect {
+            link.use_udp = true;
+            link.address = d.ip.to_string();
+            link.at_port = d.at_port;
+            link.navdata_port = d.navdata_port;
+        }
         Ok(Self {
             flight,
             snapshot: None,
             history: History::default(),
             events: VecDeque::new(),
-            link: LinkPanel::default(),
+            link,
             controls: ControlsPanel,
             gains: GainsPanel::new(cfg.gains),
             mission: MissionPanel::new(draft, cfg.mission_path.display().to_string()),
@@ -274,7 +284,9 @@ impl App {
                 .draft
                 .compile(Path::new(&self.mission.path))
                 .ok();
-            let drone = snap.map(|s| (s.estimate[0], s.estimate[1], s.estimate[2]));
+            let drone = snap
+                .filter(|s| s.connection.is_some())
+                .map(|s| (s.estimate[0], s.estimate[1], s.estimate[2]));
             self.canvas.ui(
                 ui,
                 &mut self.mission.editor,

@@ -8,11 +8,12 @@ use std::sync::mpsc::Sender;
 
 use egui::{Color32, RichText};
 
-use super::flight_loop::{ACTIONS, Command, Snapshot};
+use super::flight_loop::{ACTIONS, Command, Connection, FaultKnobs, Snapshot};
 use super::mission_editor::{Editor, EllipseEdit, MissionDraft, save_atomically};
 use crate::control::Gains;
 use crate::control::design::{self, DesignInputs};
 use crate::link::flight::{Action, Phase};
+use crate::link::udp::DroneAddress;
 use crate::params::PhysicalParams;
 
 /// Green, amber and red of the status displays.
@@ -62,95 +63,166 @@ fn level(v: f64, amber: f64, red: f64, higher_is_worse: bool) -> Color32 {
     }
 }
 
-/// The link: which drone, its state and link health at a glance, and the emulator's fault knobs.
+/// The link: which drone (the emulator or an address), connect and disconnect, its state and link health at
+/// a glance, and the emulator's fault knobs.
 #[derive(Debug, Clone)]
 pub struct LinkPanel {
-    /// Real drone address typed by the operator.
+    /// Fly a drone over UDP (true) or the emulator in this process (false) at the next connect.
+    pub use_udp: bool,
+    /// The drone's IP address, as typed.
     pub address: String,
+    /// The drone's AT port.
+    pub at_port: u16,
+    /// The drone's navdata port.
+    pub navdata_port: u16,
     /// Fault knobs of the emulator.
-    pub loss: f64,
-    /// Latency, ms.
-    pub latency_ms: f64,
-    /// Gust, m/s^2.
-    pub gust_mps2: f64,
-    /// Sensor noise multiplier.
-    pub noise: f64,
+    pub knobs: FaultKnobs,
+    /// What is wrong with the address, if anything.
+    pub address_error: Option<String>,
 }
 
 impl Default for LinkPanel {
     fn default() -> Self {
         Self {
+            use_udp: false,
             address: "192.168.1.1".into(),
-            loss: 0.0,
-            latency_ms: 0.0,
-            gust_mps2: 0.0,
-            noise: 1.0,
+            at_port: 5556,
+            navdata_port: 5554,
+            knobs: FaultKnobs::default(),
+            address_error: None,
         }
     }
 }
 
 impl LinkPanel {
+    /// The connection the fields describe, or what is wrong with the address.
+    pub fn connection(&self) -> Result<Connection, String> {
+        if !self.use_udp {
+            return Ok(Connection::Emulated);
+        }
+        let text = self.address.trim();
+        let ip: std::net::IpAddr = text.parse().map_err(|_| {
+            format!(
+                "drone address: expected an IP address such as 192.168.1.1 (the AR.Drone's own), got {text:?}"
+            )
+        })?;
+        if self.at_port == 0 || self.navdata_port == 0 {
+            return Err(
+                "drone ports: expected 1-65535 (the AR.Drone uses AT 5556, navdata 5554)".into(),
+            );
+        }
+        Ok(Connection::Drone(DroneAddress {
+            ip,
+            at_port: self.at_port,
+            navdata_port: self.navdata_port,
+        }))
+    }
+
     /// Draws the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
         ui.heading("Link");
+        let connection = sh.snap.and_then(|s| s.connection);
+        match connection {
+            Some(c) => ui.label(RichText::new(format!("Connected: {c}")).strong()),
+            None if sh.snap.is_some() => ui.colored_label(AMBER, "Disconnected"),
+            None => ui.colored_label(AMBER, "flight loop starting"),
+        };
         ui.horizontal(|ui| {
-            ui.label("Drone:");
-            ui.label(RichText::new("emulated AR.Drone (in process)").strong());
+            ui.radio_value(&mut self.use_udp, false, "Emulated AR.Drone");
+            ui.radio_value(&mut self.use_udp, true, "AR.Drone over UDP");
         });
+        if self.use_udp {
+            ui.horizontal(|ui| {
+                let l = ui.label("Drone address");
+                ui.add(egui::TextEdit::singleline(&mut self.address).desired_width(120.0))
+                    .labelled_by(l.id);
+            });
+            ui.horizontal(|ui| {
+                let l = ui.label("AT port");
+                ui.add(egui::DragValue::new(&mut self.at_port).range(1..=65535))
+                    .labelled_by(l.id);
+                let l = ui.label("Navdata port");
+                ui.add(egui::DragValue::new(&mut self.navdata_port).range(1..=65535))
+                    .labelled_by(l.id);
+            });
+        }
         ui.horizontal(|ui| {
-            let l = ui.label("Real drone address");
-            ui.add_enabled(false, egui::TextEdit::singleline(&mut self.address).desired_width(110.0))
-                .labelled_by(l.id)
-                .on_disabled_hover_text("flying a real drone from the window is not built yet: use `pvtol-station fly MISSION --drone ADDR`");
+            let can_connect = match (sh.snap, connection) {
+                (None, _) => Err("waiting for the flight loop"),
+                (Some(_), Some(_)) => Err("connected: disconnect first"),
+                (Some(_), None) => Ok(()),
+            };
+            let r = ui.add_enabled(can_connect.is_ok(), egui::Button::new("Connect"));
+            let r = match can_connect {
+                Err(why) => r.on_disabled_hover_text(why),
+                Ok(()) => r,
+            };
+            if r.clicked() {
+                match self.connection() {
+                    Ok(c) => {
+                        self.address_error = None;
+                        sh.send(Command::Connect(c));
+                    }
+                    Err(e) => self.address_error = Some(e),
+                }
+            }
+            let can_disconnect = sh
+                .snap
+                .map_or(Err("waiting for the flight loop"), |s| s.can_disconnect);
+            let r = ui.add_enabled(can_disconnect.is_ok(), egui::Button::new("Disconnect"));
+            let r = match can_disconnect {
+                Err(why) => r.on_disabled_hover_text(why),
+                Ok(()) => r,
+            };
+            if r.clicked() {
+                sh.send(Command::Disconnect);
+            }
         });
-        match sh.snap {
-            None => {
-                ui.colored_label(AMBER, "flight loop starting");
-            }
-            Some(s) => {
-                let state = s
-                    .control_state
-                    .map_or("unknown".to_owned(), |c| format!("{c:?}"));
-                ui.label(format!("State: {state}   phase: {}", phase_name(s.phase)));
-                let b = s.battery_percent.unwrap_or(f64::NAN);
-                ui.colored_label(level(b, 30.0, 15.0, false), format!("Battery: {b:.0} %"));
-                let h = s.health;
-                ui.colored_label(
-                    level(h.rate_hz, 10.0, 5.0, false),
-                    format!("Navdata rate: {:.1} Hz", h.rate_hz),
-                );
-                ui.colored_label(
-                    level(h.loss * 100.0, 5.0, 20.0, true),
-                    format!("Loss: {:.1} %", h.loss * 100.0),
-                );
-                ui.colored_label(
-                    level(h.age_ms, 150.0, 300.0, true),
-                    format!("Last packet: {:.0} ms ago", h.age_ms),
-                );
-            }
+        if let Some(e) = &self.address_error {
+            ui.colored_label(RED, e);
+        }
+        if let Some(s) = sh.snap.filter(|s| s.connection.is_some()) {
+            let state = s
+                .control_state
+                .map_or("unknown".to_owned(), |c| format!("{c:?}"));
+            ui.label(format!("State: {state}   phase: {}", phase_name(s.phase)));
+            let b = s.battery_percent.unwrap_or(f64::NAN);
+            ui.colored_label(level(b, 30.0, 15.0, false), format!("Battery: {b:.0} %"));
+            let h = s.health;
+            ui.colored_label(
+                level(h.rate_hz, 10.0, 5.0, false),
+                format!("Navdata rate: {:.1} Hz", h.rate_hz),
+            );
+            ui.colored_label(
+                level(h.loss * 100.0, 5.0, 20.0, true),
+                format!("Loss: {:.1} %", h.loss * 100.0),
+            );
+            ui.colored_label(
+                level(h.age_ms, 150.0, 300.0, true),
+                format!("Last packet: {:.0} ms ago", h.age_ms),
+            );
         }
         ui.separator();
         ui.label(RichText::new("Emulator faults").strong());
+        if connection.is_some_and(|c| c != Connection::Emulated) {
+            ui.label("(they apply to the emulated drone only)");
+        }
+        let k = &mut self.knobs;
         let mut changed = false;
         changed |= ui
-            .add(egui::Slider::new(&mut self.loss, 0.0..=0.5).text("loss"))
+            .add(egui::Slider::new(&mut k.loss, 0.0..=0.5).text("loss"))
             .changed();
         changed |= ui
-            .add(egui::Slider::new(&mut self.latency_ms, 0.0..=300.0).text("latency (ms)"))
+            .add(egui::Slider::new(&mut k.latency_ms, 0.0..=300.0).text("latency (ms)"))
             .changed();
         changed |= ui
-            .add(egui::Slider::new(&mut self.gust_mps2, 0.0..=2.0).text("wind gust (m/s²)"))
+            .add(egui::Slider::new(&mut k.gust_mps2, 0.0..=2.0).text("wind gust (m/s²)"))
             .changed();
         changed |= ui
-            .add(egui::Slider::new(&mut self.noise, 0.0..=10.0).text("sensor noise (x)"))
+            .add(egui::Slider::new(&mut k.noise, 0.0..=10.0).text("sensor noise (x)"))
             .changed();
         if changed {
-            sh.send(Command::Faults {
-                loss: self.loss,
-                latency_ms: self.latency_ms,
-                gust_mps2: self.gust_mps2,
-                noise: self.noise,
-            });
+            sh.send(Command::Faults(*k));
         }
     }
 }

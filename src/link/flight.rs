@@ -185,6 +185,11 @@ impl DroneFlight {
         &self.link
     }
 
+    /// The controller.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
     /// The controller (gains can be changed between ticks).
     pub fn controller_mut(&mut self) -> &mut Controller {
         &mut self.controller

@@ -41,35 +41,60 @@ impl DroneAddress {
 /// A source of the true pose (x, z, theta), where the emulator runs in this process.
 pub type TruthFn<'a> = &'a (dyn Fn() -> (f64, f64, f64) + Sync);
 
-/// Flies `flight` over UDP until it is done. `stop` (Ctrl-C) commands a landing first; the loop ends when
-/// the drone reports landed or the flight fails.
-pub async fn fly(
-    flight: &mut DroneFlight,
+/// The ground station's two UDP sockets to one drone: AT commands out, navdata in. It moves the bytes of a
+/// [`DroneFlight`] and nothing more; the flight decides.
+pub struct UdpLink {
+    at: UdpSocket,
+    nav: UdpSocket,
     drone: DroneAddress,
-    observer: &mut (dyn DroneObserver + Send),
-    truth: Option<TruthFn<'_>>,
-    stop: impl Future<Output = ()>,
-) -> std::io::Result<()> {
-    let bind: IpAddr = if drone.ip.is_loopback() {
-        [127, 0, 0, 1].into()
-    } else {
-        [0, 0, 0, 0].into()
-    };
-    let at = UdpSocket::bind((bind, 0)).await?;
-    let nav = UdpSocket::bind((bind, 0)).await?;
-    let t0 = Instant::now();
-    let mut buf = vec![0u8; 8192];
-    let mut stop = std::pin::pin!(stop);
-    let mut stopped = false;
-    loop {
-        let now = t0.elapsed();
+    t0: Instant,
+    buf: Vec<u8>,
+}
+
+impl UdpLink {
+    /// Binds the two sockets on ephemeral ports (on loopback for a drone on loopback). Must run inside a
+    /// tokio runtime.
+    pub async fn bind(drone: DroneAddress) -> std::io::Result<Self> {
+        let bind: IpAddr = if drone.ip.is_loopback() {
+            [127, 0, 0, 1].into()
+        } else {
+            [0, 0, 0, 0].into()
+        };
+        Ok(Self {
+            at: UdpSocket::bind((bind, 0)).await?,
+            nav: UdpSocket::bind((bind, 0)).await?,
+            drone,
+            t0: Instant::now(),
+            buf: vec![0u8; 8192],
+        })
+    }
+
+    /// The drone this link talks to.
+    pub fn drone(&self) -> DroneAddress {
+        self.drone
+    }
+
+    /// The flight's clock: time since the link was bound.
+    pub fn now(&self) -> Duration {
+        self.t0.elapsed()
+    }
+
+    /// Hands the flight what is due (its timeout), sends its datagrams and passes its ticks and events to
+    /// `observer`.
+    pub async fn service(
+        &mut self,
+        flight: &mut DroneFlight,
+        observer: &mut (dyn DroneObserver + Send),
+        truth: Option<TruthFn<'_>>,
+    ) {
+        let now = self.now();
         if now >= flight.poll_timeout() {
             flight.handle_timeout(now);
         }
         while let Some(t) = flight.poll_transmit() {
             let (sock, dest) = match t.dest {
-                Dest::At => (&at, drone.at()),
-                Dest::Navdata => (&nav, drone.navdata()),
+                Dest::At => (&self.at, self.drone.at()),
+                Dest::Navdata => (&self.nav, self.drone.navdata()),
             };
             // A send error (e.g. no route yet) is a lost datagram; the failsafes handle silence.
             let _ = sock.send_to(&t.payload, dest).await;
@@ -81,20 +106,68 @@ pub async fn fly(
         while let Some((_, level, text)) = flight.poll_event() {
             observer.event(flight.mission_time_s(now), level, &text);
         }
+    }
+
+    /// Waits for one navdata datagram until `deadline` (on the flight's clock); returns its arrival time,
+    /// source and bytes, or None when the deadline passed first.
+    pub async fn recv_until(
+        &mut self,
+        deadline: Duration,
+    ) -> Option<(Duration, SocketAddr, &[u8])> {
+        let at = self.t0 + deadline.max(self.now());
+        tokio::select! {
+            r = self.nav.recv_from(&mut self.buf) => match r {
+                Ok((n, from)) => Some((self.t0.elapsed(), from, &self.buf[..n])),
+                // An ICMP "port unreachable" surfaces here on some systems: as good as silence.
+                Err(_) => None,
+            },
+            _ = tokio::time::sleep_until(at) => None,
+        }
+    }
+
+    /// One round of [`Self::service`] and [`Self::recv_until`] the flight's next timeout, waiting at most
+    /// `at_most`: what a loop that also serves other work calls.
+    pub async fn step(
+        &mut self,
+        flight: &mut DroneFlight,
+        observer: &mut (dyn DroneObserver + Send),
+        at_most: Duration,
+    ) {
+        self.service(flight, observer, None).await;
+        let deadline = flight.poll_timeout().min(self.now() + at_most);
+        if let Some((t, from, bytes)) = self.recv_until(deadline).await {
+            flight.handle_datagram(t, from, bytes);
+        }
+    }
+}
+
+/// Flies `flight` over UDP until it is done. `stop` (Ctrl-C) commands a landing first; the loop ends when
+/// the drone reports landed or the flight fails.
+pub async fn fly(
+    flight: &mut DroneFlight,
+    drone: DroneAddress,
+    observer: &mut (dyn DroneObserver + Send),
+    truth: Option<TruthFn<'_>>,
+    stop: impl Future<Output = ()>,
+) -> std::io::Result<()> {
+    let mut link = UdpLink::bind(drone).await?;
+    let mut stop = std::pin::pin!(stop);
+    let mut stopped = false;
+    loop {
+        link.service(flight, observer, truth).await;
         if flight.is_done() {
             return Ok(());
         }
-        let deadline = t0 + flight.poll_timeout().max(now);
+        let deadline = flight.poll_timeout();
         tokio::select! {
-            r = nav.recv_from(&mut buf) => {
-                if let Ok((n, from)) = r {
-                    flight.handle_datagram(t0.elapsed(), from, &buf[..n]);
+            r = link.recv_until(deadline) => {
+                if let Some((t, from, bytes)) = r {
+                    flight.handle_datagram(t, from, bytes);
                 }
             }
-            _ = tokio::time::sleep_until(deadline) => {}
             _ = &mut stop, if !stopped => {
                 stopped = true;
-                let now = t0.elapsed();
+                let now = link.now();
                 observer.event(flight.mission_time_s(now), Level::Warn, "interrupted: landing first");
                 flight.land(now);
             }
