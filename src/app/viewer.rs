@@ -103,8 +103,14 @@ pub fn start(choice: Option<&str>, name: &str) -> Result<Live, String> {
             web: None,
         }),
         "spawn" => {
-            rerun::spawn(&rerun::SpawnOptions::default())
-                .map_err(|e| format!("--viewer spawn: {e}"))?;
+            // Wait until the viewer listens: its window is open by then, so ours opens after it and on top.
+            // (eframe stops running the UI of a window that is fully covered, which is what a viewer
+            // opening later over it does on a display without a window manager, e.g. Xvfb.)
+            rerun::spawn(&rerun::SpawnOptions {
+                wait_for_bind: true,
+                ..Default::default()
+            })
+            .map_err(|e| format!("--viewer spawn: {e}"))?;
             connect(
                 telemetry::DEFAULT_CONNECT_URL.to_owned(),
                 format!("rerun viewer at {}", telemetry::DEFAULT_CONNECT_URL),
