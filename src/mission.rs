@@ -345,6 +345,15 @@ impl Mission {
         self.pieces.last().map_or(0.0, TimedPiece::t1_s)
     }
 
+    /// The end of the piece (a move, a hold, a lap) that is flown at `t_s`, s since the start: the next point
+    /// where a new plan can take over without cutting a piece short. The mission's end after its last piece.
+    pub fn piece_end_after(&self, t_s: f64) -> f64 {
+        let idx = self.pieces.partition_point(|p| p.t1_s() <= t_s);
+        self.pieces
+            .get(idx)
+            .map_or(self.duration_s(), TimedPiece::t1_s)
+    }
+
     /// The reference at `t_s` seconds since the start (holds the first point before 0 and the last after the end).
     pub fn reference(&self, t_s: f64) -> Reference {
         let idx = self.pieces.partition_point(|p| p.t1_s() <= t_s);

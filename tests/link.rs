@@ -469,3 +469,78 @@ fn an_operator_takes_off_starts_pauses_resumes_aborts_and_lands() {
     assert_eq!(r.drone.control_state(), ControlState::Landed);
     r.flight.act(r.now, Action::Emergency).unwrap();
 }
+
+#[test]
+fn a_mission_queued_in_flight_takes_over_at_the_end_of_the_current_piece_and_not_before() {
+    use pvtol_station::link::flight::{Action, Phase};
+    let m = mission("positioning.toml");
+    let next = mission("ellipse.toml");
+    let cfg = FlightConfig {
+        auto: false,
+        ..Default::default()
+    };
+    let flight = DroneFlight::new(&m, default_gains(), cfg, InProcess::drone_navdata_addr());
+    let mut r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), 5);
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    rec.ticks = Some(Vec::new());
+    let run_for = |r: &mut InProcess, rec: &mut DroneRecorder, s: f64| {
+        let until = r.now + Duration::from_secs_f64(s);
+        while r.now < until {
+            r.advance(rec);
+        }
+    };
+    run_for(&mut r, &mut rec, 1.0);
+    r.flight.act(r.now, Action::TakeOff).unwrap();
+    run_for(&mut r, &mut rec, 3.0);
+    assert_eq!(
+        r.flight.queue_mission(r.now, &next),
+        Err("no mission is running: use the mission directly")
+    );
+    r.flight.act(r.now, Action::Start).unwrap();
+    run_for(&mut r, &mut rec, 5.0);
+    // Five seconds into the first 20 s set-point: the switch point is that set-point's end.
+    let at_s = r.flight.queue_mission(r.now, &next).unwrap();
+    assert!((at_s - 20.0).abs() < 1e-9, "switch at {at_s} s");
+    assert_eq!(r.flight.queued(), Some((next.name.as_str(), at_s)));
+    // A cancelled queue changes nothing; queue again.
+    assert!(r.flight.cancel_queued(r.now));
+    assert_eq!(r.flight.queued(), None);
+    r.flight.queue_mission(r.now, &next).unwrap();
+    run_for(&mut r, &mut rec, 14.8);
+    assert!(matches!(r.flight.phase(), Phase::Mission(_)));
+    assert_eq!(
+        r.flight.mission().name,
+        m.name,
+        "not before the end of the piece"
+    );
+    run_for(&mut r, &mut rec, 0.4);
+    assert_eq!(r.flight.phase(), Phase::Holding, "hovering at the switch");
+    assert_eq!(r.flight.mission().name, next.name);
+    assert_eq!(r.flight.queued(), None);
+    // Every control tick before the switch followed the old mission's reference; none came after it.
+    let ticks = rec.ticks.as_ref().unwrap();
+    let last = ticks.last().unwrap().record;
+    assert!(
+        last.t_ns as f64 * 1e-9 < at_s && last.t_ns as f64 * 1e-9 > at_s - 0.01,
+        "the last tick at {} s",
+        last.t_ns as f64 * 1e-9
+    );
+    for t in ticks {
+        let expected = m.reference(t.record.t_ns as f64 * 1e-9);
+        assert_eq!(t.record.reference.x, expected.x);
+        assert_eq!(t.record.reference.z, expected.z);
+    }
+    // The new mission flies from its start when the operator says so.
+    r.flight.act(r.now, Action::Start).unwrap();
+    run_for(&mut r, &mut rec, 2.0);
+    let t = rec.ticks.as_ref().unwrap().last().unwrap().record;
+    let expected = next.reference(t.t_ns as f64 * 1e-9);
+    assert_eq!((t.reference.x, t.reference.z), (expected.x, expected.z));
+    assert!(
+        rec.events
+            .iter()
+            .any(|(_, _, e)| e.contains("loaded, hovering; start it when ready")),
+        "{:?}",
+        rec.events
+    );
+}

@@ -15,13 +15,20 @@ use pvtol_station::link::flight::Phase;
 use pvtol_station::link::navdata::ControlState;
 
 fn app() -> App {
+    app_with("ellipse.toml", 1.0)
+}
+
+/// The window on `missions/NAME`, the emulator running `speed` times faster than the wall clock.
+fn app_with(name: &str, speed: f64) -> App {
     App::new(AppConfig {
-        mission_path: Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml"),
+        mission_path: Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("missions")
+            .join(name),
         gains: default_gains(),
         live: None,
         viewer: "none".into(),
         web_url: None,
-        speed: 1.0,
+        speed,
         connect: Connection::Emulated,
     })
     .unwrap()
@@ -428,4 +435,86 @@ fn a_drone_that_does_not_answer_is_reported_and_the_link_can_be_dropped() {
     wait_for(&mut h, "the disconnection", Duration::from_secs(5), |a| {
         connected(a).is_none()
     });
+}
+
+#[test]
+fn an_edit_during_a_mission_takes_over_only_where_the_operator_confirms() {
+    // The emulator at 4x: the positioning mission's 20 s set-points last 5 s of wall time.
+    let mut h = harness(app_with("positioning.toml", 4.0));
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    h.get_by_label("Take off").click();
+    h.step();
+    wait_for(&mut h, "hovering", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Holding)
+    });
+    h.get_by_label("Start mission").click();
+    h.step();
+    wait_for(&mut h, "the mission", Duration::from_secs(5), |a| {
+        matches!(phase(a), Some(Phase::Mission(_)))
+    });
+    // The edit: a shorter mission under a new name.
+    {
+        let d = &mut h.state_mut().mission.editor.draft;
+        d.waypoints.truncate(2);
+        d.name = "two set-points".into();
+    }
+    h.step();
+    h.get_by_label("Use this mission").click();
+    h.step();
+    assert!(
+        h.query_by_label_contains("Switch to \"two set-points\" at the end of the piece")
+            .is_some(),
+        "the window asks first"
+    );
+    // Declining keeps the running mission.
+    h.get_by_label("Keep the current mission").click();
+    h.step();
+    h.step();
+    assert!(h.state().mission.confirm.is_none());
+    assert_eq!(
+        h.state().snapshot.as_ref().unwrap().queued,
+        None,
+        "nothing was queued"
+    );
+    h.get_by_label("Use this mission").click();
+    h.step();
+    h.get_by_label("Switch at the end of the piece").click();
+    h.step();
+    wait_for(&mut h, "the queue", Duration::from_secs(2), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.queued.is_some())
+    });
+    let s = h.state().snapshot.as_ref().unwrap();
+    let (name, at_s) = s.queued.clone().unwrap();
+    assert_eq!(name, "two set-points");
+    assert!(
+        (at_s - 20.0).abs() < 1e-9,
+        "at the end of the first set-point: {at_s}"
+    );
+    assert!(
+        s.mission_time_s < at_s,
+        "queued before the switch point ({} s)",
+        s.mission_time_s
+    );
+    assert_eq!(s.mission_name, "positioning (paper Fig. 4)");
+    assert!(
+        h.query_by_label_contains("queued: \"two set-points\" takes over at t = 20.0 s")
+            .is_some()
+    );
+    wait_for(&mut h, "the switch", Duration::from_secs(10), |a| {
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| s.mission_name == "two set-points")
+    });
+    let s = h.state().snapshot.as_ref().unwrap();
+    assert_eq!(s.phase, Phase::Holding, "hovering at the switch point");
+    assert!(
+        h.state()
+            .events
+            .iter()
+            .any(|e| e.contains("end of the piece at t = 20.0 s")),
+        "{:?}",
+        h.state().events
+    );
 }

@@ -70,6 +70,10 @@ pub enum Command {
     SetGains(Gains, String),
     /// A new mission (refused while one runs).
     SetMission(Box<Mission>),
+    /// A mission to replace the running one at the end of its current piece (confirmed by the operator).
+    QueueMission(Box<Mission>),
+    /// Drop the queued mission.
+    CancelQueued,
     /// Emulator fault knobs (kept for the next emulated connection).
     Faults(FaultKnobs),
     /// Start recording to this new `.rrd` file, or stop (None).
@@ -164,6 +168,10 @@ pub struct Snapshot {
     pub recording: Option<std::path::PathBuf>,
     /// The last refusal or error, if any.
     pub error: Option<String>,
+    /// The mission flown (its name).
+    pub mission_name: String,
+    /// The queued mission's name and when it takes over (mission clock, s).
+    pub queued: Option<(String, f64)>,
 }
 
 /// The window's end of the loop.
@@ -337,6 +345,13 @@ struct Loop {
 }
 
 impl Loop {
+    /// The mission flown now (the flight's, while connected).
+    fn mission(&self) -> &Mission {
+        self.drone
+            .as_ref()
+            .map_or(&self.mission, |d| d.flight().mission())
+    }
+
     fn connect(&mut self, to: Connection) {
         if let Some(d) = &self.drone {
             self.error = Some(format!(
@@ -410,6 +425,8 @@ impl Loop {
         }
         let t = d.flight().mission_time_s(d.now());
         let text = format!("disconnected from {}", d.connection());
+        // The flight's mission (a queued one may have taken over) is the one the next connection flies.
+        self.mission = d.flight().mission().clone();
         self.drone = None;
         self.obs.event(t, Level::Info, &text);
     }
@@ -435,9 +452,9 @@ impl Loop {
                 save: Some(p.clone()),
                 connect: None,
             },
-            &self.mission.name,
+            &self.mission().name,
         )
-        .and_then(|rec| Telemetry::new(rec, &self.mission))
+        .and_then(|rec| Telemetry::new(rec, self.mission()))
         {
             Ok(mut t) => {
                 crate::sim::FlightObserver::gains_changed(
@@ -488,11 +505,26 @@ impl Loop {
             }
             Command::SetMission(m) => match &mut self.drone {
                 Some(d) => match d.flight_mut().set_mission(&m) {
-                    Ok(()) => self.mission = *m,
+                    Ok(()) => {}
                     Err(why) => self.error = Some(why.to_owned()),
                 },
                 None => self.mission = *m,
             },
+            Command::QueueMission(m) => match &mut self.drone {
+                Some(d) => {
+                    let now = d.now();
+                    if let Err(why) = d.flight_mut().queue_mission(now, &m) {
+                        self.error = Some(format!("queue the mission: {why}"));
+                    }
+                }
+                None => self.error = Some("queue the mission: not connected".into()),
+            },
+            Command::CancelQueued => {
+                if let Some(d) = &mut self.drone {
+                    let now = d.now();
+                    d.flight_mut().cancel_queued(now);
+                }
+            }
             Command::Faults(k) => {
                 self.knobs = k;
                 if let Some(Drone::Emulated { rig, .. }) = &mut self.drone {
@@ -552,7 +584,11 @@ impl Loop {
                 events: Vec::new(),
                 recording: None,
                 error: None,
+                mission_name: String::new(),
+                queued: None,
             });
+            s.mission_name = self.mission.name.clone();
+            s.queued = None;
             s.connection = None;
             s.can_disconnect = Err("not connected");
             s.health = LinkHealth::default();
@@ -587,6 +623,8 @@ impl Loop {
             events,
             recording,
             error,
+            mission_name: flight.mission().name.clone(),
+            queued: flight.queued().map(|(n, t)| (n.to_owned(), t)),
         };
         self.last = Some(Snapshot {
             events: Vec::new(),

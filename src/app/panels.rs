@@ -510,6 +510,8 @@ pub struct MissionPanel {
     pub error: Option<String>,
     /// Last message.
     pub message: Option<String>,
+    /// A mission waiting for the operator to confirm the switch point, while another runs.
+    pub confirm: Option<crate::mission::Mission>,
 }
 
 impl MissionPanel {
@@ -520,6 +522,7 @@ impl MissionPanel {
             path,
             error: None,
             message: None,
+            confirm: None,
         }
     }
 
@@ -570,16 +573,17 @@ impl MissionPanel {
             let running = sh
                 .snap
                 .is_some_and(|s| matches!(s.phase, Phase::Mission(_) | Phase::Paused(..)));
-            let apply = ui.add_enabled(!running, egui::Button::new("Use this mission"));
-            let apply = if running {
-                apply.on_disabled_hover_text(
-                    "a mission is running: abort it (or let it end) to switch",
-                )
+            let apply = ui.button("Use this mission").on_hover_text(if running {
+                "a mission is running: you choose whether the new one takes over at the end of the current piece"
             } else {
-                apply
-            };
+                "send the edited mission to the flight"
+            });
             if apply.clicked() {
                 match self.editor.draft.compile(&PathBuf::from(&self.path)) {
+                    Ok(m) if running => {
+                        self.error = None;
+                        self.confirm = Some(m);
+                    }
                     Ok(m) => {
                         sh.send(Command::SetMission(Box::new(m)));
                         self.error = None;
@@ -589,6 +593,43 @@ impl MissionPanel {
                 }
             }
         });
+        let running = sh
+            .snap
+            .is_some_and(|s| matches!(s.phase, Phase::Mission(_) | Phase::Paused(..)));
+        if !running {
+            self.confirm = None;
+        }
+        if let Some(m) = &self.confirm {
+            ui.colored_label(
+                AMBER,
+                format!(
+                    "A mission is running. Switch to \"{}\" at the end of the piece being flown (the current move, hold or lap)? The drone then hovers until you start it.",
+                    m.name
+                ),
+            );
+            ui.horizontal(|ui| {
+                if ui.button("Switch at the end of the piece").clicked()
+                    && let Some(m) = self.confirm.take()
+                {
+                    sh.send(Command::QueueMission(Box::new(m)));
+                    self.message = Some("mission queued".into());
+                }
+                if ui.button("Keep the current mission").clicked() {
+                    self.confirm = None;
+                }
+            });
+        }
+        if let Some((name, at_s)) = sh.snap.and_then(|s| s.queued.as_ref()) {
+            ui.horizontal(|ui| {
+                ui.colored_label(
+                    AMBER,
+                    format!("queued: \"{name}\" takes over at t = {at_s:.1} s"),
+                );
+                if ui.button("Cancel the queued mission").clicked() {
+                    sh.send(Command::CancelQueued);
+                }
+            });
+        }
         if let Some(e) = &self.error {
             ui.colored_label(RED, e);
         } else if let Some(m) = &self.message {

@@ -144,6 +144,15 @@ pub struct DroneFlight {
     error: Option<String>,
     last_state: Option<ControlState>,
     mission_t0: Option<Duration>,
+    queued: Option<Queued>,
+}
+
+/// A mission the operator confirmed for the end of the current piece of the running one.
+#[derive(Debug, Clone)]
+struct Queued {
+    mission: Mission,
+    /// When it takes over, on the mission clock, s.
+    at_s: f64,
 }
 
 impl DroneFlight {
@@ -172,6 +181,7 @@ impl DroneFlight {
             error: None,
             last_state: None,
             mission_t0: None,
+            queued: None,
         }
     }
 
@@ -258,6 +268,7 @@ impl DroneFlight {
                 }
             }
             Action::Abort => {
+                self.cancel_queued(now);
                 self.link.hover();
                 self.phase = Phase::Holding;
                 self.event(now, Level::Info, "mission aborted: hovering");
@@ -278,6 +289,47 @@ impl DroneFlight {
         self.mission = mission.clone();
         self.controller = Controller::new(gains, mission.params, mission.control);
         Ok(())
+    }
+
+    /// Queues `mission` to replace the running one at the end of the piece being flown (the current move,
+    /// hold or lap), where the drone then hovers until the operator starts the new mission. Returns that time
+    /// on the mission clock, s. Only while a mission runs or is paused (otherwise use [`Self::set_mission`]).
+    pub fn queue_mission(&mut self, now: Duration, mission: &Mission) -> Result<f64, &'static str> {
+        if !matches!(self.phase, Phase::Mission(_) | Phase::Paused(..)) {
+            return Err("no mission is running: use the mission directly");
+        }
+        let t_s = self.mission_time_s(now);
+        let end = self.mission.piece_end_after(self.mission_begin_s + t_s);
+        let at_s = (end.min(self.mission_end_s) - self.mission_begin_s).max(t_s);
+        self.queued = Some(Queued {
+            mission: mission.clone(),
+            at_s,
+        });
+        self.event(
+            now,
+            Level::Info,
+            format!(
+                "mission \"{}\" queued: it replaces this one at t = {at_s:.1} s (the end of the current piece), then the drone hovers",
+                mission.name
+            ),
+        );
+        Ok(at_s)
+    }
+
+    /// Drops the queued mission; whether there was one.
+    pub fn cancel_queued(&mut self, now: Duration) -> bool {
+        let had = self.queued.take().is_some();
+        if had {
+            self.event(now, Level::Info, "queued mission cancelled");
+        }
+        had
+    }
+
+    /// The queued mission's name and when it takes over (mission clock, s).
+    pub fn queued(&self) -> Option<(&str, f64)> {
+        self.queued
+            .as_ref()
+            .map(|q| (q.mission.name.as_str(), q.at_s))
     }
 
     /// The mission.
@@ -325,6 +377,7 @@ impl DroneFlight {
 
     /// Commands a landing now (operator, Ctrl-C, end of mission or failure).
     pub fn land(&mut self, now: Duration) {
+        self.cancel_queued(now);
         self.link.land();
         if !matches!(self.phase, Phase::Landing(_) | Phase::Done) {
             let airborne = matches!(
@@ -346,6 +399,7 @@ impl DroneFlight {
     pub fn emergency(&mut self, now: Duration) {
         self.link.emergency();
         self.event(now, Level::Warn, "EMERGENCY commanded");
+        self.queued = None;
         self.phase = Phase::Landing(now);
     }
 
@@ -487,11 +541,18 @@ impl DroneFlight {
                     self.phase = Phase::Landing(now);
                 } else {
                     while now >= self.next_tick {
+                        let tick_s = self.next_tick.saturating_sub(t0).as_secs_f64();
+                        if self.queued.as_ref().is_some_and(|q| tick_s >= q.at_s) {
+                            self.take_queued(now);
+                            break;
+                        }
                         self.control_tick(self.next_tick, t0);
                         self.next_tick +=
                             Duration::from_nanos(self.mission.control.control_period_ns() as u64);
                     }
-                    if now.saturating_sub(t0).as_secs_f64() > self.mission_span_s() {
+                    if matches!(self.phase, Phase::Mission(_))
+                        && now.saturating_sub(t0).as_secs_f64() > self.mission_span_s()
+                    {
                         self.event(now, Level::Info, "mission complete");
                         if self.cfg.auto {
                             self.land(now);
@@ -534,6 +595,25 @@ impl DroneFlight {
         }
         self.link.handle_timeout(now);
         self.drain_link(now);
+    }
+
+    /// The queued mission takes over at the end of a piece: hover there, with the new mission loaded.
+    fn take_queued(&mut self, now: Duration) {
+        let Some(q) = self.queued.take() else { return };
+        self.link.hover();
+        self.phase = Phase::Holding;
+        let gains = *self.controller.gains();
+        (self.mission_begin_s, self.mission_end_s) = drone_window(&q.mission);
+        self.controller = Controller::new(gains, q.mission.params, q.mission.control);
+        self.event(
+            now,
+            Level::Info,
+            format!(
+                "end of the piece at t = {:.1} s: mission \"{}\" loaded, hovering; start it when ready",
+                q.at_s, q.mission.name
+            ),
+        );
+        self.mission = q.mission;
     }
 
     fn start_mission(&mut self, now: Duration) {
