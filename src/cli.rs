@@ -692,6 +692,7 @@ fn window(cli: &Cli) -> Result<(), Failure> {
                 }
                 None => crate::app::flight_loop::Connection::Emulated,
             },
+            emulator: Default::default(),
         },
         screenshot: cli.screenshot_to.clone(),
         size,

@@ -2,63 +2,20 @@
 //! The flight loop behind it flies the emulated AR.Drone in real time.
 
 mod common;
+use common::ui::{app_with, harness, phase, wait_for};
 
 use std::path::Path;
 use std::time::{Duration, Instant};
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT, Queryable};
+use pvtol_station::app::App;
 use pvtol_station::app::flight_loop::Connection;
-use pvtol_station::app::{App, AppConfig};
-use pvtol_station::cli::default_gains;
 use pvtol_station::link::flight::Phase;
 use pvtol_station::link::navdata::ControlState;
 
 fn app() -> App {
     app_with("ellipse.toml", 1.0)
-}
-
-/// The window on `missions/NAME`, the emulator running `speed` times faster than the wall clock.
-fn app_with(name: &str, speed: f64) -> App {
-    App::new(AppConfig {
-        mission_path: Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("missions")
-            .join(name),
-        gains: default_gains(),
-        live: None,
-        viewer: "none".into(),
-        web_url: None,
-        speed,
-        connect: Connection::Emulated,
-    })
-    .unwrap()
-}
-
-fn harness(app: App) -> Harness<'static, App> {
-    Harness::builder()
-        .with_size(egui::Vec2::new(1600.0, 1000.0))
-        .build_ui_state(|ui, app: &mut App| app.show(ui), app)
-}
-
-/// Steps the window until `done` holds of the app (the flight runs in real time behind it).
-fn wait_for(h: &mut Harness<'_, App>, what: &str, timeout: Duration, done: impl Fn(&App) -> bool) {
-    let start = Instant::now();
-    while !done(h.state()) {
-        assert!(
-            start.elapsed() < timeout,
-            "timed out waiting for {what}; last snapshot: {:?}",
-            h.state()
-                .snapshot
-                .as_ref()
-                .map(|s| (s.phase, s.control_state))
-        );
-        h.step();
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
-
-fn phase(a: &App) -> Option<Phase> {
-    a.snapshot.as_ref().map(|s| s.phase)
 }
 
 #[test]

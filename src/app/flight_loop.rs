@@ -217,6 +217,8 @@ pub struct LoopConfig {
     pub speed: f64,
     /// The drone to connect to at start.
     pub connect: Connection,
+    /// The emulated drone (before the fault knobs).
+    pub emulator: EmulatorConfig,
 }
 
 struct Observer {
@@ -648,8 +650,8 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
     let mut lp = Loop {
         mission: cfg.mission.clone(),
         gains: cfg.gains,
+        base: cfg.emulator,
         cfg,
-        base: EmulatorConfig::default(),
         knobs: FaultKnobs::default(),
         drone: None,
         obs,

@@ -109,6 +109,8 @@ pub struct AppConfig {
     pub speed: f64,
     /// The drone the window connects to at start.
     pub connect: flight_loop::Connection,
+    /// The emulated drone (its defaults: [`crate::sim::ardrone::EmulatorConfig::default`]).
+    pub emulator: crate::sim::ardrone::EmulatorConfig,
 }
 
 impl App {
@@ -122,6 +124,7 @@ impl App {
             live: cfg.live.clone(),
             speed: cfg.speed,
             connect: cfg.connect,
+            emulator: cfg.emulator,
         });
         let mut link = LinkPanel::default();
         if let flight_loop::Connection::Drone(d) = cfg.connect {
@@ -149,21 +152,28 @@ impl App {
         })
     }
 
+    /// Lines kept in the event log.
+    pub const EVENT_LINES: usize = 200;
+
+    fn log(&mut self, line: String) {
+        if self.events.len() == Self::EVENT_LINES {
+            self.events.pop_front();
+        }
+        self.events.push_back(line);
+    }
+
     /// Takes every snapshot the loop has sent.
     pub fn poll(&mut self) {
         while let Ok(s) = self.flight.snapshots.try_recv() {
             self.history.push(&s);
             for (t, warn, e) in &s.events {
-                if self.events.len() == 200 {
-                    self.events.pop_front();
-                }
-                self.events.push_back(format!(
+                self.log(format!(
                     "{t:8.2} s  {}{e}",
                     if *warn { "WARN " } else { "" }
                 ));
             }
             if let Some(e) = &s.error {
-                self.events.push_back(format!("refused: {e}"));
+                self.log(format!("refused: {e}"));
             }
             self.snapshot = Some(s);
         }

@@ -6,6 +6,8 @@ use std::process::Command;
 
 use pvtol_station::mission::Mission;
 
+pub mod ui;
+
 /// A shipped mission, by file name.
 pub fn mission(name: &str) -> Mission {
     Mission::load(

@@ -1,0 +1,73 @@
+//! The operator's window under egui_kittest: building it, stepping it until the flight behind it gets somewhere.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use egui_kittest::Harness;
+use pvtol_station::app::flight_loop::Connection;
+use pvtol_station::app::{App, AppConfig};
+use pvtol_station::cli::default_gains;
+use pvtol_station::link::flight::Phase;
+use pvtol_station::sim::ardrone::EmulatorConfig;
+
+/// The window on `missions/NAME`, the emulator running `speed` times faster than the wall clock.
+pub fn app_with(name: &str, speed: f64) -> App {
+    app_at(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("missions")
+            .join(name),
+        speed,
+    )
+}
+
+/// The window on the mission file at `path`.
+pub fn app_at(path: &Path, speed: f64) -> App {
+    app_on(path, speed, EmulatorConfig::default())
+}
+
+/// The window on the mission file at `path`, with this emulated drone.
+pub fn app_on(path: &Path, speed: f64, emulator: EmulatorConfig) -> App {
+    App::new(AppConfig {
+        mission_path: path.to_owned(),
+        gains: default_gains(),
+        live: None,
+        viewer: "none".into(),
+        web_url: None,
+        speed,
+        connect: Connection::Emulated,
+        emulator,
+    })
+    .unwrap()
+}
+
+pub fn harness(app: App) -> Harness<'static, App> {
+    Harness::builder()
+        .with_size(egui::Vec2::new(1600.0, 1000.0))
+        .build_ui_state(|ui, app: &mut App| app.show(ui), app)
+}
+
+/// Steps the window until `done` holds of the app (the flight runs in real time behind it).
+pub fn wait_for(
+    h: &mut Harness<'_, App>,
+    what: &str,
+    timeout: Duration,
+    done: impl Fn(&App) -> bool,
+) {
+    let start = Instant::now();
+    while !done(h.state()) {
+        assert!(
+            start.elapsed() < timeout,
+            "timed out waiting for {what}; last snapshot: {:?}",
+            h.state()
+                .snapshot
+                .as_ref()
+                .map(|s| (s.phase, s.control_state))
+        );
+        h.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+pub fn phase(a: &App) -> Option<Phase> {
+    a.snapshot.as_ref().map(|s| s.phase)
+}
