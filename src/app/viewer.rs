@@ -77,10 +77,63 @@ pub fn rerun_on_path() -> bool {
         .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join("rerun").is_file()))
 }
 
-/// Starts the viewer chosen by `--viewer spawn|web|connect=URL|none` (default: spawn when `rerun` is on the
-/// PATH, else web).
+/// The version a `rerun --version` line names (`rerun-cli 0.36.3 (...)` gives `0.36.3`).
+pub fn parse_rerun_version(line: &str) -> Option<&str> {
+    let mut words = line.split_whitespace();
+    let first = words.next()?;
+    if !first.starts_with("rerun") {
+        return None;
+    }
+    words
+        .next()
+        .filter(|v| v.split('.').take(2).all(|p| p.parse::<u32>().is_ok()))
+}
+
+/// The version of the Rerun SDK this program logs with.
+pub fn sdk_version() -> String {
+    rerun::build_info().version.to_string()
+}
+
+/// Whether a viewer of version `v` reads what this SDK sends: the same major and minor version.
+pub fn version_matches(v: &str) -> bool {
+    let minor = |s: &str| s.split('.').take(2).collect::<Vec<_>>().join(".");
+    minor(v) == minor(&sdk_version())
+}
+
+/// The version of the `rerun` on the PATH, if there is one that answers `--version`.
+pub fn rerun_version_on_path() -> Option<String> {
+    if !rerun_on_path() {
+        return None;
+    }
+    let out = std::process::Command::new("rerun")
+        .arg("--version")
+        .stdin(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .output()
+        .ok()?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    parse_rerun_version(text.lines().next()?).map(str::to_owned)
+}
+
+/// Starts the viewer chosen by `--viewer spawn|web|connect=URL|none` (default: spawn when a `rerun` of the
+/// SDK's version (0.36) is on the PATH, else web).
 pub fn start(choice: Option<&str>, name: &str) -> Result<Live, String> {
-    let choice = choice.unwrap_or(if rerun_on_path() { "spawn" } else { "web" });
+    let on_path = if choice.is_none() {
+        rerun_version_on_path()
+    } else {
+        None
+    };
+    if let Some(v) = on_path.as_deref().filter(|v| !version_matches(v)) {
+        eprintln!(
+            "the rerun on the PATH is {v}, which cannot read this program's {} stream: serving the web viewer instead",
+            sdk_version()
+        );
+    }
+    let choice = choice.unwrap_or(if on_path.as_deref().is_some_and(version_matches) {
+        "spawn"
+    } else {
+        "web"
+    });
     let connect = |url: String, description: String| -> Result<Live, String> {
         let stream = telemetry::open_stream(
             &Targets {
@@ -103,6 +156,15 @@ pub fn start(choice: Option<&str>, name: &str) -> Result<Live, String> {
             web: None,
         }),
         "spawn" => {
+            let found = on_path.or_else(rerun_version_on_path);
+            if let Some(v) = found.as_deref().filter(|v| !version_matches(v)) {
+                return Err(format!(
+                    "--viewer spawn: the rerun on the PATH is {v}; this program streams Rerun {} data, which it \
+                     cannot read: `pip install rerun-sdk=={}`, or use --viewer web",
+                    sdk_version(),
+                    sdk_version()
+                ));
+            }
             // Wait until the viewer listens: its window is open by then, so ours opens after it and on top.
             // (eframe stops running the UI of a window that is fully covered, which is what a viewer
             // opening later over it does on a display without a window manager, e.g. Xvfb.)
