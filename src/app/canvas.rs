@@ -100,6 +100,26 @@ impl XzCanvas {
                 ],
                 Stroke::new(0.5, Color32::from_gray(50)),
             );
+            painter.text(
+                v.to_screen(rect, xi as f64, v.z.0) + Vec2::new(3.0, -2.0),
+                egui::Align2::LEFT_BOTTOM,
+                if xi == 0 {
+                    "x 0 m".to_owned()
+                } else {
+                    format!("{xi}")
+                },
+                egui::FontId::proportional(10.0),
+                Color32::from_gray(120),
+            );
+        }
+        for zi in 1..=(v.z.1.floor() as i32) {
+            painter.text(
+                v.to_screen(rect, v.x.0, zi as f64) + Vec2::new(3.0, -2.0),
+                egui::Align2::LEFT_BOTTOM,
+                format!("z {zi} m"),
+                egui::FontId::proportional(10.0),
+                Color32::from_gray(120),
+            );
         }
         for zi in 0..=(v.z.1.floor() as i32) {
             let c = if zi == 0 {

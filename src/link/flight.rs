@@ -428,7 +428,8 @@ impl DroneFlight {
                 ),
                 LinkEvent::StateChanged { from, to } => {
                     self.last_state = Some(to);
-                    self.event(now, Level::Info, format!("drone state {from:?} -> {to:?}"));
+                    let from = from.map_or("unknown".to_owned(), |f| format!("{f:?}"));
+                    self.event(now, Level::Info, format!("drone state {from} -> {to:?}"));
                 }
                 LinkEvent::Failsafe(f) => {
                     let text = match f {
