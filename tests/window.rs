@@ -180,7 +180,7 @@ fn emergency_from_the_keyboard_even_while_typing_in_a_field() {
             .is_some_and(|s| s.control_state == Some(ControlState::Landed))
     });
     // The text field kept its text: the shortcut did not type into it.
-    assert_eq!(h.state().record_path, "flight.rrd");
+    assert_eq!(h.state().recording.path, "flight.rrd");
 }
 
 /// The emulated drone behind UDP sockets on ephemeral loopback ports (what `sim-drone` runs), served from a
@@ -474,4 +474,73 @@ fn an_edit_during_a_mission_takes_over_only_where_the_operator_confirms() {
         "{:?}",
         h.state().events
     );
+}
+
+#[test]
+fn recording_while_flying_never_overwrites_and_reads_back() {
+    let dir = common::scratch("window-record");
+    let existing = dir.join("flight.rrd");
+    std::fs::write(&existing, b"the operator's earlier flight").unwrap();
+    let mut h = harness(app_with("ellipse.toml", 4.0));
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    h.get_by_label("Take off").click();
+    h.step();
+    wait_for(&mut h, "hovering", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Holding)
+    });
+    h.get_by_label("Start mission").click();
+    h.step();
+    h.state_mut().recording.path = existing.display().to_string();
+    h.step();
+    h.get_by_label("Start recording").click();
+    h.step();
+    assert!(
+        h.query_by_label_contains("flight.rrd exists: it is not overwritten")
+            .is_some()
+    );
+    assert_eq!(
+        std::fs::read(&existing).unwrap(),
+        b"the operator's earlier flight"
+    );
+    let fresh = dir.join("flight-2.rrd");
+    h.get_by_label(&format!("Record to {} instead", fresh.display()))
+        .click();
+    h.step();
+    wait_for(&mut h, "the recording", Duration::from_secs(5), |a| {
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| s.recording.as_deref() == Some(fresh.as_path()))
+    });
+    // Two seconds of wall time: eight of the mission.
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(2) {
+        h.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    h.get_by_label("Stop recording").click();
+    h.step();
+    wait_for(
+        &mut h,
+        "the end of the recording",
+        Duration::from_secs(5),
+        |a| a.snapshot.as_ref().is_some_and(|s| s.recording.is_none()),
+    );
+    drop(h);
+    assert_eq!(
+        std::fs::read(&existing).unwrap(),
+        b"the operator's earlier flight",
+        "the earlier file is untouched"
+    );
+    let rec = pvtol_station::readback::read(&fresh).unwrap();
+    let x = &rec.temporal["pose/x"];
+    let span_s = (x.t_ns.last().unwrap() - x.t_ns[0]) as f64 * 1e-9;
+    assert!(
+        x.t_ns.len() > 200 && span_s > 1.0,
+        "{} samples over {span_s:.2} s",
+        x.t_ns.len()
+    );
+    assert!(rec.temporal.contains_key("gains/z/k1"));
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -18,7 +18,8 @@ use self::canvas::XzCanvas;
 use self::flight_loop::{Command, FlightHandle, LoopConfig, Snapshot};
 use self::mission_editor::MissionDraft;
 use self::panels::{
-    ControlsPanel, GainsPanel, History, LinkPanel, MissionPanel, PlotsPanel, SHORTCUTS, Shared,
+    ControlsPanel, GainsPanel, History, LinkPanel, MissionPanel, PlotsPanel, RecordingPanel,
+    SHORTCUTS, Shared,
 };
 use crate::control::Gains;
 use crate::link::flight::Action;
@@ -80,10 +81,8 @@ pub struct App {
     pub canvas: XzCanvas,
     /// Plots.
     pub plots: PlotsPanel,
-    /// Recording path field.
-    pub record_path: String,
-    /// Message about recording.
-    pub record_message: Option<String>,
+    /// Recording to an `.rrd`.
+    pub recording: RecordingPanel,
     /// Frame times.
     pub frames: FrameStats,
     /// Where telemetry streams live, for display.
@@ -144,8 +143,7 @@ impl App {
             mission: MissionPanel::new(draft, cfg.mission_path.display().to_string()),
             canvas: XzCanvas::default(),
             plots: PlotsPanel,
-            record_path: "flight.rrd".into(),
-            record_message: None,
+            recording: RecordingPanel::default(),
             frames: FrameStats::default(),
             viewer: cfg.viewer,
             web_url: cfg.web_url,
@@ -239,36 +237,7 @@ impl App {
                     ui.separator();
                     self.controls.ui(ui, &sh);
                     ui.separator();
-                    ui.heading("Recording");
-                    ui.horizontal(|ui| {
-                        let l = ui.label("Recording file");
-                        ui.text_edit_singleline(&mut self.record_path)
-                            .labelled_by(l.id);
-                    });
-                    let recording = snap.and_then(|s| s.recording.clone());
-                    ui.horizontal(|ui| {
-                        if recording.is_none() && ui.button("Start recording").clicked() {
-                            let p = PathBuf::from(&self.record_path);
-                            if p.exists() {
-                                self.record_message = Some(format!(
-                                    "{} exists: not overwritten; choose another name",
-                                    p.display()
-                                ));
-                            } else {
-                                sh.tx.send(Command::Record(Some(p))).ok();
-                                self.record_message = None;
-                            }
-                        }
-                        if let Some(r) = &recording {
-                            if ui.button("Stop recording").clicked() {
-                                sh.tx.send(Command::Record(None)).ok();
-                            }
-                            ui.label(format!("recording {}", r.display()));
-                        }
-                    });
-                    if let Some(m) = &self.record_message {
-                        ui.colored_label(panels::AMBER, m);
-                    }
+                    self.recording.ui(ui, &sh);
                 });
             });
         egui::Panel::right("right")
