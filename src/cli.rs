@@ -52,7 +52,15 @@ pub struct Cli {
     /// Mission the window opens.
     #[arg(long, default_value = "missions/ellipse.toml")]
     pub mission: PathBuf,
-    /// The window connects to the AR.Drone at this IP (192.168.1.1 on its own Wi-Fi) instead of the emulator.
+    /// The drone the window connects to instead of the emulator.
+    #[command(flatten)]
+    pub link: DroneArgs,
+}
+
+/// Where an AR.Drone is on the network.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DroneArgs {
+    /// Fly the AR.Drone at this IP over UDP (192.168.1.1 on its own Wi-Fi, or where `sim-drone` runs).
     #[arg(long)]
     pub drone: Option<std::net::IpAddr>,
     /// The drone's AT port (with --drone).
@@ -61,6 +69,27 @@ pub struct Cli {
     /// The drone's navdata port (with --drone).
     #[arg(long, default_value_t = 5554)]
     pub navdata_port: u16,
+}
+
+impl Default for DroneArgs {
+    fn default() -> Self {
+        Self {
+            drone: None,
+            at_port: 5556,
+            navdata_port: 5554,
+        }
+    }
+}
+
+impl DroneArgs {
+    /// The drone's address, when `--drone` was given.
+    pub fn address(&self) -> Option<crate::link::udp::DroneAddress> {
+        self.drone.map(|ip| crate::link::udp::DroneAddress {
+            ip,
+            at_port: self.at_port,
+            navdata_port: self.navdata_port,
+        })
+    }
 }
 
 /// Subcommands.
@@ -141,15 +170,9 @@ pub struct FlyArgs {
     /// Vehicle to fly when no `--drone` is given.
     #[arg(long, value_enum, default_value_t = Model::Ideal)]
     pub model: Model,
-    /// Fly a real (or emulated) AR.Drone at this address over UDP.
-    #[arg(long)]
-    pub drone: Option<std::net::IpAddr>,
-    /// The drone's AT port.
-    #[arg(long, default_value_t = 5556)]
-    pub at_port: u16,
-    /// The drone's navdata port.
-    #[arg(long, default_value_t = 5554)]
-    pub navdata_port: u16,
+    /// The drone to fly over UDP, if any.
+    #[command(flatten)]
+    pub link: DroneArgs,
     /// Ask for the full ~200 Hz navdata stream instead of the 15 Hz demo stream.
     #[arg(long)]
     pub full_navdata: bool,
@@ -330,7 +353,7 @@ pub fn fly(a: &FlyArgs) -> Result<FlyReport, Failure> {
     };
     let recording = targets.save.is_some() || targets.connect.is_some();
     let targets = recording.then_some(&targets);
-    let report = if a.drone.is_some() || a.model == Model::Ardrone {
+    let report = if a.link.drone.is_some() || a.model == Model::Ardrone {
         fly_link(a, &m, gains, targets)
     } else {
         fly_mission(&m, gains, targets).map_err(|f| (f, None))
@@ -399,7 +422,6 @@ pub fn fly_link(
     targets: Option<&Targets>,
 ) -> Result<FlyReport, (Failure, Option<FlyReport>)> {
     use crate::link::flight::{DroneFlight, FlightConfig};
-    use crate::link::udp::DroneAddress;
     use crate::sim::inproc::InProcess;
     let start = Instant::now();
     if !(a.takeoff_timeout_s.is_finite() && a.takeoff_timeout_s > 0.0) {
@@ -418,7 +440,7 @@ pub fn fly_link(
         Some(t) => {
             let rec =
                 telemetry::open_stream(t, &m.name).map_err(|e| (bad_input(e.to_string()), None))?;
-            let live = if a.drone.is_some() {
+            let live = if a.link.drone.is_some() {
                 Telemetry::LIVE_FLUSH_TICKS
             } else {
                 Telemetry::FLUSH_TICKS
@@ -432,13 +454,8 @@ pub fn fly_link(
         None => None,
     };
     let mut recorder = telemetry::DroneRecorder::new(m.settle_time_s, telemetry);
-    let result = match a.drone {
-        Some(ip) => {
-            let drone = DroneAddress {
-                ip,
-                at_port: a.at_port,
-                navdata_port: a.navdata_port,
-            };
+    let result = match a.link.address() {
+        Some(drone) => {
             let mut flight = DroneFlight::new(m, gains, cfg, drone.navdata());
             let rt = tokio::runtime::Builder::new_current_thread()
                 .enable_all()
@@ -472,7 +489,7 @@ pub fn fly_link(
         }
     };
     recorder.finish();
-    let in_process = a.drone.is_none();
+    let in_process = a.link.drone.is_none();
     let report = FlyReport {
         mission: m.name.clone(),
         summary: recorder.metrics.summary(),
@@ -682,16 +699,10 @@ fn window(cli: &Cli) -> Result<(), Failure> {
             viewer: live.description.clone(),
             web_url: live.web.as_ref().map(|w| w.url.clone()),
             speed: 1.0,
-            connect: match cli.drone {
-                Some(ip) => {
-                    crate::app::flight_loop::Connection::Drone(crate::link::udp::DroneAddress {
-                        ip,
-                        at_port: cli.at_port,
-                        navdata_port: cli.navdata_port,
-                    })
-                }
-                None => crate::app::flight_loop::Connection::Emulated,
-            },
+            connect: cli.link.address().map_or(
+                crate::app::flight_loop::Connection::Emulated,
+                crate::app::flight_loop::Connection::Drone,
+            ),
             emulator: Default::default(),
         },
         screenshot: cli.screenshot_to.clone(),
@@ -703,7 +714,7 @@ fn window(cli: &Cli) -> Result<(), Failure> {
         Ok(()) => Ok(()),
         Err(e)
             if cli.screenshot_to.is_none()
-                && cli.drone.is_none()
+                && cli.link.drone.is_none()
                 && e.starts_with("cannot open the window") =>
         {
             eprintln!("{e}\n(no display? flying headless instead; `--headless` skips the window)");
@@ -726,9 +737,7 @@ fn fly_default() -> Result<(), Failure> {
         connect: None,
         json: false,
         model: Model::Ideal,
-        drone: None,
-        at_port: 5556,
-        navdata_port: 5554,
+        link: DroneArgs::default(),
         full_navdata: false,
         takeoff_timeout_s: 10.0,
     })?;

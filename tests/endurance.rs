@@ -3,14 +3,12 @@
 //! so that no other test shares the process whose memory it reads.)
 
 mod common;
-use common::ui::{app_on, harness, phase, wait_for};
+use common::ui::{app_on, harness, take_off_and_start};
 
 use std::time::{Duration, Instant};
 
-use egui_kittest::kittest::Queryable;
 use pvtol_station::app::App;
 use pvtol_station::app::panels::History;
-use pvtol_station::link::flight::Phase;
 use pvtol_station::sim::ardrone::EmulatorConfig;
 
 /// Resident memory of this process, bytes (Linux).
@@ -43,16 +41,7 @@ fn a_30_minute_flight_keeps_the_window_s_memory_bounded() {
         ..Default::default()
     };
     let mut h = harness(app_on(&path, 12.0, emulator));
-    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
-        phase(a) == Some(Phase::Idle)
-    });
-    h.get_by_label("Take off").click();
-    h.step();
-    wait_for(&mut h, "hovering", Duration::from_secs(10), |a| {
-        phase(a) == Some(Phase::Holding)
-    });
-    h.get_by_label("Start mission").click();
-    h.step();
+    take_off_and_start(&mut h);
     let mission_time = |a: &App| a.snapshot.as_ref().map_or(0.0, |s| s.mission_time_s);
     let started = Instant::now();
     let (mut rss_600, mut max_rows, mut max_events) = (0, 0, 0);

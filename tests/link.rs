@@ -411,23 +411,30 @@ fn non_finite_controller_output_sends_the_hover_command_and_an_event() {
     assert_eq!(sent, vec![pvtol_station::link::at::Pcmd::HOVER]);
 }
 
-#[test]
-fn an_operator_takes_off_starts_pauses_resumes_aborts_and_lands() {
-    use pvtol_station::link::flight::{Action, Phase};
-    let m = mission("ellipse.toml");
+/// A flight in operator mode (nothing happens until the operator acts) against the in-process emulator.
+fn operator_rig(m: &Mission, seed: u64) -> (InProcess, DroneRecorder) {
     let cfg = FlightConfig {
         auto: false,
         ..Default::default()
     };
-    let flight = DroneFlight::new(&m, default_gains(), cfg, InProcess::drone_navdata_addr());
-    let mut r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), 3);
-    let mut rec = DroneRecorder::new(m.settle_time_s, None);
-    let run_for = |r: &mut InProcess, rec: &mut DroneRecorder, s: f64| {
-        let until = r.now + Duration::from_secs_f64(s);
-        while r.now < until {
-            r.advance(rec);
-        }
-    };
+    let flight = DroneFlight::new(m, default_gains(), cfg, InProcess::drone_navdata_addr());
+    let r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), seed);
+    (r, DroneRecorder::new(m.settle_time_s, None))
+}
+
+/// Advances the rig by `s` simulated seconds.
+fn run_for(r: &mut InProcess, rec: &mut DroneRecorder, s: f64) {
+    let until = r.now + Duration::from_secs_f64(s);
+    while r.now < until {
+        r.advance(rec);
+    }
+}
+
+#[test]
+fn an_operator_takes_off_starts_pauses_resumes_aborts_and_lands() {
+    use pvtol_station::link::flight::{Action, Phase};
+    let m = mission("ellipse.toml");
+    let (mut r, mut rec) = operator_rig(&m, 3);
     run_for(&mut r, &mut rec, 1.0);
     assert_eq!(
         r.flight.phase(),
@@ -475,20 +482,8 @@ fn a_mission_queued_in_flight_takes_over_at_the_end_of_the_current_piece_and_not
     use pvtol_station::link::flight::{Action, Phase};
     let m = mission("positioning.toml");
     let next = mission("ellipse.toml");
-    let cfg = FlightConfig {
-        auto: false,
-        ..Default::default()
-    };
-    let flight = DroneFlight::new(&m, default_gains(), cfg, InProcess::drone_navdata_addr());
-    let mut r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), 5);
-    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    let (mut r, mut rec) = operator_rig(&m, 5);
     rec.ticks = Some(Vec::new());
-    let run_for = |r: &mut InProcess, rec: &mut DroneRecorder, s: f64| {
-        let until = r.now + Duration::from_secs_f64(s);
-        while r.now < until {
-            r.advance(rec);
-        }
-    };
     run_for(&mut r, &mut rec, 1.0);
     r.flight.act(r.now, Action::TakeOff).unwrap();
     run_for(&mut r, &mut rec, 3.0);

@@ -4,80 +4,44 @@
 mod common;
 use common::*;
 
-use std::path::Path;
+use common::sim_drone::SimDrone;
+
 use std::process::Stdio;
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use pvtol_station::cli::default_gains;
 use pvtol_station::link::flight::{DroneFlight, FlightConfig};
-use pvtol_station::link::udp::{self, DroneAddress, SimDroneOptions, SimDroneServer};
+use pvtol_station::link::udp;
 use pvtol_station::mission::Mission;
-use pvtol_station::sim::ardrone::{EmulatedDrone, EmulatorConfig};
 use pvtol_station::telemetry::DroneRecorder;
-
-fn mission(name: &str) -> Mission {
-    Mission::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("missions")
-            .join(name),
-    )
-    .unwrap()
-}
 
 /// Flies `m` over UDP loopback against an emulated drone in this process; returns the recorder.
 fn fly_over_loopback(m: &Mission) -> DroneRecorder {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
+    let sim = SimDrone::start();
+    let drone = sim.address();
+    let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .unwrap();
-    rt.block_on(async {
-        let opts = SimDroneOptions {
-            at_port: 0,
-            navdata_port: 0,
-            ..Default::default()
-        };
-        let server = SimDroneServer::bind(opts, EmulatedDrone::new(EmulatorConfig::default()))
-            .await
-            .unwrap();
-        let (at, nav) = server.local_addrs().unwrap();
-        let shared: Arc<Mutex<EmulatedDrone>> = server.drone.clone();
-        let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
-        let serving = tokio::spawn(server.run(
-            async {
-                let _ = stop_rx.await;
-            },
-            |_, _| {},
-        ));
-        let drone = DroneAddress {
-            ip: at.ip(),
-            at_port: at.port(),
-            navdata_port: nav.port(),
-        };
-        let mut flight =
-            DroneFlight::new(m, default_gains(), FlightConfig::default(), drone.navdata());
-        let mut rec = DroneRecorder::new(m.settle_time_s, None);
-        rec.ticks = Some(Vec::new());
-        let truth = move || {
-            let d = shared.lock().unwrap();
-            let t = d.truth();
-            (t.pos[0], t.pos[2], t.theta)
-        };
-        udp::fly(
-            &mut flight,
-            drone,
-            &mut rec,
-            Some(&truth),
-            std::future::pending(),
-        )
-        .await
-        .unwrap();
-        assert_eq!(flight.error(), None, "{:?}", rec.events);
-        let _ = stop_tx.send(());
-        serving.await.unwrap().unwrap();
-        rec
-    })
+    let mut flight = DroneFlight::new(m, default_gains(), FlightConfig::default(), drone.navdata());
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    rec.ticks = Some(Vec::new());
+    let shared = sim.drone.clone();
+    let truth = move || {
+        let d = shared.lock().unwrap();
+        let t = d.truth();
+        (t.pos[0], t.pos[2], t.theta)
+    };
+    rt.block_on(udp::fly(
+        &mut flight,
+        drone,
+        &mut rec,
+        Some(&truth),
+        std::future::pending(),
+    ))
+    .unwrap();
+    assert_eq!(flight.error(), None, "{:?}", rec.events);
+    rec
 }
 
 #[test]

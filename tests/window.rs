@@ -2,7 +2,8 @@
 //! The flight loop behind it flies the emulated AR.Drone in real time.
 
 mod common;
-use common::ui::{app_with, harness, phase, wait_for};
+use common::sim_drone::SimDrone;
+use common::ui::{app_with, harness, phase, take_off, take_off_and_start, wait_for};
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -157,14 +158,7 @@ fn loading_missions_shows_errors_next_to_the_file_and_never_crashes() {
 #[test]
 fn emergency_from_the_keyboard_even_while_typing_in_a_field() {
     let mut h = harness(app());
-    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
-        phase(a) == Some(Phase::Idle)
-    });
-    h.get_by_label("Take off").click();
-    h.step();
-    wait_for(&mut h, "flight", Duration::from_secs(10), |a| {
-        phase(a) == Some(Phase::Holding)
-    });
+    take_off(&mut h);
     // Focus a text field, then press the shortcut.
     h.get_by_label("Recording file").click();
     h.step();
@@ -181,77 +175,6 @@ fn emergency_from_the_keyboard_even_while_typing_in_a_field() {
     });
     // The text field kept its text: the shortcut did not type into it.
     assert_eq!(h.state().recording.path, "flight.rrd");
-}
-
-/// The emulated drone behind UDP sockets on ephemeral loopback ports (what `sim-drone` runs), served from a
-/// thread of its own until the returned sender is dropped or used.
-struct SimDrone {
-    at_port: u16,
-    navdata_port: u16,
-    drone: std::sync::Arc<std::sync::Mutex<pvtol_station::sim::ardrone::EmulatedDrone>>,
-    stop: Option<tokio::sync::oneshot::Sender<()>>,
-    thread: Option<std::thread::JoinHandle<()>>,
-}
-
-impl SimDrone {
-    fn start() -> Self {
-        use pvtol_station::link::udp::{SimDroneOptions, SimDroneServer};
-        use pvtol_station::sim::ardrone::{EmulatedDrone, EmulatorConfig};
-        let (tx, rx) = std::sync::mpsc::channel();
-        let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
-        let thread = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-                .unwrap();
-            rt.block_on(async {
-                let opts = SimDroneOptions {
-                    at_port: 0,
-                    navdata_port: 0,
-                    ..Default::default()
-                };
-                let server =
-                    SimDroneServer::bind(opts, EmulatedDrone::new(EmulatorConfig::default()))
-                        .await
-                        .unwrap();
-                let (at, nav) = server.local_addrs().unwrap();
-                tx.send((at.port(), nav.port(), server.drone.clone()))
-                    .unwrap();
-                server
-                    .run(
-                        async {
-                            let _ = stop_rx.await;
-                        },
-                        |_, _| {},
-                    )
-                    .await
-                    .unwrap();
-            });
-        });
-        let (at_port, navdata_port, drone) = rx.recv().unwrap();
-        Self {
-            at_port,
-            navdata_port,
-            drone,
-            stop: Some(stop),
-            thread: Some(thread),
-        }
-    }
-
-    fn control_state(&self) -> ControlState {
-        self.drone.lock().unwrap().control_state()
-    }
-}
-
-impl Drop for SimDrone {
-    fn drop(&mut self) {
-        if let Some(s) = self.stop.take() {
-            let _ = s.send(());
-        }
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
 }
 
 fn connected(a: &App) -> Option<Connection> {
@@ -398,19 +321,7 @@ fn a_drone_that_does_not_answer_is_reported_and_the_link_can_be_dropped() {
 fn an_edit_during_a_mission_takes_over_only_where_the_operator_confirms() {
     // The emulator at 4x: the positioning mission's 20 s set-points last 5 s of wall time.
     let mut h = harness(app_with("positioning.toml", 4.0));
-    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
-        phase(a) == Some(Phase::Idle)
-    });
-    h.get_by_label("Take off").click();
-    h.step();
-    wait_for(&mut h, "hovering", Duration::from_secs(10), |a| {
-        phase(a) == Some(Phase::Holding)
-    });
-    h.get_by_label("Start mission").click();
-    h.step();
-    wait_for(&mut h, "the mission", Duration::from_secs(5), |a| {
-        matches!(phase(a), Some(Phase::Mission(_)))
-    });
+    take_off_and_start(&mut h);
     // The edit: a shorter mission under a new name.
     {
         let d = &mut h.state_mut().mission.editor.draft;
@@ -482,16 +393,7 @@ fn recording_while_flying_never_overwrites_and_reads_back() {
     let existing = dir.join("flight.rrd");
     std::fs::write(&existing, b"the operator's earlier flight").unwrap();
     let mut h = harness(app_with("ellipse.toml", 4.0));
-    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
-        phase(a) == Some(Phase::Idle)
-    });
-    h.get_by_label("Take off").click();
-    h.step();
-    wait_for(&mut h, "hovering", Duration::from_secs(10), |a| {
-        phase(a) == Some(Phase::Holding)
-    });
-    h.get_by_label("Start mission").click();
-    h.step();
+    take_off_and_start(&mut h);
     h.state_mut().recording.path = existing.display().to_string();
     h.step();
     h.get_by_label("Start recording").click();

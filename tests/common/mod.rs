@@ -6,6 +6,7 @@ use std::process::Command;
 
 use pvtol_station::mission::Mission;
 
+pub mod sim_drone;
 pub mod ui;
 
 /// A shipped mission, by file name.

@@ -71,3 +71,27 @@ pub fn wait_for(
 pub fn phase(a: &App) -> Option<Phase> {
     a.snapshot.as_ref().map(|s| s.phase)
 }
+
+/// Waits for the link, clicks "Take off" and waits until the drone hovers.
+pub fn take_off(h: &mut Harness<'_, App>) {
+    use egui_kittest::kittest::Queryable;
+    wait_for(h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    h.get_by_label("Take off").click();
+    h.step();
+    wait_for(h, "hovering", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Holding)
+    });
+}
+
+/// [`take_off`], then "Start mission", until the mission runs.
+pub fn take_off_and_start(h: &mut Harness<'_, App>) {
+    use egui_kittest::kittest::Queryable;
+    take_off(h);
+    h.get_by_label("Start mission").click();
+    h.step();
+    wait_for(h, "the mission", Duration::from_secs(5), |a| {
+        matches!(phase(a), Some(Phase::Mission(_)))
+    });
+}
