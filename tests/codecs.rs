@@ -330,3 +330,27 @@ proptest! {
         let _ = navdata::parse(&b);
     }
 }
+
+#[test]
+fn state_bits_sit_at_the_protocol_s_bit_numbers_with_their_names() {
+    for (i, b) in StateBit::ALL.iter().enumerate() {
+        assert_eq!(*b as usize, i, "{b:?}");
+        assert_eq!(b.name(), navdata::STATE_BIT_NAMES[i]);
+    }
+    // ARDRONE_FLY_MASK, ARDRONE_COMMAND_MASK, ARDRONE_NAVDATA_DEMO_MASK, ARDRONE_NAVDATA_BOOTSTRAP,
+    // ARDRONE_COM_WATCHDOG_MASK, ARDRONE_EMERGENCY_MASK.
+    for (b, bit, name) in [
+        (StateBit::Flying, 0, "flying"),
+        (StateBit::CommandAck, 6, "command_ack"),
+        (StateBit::NavdataDemo, 10, "navdata_demo"),
+        (StateBit::NavdataBootstrap, 11, "navdata_bootstrap"),
+        (StateBit::ComWatchdog, 30, "com_watchdog"),
+        (StateBit::Emergency, 31, "emergency"),
+    ] {
+        assert_eq!((b as u8, b.name()), (bit, name));
+    }
+    assert_eq!(
+        DroneState(1 | 1 << 6 | 1 << 31).names(),
+        ["flying", "command_ack", "emergency"]
+    );
+}

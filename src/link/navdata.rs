@@ -17,79 +17,67 @@ pub const TAG_CHECKSUM: u16 = 0xFFFF;
 /// Size of the demo option, including its tag and size.
 pub const DEMO_SIZE: usize = 148;
 
-/// The 32 drone state bits, by bit number.
-pub const STATE_BIT_NAMES: [&str; 32] = [
-    "flying",
-    "video",
-    "vision",
-    "control_algorithm",
-    "altitude_control",
-    "user_feedback",
-    "command_ack",
-    "camera_ready",
-    "travelling",
-    "usb_ready",
-    "navdata_demo",
-    "navdata_bootstrap",
-    "motors_problem",
-    "communication_lost",
-    "software_fault",
-    "battery_low",
-    "user_emergency_landing",
-    "timer_elapsed",
-    "magnetometer_needs_calibration",
-    "angles_out_of_range",
-    "too_much_wind",
-    "ultrasound_deaf",
-    "cutout_detected",
-    "pic_version_ok",
-    "at_codec_thread_on",
-    "navdata_thread_on",
-    "video_thread_on",
-    "acquisition_thread_on",
-    "control_watchdog",
-    "adc_watchdog",
-    "com_watchdog",
-    "emergency",
-];
+/// Declares [`StateBit`] and [`STATE_BIT_NAMES`] from one list, so that they cannot disagree.
+macro_rules! state_bits {
+    ($($variant:ident = $bit:literal, $name:literal;)*) => {
+        /// Named drone state bits (the discriminant is the bit number).
+        #[allow(missing_docs)]
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        #[repr(u8)]
+        pub enum StateBit {
+            $($variant = $bit,)*
+        }
 
-/// Named drone state bits.
-#[allow(missing_docs)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u8)]
-pub enum StateBit {
-    Flying = 0,
-    Video = 1,
-    Vision = 2,
-    ControlAlgorithm = 3,
-    AltitudeControl = 4,
-    UserFeedback = 5,
-    CommandAck = 6,
-    CameraReady = 7,
-    Travelling = 8,
-    UsbReady = 9,
-    NavdataDemo = 10,
-    NavdataBootstrap = 11,
-    MotorsProblem = 12,
-    CommunicationLost = 13,
-    SoftwareFault = 14,
-    BatteryLow = 15,
-    UserEmergencyLanding = 16,
-    TimerElapsed = 17,
-    MagnetometerNeedsCalibration = 18,
-    AnglesOutOfRange = 19,
-    TooMuchWind = 20,
-    UltrasoundDeaf = 21,
-    CutoutDetected = 22,
-    PicVersionOk = 23,
-    AtCodecThreadOn = 24,
-    NavdataThreadOn = 25,
-    VideoThreadOn = 26,
-    AcquisitionThreadOn = 27,
-    ControlWatchdog = 28,
-    AdcWatchdog = 29,
-    ComWatchdog = 30,
-    Emergency = 31,
+        /// The 32 drone state bits' names, by bit number.
+        pub const STATE_BIT_NAMES: [&str; 32] = [$($name,)*];
+
+        impl StateBit {
+            /// Every bit, by bit number.
+            pub const ALL: [StateBit; 32] = [$(StateBit::$variant,)*];
+        }
+    };
+}
+
+state_bits! {
+    Flying = 0, "flying";
+    Video = 1, "video";
+    Vision = 2, "vision";
+    ControlAlgorithm = 3, "control_algorithm";
+    AltitudeControl = 4, "altitude_control";
+    UserFeedback = 5, "user_feedback";
+    CommandAck = 6, "command_ack";
+    CameraReady = 7, "camera_ready";
+    Travelling = 8, "travelling";
+    UsbReady = 9, "usb_ready";
+    NavdataDemo = 10, "navdata_demo";
+    NavdataBootstrap = 11, "navdata_bootstrap";
+    MotorsProblem = 12, "motors_problem";
+    CommunicationLost = 13, "communication_lost";
+    SoftwareFault = 14, "software_fault";
+    BatteryLow = 15, "battery_low";
+    UserEmergencyLanding = 16, "user_emergency_landing";
+    TimerElapsed = 17, "timer_elapsed";
+    MagnetometerNeedsCalibration = 18, "magnetometer_needs_calibration";
+    AnglesOutOfRange = 19, "angles_out_of_range";
+    TooMuchWind = 20, "too_much_wind";
+    UltrasoundDeaf = 21, "ultrasound_deaf";
+    CutoutDetected = 22, "cutout_detected";
+    PicVersionOk = 23, "pic_version_ok";
+    AtCodecThreadOn = 24, "at_codec_thread_on";
+    NavdataThreadOn = 25, "navdata_thread_on";
+    VideoThreadOn = 26, "video_thread_on";
+    AcquisitionThreadOn = 27, "acquisition_thread_on";
+    ControlWatchdog = 28, "control_watchdog";
+    AdcWatchdog = 29, "adc_watchdog";
+    ComWatchdog = 30, "com_watchdog";
+    Emergency = 31, "emergency";
+}
+
+impl StateBit {
+    /// The bit's name (as in the protocol's `ARDRONE_*_MASK`, in snake case).
+    pub fn name(self) -> &'static str {
+        STATE_BIT_NAMES[self as usize]
+    }
 }
 
 /// The 32-bit drone state.
