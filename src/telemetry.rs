@@ -147,16 +147,86 @@ pub fn blueprint() -> Blueprint {
     ]))
 }
 
+/// Scalars buffered tick by tick and sent to Rerun as columns: one chunk per entity per flush, which keeps
+/// recording cheap (logging row by row costs about a hundred times more).
+#[derive(Debug, Clone, Default)]
+pub struct ScalarColumns {
+    names: Vec<&'static str>,
+    times_ns: Vec<i64>,
+    values: Vec<Vec<f64>>,
+}
+
+impl ScalarColumns {
+    /// Columns for these entities.
+    pub fn new(names: impl IntoIterator<Item = &'static str>) -> Self {
+        let names: Vec<_> = names.into_iter().collect();
+        Self {
+            values: vec![Vec::new(); names.len()],
+            names,
+            times_ns: Vec::new(),
+        }
+    }
+
+    /// The entities, in the order [`Self::push`] takes their values.
+    pub fn names(&self) -> &[&'static str] {
+        &self.names
+    }
+
+    /// Rows buffered.
+    pub fn len(&self) -> usize {
+        self.times_ns.len()
+    }
+
+    /// Whether nothing is buffered.
+    pub fn is_empty(&self) -> bool {
+        self.times_ns.is_empty()
+    }
+
+    /// One row at `t_ns`: a value per entity, in order (missing ones are NaN, extra ones ignored).
+    pub fn push(&mut self, t_ns: i64, values: impl IntoIterator<Item = f64>) {
+        self.times_ns.push(t_ns);
+        let mut values = values.into_iter();
+        for col in &mut self.values {
+            col.push(values.next().unwrap_or(f64::NAN));
+        }
+    }
+
+    /// Sends the buffered rows to `rec` and empties the buffer; the last error, if any.
+    pub fn flush(&mut self, rec: &RecordingStream) -> Result<(), String> {
+        if self.times_ns.is_empty() {
+            return Ok(());
+        }
+        let times = std::mem::take(&mut self.times_ns);
+        let mut result = Ok(());
+        for (name, col) in self.names.iter().zip(&mut self.values) {
+            let values = std::mem::take(col);
+            let r = rerun::Scalars::new(values)
+                .columns_of_unit_batches()
+                .map_err(|e| e.to_string())
+                .and_then(|cols| {
+                    let time =
+                        rerun::TimeColumn::new_duration_nanos(TIMELINE, times.iter().copied());
+                    rec.send_columns(*name, [time], cols)
+                        .map_err(|e| e.to_string())
+                });
+            if r.is_err() {
+                result = r;
+            }
+        }
+        result
+    }
+}
+
 /// A [`FlightObserver`] that records a flight to Rerun.
 pub struct Telemetry {
     rec: RecordingStream,
     times_ns: Vec<i64>,
-    columns: Vec<Vec<f64>>,
+    scalars: ScalarColumns,
     translations: Vec<[f32; 3]>,
     rotations: Vec<f32>,
     trail: Vec<[f32; 3]>,
     trail_rows: Vec<(i64, Vec<[f32; 3]>)>,
-    extra: Vec<(&'static str, Vec<f64>)>,
+    extra: ScalarColumns,
     flush_ticks: usize,
     ticks: u64,
     /// Last error from the SDK, if any (telemetry never stops a flight).
@@ -235,12 +305,12 @@ impl Telemetry {
         Ok(Self {
             rec,
             times_ns: Vec::with_capacity(Self::FLUSH_TICKS),
-            columns: vec![Vec::with_capacity(Self::FLUSH_TICKS); SCALARS.len()],
+            scalars: ScalarColumns::new(SCALARS.iter().map(|(name, _)| *name)),
             translations: Vec::with_capacity(Self::FLUSH_TICKS),
             rotations: Vec::with_capacity(Self::FLUSH_TICKS),
             trail: Vec::new(),
             trail_rows: Vec::new(),
-            extra: Vec::new(),
+            extra: ScalarColumns::default(),
             flush_ticks: Self::FLUSH_TICKS,
             ticks: 0,
             last_error: None,
@@ -269,33 +339,12 @@ impl Telemetry {
         if self.times_ns.is_empty() {
             return;
         }
+        let r = self.scalars.flush(&self.rec);
+        self.note(r);
+        let r = self.extra.flush(&self.rec);
+        self.note(r);
         let times = std::mem::take(&mut self.times_ns);
         let time_col = || rerun::TimeColumn::new_duration_nanos(TIMELINE, times.iter().copied());
-        for (i, (path, _)) in SCALARS.iter().enumerate() {
-            let values = std::mem::take(&mut self.columns[i]);
-            let r = rerun::Scalars::new(values)
-                .columns_of_unit_batches()
-                .map_err(|e| e.to_string())
-                .and_then(|cols| {
-                    self.rec
-                        .send_columns(*path, [time_col()], cols)
-                        .map_err(|e| e.to_string())
-                });
-            self.note(r);
-        }
-        for i in 0..self.extra.len() {
-            let path = self.extra[i].0;
-            let values = std::mem::take(&mut self.extra[i].1);
-            let r = rerun::Scalars::new(values)
-                .columns_of_unit_batches()
-                .map_err(|e| e.to_string())
-                .and_then(|cols| {
-                    self.rec
-                        .send_columns(path, [time_col()], cols)
-                        .map_err(|e| e.to_string())
-                });
-            self.note(r);
-        }
         let translations = std::mem::take(&mut self.translations);
         let rotations = std::mem::take(&mut self.rotations);
         let r = rerun::Transform3D::default()
@@ -334,16 +383,11 @@ impl Telemetry {
 impl Telemetry {
     /// One tick with extra scalars (the same names, in the same order, at every tick).
     pub fn tick_with(&mut self, r: &TickRecord, extra: &[(&'static str, f64)]) {
-        if self.extra.len() != extra.len() {
+        if !self.extra.names().iter().eq(extra.iter().map(|(n, _)| n)) {
             self.flush_columns();
-            self.extra = extra
-                .iter()
-                .map(|(n, _)| (*n, Vec::with_capacity(Self::FLUSH_TICKS)))
-                .collect();
+            self.extra = ScalarColumns::new(extra.iter().map(|(n, _)| *n));
         }
-        for ((_, col), (_, v)) in self.extra.iter_mut().zip(extra) {
-            col.push(*v);
-        }
+        self.extra.push(r.t_ns, extra.iter().map(|(_, v)| *v));
         self.push_tick(r);
     }
 
@@ -358,9 +402,7 @@ impl Telemetry {
 
     fn push_tick(&mut self, r: &TickRecord) {
         self.times_ns.push(r.t_ns);
-        for (col, (_, f)) in self.columns.iter_mut().zip(SCALARS) {
-            col.push(f(r));
-        }
+        self.scalars.push(r.t_ns, SCALARS.iter().map(|(_, f)| f(r)));
         let (x, z, th) = (
             r.state[model::X] as f32,
             r.state[model::Z] as f32,
@@ -384,9 +426,9 @@ impl Telemetry {
 
 impl FlightObserver for Telemetry {
     fn tick(&mut self, r: &TickRecord) {
-        if !self.extra.is_empty() {
+        if !self.extra.names().is_empty() {
             self.flush_columns();
-            self.extra.clear();
+            self.extra = ScalarColumns::default();
         }
         self.push_tick(r);
     }
@@ -516,8 +558,7 @@ impl crate::sim::inproc::DroneObserver for DroneRecorder {
 /// (seconds since the emulator started).
 pub struct TruthRecorder {
     rec: Option<RecordingStream>,
-    times_ns: Vec<i64>,
-    columns: [Vec<f64>; 7],
+    columns: ScalarColumns,
     last_ns: i64,
 }
 
@@ -536,8 +577,7 @@ impl TruthRecorder {
     pub fn new(rec: Option<RecordingStream>) -> Self {
         Self {
             rec,
-            times_ns: Vec::new(),
-            columns: Default::default(),
+            columns: ScalarColumns::new(Self::NAMES),
             last_ns: i64::MIN,
         }
     }
@@ -559,30 +599,16 @@ impl TruthRecorder {
             tr.psi,
             d.battery_percent(),
         ];
-        self.times_ns.push(t_ns);
-        for (c, x) in self.columns.iter_mut().zip(v) {
-            c.push(x);
-        }
-        if self.times_ns.len() >= 200 {
+        self.columns.push(t_ns, v);
+        if self.columns.len() >= 200 {
             self.flush();
         }
     }
 
     fn flush(&mut self) {
-        let Some(rec) = &self.rec else { return };
-        let times = std::mem::take(&mut self.times_ns);
-        for (name, col) in Self::NAMES.iter().zip(self.columns.iter_mut()) {
-            let values = std::mem::take(col);
-            if let Ok(cols) = rerun::Scalars::new(values).columns_of_unit_batches() {
-                let _ = rec.send_columns(
-                    *name,
-                    [rerun::TimeColumn::new_duration_nanos(
-                        TIMELINE,
-                        times.iter().copied(),
-                    )],
-                    cols,
-                );
-            }
+        if let Some(rec) = &self.rec {
+            // The emulator's own record: an error here must not stop it serving the drone.
+            let _ = self.columns.flush(rec);
         }
     }
 
