@@ -1,8 +1,10 @@
 //! Speed of the controller tick, the physics step, and whole 120 s ellipse missions (1 ms physics,
 //! 200 Hz control) with and without recording to an `.rrd`.
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use std::hint::black_box;
-use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use pvtol_station::cli::{default_gains, fly_mission};
@@ -15,7 +17,7 @@ use pvtol_station::sim::ideal::IdealFlight;
 use pvtol_station::telemetry::Targets;
 
 fn ellipse() -> Mission {
-    Mission::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml")).unwrap()
+    common::mission("ellipse.toml")
 }
 
 fn benches(c: &mut Criterion) {

@@ -1,8 +1,11 @@
 //! Speed of the link: codec throughput, the in-process `--model ardrone` ellipse, and the latency from a
 //! navdata datagram sent by the drone to the PCMD that answers it, over UDP loopback with recording on.
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::mission;
+
 use std::hint::black_box;
-use std::path::Path;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput};
@@ -11,19 +14,9 @@ use pvtol_station::link::at::{AtCommand, AtEncoder, Pcmd};
 use pvtol_station::link::flight::{DroneFlight, FlightConfig};
 use pvtol_station::link::navdata::{self, ControlState, DroneState, Navdata, NavdataDemo};
 use pvtol_station::link::udp::{self, DroneAddress};
-use pvtol_station::mission::Mission;
 use pvtol_station::sim::ardrone::{EmulatedDrone, EmulatorConfig};
 use pvtol_station::sim::inproc::InProcess;
 use pvtol_station::telemetry::{self, DroneRecorder, Targets, Telemetry};
-
-fn mission(name: &str) -> Mission {
-    Mission::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("missions")
-            .join(name),
-    )
-    .unwrap()
-}
 
 fn codecs(c: &mut Criterion) {
     let nd = Navdata {

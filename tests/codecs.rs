@@ -354,3 +354,72 @@ fn state_bits_sit_at_the_protocol_s_bit_numbers_with_their_names() {
         ["flying", "command_ack", "emergency"]
     );
 }
+
+/// One AT command line in the protocol's shape: a known (or unknown) name, a sequence number, and mostly
+/// arguments of the right kinds and number (integers, PCMD floats as their int32 bits, quoted strings),
+/// sometimes arguments of any kind and number.
+fn at_line() -> impl Strategy<Value = String> {
+    let int = || any::<i32>().prop_map(|i| i.to_string()).boxed();
+    let float = || {
+        prop_oneof![
+            (-1.5f32..1.5).prop_map(|f| (f.to_bits() as i32).to_string()),
+            any::<u32>().prop_map(|b| (b as i32).to_string()),
+        ]
+        .boxed()
+    };
+    let string = || "[ -!#-~]{0,12}".prop_map(|s| format!("\"{s}\"")).boxed();
+    let any_arg = prop_oneof![int(), float(), string(), "[ -~]{0,6}".boxed()];
+    // (name, the kinds of its arguments): 0 int, 1 float, 2 string.
+    let commands: [(&str, &[u8]); 10] = [
+        ("REF", &[0]),
+        ("PCMD", &[0, 1, 1, 1, 1]),
+        ("PCMD_MAG", &[0, 1, 1, 1, 1, 1, 1]),
+        ("FTRIM", &[]),
+        ("CALIB", &[0]),
+        ("CONFIG", &[2, 2]),
+        ("CONFIG_IDS", &[2, 2, 2]),
+        ("CTRL", &[0, 0]),
+        ("COMWDG", &[]),
+        ("LED", &[0, 1, 0, 0]),
+    ];
+    let typed = proptest::sample::select(commands.to_vec()).prop_flat_map(move |(name, kinds)| {
+        let args: Vec<BoxedStrategy<String>> = kinds
+            .iter()
+            .map(|k| match k {
+                0 => int(),
+                1 => float(),
+                _ => string(),
+            })
+            .collect();
+        (Just(name), args)
+    });
+    let untyped = (
+        proptest::sample::select(commands.map(|(n, _)| n).to_vec()),
+        proptest::collection::vec(any_arg, 0..9),
+    );
+    (prop_oneof![3 => typed, 1 => untyped], any::<u32>()).prop_map(|((n, args), seq)| {
+        let mut s = format!("AT*{n}={seq}");
+        for a in args {
+            s.push(',');
+            s.push_str(&a);
+        }
+        s.push('\r');
+        s
+    })
+}
+
+proptest! {
+    #[test]
+    fn what_the_at_decoder_accepts_re_encodes_to_text_it_reads_back_the_same(lines in proptest::collection::vec(at_line(), 1..6)) {
+        let datagram = lines.concat();
+        for (seq, cmd) in at::decode_datagram(datagram.as_bytes()).into_iter().flatten() {
+            let text = cmd.encode(seq);
+            let again = at::decode_datagram(text.as_bytes());
+            prop_assert_eq!(again.len(), 1, "{}", text);
+            let (seq2, cmd2) = again[0].clone().map_err(|e| TestCaseError::fail(format!("{text}: {e}")))?;
+            prop_assert_eq!(seq2, seq);
+            // The encoder sanitizes PCMD values (non-finite to 0, clamped to [-1, 1]), so compare texts.
+            prop_assert_eq!(cmd2.encode(seq), text);
+        }
+    }
+}
