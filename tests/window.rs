@@ -446,3 +446,63 @@ fn recording_while_flying_never_overwrites_and_reads_back() {
     assert!(rec.temporal.contains_key("gains/z/k1"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn validation_errors_show_next_to_the_field_they_concern_and_undo_clears_them() {
+    let mut h = harness(app_with("positioning.toml", 1.0));
+    h.step();
+    h.step();
+    assert!(
+        h.state().mission.check.is_ok(),
+        "the shipped mission is valid"
+    );
+    // An infinite x typed into the third waypoint.
+    let x3 = h.get_all_by_label("x").nth(2).expect("a third waypoint");
+    x3.click();
+    h.step();
+    h.get_all_by_label("x").nth(2).unwrap().type_text("inf");
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.step();
+    h.step();
+    assert_eq!(h.state().mission.editor.draft.waypoints[2].x, f64::INFINITY);
+    assert!(
+        h.query_by_label_contains(
+            "#3: segment 1 (waypoints) points[2].x: expected a finite number, got inf"
+        )
+        .is_some(),
+        "{:?}",
+        h.state().mission.check.as_ref().err()
+    );
+    h.get_by_label("Undo").click();
+    h.step();
+    h.step();
+    assert_eq!(h.state().mission.editor.draft.waypoints[2].x, -2.0);
+    assert!(h.state().mission.check.is_ok());
+    // An ellipse that dips below the ground: its error shows under the ellipse's fields.
+    h.get_by_label("Ellipse after the waypoints").click();
+    h.step();
+    h.get_by_label("centre z").click();
+    h.step();
+    h.get_by_label("centre z").type_text("0.5");
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.step();
+    h.step();
+    assert!(
+        h.query_by_label_contains("ellipse: ").is_some_and(|n| {
+            let t = format!("{:?}", n.accesskit_node());
+            t.contains("below the ground")
+        }),
+        "{:?}",
+        h.state().mission.check.as_ref().err()
+    );
+    h.get_by_label("Undo").click();
+    h.step();
+    h.step();
+    assert_eq!(
+        h.state().mission.editor.draft.ellipse.unwrap().center.1,
+        1.5
+    );
+    assert!(h.state().mission.check.is_ok());
+}

@@ -61,33 +61,95 @@ pub struct MissionDraft {
     pub settle_time_s: f64,
 }
 
+/// The part of a draft that a validation error concerns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DraftField {
+    /// The mission as a whole (name, settle time, or no segment at all).
+    Mission,
+    /// The waypoint segment (its transition time).
+    Waypoints,
+    /// One waypoint, by index.
+    Waypoint(usize),
+    /// The ellipse segment.
+    Ellipse,
+}
+
 impl MissionDraft {
     /// The draft as mission TOML.
     pub fn to_toml(&self) -> String {
-        let mut s = format!(
-            "name = {:?}\nsettle_time_s = {}\n",
-            self.name, self.settle_time_s
+        self.to_toml_with_fields().0
+    }
+
+    /// The draft as mission TOML, and for each of its lines the field of the draft it comes from.
+    pub fn to_toml_with_fields(&self) -> (String, Vec<DraftField>) {
+        let mut out = String::new();
+        let mut fields = Vec::new();
+        let mut put = |text: String, field: DraftField| {
+            for line in text.lines() {
+                out.push_str(line);
+                out.push('\n');
+                fields.push(field);
+            }
+        };
+        put(format!("name = {:?}", self.name), DraftField::Mission);
+        put(
+            format!("settle_time_s = {}", self.settle_time_s),
+            DraftField::Mission,
         );
         if !self.waypoints.is_empty() {
-            s.push_str(&format!(
-                "\n[[segment]]\nkind = \"waypoints\"\ntransition_s = {:?}\npoints = [\n",
-                self.transition_s
-            ));
-            for w in &self.waypoints {
-                s.push_str(&format!(
-                    "  {{ x = {:?}, z = {:?}, hold_s = {:?} }},\n",
-                    w.x, w.z, w.hold_s
-                ));
+            put(
+                "\n[[segment]]\nkind = \"waypoints\"".into(),
+                DraftField::Waypoints,
+            );
+            put(
+                format!("transition_s = {:?}", self.transition_s),
+                DraftField::Waypoints,
+            );
+            put("points = [".into(), DraftField::Waypoints);
+            for (i, w) in self.waypoints.iter().enumerate() {
+                put(
+                    format!(
+                        "  {{ x = {:?}, z = {:?}, hold_s = {:?} }},",
+                        w.x, w.z, w.hold_s
+                    ),
+                    DraftField::Waypoint(i),
+                );
             }
-            s.push_str("]\n");
+            put("]".into(), DraftField::Waypoints);
         }
         if let Some(e) = &self.ellipse {
-            s.push_str(&format!(
-                "\n[[segment]]\nkind = \"ellipse\"\ncenter = {{ x = {:?}, z = {:?} }}\nsemi_axes = {{ x = {:?}, z = {:?} }}\nperiod_s = {:?}\nphase_deg = {:?}\nlaps = {:?}\n",
-                e.center.0, e.center.1, e.semi_axes.0, e.semi_axes.1, e.period_s, e.phase_deg, e.laps
-            ));
+            put(
+                "\n[[segment]]\nkind = \"ellipse\"".into(),
+                DraftField::Ellipse,
+            );
+            put(
+                format!(
+                    "center = {{ x = {:?}, z = {:?} }}\nsemi_axes = {{ x = {:?}, z = {:?} }}\nperiod_s = {:?}\nphase_deg = {:?}\nlaps = {:?}",
+                    e.center.0,
+                    e.center.1,
+                    e.semi_axes.0,
+                    e.semi_axes.1,
+                    e.period_s,
+                    e.phase_deg,
+                    e.laps
+                ),
+                DraftField::Ellipse,
+            );
         }
-        s
+        (out, fields)
+    }
+
+    /// Compiles the draft with the foundation's validation; an error comes with the field it concerns, so
+    /// that the editor can show it there.
+    pub fn validate(&self, path: &Path) -> Result<Mission, (DraftField, FileError)> {
+        let (text, fields) = self.to_toml_with_fields();
+        Mission::from_source(&Source::from_text(path, text)).map_err(|e| {
+            let field = e
+                .location
+                .and_then(|(line, _)| fields.get(line.wrapping_sub(1)).copied())
+                .unwrap_or(DraftField::Mission);
+            (field, e)
+        })
     }
 
     /// Compiles the draft with the foundation's validation; `path` names it in errors.

@@ -257,12 +257,8 @@ impl App {
                     });
             });
         egui::CentralPanel::default().show(ui, |ui| {
-            let preview = self
-                .mission
-                .editor
-                .draft
-                .compile(Path::new(&self.mission.path))
-                .ok();
+            self.mission.validate();
+            let preview = self.mission.check.as_ref().ok().cloned();
             let drone = snap
                 .filter(|s| s.connection.is_some())
                 .map(|s| (s.estimate[0], s.estimate[1], s.estimate[2]));

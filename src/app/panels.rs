@@ -9,7 +9,7 @@ use std::sync::mpsc::Sender;
 use egui::{Color32, RichText};
 
 use super::flight_loop::{ACTIONS, Command, Connection, FaultKnobs, Snapshot};
-use super::mission_editor::{Editor, EllipseEdit, MissionDraft, save_atomically};
+use super::mission_editor::{DraftField, Editor, EllipseEdit, MissionDraft, save_atomically};
 use crate::control::Gains;
 use crate::control::design::{self, DesignInputs};
 use crate::link::flight::{Action, Phase};
@@ -586,6 +586,9 @@ pub struct MissionPanel {
     pub message: Option<String>,
     /// A mission waiting for the operator to confirm the switch point, while another runs.
     pub confirm: Option<crate::mission::Mission>,
+    /// The draft validated by the foundation's rules: the mission, or the field an error concerns and the
+    /// error (refreshed by [`Self::validate`]).
+    pub check: Result<crate::mission::Mission, (DraftField, String)>,
 }
 
 impl MissionPanel {
@@ -597,6 +600,24 @@ impl MissionPanel {
             error: None,
             message: None,
             confirm: None,
+            check: Err((DraftField::Mission, "not validated yet".into())),
+        }
+    }
+
+    /// Validates the draft (every frame: the canvas previews it, the fields show its errors).
+    pub fn validate(&mut self) {
+        self.check = self
+            .editor
+            .draft
+            .validate(std::path::Path::new(&self.path))
+            .map_err(|(f, e)| (f, e.message));
+    }
+
+    /// The validation error about `field`, if any.
+    fn field_error(&self, field: DraftField) -> Option<&str> {
+        match &self.check {
+            Err((f, e)) if *f == field => Some(e),
+            _ => None,
         }
     }
 
@@ -709,6 +730,9 @@ impl MissionPanel {
         } else if let Some(m) = &self.message {
             ui.colored_label(GREEN, m);
         }
+        if let Some(e) = self.field_error(DraftField::Mission) {
+            ui.colored_label(RED, format!("mission: {e}"));
+        }
         ui.label("Waypoints (click the canvas to add, drag to move):");
         let mut action: Option<(usize, &str)> = None;
         let n = self.editor.draft.waypoints.len();
@@ -762,8 +786,14 @@ impl MissionPanel {
                             action = Some((i, "delete"));
                         }
                     });
+                    if let Some(e) = self.field_error(DraftField::Waypoint(i)) {
+                        ui.colored_label(RED, format!("#{}: {e}", i + 1));
+                    }
                 }
             });
+        if let Some(e) = self.field_error(DraftField::Waypoints) {
+            ui.colored_label(RED, e);
+        }
         match action {
             Some((i, "down")) => self.editor.move_down(i),
             Some((i, _)) => self.editor.delete(i),
@@ -783,39 +813,56 @@ impl MissionPanel {
             self.editor.checkpoint();
             self.editor.draft.ellipse = has.then(EllipseEdit::default);
         }
-        if let Some(e) = &mut self.editor.draft.ellipse {
-            ui.horizontal(|ui| {
-                ui.label("centre");
-                ui.add(egui::DragValue::new(&mut e.center.0).speed(0.05));
-                ui.add(egui::DragValue::new(&mut e.center.1).speed(0.05));
-                ui.label("semi-axes");
-                ui.add(
-                    egui::DragValue::new(&mut e.semi_axes.0)
-                        .speed(0.05)
-                        .range(0.01..=50.0),
-                );
-                ui.add(
-                    egui::DragValue::new(&mut e.semi_axes.1)
-                        .speed(0.05)
-                        .range(0.01..=50.0),
-                );
-            });
-            ui.horizontal(|ui| {
-                ui.label("period s");
-                ui.add(
-                    egui::DragValue::new(&mut e.period_s)
-                        .speed(1.0)
-                        .range(1.0..=3600.0),
-                );
-                ui.label("phase deg");
-                ui.add(egui::DragValue::new(&mut e.phase_deg).speed(1.0));
-                ui.label("laps");
-                ui.add(
-                    egui::DragValue::new(&mut e.laps)
-                        .speed(0.1)
-                        .range(0.1..=100.0),
-                );
-            });
+        if self.editor.draft.ellipse.is_some() {
+            let before = self.editor.draft.clone();
+            let mut responses = Vec::new();
+            if let Some(e) = &mut self.editor.draft.ellipse {
+                let mut field = |ui: &mut egui::Ui,
+                                 label: &str,
+                                 v: &mut f64,
+                                 speed: f64,
+                                 range: Option<(f64, f64)>| {
+                    let l = ui.label(label);
+                    let mut d = egui::DragValue::new(v).speed(speed);
+                    if let Some((lo, hi)) = range {
+                        d = d.range(lo..=hi);
+                    }
+                    responses.push(ui.add(d).labelled_by(l.id));
+                };
+                ui.horizontal(|ui| {
+                    field(ui, "centre x", &mut e.center.0, 0.05, None);
+                    field(ui, "centre z", &mut e.center.1, 0.05, None);
+                    field(
+                        ui,
+                        "semi-axis x",
+                        &mut e.semi_axes.0,
+                        0.05,
+                        Some((0.01, 50.0)),
+                    );
+                    field(
+                        ui,
+                        "semi-axis z",
+                        &mut e.semi_axes.1,
+                        0.05,
+                        Some((0.01, 50.0)),
+                    );
+                });
+                ui.horizontal(|ui| {
+                    field(ui, "period s", &mut e.period_s, 1.0, Some((1.0, 3600.0)));
+                    field(ui, "phase deg", &mut e.phase_deg, 1.0, None);
+                    field(ui, "laps", &mut e.laps, 0.1, Some((0.1, 100.0)));
+                });
+            }
+            // One undo step per edit, as for the waypoints.
+            if responses
+                .iter()
+                .any(|r| r.drag_started() || (r.changed() && !r.dragged()))
+            {
+                self.editor.push_undo(before);
+            }
+            if let Err((DraftField::Ellipse, e)) = &self.check {
+                ui.colored_label(RED, format!("ellipse: {e}"));
+            }
         }
     }
 }
