@@ -1,0 +1,44 @@
+//! Frame time of the operator's window with its plot history full (6000 rows, two minutes of snapshots) while
+//! the flight loop flies the emulated drone behind it: one whole frame through egui_kittest (layout, the
+//! panels, the plots and the canvas, without a GPU), and the time our panels take of it (`App::show`).
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::time::Duration;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use pvtol_station::app::panels::History;
+
+fn full_history_frame(c: &mut Criterion) {
+    let mut h = common::ui::harness(common::ui::app_with("ellipse.toml", 1.0));
+    common::ui::wait_for(&mut h, "a snapshot", Duration::from_secs(10), |a| {
+        a.snapshot.is_some()
+    });
+    let s = h.state().snapshot.clone().expect("a snapshot");
+    for i in 0..History::CAPACITY {
+        let mut row = s.clone();
+        let t = i as f64 * 0.02;
+        row.time_s = t;
+        row.estimate[0] = 3.0 * (t * std::f64::consts::PI / 60.0).sin();
+        row.estimate[1] = 1.5 - (t * std::f64::consts::PI / 60.0).cos();
+        h.state_mut().history.push(&row);
+    }
+    h.state_mut().frames = Default::default();
+    c.bench_function("window frame, full history", |b| b.iter(|| h.step()));
+    let f = &h.state().frames;
+    println!(
+        "our panels (App::show) over {} frames: {:.2} ms on average, p99 {:.2} ms, longest {:.2} ms",
+        f.frames,
+        f.total_ms / f.frames.max(1) as f64,
+        f.p99_ms(),
+        f.max_ms
+    );
+}
+
+criterion_group! {
+    name = window;
+    config = Criterion::default().sample_size(30).measurement_time(Duration::from_secs(10));
+    targets = full_history_frame
+}
+criterion_main!(window);
