@@ -506,3 +506,91 @@ fn validation_errors_show_next_to_the_field_they_concern_and_undo_clears_them() 
     );
     assert!(h.state().mission.check.is_ok());
 }
+
+#[test]
+fn saving_over_a_file_not_loaded_here_or_dropping_parts_of_it_asks_first() {
+    let dir = common::scratch("window-save");
+    let mut h = harness(app());
+    h.step();
+    // Gains: an existing file of the operator's.
+    let gains = dir.join("mine.toml");
+    std::fs::write(&gains, "# keep me\n").unwrap();
+    h.state_mut().gains.path = gains.display().to_string();
+    h.step();
+    h.get_by_label("Save gains").click();
+    h.step();
+    assert!(
+        h.query_by_label_contains("mine.toml exists and was not loaded here. Replace it?")
+            .is_some()
+    );
+    h.get_by_label("Keep it").click();
+    h.step();
+    h.step();
+    assert_eq!(std::fs::read_to_string(&gains).unwrap(), "# keep me\n");
+    assert!(
+        h.query_by_label("Keep it").is_none(),
+        "the question is gone"
+    );
+    h.get_by_label("Save gains").click();
+    h.step();
+    h.get_by_label("Replace it").click();
+    h.step();
+    let saved = pvtol_station::mission::load_gains(&gains).unwrap();
+    assert_eq!(
+        saved,
+        h.state().gains.gains,
+        "the file holds the panel's gains"
+    );
+    // Now the file is the panel's own: saving again does not ask.
+    h.get_by_label("Save gains").click();
+    h.step();
+    h.step();
+    assert!(h.query_by_label("Replace it").is_none());
+    // A mission whose take-off and landing segments the editor does not edit.
+    let hover = dir.join("hover.toml");
+    let original =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/hover.toml"))
+            .unwrap();
+    std::fs::write(&hover, &original).unwrap();
+    h.state_mut().mission.path = hover.display().to_string();
+    h.step();
+    h.get_by_label("Load mission").click();
+    h.step();
+    let w = &h.state().mission.editor.draft.waypoints;
+    assert_eq!(w.len(), 1);
+    assert_eq!(
+        (w[0].x, w[0].z, w[0].hold_s),
+        (0.0, 1.0, 10.0),
+        "the hover, at the take-off altitude"
+    );
+    let omitted = h.state().mission.editor.draft.omitted.clone();
+    assert_eq!(
+        omitted,
+        ["[start]", "segment 1 (takeoff)", "segment 3 (land)"],
+        "what the draft does not hold"
+    );
+    h.get_by_label("Save mission").click();
+    h.step();
+    assert!(
+        h.query_by_label_contains(
+            "holds what the editor does not edit ([start], segment 1 (takeoff), segment 3 (land))"
+        )
+        .is_some(),
+        "{:?} {:?}",
+        h.state().mission.guard,
+        h.state().mission.error
+    );
+    h.get_by_label("Keep it").click();
+    h.step();
+    h.step();
+    assert_eq!(std::fs::read_to_string(&hover).unwrap(), original);
+    h.get_by_label("Save mission").click();
+    h.step();
+    h.step();
+    h.get_by_label("Replace it").click();
+    h.step();
+    let m = pvtol_station::mission::Mission::load(&hover).unwrap();
+    assert_eq!(m.name, "hover");
+    assert!(h.state().mission.editor.draft.omitted.is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}

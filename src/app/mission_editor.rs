@@ -59,6 +59,8 @@ pub struct MissionDraft {
     pub ellipse: Option<EllipseEdit>,
     /// Settle time of the metrics, s.
     pub settle_time_s: f64,
+    /// What the file it was loaded from holds that the draft does not edit (and a save would drop).
+    pub omitted: Vec<String>,
 }
 
 /// The part of a draft that a validation error concerns.
@@ -169,8 +171,28 @@ impl MissionDraft {
             settle_time_s: spec.settle_time_s.unwrap_or(5.0),
             ..Default::default()
         };
+        let mut omitted = Vec::new();
+        for (present, what) in [
+            (spec.description.is_some(), "description"),
+            (spec.gains.is_some(), "gains file"),
+            (spec.start.is_some(), "[start]"),
+            (spec.params.is_some(), "[params]"),
+            (spec.control.is_some(), "[control]"),
+        ] {
+            if present {
+                omitted.push(what.to_owned());
+            }
+        }
         let mut at = spec.start.map(|p| (p.x, p.z)).unwrap_or((0.0, 0.0));
-        for seg in spec.segment {
+        let mut waypoint_segments = 0;
+        for (i, seg) in spec.segment.into_iter().enumerate() {
+            let n = i + 1;
+            if d.ellipse.is_some() && !matches!(seg, SegmentSpec::Takeoff(_) | SegmentSpec::Land(_))
+            {
+                omitted.push(format!(
+                    "segment {n} after the ellipse (the editor flies the ellipse last)"
+                ));
+            }
             match seg {
                 SegmentSpec::Hover(h) => {
                     at = (h.x.unwrap_or(at.0), h.z.unwrap_or(at.1));
@@ -181,6 +203,10 @@ impl MissionDraft {
                     });
                 }
                 SegmentSpec::Waypoints(w) => {
+                    waypoint_segments += 1;
+                    if waypoint_segments > 1 && w.transition_s.unwrap_or(0.0) != d.transition_s {
+                        omitted.push(format!("segment {n}'s own transition_s"));
+                    }
                     d.transition_s = w.transition_s.unwrap_or(0.0);
                     for p in w.points {
                         d.waypoints.push(Waypoint {
@@ -200,9 +226,20 @@ impl MissionDraft {
                         laps: e.laps.unwrap_or(1.0),
                     });
                 }
-                _ => {}
+                SegmentSpec::Ellipse(_) => omitted.push(format!("segment {n} (a second ellipse)")),
+                SegmentSpec::Takeoff(t) => {
+                    // The drone climbs where it stands: what follows starts at the take-off altitude.
+                    at.1 = t.altitude_m;
+                    omitted.push(format!("segment {n} (takeoff)"));
+                }
+                SegmentSpec::Land(_) => {
+                    at.1 = 0.0;
+                    omitted.push(format!("segment {n} (land)"));
+                }
             }
         }
+        omitted.dedup();
+        d.omitted = omitted;
         Ok(d)
     }
 }

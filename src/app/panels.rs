@@ -227,6 +227,63 @@ impl LinkPanel {
     }
 }
 
+/// Saving over files: the file a panel loaded or saved may be replaced at once, and a new name is written at
+/// once; any other existing file, or the loaded one when the save would drop what the editor does not edit, only
+/// after the operator says so.
+#[derive(Debug, Clone, Default)]
+pub struct SaveGuard {
+    /// The file loaded or saved here last.
+    pub own: Option<PathBuf>,
+    /// The save waiting for an answer: the file and the question.
+    pub asking: Option<(PathBuf, String)>,
+}
+
+impl SaveGuard {
+    /// Whether `path` may be written now; if not, the question is put (see [`Self::ui`]). `losing` lists what
+    /// replacing the loaded file would drop.
+    pub fn may_save(&mut self, path: &std::path::Path, losing: &[String]) -> bool {
+        self.asking = None;
+        if !path.exists() {
+            return true;
+        }
+        let own = self.own.as_deref() == Some(path);
+        if own && losing.is_empty() {
+            return true;
+        }
+        let question = if own {
+            format!(
+                "{} holds what the editor does not edit ({}): saving replaces it without them. Replace it?",
+                path.display(),
+                losing.join(", ")
+            )
+        } else {
+            format!(
+                "{} exists and was not loaded here. Replace it?",
+                path.display()
+            )
+        };
+        self.asking = Some((path.to_owned(), question));
+        false
+    }
+
+    /// Draws the pending question; the file to write when the operator confirms.
+    pub fn ui(&mut self, ui: &mut egui::Ui) -> Option<PathBuf> {
+        let (path, question) = self.asking.clone()?;
+        ui.colored_label(AMBER, question);
+        let mut confirmed = None;
+        ui.horizontal(|ui| {
+            if ui.button("Replace it").clicked() {
+                confirmed = Some(path.clone());
+                self.asking = None;
+            }
+            if ui.button("Keep it").clicked() {
+                self.asking = None;
+            }
+        });
+        confirmed
+    }
+}
+
 /// Recording to an `.rrd` while flying: a path, start and stop. An existing file is never overwritten: the
 /// panel says so and offers the next free name beside it.
 #[derive(Debug, Clone)]
@@ -392,6 +449,8 @@ pub struct GainsPanel {
     pub path: String,
     /// The last message (saved, loaded, error).
     pub message: Option<(bool, String)>,
+    /// Asks before replacing a file not loaded here.
+    pub guard: SaveGuard,
 }
 
 impl GainsPanel {
@@ -403,6 +462,7 @@ impl GainsPanel {
             inputs: DesignInputs::default(),
             path: "gains.toml".into(),
             message: None,
+            guard: SaveGuard::default(),
         }
     }
 
@@ -487,19 +547,16 @@ impl GainsPanel {
         ui.horizontal(|ui| {
             if ui.button("Save gains").clicked() {
                 let p = PathBuf::from(&self.path);
-                self.message = Some(match save_atomically(&p, &self.gains.to_toml()) {
-                    Ok(()) => {
-                        self.saved = self.gains;
-                        (true, format!("saved {}", p.display()))
-                    }
-                    Err(e) => (false, format!("{}: {e}", p.display())),
-                });
+                if self.guard.may_save(&p, &[]) {
+                    self.save(&p);
+                }
             }
             if ui.button("Load gains").clicked() {
                 match crate::mission::load_gains(&PathBuf::from(&self.path)) {
                     Ok(g) => {
                         self.gains = g;
                         self.saved = g;
+                        self.guard.own = Some(PathBuf::from(&self.path));
                         self.apply(sh, format!("loaded {} (window)", self.path));
                         self.message = Some((true, format!("loaded {}", self.path)));
                     }
@@ -507,9 +564,29 @@ impl GainsPanel {
                 }
             }
         });
+        if let Some(p) = self.guard.ui(ui) {
+            self.save(&p);
+        }
         if let Some((ok, m)) = &self.message {
             ui.colored_label(if *ok { GREEN } else { RED }, m);
         }
+    }
+
+    fn save(&mut self, p: &std::path::Path) {
+        self.message = Some(match save_atomically(p, &self.gains.to_toml()) {
+            Ok(()) => {
+                self.saved = self.gains;
+                self.guard.own = Some(p.to_owned());
+                (true, format!("saved {}", p.display()))
+            }
+            Err(e) => (
+                false,
+                format!(
+                    "{}: cannot save: {e} (the file on disk is unchanged)",
+                    p.display()
+                ),
+            ),
+        });
     }
 }
 
@@ -586,6 +663,8 @@ pub struct MissionPanel {
     pub message: Option<String>,
     /// A mission waiting for the operator to confirm the switch point, while another runs.
     pub confirm: Option<crate::mission::Mission>,
+    /// Asks before replacing a file not loaded here, or the loaded one when saving would drop parts of it.
+    pub guard: SaveGuard,
     /// The draft validated by the foundation's rules: the mission, or the field an error concerns and the
     /// error (refreshed by [`Self::validate`]).
     pub check: Result<crate::mission::Mission, (DraftField, String)>,
@@ -596,11 +675,33 @@ impl MissionPanel {
     pub fn new(draft: MissionDraft, path: String) -> Self {
         Self {
             editor: Editor::new(draft),
-            path,
             error: None,
             message: None,
             confirm: None,
+            guard: SaveGuard {
+                own: Some(PathBuf::from(&path)),
+                asking: None,
+            },
+            path,
             check: Err((DraftField::Mission, "not validated yet".into())),
+        }
+    }
+
+    fn save(&mut self, p: &std::path::Path) {
+        match save_atomically(p, &self.editor.draft.to_toml()) {
+            Ok(()) => {
+                self.error = None;
+                self.message = Some(format!("saved {}", p.display()));
+                self.guard.own = Some(p.to_owned());
+                // The file now holds exactly the draft.
+                self.editor.draft.omitted.clear();
+            }
+            Err(e) => {
+                self.error = Some(format!(
+                    "{}: cannot save: {e} (the file on disk is unchanged)",
+                    p.display()
+                ))
+            }
         }
     }
 
@@ -626,12 +727,16 @@ impl MissionPanel {
         ui.heading("Mission");
         ui.horizontal(|ui| {
             let l = ui.label("Mission file");
-            ui.text_edit_singleline(&mut self.path).labelled_by(l.id);
+            ui.add(egui::TextEdit::singleline(&mut self.path).desired_width(f32::INFINITY))
+                .labelled_by(l.id);
+        });
+        ui.horizontal(|ui| {
             if ui.button("Load mission").clicked() {
                 match MissionDraft::load(&PathBuf::from(&self.path)) {
                     Ok(d) => {
                         self.editor.checkpoint();
                         self.editor.draft = d;
+                        self.guard.own = Some(PathBuf::from(&self.path));
                         self.error = None;
                         self.message = Some(format!("loaded {}", self.path));
                     }
@@ -642,21 +747,17 @@ impl MissionPanel {
                 let p = PathBuf::from(&self.path);
                 match self.editor.draft.compile(&p) {
                     Err(e) => self.error = Some(e.to_string()),
-                    Ok(_) => match save_atomically(&p, &self.editor.draft.to_toml()) {
-                        Ok(()) => {
-                            self.error = None;
-                            self.message = Some(format!("saved {}", p.display()));
+                    Ok(_) => {
+                        if self.guard.may_save(&p, &self.editor.draft.omitted) {
+                            self.save(&p);
                         }
-                        Err(e) => {
-                            self.error = Some(format!(
-                                "{}: cannot save: {e} (the file on disk is unchanged)",
-                                p.display()
-                            ))
-                        }
-                    },
+                    }
                 }
             }
         });
+        if let Some(p) = self.guard.ui(ui) {
+            self.save(&p);
+        }
         ui.horizontal(|ui| {
             let (u, r) = self.editor.can_undo();
             if ui.add_enabled(u, egui::Button::new("Undo")).clicked() {
