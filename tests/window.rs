@@ -594,3 +594,75 @@ fn saving_over_a_file_not_loaded_here_or_dropping_parts_of_it_asks_first() {
     assert!(h.state().mission.editor.draft.omitted.is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Asks the window to close, as the window manager's close button does.
+fn request_close(h: &mut Harness<'_, App>) {
+    h.input_mut()
+        .viewports
+        .entry(egui::ViewportId::ROOT)
+        .or_default()
+        .events
+        .push(egui::ViewportEvent::Close);
+    h.step();
+    h.step();
+}
+
+#[test]
+fn closing_the_window_with_the_drone_in_the_air_asks_and_lands_first() {
+    use pvtol_station::app::Closing;
+    let mut h = harness(app());
+    // On the ground the window just closes.
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    request_close(&mut h);
+    assert_eq!(h.state().closing, Closing::Now);
+    h.state_mut().closing = Closing::No;
+    take_off(&mut h);
+    request_close(&mut h);
+    assert_eq!(h.state().closing, Closing::Asking);
+    assert!(h.query_by_label("The drone is in the air").is_some());
+    h.get_by_label("Keep flying").click();
+    h.step();
+    h.step();
+    assert_eq!(h.state().closing, Closing::No);
+    assert_eq!(phase(h.state()), Some(Phase::Holding), "still flying");
+    request_close(&mut h);
+    h.get_by_label("Land, then close").click();
+    h.step();
+    assert_eq!(h.state().closing, Closing::WhenLanded);
+    wait_for(
+        &mut h,
+        "landed, then closing",
+        Duration::from_secs(15),
+        |a| a.closing == Closing::Now,
+    );
+    assert_eq!(
+        h.state().snapshot.as_ref().unwrap().control_state,
+        Some(ControlState::Landed)
+    );
+}
+
+#[test]
+fn a_ground_station_that_quits_with_a_udp_drone_in_the_air_lands_it_first() {
+    let sim = SimDrone::start();
+    let mut h = harness(app());
+    disconnect_and_choose_udp(&mut h);
+    {
+        let link = &mut h.state_mut().link;
+        link.address = "127.0.0.1".into();
+        link.at_port = sim.at_port;
+        link.navdata_port = sim.navdata_port;
+    }
+    h.step();
+    h.get_by_label("Connect").click();
+    h.step();
+    take_off(&mut h);
+    assert!(matches!(
+        sim.control_state(),
+        ControlState::Flying | ControlState::Hovering
+    ));
+    // The window goes away (as when the process is told to end): the loop lands the drone before it stops.
+    drop(h);
+    assert_eq!(sim.control_state(), ControlState::Landed);
+}

@@ -433,6 +433,35 @@ impl Loop {
         self.obs.event(t, Level::Info, &text);
     }
 
+    /// A drone over UDP still in the air when the loop must end is landed first (for at most 20 s): left
+    /// alone it would hover on its own until its battery ran out. The in-process emulator ends with the loop.
+    fn land_before_quitting(&mut self) {
+        let Some(Drone::Udp { flight, link }) = &mut self.drone else {
+            return;
+        };
+        if matches!(
+            flight.phase(),
+            Phase::Connecting | Phase::Idle | Phase::Done
+        ) {
+            return;
+        }
+        let now = link.now();
+        self.obs.event(
+            flight.mission_time_s(now),
+            Level::Warn,
+            "the ground station is closing: landing first",
+        );
+        flight.land(now);
+        let until = now + Duration::from_secs(20);
+        while !matches!(flight.phase(), Phase::Idle | Phase::Done) && link.now() < until {
+            if let Some(rt) = &self.rt {
+                rt.block_on(link.step(flight, &mut self.obs, Duration::from_millis(5)));
+            } else {
+                break;
+            }
+        }
+    }
+
     fn finish_recordings(&mut self) {
         for t in [&mut self.obs.telemetry, &mut self.obs.live]
             .into_iter()
@@ -476,6 +505,7 @@ impl Loop {
     fn command(&mut self, c: Command) -> bool {
         match c {
             Command::Quit => {
+                self.land_before_quitting();
                 self.finish_recordings();
                 return false;
             }

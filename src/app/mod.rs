@@ -59,6 +59,20 @@ impl FrameStats {
     }
 }
 
+/// Closing the window while the drone is in the air.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Closing {
+    /// Not closing.
+    #[default]
+    No,
+    /// The operator asked to close with the drone airborne: the window asks what to do.
+    Asking,
+    /// Landing, then closing.
+    WhenLanded,
+    /// Closing now.
+    Now,
+}
+
 /// The application state.
 pub struct App {
     /// The flight loop.
@@ -89,6 +103,8 @@ pub struct App {
     pub viewer: String,
     /// The web viewer's address.
     pub web_url: Option<String>,
+    /// Closing with the drone in the air.
+    pub closing: Closing,
 }
 
 /// How the window starts.
@@ -147,6 +163,7 @@ impl App {
             frames: FrameStats::default(),
             viewer: cfg.viewer,
             web_url: cfg.web_url,
+            closing: Closing::No,
         })
     }
 
@@ -192,11 +209,53 @@ impl App {
         }
     }
 
+    /// A close request with the drone in the air is held back: the window asks whether to land first (the
+    /// drone would otherwise be left flying without a ground station).
+    fn closing(&mut self, ctx: &egui::Context) {
+        let airborne = self
+            .snapshot
+            .as_ref()
+            .is_some_and(|s| s.connection.is_some() && s.can_disconnect.is_err());
+        if ctx.input(|i| i.viewport().close_requested()) && self.closing != Closing::Now {
+            if airborne {
+                ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+                if self.closing == Closing::No {
+                    self.closing = Closing::Asking;
+                }
+            } else {
+                self.closing = Closing::Now;
+            }
+        }
+        match self.closing {
+            Closing::Asking => {
+                egui::Modal::new(egui::Id::new("close-while-flying")).show(ctx, |ui| {
+                    ui.heading("The drone is in the air");
+                    ui.label("Closing now would leave it without a ground station.");
+                    ui.horizontal(|ui| {
+                        if ui.button("Land, then close").clicked() {
+                            self.flight.send(Command::Act(Action::Land));
+                            self.closing = Closing::WhenLanded;
+                        }
+                        if ui.button("Keep flying").clicked() {
+                            self.closing = Closing::No;
+                        }
+                    });
+                });
+            }
+            Closing::WhenLanded if !airborne => {
+                self.closing = Closing::Now;
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            _ => {}
+        }
+    }
+
     /// The whole window's contents.
     pub fn show(&mut self, ui: &mut egui::Ui) {
         let started = Instant::now();
         self.shortcuts(ui.ctx());
         self.poll();
+        self.closing(ui.ctx());
         let snap = self.snapshot.as_ref();
         let sh = Shared {
             snap,
@@ -206,6 +265,13 @@ impl App {
             ui.horizontal(|ui| {
                 ui.label(RichText::new("pvtol-station").strong());
                 ui.separator();
+                if self.closing == Closing::WhenLanded {
+                    ui.colored_label(
+                        panels::AMBER,
+                        "landing: the window closes once the drone is down",
+                    );
+                    ui.separator();
+                }
                 ui.label(format!("viewer: {}", self.viewer));
                 if let Some(url) = &self.web_url
                     && ui.button("Open the viewer in the browser").clicked()
@@ -331,6 +397,8 @@ impl eframe::App for Window {
                     .screenshot_result
                     .lock()
                     .unwrap_or_else(|p| p.into_inner()) = Some(r);
+                // The screenshot flies the in-process emulator: it may end in the air.
+                self.app.closing = Closing::Now;
                 ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
             }
         }

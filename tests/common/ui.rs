@@ -72,11 +72,13 @@ pub fn phase(a: &App) -> Option<Phase> {
     a.snapshot.as_ref().map(|s| s.phase)
 }
 
-/// Waits for the link, clicks "Take off" and waits until the drone hovers.
+/// Waits for a connection on the ground, clicks "Take off" and waits until the drone hovers.
 pub fn take_off(h: &mut Harness<'_, App>) {
     use egui_kittest::kittest::Queryable;
     wait_for(h, "the link", Duration::from_secs(10), |a| {
-        phase(a) == Some(Phase::Idle)
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| s.connection.is_some() && s.phase == Phase::Idle)
     });
     h.get_by_label("Take off").click();
     h.step();
