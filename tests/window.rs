@@ -641,6 +641,20 @@ fn closing_the_window_with_the_drone_in_the_air_asks_and_lands_first() {
         h.state().snapshot.as_ref().unwrap().control_state,
         Some(ControlState::Landed)
     );
+    // Ctrl-C in the terminal does what "Land, then close" does.
+    h.state_mut().closing = Closing::No;
+    take_off(&mut h);
+    h.state()
+        .interrupted
+        .store(true, std::sync::atomic::Ordering::SeqCst);
+    h.step();
+    assert_eq!(h.state().closing, Closing::WhenLanded);
+    wait_for(
+        &mut h,
+        "landed after Ctrl-C",
+        Duration::from_secs(15),
+        |a| a.closing == Closing::Now,
+    );
 }
 
 #[test]

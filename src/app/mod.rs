@@ -105,6 +105,8 @@ pub struct App {
     pub web_url: Option<String>,
     /// Closing with the drone in the air.
     pub closing: Closing,
+    /// Set when the process is interrupted (Ctrl-C): land if airborne, then close.
+    pub interrupted: std::sync::Arc<std::sync::atomic::AtomicBool>,
 }
 
 /// How the window starts.
@@ -164,6 +166,7 @@ impl App {
             viewer: cfg.viewer,
             web_url: cfg.web_url,
             closing: Closing::No,
+            interrupted: Default::default(),
         })
     }
 
@@ -216,6 +219,18 @@ impl App {
             .snapshot
             .as_ref()
             .is_some_and(|s| s.connection.is_some() && s.can_disconnect.is_err());
+        if self
+            .interrupted
+            .swap(false, std::sync::atomic::Ordering::SeqCst)
+        {
+            if airborne {
+                self.flight.send(Command::Act(Action::Land));
+                self.closing = Closing::WhenLanded;
+            } else {
+                self.closing = Closing::Now;
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+        }
         if ctx.input(|i| i.viewport().close_requested()) && self.closing != Closing::Now {
             if airborne {
                 ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
@@ -431,6 +446,39 @@ fn save_png(path: &Path, image: &egui::ColorImage) -> Result<(), String> {
     writer.write_image_data(&bytes).map_err(|e| e.to_string())
 }
 
+/// Ctrl-C in the terminal: the first asks the window to land (if airborne) and close, as "Land, then close"
+/// does; a second one ends the process at once.
+fn watch_interrupts(flag: std::sync::Arc<std::sync::atomic::AtomicBool>, ctx: egui::Context) {
+    let spawned = std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            let Ok(rt) = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+            else {
+                return;
+            };
+            rt.block_on(async {
+                let mut count = 0;
+                while tokio::signal::ctrl_c().await.is_ok() {
+                    count += 1;
+                    flag.store(true, std::sync::atomic::Ordering::SeqCst);
+                    if count > 1 {
+                        eprintln!("interrupted twice: exiting now");
+                        std::process::exit(130);
+                    }
+                    eprintln!(
+                        "interrupted: landing if airborne, then closing (Ctrl-C again to exit now)"
+                    );
+                    ctx.request_repaint();
+                }
+            });
+        });
+    if let Err(e) = spawned {
+        eprintln!("Ctrl-C will end the window at once: {e}");
+    }
+}
+
 /// Options of the window.
 #[derive(Debug, Clone)]
 pub struct WindowOptions {
@@ -469,7 +517,7 @@ pub fn run_window(opts: WindowOptions) -> Result<(), String> {
         native,
         Box::new(move |cc| {
             let w = window.take().ok_or("the window was created twice")?;
-            let _ = cc;
+            watch_interrupts(w.app.interrupted.clone(), cc.egui_ctx.clone());
             Ok(Box::new(w))
         }),
     )
