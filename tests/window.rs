@@ -199,6 +199,13 @@ fn disconnect_and_choose_udp(h: &mut Harness<'_, App>) {
         h.get_by_label("Take off").accesskit_node().is_disabled(),
         "nothing to take off while disconnected"
     );
+    // Nothing is plotted while disconnected.
+    let rows = h.state().history.rows.len();
+    for _ in 0..20 {
+        h.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(h.state().history.rows.len(), rows);
     h.get_by_label("AR.Drone over UDP").click();
     h.step();
 }
@@ -238,6 +245,16 @@ fn fly_a_drone_over_udp_from_the_window_connect_take_off_land_disconnect() {
     assert!(
         h.query_by_label_contains("Connected: AR.Drone at 127.0.0.1")
             .is_some()
+    );
+    // The plots start afresh with the new connection's clock: no row goes back in time.
+    let rows = &h.state().history.rows;
+    assert!(!rows.is_empty());
+    assert!(
+        rows.iter()
+            .zip(rows.iter().skip(1))
+            .all(|(a, b)| b[0] >= a[0]),
+        "history times: {:?}",
+        rows.iter().map(|r| r[0]).collect::<Vec<_>>()
     );
     h.get_by_label("Take off").click();
     h.step();

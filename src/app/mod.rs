@@ -183,7 +183,14 @@ impl App {
     /// Takes every snapshot the loop has sent.
     pub fn poll(&mut self) {
         while let Ok(s) = self.flight.snapshots.try_recv() {
-            self.history.push(&s);
+            let previous = self.snapshot.as_ref().and_then(|p| p.connection);
+            if s.connection.is_some() && s.connection != previous {
+                // A new connection starts its own clock: the plots start afresh.
+                self.history.rows.clear();
+            }
+            if s.connection.is_some() {
+                self.history.push(&s);
+            }
             for (t, warn, e) in &s.events {
                 self.log(format!(
                     "{t:8.2} s  {}{e}",
