@@ -236,11 +236,23 @@ fn fly_a_drone_over_udp_from_the_window_connect_take_off_land_disconnect() {
         link.navdata_port = sim.navdata_port;
     }
     h.step();
+    h.get_by_label("Full navdata (200 Hz)").click();
+    h.step();
     h.get_by_label("Connect").click();
     h.step();
     wait_for(&mut h, "the UDP link", Duration::from_secs(10), |a| {
         matches!(connected(a), Some(Connection::Drone(_))) && phase(a) == Some(Phase::Idle)
     });
+    wait_for(
+        &mut h,
+        "the full navdata stream",
+        Duration::from_secs(5),
+        |a| {
+            a.snapshot
+                .as_ref()
+                .is_some_and(|s| s.health.rate_hz > 150.0)
+        },
+    );
     assert!(h.state().link.address_error.is_none());
     assert!(
         h.query_by_label_contains("Connected: AR.Drone at 127.0.0.1")

@@ -60,8 +60,14 @@ pub const AIRBORNE: &str = "the drone is in the air: land it first (or use the e
 /// What the window asks of the loop.
 #[derive(Debug, Clone)]
 pub enum Command {
-    /// Connect to this drone (refused while connected).
-    Connect(Connection),
+    /// Connect to this drone (refused while connected); `full_navdata` asks for the ~200 Hz navdata stream
+    /// instead of the 15 Hz demo stream.
+    Connect {
+        /// The drone.
+        to: Connection,
+        /// Full navdata.
+        full_navdata: bool,
+    },
     /// Drop the link (refused while the drone is airborne).
     Disconnect,
     /// An operator action.
@@ -354,7 +360,7 @@ impl Loop {
             .map_or(&self.mission, |d| d.flight().mission())
     }
 
-    fn connect(&mut self, to: Connection) {
+    fn connect(&mut self, to: Connection, full_navdata: bool) {
         if let Some(d) = &self.drone {
             self.error = Some(format!(
                 "connect: already connected to {}; disconnect first",
@@ -362,10 +368,11 @@ impl Loop {
             ));
             return;
         }
-        let flight_cfg = FlightConfig {
+        let mut flight_cfg = FlightConfig {
             auto: false,
             ..Default::default()
         };
+        flight_cfg.link.full_navdata = full_navdata;
         match to {
             Connection::Emulated => {
                 let flight = DroneFlight::new(
@@ -509,7 +516,7 @@ impl Loop {
                 self.finish_recordings();
                 return false;
             }
-            Command::Connect(to) => self.connect(to),
+            Command::Connect { to, full_navdata } => self.connect(to, full_navdata),
             Command::Disconnect => self.disconnect(),
             Command::Act(a) => match &mut self.drone {
                 Some(d) => {
@@ -691,7 +698,7 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         rt: None,
     };
     let first = lp.cfg.connect;
-    lp.connect(first);
+    lp.connect(first, false);
     let mut last_snapshot = Instant::now() - Duration::from_secs(1);
     loop {
         while let Ok(c) = commands.try_recv() {

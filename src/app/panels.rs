@@ -75,6 +75,8 @@ pub struct LinkPanel {
     pub at_port: u16,
     /// The drone's navdata port.
     pub navdata_port: u16,
+    /// Ask for the full ~200 Hz navdata stream at the next connect (the demo stream is 15 Hz).
+    pub full_navdata: bool,
     /// Fault knobs of the emulator.
     pub knobs: FaultKnobs,
     /// What is wrong with the address, if anything.
@@ -88,6 +90,7 @@ impl Default for LinkPanel {
             address: "192.168.1.1".into(),
             at_port: 5556,
             navdata_port: 5554,
+            full_navdata: false,
             knobs: FaultKnobs::default(),
             address_error: None,
         }
@@ -146,6 +149,8 @@ impl LinkPanel {
                     .labelled_by(l.id);
             });
         }
+        ui.checkbox(&mut self.full_navdata, "Full navdata (200 Hz)")
+            .on_hover_text("at the next connect; the demo stream is 15 Hz");
         ui.horizontal(|ui| {
             let can_connect = match (sh.snap, connection) {
                 (None, _) => Err("waiting for the flight loop"),
@@ -161,7 +166,10 @@ impl LinkPanel {
                 match self.connection() {
                     Ok(c) => {
                         self.address_error = None;
-                        sh.send(Command::Connect(c));
+                        sh.send(Command::Connect {
+                            to: c,
+                            full_navdata: self.full_navdata,
+                        });
                     }
                     Err(e) => self.address_error = Some(e),
                 }
