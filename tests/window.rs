@@ -709,3 +709,52 @@ fn a_ground_station_that_quits_with_a_udp_drone_in_the_air_lands_it_first() {
     drop(h);
     assert_eq!(sim.control_state(), ControlState::Landed);
 }
+
+#[test]
+fn waypoints_reorder_up_and_down_and_undo_restores_the_order() {
+    let mut h = harness(app_with("positioning.toml", 1.0));
+    h.step();
+    h.step();
+    let order = |h: &Harness<'_, App>| {
+        h.state()
+            .mission
+            .editor
+            .draft
+            .waypoints
+            .iter()
+            .map(|w| (w.x, w.z))
+            .collect::<Vec<_>>()
+    };
+    let before = order(&h);
+    assert_eq!(before[..3], [(0.0, 1.0), (2.0, 2.0), (-2.0, 0.5)]);
+    // The first row cannot move up, the last cannot move down.
+    assert!(
+        h.get_all_by_label("up")
+            .next()
+            .unwrap()
+            .accesskit_node()
+            .is_disabled()
+    );
+    assert!(
+        h.get_all_by_label("down")
+            .last()
+            .unwrap()
+            .accesskit_node()
+            .is_disabled()
+    );
+    h.get_all_by_label("up").nth(2).unwrap().click();
+    h.step();
+    h.step();
+    assert_eq!(order(&h)[..3], [(0.0, 1.0), (-2.0, 0.5), (2.0, 2.0)]);
+    assert_eq!(h.state().mission.editor.selected, Some(1));
+    h.get_all_by_label("down").next().unwrap().click();
+    h.step();
+    h.step();
+    assert_eq!(order(&h)[..3], [(-2.0, 0.5), (0.0, 1.0), (2.0, 2.0)]);
+    h.get_by_label("Undo").click();
+    h.step();
+    h.get_by_label("Undo").click();
+    h.step();
+    h.step();
+    assert_eq!(order(&h), before);
+}

@@ -357,4 +357,13 @@ impl Editor {
             self.selected = Some(i + 1);
         }
     }
+
+    /// Moves waypoint `i` one place earlier (it stays selected).
+    pub fn move_up(&mut self, i: usize) {
+        if i > 0 && i < self.draft.waypoints.len() {
+            self.checkpoint();
+            self.draft.waypoints.swap(i - 1, i);
+            self.selected = Some(i - 1);
+        }
+    }
 }

@@ -888,7 +888,16 @@ impl MissionPanel {
                             // One undo step per edit: record the draft as it was before it.
                             self.editor.push_undo(before);
                         }
-                        if ui.small_button("down").clicked() {
+                        if ui
+                            .add_enabled(i > 0, egui::Button::new("up").small())
+                            .clicked()
+                        {
+                            action = Some((i, "up"));
+                        }
+                        if ui
+                            .add_enabled(i + 1 < n, egui::Button::new("down").small())
+                            .clicked()
+                        {
                             action = Some((i, "down"));
                         }
                         if ui.small_button("delete").clicked() {
@@ -905,6 +914,7 @@ impl MissionPanel {
         }
         match action {
             Some((i, "down")) => self.editor.move_down(i),
+            Some((i, "up")) => self.editor.move_up(i),
             Some((i, _)) => self.editor.delete(i),
             None => {}
         }
