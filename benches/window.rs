@@ -26,14 +26,7 @@ fn full_history_frame(c: &mut Criterion) {
     }
     h.state_mut().frames = Default::default();
     c.bench_function("window frame, full history", |b| b.iter(|| h.step()));
-    let f = &h.state().frames;
-    println!(
-        "our panels (App::show) over {} frames: {:.2} ms on average, p99 {:.2} ms, longest {:.2} ms",
-        f.frames,
-        f.total_ms / f.frames.max(1) as f64,
-        f.p99_ms(),
-        f.max_ms
-    );
+    println!("our panels (App::show): {}", h.state().frames.report());
 }
 
 criterion_group! {

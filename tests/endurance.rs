@@ -71,13 +71,9 @@ fn a_30_minute_flight_keeps_the_window_s_memory_bounded() {
         );
     }
     let growth = peak_after_600.saturating_sub(rss_600);
-    let f = &h.state().frames;
     println!(
-        "panels (App::show, debug build) over {} frames: {:.2} ms on average, p99 {:.2} ms (last 600), longest {:.2} ms",
-        f.frames,
-        f.total_ms / f.frames.max(1) as f64,
-        f.p99_ms(),
-        f.max_ms
+        "our panels (App::show, debug build): {}",
+        h.state().frames.report()
     );
     println!(
         "30-minute flight at 12x in {:.0} s: history {max_rows} rows (cap {}), event log {max_events} lines, \

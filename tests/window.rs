@@ -177,6 +177,15 @@ fn emergency_from_the_keyboard_even_while_typing_in_a_field() {
     assert_eq!(h.state().recording.path, "flight.rrd");
 }
 
+/// Fills the link panel with the loopback drone's address and ports.
+fn point_at(h: &mut Harness<'_, App>, sim: &SimDrone) {
+    let link = &mut h.state_mut().link;
+    link.address = "127.0.0.1".into();
+    link.at_port = sim.at_port;
+    link.navdata_port = sim.navdata_port;
+    h.step();
+}
+
 fn connected(a: &App) -> Option<Connection> {
     a.snapshot.as_ref().and_then(|s| s.connection)
 }
@@ -229,13 +238,7 @@ fn fly_a_drone_over_udp_from_the_window_connect_take_off_land_disconnect() {
     );
     assert!(connected(h.state()).is_none());
     // The drone on loopback.
-    {
-        let link = &mut h.state_mut().link;
-        link.address = "127.0.0.1".into();
-        link.at_port = sim.at_port;
-        link.navdata_port = sim.navdata_port;
-    }
-    h.step();
+    point_at(&mut h, &sim);
     h.get_by_label("Full navdata (200 Hz)").click();
     h.step();
     h.get_by_label("Connect").click();
@@ -691,13 +694,7 @@ fn a_ground_station_that_quits_with_a_udp_drone_in_the_air_lands_it_first() {
     let sim = SimDrone::start();
     let mut h = harness(app());
     disconnect_and_choose_udp(&mut h);
-    {
-        let link = &mut h.state_mut().link;
-        link.address = "127.0.0.1".into();
-        link.at_port = sim.at_port;
-        link.navdata_port = sim.navdata_port;
-    }
-    h.step();
+    point_at(&mut h, &sim);
     h.get_by_label("Connect").click();
     h.step();
     take_off(&mut h);

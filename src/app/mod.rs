@@ -49,6 +49,17 @@ impl FrameStats {
         self.recent.push_back(ms);
     }
 
+    /// One line: frames, average, p99 of the recent ones and the longest, ms.
+    pub fn report(&self) -> String {
+        format!(
+            "{} frames, panels took {:.2} ms on average, p99 {:.2} ms, max {:.2} ms",
+            self.frames,
+            self.total_ms / self.frames.max(1) as f64,
+            self.p99_ms(),
+            self.max_ms
+        )
+    }
+
     /// The 99th percentile of the recent frames, ms.
     pub fn p99_ms(&self) -> f64 {
         let mut v: Vec<f64> = self.recent.iter().copied().collect();
@@ -429,15 +440,8 @@ impl eframe::App for Window {
 
 impl Drop for Window {
     fn drop(&mut self) {
-        let f = &self.app.frames;
-        if f.frames > 0 {
-            eprintln!(
-                "window: {} frames, panels took {:.2} ms on average, p99 {:.2} ms, max {:.2} ms",
-                f.frames,
-                f.total_ms / f.frames as f64,
-                f.p99_ms(),
-                f.max_ms
-            );
+        if self.app.frames.frames > 0 {
+            eprintln!("window: {}", self.app.frames.report());
         }
     }
 }
