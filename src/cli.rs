@@ -680,6 +680,15 @@ fn parse_size(s: &str) -> Result<(f32, f32), Failure> {
 
 fn window(cli: &Cli) -> Result<(), Failure> {
     let size = parse_size(&cli.window_size)?;
+    if let (Some(_), Some(ip)) = (&cli.screenshot_to, cli.link.drone)
+        && !ip.is_loopback()
+    {
+        // The screenshot run takes off and flies by itself: never with a real aircraft.
+        return Err(bad_input(format!(
+            "--screenshot-to takes off and flies by itself, so it flies only the emulator or a drone on loopback \
+             (sim-drone), not the one at --drone {ip}"
+        )));
+    }
     let m = Mission::load(&cli.mission)?;
     let gains = resolve_gains(&m, None)?;
     // A screenshot is for the docs: no viewer unless one is asked for.

@@ -118,3 +118,22 @@ fn every_malformed_file_gets_a_located_error_and_exit_code_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/m.toml: cannot read"));
 }
+
+#[test]
+fn a_screenshot_run_never_flies_a_real_drone() {
+    let png = std::env::temp_dir().join(format!("pvtol-never-{}.png", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_pvtol-station"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["--drone", "192.168.1.1", "--screenshot-to"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--screenshot-to takes off and flies by itself")
+            && err.contains("not the one at --drone 192.168.1.1"),
+        "{err}"
+    );
+    assert!(!png.exists());
+}
