@@ -755,3 +755,74 @@ fn waypoints_reorder_up_and_down_and_undo_restores_the_order() {
     h.step();
     assert_eq!(order(&h), before);
 }
+
+#[test]
+fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
+    use pvtol_station::app::AppConfig;
+    use pvtol_station::telemetry::{self, Targets};
+    let dir = common::scratch("window-session");
+    let rrd = dir.join("live.rrd");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml");
+    let live = telemetry::open_stream(
+        &Targets {
+            save: Some(rrd.clone()),
+            connect: None,
+        },
+        "session",
+    )
+    .unwrap();
+    let app = App::new(AppConfig {
+        mission_path: path,
+        gains: pvtol_station::cli::default_gains(),
+        live: Some(live),
+        viewer: "a file".into(),
+        web_url: None,
+        speed: 4.0,
+        connect: Connection::Emulated,
+        emulator: Default::default(),
+    })
+    .unwrap();
+    let mut h = harness(app);
+    take_off_and_start(&mut h);
+    let fly = |h: &mut Harness<'_, App>, s: f64| {
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs_f64(s) {
+            h.step();
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    };
+    fly(&mut h, 1.5);
+    h.get_by_label("Abort mission").click();
+    h.step();
+    wait_for(&mut h, "hovering", Duration::from_secs(5), |a| {
+        phase(a) == Some(Phase::Holding)
+    });
+    h.get_by_label("Start mission").click();
+    h.step();
+    fly(&mut h, 1.5);
+    drop(h);
+    let rec = pvtol_station::readback::read(&rrd).unwrap();
+    let t = &rec.temporal["pose/x"].t_ns;
+    // (Read back in time order.) The second mission's first tick comes a second after the first mission's
+    // last: one jump, with a mission's worth of ticks on either side (each ran about 6 s of mission time).
+    let jumps: Vec<usize> = t
+        .windows(2)
+        .enumerate()
+        .filter(|(_, w)| w[1] - w[0] > 500_000_000)
+        .map(|(i, _)| i + 1)
+        .collect();
+    assert_eq!(jumps.len(), 1, "one jump between the two missions");
+    assert!(
+        jumps[0] > 400 && t.len() - jumps[0] > 400,
+        "{} ticks before the jump, {} after",
+        jumps[0],
+        t.len() - jumps[0]
+    );
+    let mission_starts = rec.temporal["events"]
+        .texts
+        .iter()
+        .filter(|e| e.contains("mission started"))
+        .count();
+    assert_eq!(mission_starts, 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}

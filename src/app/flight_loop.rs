@@ -227,26 +227,59 @@ pub struct LoopConfig {
     pub emulator: EmulatorConfig,
 }
 
+/// The recordings' `time` through a session of several connections and missions. Each one's mission clock
+/// starts again at zero; shifted here, each continues a second after the last, so that flights do not overlay
+/// one another in the viewer.
+#[derive(Debug, Clone, Copy, Default)]
+struct SessionClock {
+    offset_ns: i64,
+    last_ns: Option<i64>,
+}
+
+impl SessionClock {
+    /// Session time of a mission-clock time, ns.
+    fn session_ns(&mut self, mission_ns: i64) -> i64 {
+        if let Some(last) = self.last_ns
+            && mission_ns + self.offset_ns < last - 500_000_000
+        {
+            // The mission clock went back: a new mission or connection.
+            self.offset_ns = last + 1_000_000_000 - mission_ns;
+        }
+        let t = mission_ns + self.offset_ns;
+        self.last_ns = Some(self.last_ns.map_or(t, |l| l.max(t)));
+        t
+    }
+
+    /// The latest session time, ns.
+    fn now_ns(&self) -> i64 {
+        self.last_ns.unwrap_or(0)
+    }
+}
+
 struct Observer {
     telemetry: Option<Telemetry>,
     live: Option<Telemetry>,
     last_tick: Option<DroneTick>,
     events: Vec<(f64, bool, String)>,
+    clock: SessionClock,
 }
 
 impl DroneObserver for Observer {
     fn tick(&mut self, t: &DroneTick) {
         let extra = telemetry::drone_extras(t);
+        let mut record = t.record;
+        record.t_ns = self.clock.session_ns(record.t_ns);
         for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.tick_with(&t.record, &extra);
+            tel.tick_with(&record, &extra);
         }
         self.last_tick = Some(*t);
     }
 
     fn event(&mut self, t_s: f64, level: Level, text: &str) {
+        let t_ns = self.clock.session_ns((t_s * 1e9) as i64);
         for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
             tel.event(
-                (t_s * 1e9) as i64,
+                t_ns,
                 if level == Level::Warn { "WARN" } else { "INFO" },
                 text,
             );
@@ -497,7 +530,7 @@ impl Loop {
             Ok(mut t) => {
                 crate::sim::FlightObserver::gains_changed(
                     &mut t,
-                    0,
+                    self.obs.clock.now_ns(),
                     &self.gains,
                     "gains at the start of the recording",
                 );
@@ -529,11 +562,14 @@ impl Loop {
             },
             Command::SetGains(g, why) => {
                 self.gains = g;
-                let mut t_ns = 0;
+                let mut t_ns = self.obs.clock.now_ns();
                 if let Some(d) = &mut self.drone {
                     let now = d.now();
                     d.flight_mut().controller_mut().set_gains(g);
-                    t_ns = (d.flight().mission_time_s(now) * 1e9) as i64;
+                    t_ns = self
+                        .obs
+                        .clock
+                        .session_ns((d.flight().mission_time_s(now) * 1e9) as i64);
                 }
                 for t in [&mut self.obs.telemetry, &mut self.obs.live]
                     .into_iter()
@@ -680,6 +716,7 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         live: open_live(&cfg),
         last_tick: None,
         events: Vec::new(),
+        clock: SessionClock::default(),
     };
     if let Some(l) = &mut obs.live {
         crate::sim::FlightObserver::gains_changed(l, 0, &cfg.gains, "initial gains");
@@ -718,5 +755,24 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         if !busy {
             std::thread::sleep(Duration::from_micros(500));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SessionClock;
+
+    #[test]
+    fn the_session_clock_continues_where_the_last_mission_left_off() {
+        let mut c = SessionClock::default();
+        let s = 1_000_000_000;
+        assert_eq!(c.session_ns(0), 0);
+        assert_eq!(c.session_ns(120 * s), 120 * s);
+        // Small reorderings (an event a little before the last tick) pass through.
+        assert_eq!(c.session_ns(120 * s - s / 10), 120 * s - s / 10);
+        // A new mission: its zero is a second after the last time seen.
+        assert_eq!(c.session_ns(0), 121 * s);
+        assert_eq!(c.session_ns(5 * s), 126 * s);
+        assert_eq!(c.now_ns(), 126 * s);
     }
 }
