@@ -13,7 +13,7 @@ use crate::link::client::LinkHealth;
 use crate::link::flight::{Action, DroneFlight, DroneTick, FlightConfig, Level, Phase};
 use crate::link::navdata::ControlState;
 use crate::link::udp::{DroneAddress, UdpLink};
-use crate::mission::{Mission, Reference};
+use crate::mission::Mission;
 use crate::model::State;
 use crate::sim::ardrone::EmulatorConfig;
 use crate::sim::inproc::{DroneObserver, InProcess};
@@ -152,12 +152,8 @@ pub struct Snapshot {
     pub mission_time_s: f64,
     /// State estimate.
     pub estimate: State,
-    /// True pose of the emulator (x, z, theta), when the emulator runs in this process.
-    pub truth: Option<(f64, f64, f64)>,
     /// The latest control tick (during a mission).
     pub tick: Option<DroneTick>,
-    /// Reference at the latest tick.
-    pub reference: Option<Reference>,
     /// Drone control state.
     pub control_state: Option<ControlState>,
     /// Battery, percent.
@@ -351,21 +347,12 @@ impl Drone {
         }
     }
 
-    fn truth(&self) -> Option<(f64, f64, f64)> {
-        match self {
-            Drone::Emulated { rig, .. } => {
-                let t = rig.drone.truth();
-                Some((t.pos[0], t.pos[2], t.theta))
-            }
-            Drone::Udp { .. } => None,
-        }
-    }
-
     /// Whether the link may be dropped: only with the drone on the ground (or the flight over).
     fn can_disconnect(&self) -> Result<(), &'static str> {
-        match self.flight().phase() {
-            Phase::Connecting | Phase::Idle | Phase::Done => Ok(()),
-            _ => Err(AIRBORNE),
+        if self.flight().on_ground() {
+            Ok(())
+        } else {
+            Err(AIRBORNE)
         }
     }
 }
@@ -452,6 +439,7 @@ impl Loop {
                 }
             }
         }
+        self.obs.last_tick = None;
         self.obs
             .event(0.0, Level::Info, &format!("connected to {to}"));
     }
@@ -467,6 +455,7 @@ impl Loop {
         }
         let t = d.flight().mission_time_s(d.now());
         let text = format!("disconnected from {}", d.connection());
+        self.last = Some(self.connected_snapshot(d));
         // The flight's mission (a queued one may have taken over) is the one the next connection flies.
         self.mission = d.flight().mission().clone();
         self.drone = None;
@@ -479,10 +468,7 @@ impl Loop {
         let Some(Drone::Udp { flight, link }) = &mut self.drone else {
             return;
         };
-        if matches!(
-            flight.phase(),
-            Phase::Connecting | Phase::Idle | Phase::Done
-        ) {
+        if flight.on_ground() {
             return;
         }
         let now = link.now();
@@ -493,7 +479,7 @@ impl Loop {
         );
         flight.land(now);
         let until = now + Duration::from_secs(20);
-        while !matches!(flight.phase(), Phase::Idle | Phase::Done) && link.now() < until {
+        while !flight.on_ground() && link.now() < until {
             if let Some(rt) = &self.rt {
                 rt.block_on(link.step(flight, &mut self.obs, Duration::from_millis(5)));
             } else {
@@ -635,58 +621,19 @@ impl Loop {
         }
     }
 
-    fn snapshot(&mut self) -> Snapshot {
-        let events = std::mem::take(&mut self.obs.events);
-        let error = self.error.take();
-        let recording = self.recording.clone();
-        let Some(d) = &self.drone else {
-            // Disconnected: the last connection's figures, nothing can act.
-            let mut s = self.last.clone().unwrap_or_else(|| Snapshot {
-                connection: None,
-                can_disconnect: Ok(()),
-                time_s: 0.0,
-                phase: Phase::Done,
-                mission_time_s: 0.0,
-                estimate: State::zeros(),
-                truth: None,
-                tick: None,
-                reference: None,
-                control_state: None,
-                battery_percent: None,
-                health: LinkHealth::default(),
-                gains: self.gains,
-                can: ACTIONS.map(|_| Err("")),
-                events: Vec::new(),
-                recording: None,
-                error: None,
-                mission_name: String::new(),
-                queued: None,
-            });
-            s.mission_name = self.mission.name.clone();
-            s.queued = None;
-            s.connection = None;
-            s.can_disconnect = Err("not connected");
-            s.health = LinkHealth::default();
-            s.can = ACTIONS.map(|_| Err("not connected: connect to a drone first"));
-            s.gains = self.gains;
-            s.events = events;
-            s.recording = recording;
-            s.error = error;
-            return s;
-        };
+    /// The snapshot of the connected drone `d`.
+    fn connected_snapshot(&self, d: &Drone) -> Snapshot {
         let now = d.now();
         let flight = d.flight();
         let link = flight.link();
-        let s = Snapshot {
+        Snapshot {
             connection: Some(d.connection()),
             can_disconnect: d.can_disconnect(),
             time_s: now.as_secs_f64(),
             phase: flight.phase(),
             mission_time_s: flight.mission_time_s(now),
             estimate: flight.estimate(now),
-            truth: d.truth(),
             tick: self.obs.last_tick,
-            reference: self.obs.last_tick.map(|t| t.record.reference),
             control_state: link.control_state(),
             battery_percent: link
                 .latest()
@@ -695,17 +642,51 @@ impl Loop {
             health: link.health(now),
             gains: *flight.controller().gains(),
             can: ACTIONS.map(|a| flight.can(a)),
-            events,
-            recording,
-            error,
+            events: Vec::new(),
+            recording: self.recording.clone(),
+            error: None,
             mission_name: flight.mission().name.clone(),
             queued: flight.queued().map(|(n, t)| (n.to_owned(), t)),
+        }
+    }
+
+    fn snapshot(&mut self) -> Snapshot {
+        let mut s = match &self.drone {
+            Some(d) => self.connected_snapshot(d),
+            // Disconnected: the last connection's figures (kept when it ended), and nothing can act.
+            None => {
+                let mut s = self.last.clone().unwrap_or_else(|| Snapshot {
+                    connection: None,
+                    can_disconnect: Err(""),
+                    time_s: 0.0,
+                    phase: Phase::Done,
+                    mission_time_s: 0.0,
+                    estimate: State::zeros(),
+                    tick: None,
+                    control_state: None,
+                    battery_percent: None,
+                    health: LinkHealth::default(),
+                    gains: self.gains,
+                    can: ACTIONS.map(|_| Err("")),
+                    events: Vec::new(),
+                    recording: None,
+                    error: None,
+                    mission_name: String::new(),
+                    queued: None,
+                });
+                s.connection = None;
+                s.can_disconnect = Err("not connected");
+                s.health = LinkHealth::default();
+                s.can = ACTIONS.map(|_| Err("not connected: connect to a drone first"));
+                s.gains = self.gains;
+                s.mission_name = self.mission.name.clone();
+                s.queued = None;
+                s.recording = self.recording.clone();
+                s
+            }
         };
-        self.last = Some(Snapshot {
-            events: Vec::new(),
-            error: None,
-            ..s.clone()
-        });
+        s.events = std::mem::take(&mut self.obs.events);
+        s.error = self.error.take();
         s
     }
 }

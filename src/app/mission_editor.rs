@@ -254,6 +254,21 @@ pub fn save_atomically(path: &Path, text: &str) -> std::io::Result<()> {
     })
 }
 
+/// Replaces `draft` with the last of `from`, keeping the replaced one on `to`; false when `from` is empty.
+fn step_history(
+    from: &mut Vec<MissionDraft>,
+    to: &mut Vec<MissionDraft>,
+    draft: &mut MissionDraft,
+) -> bool {
+    match from.pop() {
+        Some(d) => {
+            to.push(std::mem::replace(draft, d));
+            true
+        }
+        None => false,
+    }
+}
+
 /// The draft with its undo history and selection.
 #[derive(Debug, Clone, Default)]
 pub struct Editor {
@@ -285,26 +300,16 @@ impl Editor {
 
     /// Undoes the last change.
     pub fn undo(&mut self) -> bool {
-        match self.undo.pop() {
-            Some(d) => {
-                self.redo.push(std::mem::replace(&mut self.draft, d));
-                self.clamp_selection();
-                true
-            }
-            None => false,
-        }
+        let moved = step_history(&mut self.undo, &mut self.redo, &mut self.draft);
+        self.clamp_selection();
+        moved
     }
 
     /// Redoes the last undone change.
     pub fn redo(&mut self) -> bool {
-        match self.redo.pop() {
-            Some(d) => {
-                self.undo.push(std::mem::replace(&mut self.draft, d));
-                self.clamp_selection();
-                true
-            }
-            None => false,
-        }
+        let moved = step_history(&mut self.redo, &mut self.undo, &mut self.draft);
+        self.clamp_selection();
+        moved
     }
 
     /// Whether there is something to undo / redo.

@@ -357,14 +357,13 @@ impl App {
             });
         egui::CentralPanel::default().show(ui, |ui| {
             self.mission.validate();
-            let preview = self.mission.check.as_ref().ok().cloned();
             let drone = snap
                 .filter(|s| s.connection.is_some())
                 .map(|s| (s.estimate[0], s.estimate[1], s.estimate[2]));
             self.canvas.ui(
                 ui,
                 &mut self.mission.editor,
-                preview.as_ref(),
+                self.mission.check.as_ref().ok(),
                 &self.history,
                 drone,
             );

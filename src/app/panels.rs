@@ -48,6 +48,15 @@ impl Shared<'_> {
     }
 }
 
+/// A button enabled when `can` is Ok; disabled, it says why on hover.
+fn gated_button(ui: &mut egui::Ui, label: &str, can: Result<(), &str>) -> egui::Response {
+    let r = ui.add_enabled(can.is_ok(), egui::Button::new(label));
+    match can {
+        Err(why) => r.on_disabled_hover_text(why),
+        Ok(()) => r,
+    }
+}
+
 fn level(v: f64, amber: f64, red: f64, higher_is_worse: bool) -> Color32 {
     let (a, r) = if higher_is_worse {
         (v >= amber, v >= red)
@@ -157,11 +166,7 @@ impl LinkPanel {
                 (Some(_), Some(_)) => Err("connected: disconnect first"),
                 (Some(_), None) => Ok(()),
             };
-            let r = ui.add_enabled(can_connect.is_ok(), egui::Button::new("Connect"));
-            let r = match can_connect {
-                Err(why) => r.on_disabled_hover_text(why),
-                Ok(()) => r,
-            };
+            let r = gated_button(ui, "Connect", can_connect);
             if r.clicked() {
                 match self.connection() {
                     Ok(c) => {
@@ -177,11 +182,7 @@ impl LinkPanel {
             let can_disconnect = sh
                 .snap
                 .map_or(Err("waiting for the flight loop"), |s| s.can_disconnect);
-            let r = ui.add_enabled(can_disconnect.is_ok(), egui::Button::new("Disconnect"));
-            let r = match can_disconnect {
-                Err(why) => r.on_disabled_hover_text(why),
-                Ok(()) => r,
-            };
+            let r = gated_button(ui, "Disconnect", can_disconnect);
             if r.clicked() {
                 sh.send(Command::Disconnect);
             }
@@ -397,12 +398,7 @@ impl ControlsPanel {
     pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
         ui.heading("Flight");
         let button = |ui: &mut egui::Ui, label: &str, a: Action| {
-            let can = sh.can(a);
-            let r = ui.add_enabled(can.is_ok(), egui::Button::new(label));
-            let r = match can {
-                Err(why) => r.on_disabled_hover_text(why),
-                Ok(()) => r,
-            };
+            let r = gated_button(ui, label, sh.can(a));
             if r.clicked() {
                 sh.send(Command::Act(a));
             }
@@ -612,10 +608,12 @@ impl History {
     /// Adds a snapshot.
     pub fn push(&mut self, s: &Snapshot) {
         let (x, z, th) = (s.estimate[0], s.estimate[1], s.estimate[2]);
-        let (xd, zd, thd) = match (s.reference, s.tick) {
-            (Some(r), Some(t)) if matches!(s.phase, Phase::Mission(_)) => {
-                (r.x, r.z, t.record.control.theta_d)
-            }
+        let (xd, zd, thd) = match s.tick {
+            Some(t) if matches!(s.phase, Phase::Mission(_)) => (
+                t.record.reference.x,
+                t.record.reference.z,
+                t.record.control.theta_d,
+            ),
             _ => (f64::NAN, f64::NAN, f64::NAN),
         };
         if self.rows.len() == Self::CAPACITY {
@@ -733,6 +731,9 @@ impl MissionPanel {
     /// Draws the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
         ui.heading("Mission");
+        let running = sh
+            .snap
+            .is_some_and(|s| matches!(s.phase, Phase::Mission(_) | Phase::Paused(..)));
         ui.horizontal(|ui| {
             let l = ui.label("Mission file");
             ui.add(egui::TextEdit::singleline(&mut self.path).desired_width(f32::INFINITY))
@@ -774,9 +775,6 @@ impl MissionPanel {
             if ui.add_enabled(r, egui::Button::new("Redo")).clicked() {
                 self.editor.redo();
             }
-            let running = sh
-                .snap
-                .is_some_and(|s| matches!(s.phase, Phase::Mission(_) | Phase::Paused(..)));
             let apply = ui.button("Use this mission").on_hover_text(if running {
                 "a mission is running: you choose whether the new one takes over at the end of the current piece"
             } else {
@@ -797,9 +795,6 @@ impl MissionPanel {
                 }
             }
         });
-        let running = sh
-            .snap
-            .is_some_and(|s| matches!(s.phase, Phase::Mission(_) | Phase::Paused(..)));
         if !running {
             self.confirm = None;
         }

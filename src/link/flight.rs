@@ -284,11 +284,21 @@ impl DroneFlight {
         if matches!(self.phase, Phase::Mission(_) | Phase::Paused(..)) {
             return Err("a mission is running: abort it first");
         }
-        let gains = *self.controller.gains();
-        (self.mission_begin_s, self.mission_end_s) = drone_window(mission);
-        self.mission = mission.clone();
-        self.controller = Controller::new(gains, mission.params, mission.control);
+        self.load_mission(mission.clone());
         Ok(())
+    }
+
+    /// Makes `mission` the one flown next, keeping the gains in use.
+    fn load_mission(&mut self, mission: Mission) {
+        let gains = *self.controller.gains();
+        (self.mission_begin_s, self.mission_end_s) = drone_window(&mission);
+        self.controller = Controller::new(gains, mission.params, mission.control);
+        self.mission = mission;
+    }
+
+    /// Whether the drone is on the ground (or the flight over): not yet flying, landed, or done.
+    pub fn on_ground(&self) -> bool {
+        matches!(self.phase, Phase::Connecting | Phase::Idle | Phase::Done)
     }
 
     /// Queues `mission` to replace the running one at the end of the piece being flown (the current move,
@@ -603,9 +613,6 @@ impl DroneFlight {
         let Some(q) = self.queued.take() else { return };
         self.link.hover();
         self.phase = Phase::Holding;
-        let gains = *self.controller.gains();
-        (self.mission_begin_s, self.mission_end_s) = drone_window(&q.mission);
-        self.controller = Controller::new(gains, q.mission.params, q.mission.control);
         self.event(
             now,
             Level::Info,
@@ -614,7 +621,7 @@ impl DroneFlight {
                 q.at_s, q.mission.name
             ),
         );
-        self.mission = q.mission;
+        self.load_mission(q.mission);
     }
 
     fn start_mission(&mut self, now: Duration) {
