@@ -674,6 +674,8 @@ pub struct MissionPanel {
     /// The draft validated by the foundation's rules: the mission, or the field an error concerns and the
     /// error (refreshed by [`Self::validate`]).
     pub check: Result<crate::mission::Mission, (DraftField, String)>,
+    /// The draft `check` was computed from.
+    checked: Option<MissionDraft>,
 }
 
 impl MissionPanel {
@@ -690,6 +692,7 @@ impl MissionPanel {
             },
             path,
             check: Err((DraftField::Mission, "not validated yet".into())),
+            checked: None,
         }
     }
 
@@ -711,13 +714,18 @@ impl MissionPanel {
         }
     }
 
-    /// Validates the draft (every frame: the canvas previews it, the fields show its errors).
+    /// Validates the draft when it changed (called every frame: the canvas previews it, the fields show its
+    /// errors).
     pub fn validate(&mut self) {
+        if self.checked.as_ref() == Some(&self.editor.draft) {
+            return;
+        }
         self.check = self
             .editor
             .draft
             .validate(std::path::Path::new(&self.path))
             .map_err(|(f, e)| (f, e.message));
+        self.checked = Some(self.editor.draft.clone());
     }
 
     /// The validation error about `field`, if any.
