@@ -7,12 +7,13 @@ mod common;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use pvtol_station::cli::{default_gains, fly_mission};
 use pvtol_station::control::Controller;
+use pvtol_station::control::default_gains;
 use pvtol_station::metrics::MetricsAccumulator;
 use pvtol_station::mission::Mission;
 use pvtol_station::model::{self, Plant};
 use pvtol_station::params::{ControlSettings, PhysicalParams};
+use pvtol_station::runner::fly_ideal;
 use pvtol_station::sim::ideal::IdealFlight;
 use pvtol_station::telemetry::Targets;
 
@@ -58,7 +59,7 @@ fn benches(c: &mut Criterion) {
                 save: Some(path.clone()),
                 connect: None,
             };
-            black_box(fly_mission(&m, default_gains(), Some(&targets)).unwrap())
+            black_box(fly_ideal(&m, default_gains(), Some(&targets)).unwrap())
         })
     });
     g.finish();

@@ -9,7 +9,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{Criterion, Throughput};
-use pvtol_station::cli::default_gains;
+use pvtol_station::control::default_gains;
 use pvtol_station::link::at::{AtCommand, AtEncoder, Pcmd};
 use pvtol_station::link::flight::{DroneFlight, FlightConfig};
 use pvtol_station::link::navdata::{self, ControlState, DroneState, Navdata, NavdataDemo};

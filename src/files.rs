@@ -93,66 +93,35 @@ impl Source {
         FileError::at(&self.path, location, message)
     }
 
-    /// Byte ranges of the `n`-th `[[name]]` array-of-tables entry (up to the next table header).
+    /// Byte range of the `n`-th `[[name]]` array-of-tables entry: from its header to the end of its last
+    /// value (spans of the `toml` crate's parse).
     fn nth_table_range(&self, name: &str, n: usize) -> Option<(usize, usize)> {
-        let header = format!("[[{name}]]");
-        let mut starts = Vec::new();
-        let mut offset = 0;
-        let mut all_headers = Vec::new();
-        for line in self.text.split_inclusive('\n') {
-            let t = line.trim_start();
-            if t.starts_with('[') {
-                all_headers.push(offset);
-                if t.trim_end().starts_with(&header) {
-                    starts.push(offset);
-                }
-            }
-            offset += line.len();
-        }
-        let start = *starts.get(n)?;
-        let end = all_headers
-            .iter()
-            .copied()
-            .find(|&h| h > start)
-            .unwrap_or(self.text.len());
+        let doc = toml::de::DeTable::parse(&self.text).ok()?;
+        let entry = array_tables(doc.get_ref(), name)?.into_iter().nth(n)?;
+        let first = entry.iter().map(|(k, _)| k.span().start).min()?;
+        let end = entry.iter().map(|(_, v)| v.span().end).max()?;
+        // The header is the last `[[name]]` before the entry's first key.
+        let start = self.text[..first].rfind(&format!("[[{name}]]"))?;
         Some((start, end))
     }
 
-    /// Byte range of the `[name]` table.
-    fn table_range(&self, name: &str) -> Option<(usize, usize)> {
-        let header = format!("[{name}]");
-        let mut offset = 0;
-        let mut start = None;
-        for line in self.text.split_inclusive('\n') {
-            let t = line.trim();
-            if t.starts_with('[') {
-                if start.is_some() {
-                    return start.map(|s| (s, offset));
-                }
-                if t.starts_with(&header) {
-                    start = Some(offset);
-                }
+    /// Location of `path` (a key, or a table and a key: `["params", "mass_kg"]`) in the document.
+    fn locate_path(&self, path: &[&str]) -> Option<(usize, usize)> {
+        let doc = toml::de::DeTable::parse(&self.text).ok()?;
+        let mut table = doc.get_ref();
+        let (last, tables) = path.split_last()?;
+        for t in tables {
+            match &find(table, t)?.1.get_ref() {
+                toml::de::DeValue::Table(inner) => table = inner,
+                _ => return None,
             }
-            offset += line.len();
         }
-        start.map(|s| (s, self.text.len()))
-    }
-
-    /// The first line in `range` where `key` is assigned (`key =`), or the range's start.
-    fn key_in(&self, range: (usize, usize), key: &str) -> (usize, usize) {
-        let slice = &self.text[range.0..range.1];
-        let mut offset = range.0;
-        for line in slice.split_inclusive('\n') {
-            if let Some(col) = find_key(line, key) {
-                return line_col(&self.text, offset + col);
-            }
-            offset += line.len();
-        }
-        line_col(&self.text, range.0)
+        let (key, _) = find(table, last)?;
+        Some(line_col(&self.text, key.span().start))
     }
 
     /// The `n`-th `[[table]]` entry as a TOML text of its own, with the same byte offsets as the whole file
-    /// (everything else, its header and its `tag_key` line blanked), and the string value of `tag_key`.
+    /// (everything else, its header and its `tag_key` assignment blanked), and the string value of `tag_key`.
     pub fn isolate_array_table(
         &self,
         table: &str,
@@ -160,36 +129,35 @@ impl Source {
         tag_key: &str,
     ) -> Option<(String, String)> {
         let (start, end) = self.nth_table_range(table, n)?;
-        let mut out = String::with_capacity(self.text.len());
-        let mut tag = String::new();
-        let mut offset = 0;
-        for line in self.text.split_inclusive('\n') {
-            let inside = offset > start && offset < end;
-            let is_tag = inside && find_key(line, tag_key).is_some();
-            if is_tag {
-                let value = line.split_once('=').map(|(_, v)| v).unwrap_or("");
-                tag = value
-                    .split('#')
-                    .next()
-                    .unwrap_or("")
-                    .trim()
-                    .trim_matches('"')
-                    .to_owned();
+        let doc = toml::de::DeTable::parse(&self.text).ok()?;
+        let entry = array_tables(doc.get_ref(), table)?.into_iter().nth(n)?;
+        let (tag, blank) = match find(entry, tag_key) {
+            Some((k, v)) => {
+                let tag = match v.get_ref() {
+                    toml::de::DeValue::String(s) => s.to_string(),
+                    _ => String::new(),
+                };
+                (tag, Some((k.span().start, v.span().end)))
             }
-            if inside && !is_tag {
-                out.push_str(line);
-            } else {
-                // Same byte length, so that spans in `out` are spans in the file.
-                for c in line.chars() {
-                    if c == '\n' {
-                        out.push('\n');
-                    } else {
-                        out.extend(std::iter::repeat_n(' ', c.len_utf8()));
-                    }
+            None => (String::new(), None),
+        };
+        let header_end = self.text[start..]
+            .find('\n')
+            .map_or(self.text.len(), |i| start + i);
+        // Same byte length, so that spans in `out` are spans in the file.
+        let out: String = self
+            .text
+            .char_indices()
+            .map(|(i, c)| {
+                let keep =
+                    i >= header_end && i < end && !blank.is_some_and(|(a, b)| i >= a && i < b);
+                match c {
+                    '\n' => "\n".to_owned(),
+                    c if keep => c.to_string(),
+                    c => " ".repeat(c.len_utf8()),
                 }
-            }
-            offset += line.len();
-        }
+            })
+            .collect();
         Some((out, tag))
     }
 
@@ -200,14 +168,17 @@ impl Source {
         n: usize,
         key: Option<&str>,
     ) -> Option<(usize, usize)> {
-        let range = self.nth_table_range(table, n)?;
-        Some(match key {
-            Some(k) => self.key_in(range, k),
-            None => line_col(&self.text, range.0),
-        })
+        let doc = toml::de::DeTable::parse(&self.text).ok()?;
+        let entry = array_tables(doc.get_ref(), table)?.into_iter().nth(n)?;
+        match key.and_then(|k| find(entry, k)) {
+            Some((k, _)) => Some(line_col(&self.text, k.span().start)),
+            None => self
+                .nth_table_range(table, n)
+                .map(|(start, _)| line_col(&self.text, start)),
+        }
     }
 
-    /// Location of the `item`-th inline table `{ ... }` of the array `key` inside the `n`-th `[[table]]`.
+    /// Location of the `item`-th element of the array `key` inside the `n`-th `[[table]]`.
     pub fn locate_array_item(
         &self,
         table: &str,
@@ -215,68 +186,53 @@ impl Source {
         key: &str,
         item: usize,
     ) -> Option<(usize, usize)> {
-        let range = self.nth_table_range(table, n)?;
-        let (line, _) = self.key_in(range, key);
-        let key_offset = offset_of_line(&self.text, line)?;
-        let rest = &self.text[key_offset..range.1];
-        let pos = rest
-            .match_indices('{')
-            .nth(item)
-            .map(|(i, _)| key_offset + i)?;
-        Some(line_col(&self.text, pos))
+        let doc = toml::de::DeTable::parse(&self.text).ok()?;
+        let entry = array_tables(doc.get_ref(), table)?.into_iter().nth(n)?;
+        let (_, value) = find(entry, key)?;
+        match value.get_ref() {
+            toml::de::DeValue::Array(items) => items
+                .get(item)
+                .map(|v| line_col(&self.text, v.span().start)),
+            _ => None,
+        }
     }
 
     /// Location of `key` in the `[table]` table, or at top level when `table` is `None`.
     pub fn locate_key(&self, table: Option<&str>, key: &str) -> Option<(usize, usize)> {
-        let range = match table {
-            Some(t) => self.table_range(t)?,
-            None => {
-                let end = self.text.lines().scan(0usize, |off, l| {
-                    let here = *off;
-                    *off += l.len() + 1;
-                    Some((here, l))
-                });
-                let first_table = end
-                    .filter(|(_, l)| l.trim_start().starts_with('['))
-                    .map(|(o, _)| o)
-                    .next();
-                (0, first_table.unwrap_or(self.text.len()))
-            }
-        };
-        let slice = &self.text[range.0..range.1];
-        slice
-            .split_inclusive('\n')
-            .scan(range.0, |off, line| {
-                let here = *off;
-                *off += line.len();
-                Some((here, line))
-            })
-            .find_map(|(off, line)| find_key(line, key).map(|c| line_col(&self.text, off + c)))
-    }
-}
-
-/// Column (byte offset in `line`) where `key` is assigned as `key =` or `key=`, ignoring comments.
-fn find_key(line: &str, key: &str) -> Option<usize> {
-    let code = line.split('#').next().unwrap_or("");
-    let mut search = 0;
-    while let Some(i) = code[search..].find(key) {
-        let at = search + i;
-        let before_ok = at == 0
-            || !code.as_bytes()[at - 1].is_ascii_alphanumeric() && code.as_bytes()[at - 1] != b'_';
-        let after = code[at + key.len()..].trim_start();
-        if before_ok && after.starts_with('=') && !after.starts_with("==") {
-            return Some(at);
+        match table {
+            Some(t) => self.locate_path(&[t, key]),
+            None => self.locate_path(&[key]),
         }
-        search = at + key.len();
     }
-    None
 }
 
-fn offset_of_line(text: &str, line: usize) -> Option<usize> {
-    if line == 1 {
-        return Some(0);
+type Entry<'a, 'i> = (
+    &'a toml::Spanned<toml::de::DeString<'i>>,
+    &'a toml::Spanned<toml::de::DeValue<'i>>,
+);
+
+/// The entry of `key` in a parsed table.
+fn find<'a, 'i>(table: &'a toml::de::DeTable<'i>, key: &str) -> Option<Entry<'a, 'i>> {
+    table.iter().find(|(k, _)| k.get_ref().as_ref() == key)
+}
+
+/// The tables of the array of tables `name` (`[[name]]`), in order.
+fn array_tables<'a, 'i>(
+    doc: &'a toml::de::DeTable<'i>,
+    name: &str,
+) -> Option<Vec<&'a toml::de::DeTable<'i>>> {
+    match find(doc, name)?.1.get_ref() {
+        toml::de::DeValue::Array(items) => Some(
+            items
+                .iter()
+                .filter_map(|v| match v.get_ref() {
+                    toml::de::DeValue::Table(t) => Some(t),
+                    _ => None,
+                })
+                .collect(),
+        ),
+        _ => None,
     }
-    text.match_indices('\n').nth(line - 2).map(|(i, _)| i + 1)
 }
 
 /// 1-based (line, column) of a byte offset.
@@ -293,6 +249,42 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
         .count()
         + 1;
     (line, col)
+}
+
+fn dir_of(path: &Path) -> &Path {
+    match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    }
+}
+
+fn temp_beside(path: &Path, text: &str) -> std::io::Result<tempfile::NamedTempFile> {
+    use std::io::Write as _;
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".pvtol-saving-")
+        .tempfile_in(dir_of(path))?;
+    tmp.write_all(text.as_bytes())?;
+    tmp.as_file().sync_all()?;
+    Ok(tmp)
+}
+
+/// Writes `text` to a new file at `path`: through a temporary file beside it, persisted without clobbering,
+/// so that nothing half-written is ever left and a file that exists (even one created meanwhile) is never
+/// replaced (`ErrorKind::AlreadyExists`).
+pub fn write_new(path: &Path, text: &str) -> std::io::Result<()> {
+    temp_beside(path, text)?
+        .persist_noclobber(path)
+        .map(|_| ())
+        .map_err(|e| e.error)
+}
+
+/// Replaces the file at `path` (or creates it) with `text` atomically: through a temporary file beside it and
+/// a rename, so that a failed save leaves the file on disk as it was.
+pub fn replace(path: &Path, text: &str) -> std::io::Result<()> {
+    temp_beside(path, text)?
+        .persist(path)
+        .map(|_| ())
+        .map_err(|e| e.error)
 }
 
 /// Resolves `rel` against the directory of the file `base`.
@@ -325,5 +317,29 @@ mod tests {
             Some((7, 1))
         );
         assert_eq!(s.locate_key(None, "name"), Some((1, 1)));
+    }
+
+    #[test]
+    fn a_hash_inside_a_string_is_not_a_comment() {
+        let s = Source::from_text(
+            "m.toml",
+            "name = \"a # b = 1\"\n[params]\nnote = \"mass_kg = 2 # not this\" # nor this mass_kg = 3\nmass_kg = -1\n",
+        );
+        assert_eq!(s.locate_key(Some("params"), "mass_kg"), Some((4, 1)));
+        assert_eq!(s.locate_key(None, "b"), None);
+    }
+
+    #[test]
+    fn new_files_are_never_clobbered_and_replacements_are_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("g.toml");
+        write_new(&p, "one").unwrap();
+        let e = write_new(&p, "two").unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::AlreadyExists);
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "one");
+        replace(&p, "three").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "three");
+        // Nothing but the file is left in the directory.
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 }

@@ -2,9 +2,13 @@
 //! nonlinear Lyapunov-based controller of the paper "PVTOL maneuvers guided by a high-level nonlinear
 //! controller applied to a rotorcraft machine".
 //!
-//! The modules follow the data: [`mission`] (what should happen) -> [`control`] (the paper's laws and
-//! gains) -> [`model`] / [`sim`] (the vehicle) -> [`telemetry`] (Rerun) -> [`readback`] (recordings as
-//! regression tests) and [`cli`].
+//! The modules follow the data, and each imports only those before it in this order (a test checks it):
+//! [`files`] and [`params`] (the user's files, the vehicle's parameters) -> [`mission`] (what should happen)
+//! -> [`model`] (the plant) -> [`control`] (the paper's laws, gains and design) -> [`record`] (a flight's
+//! record and observers) -> [`link`] (the AR.Drone protocol, sans-IO, and its UDP edge) -> [`sim`] (the ideal
+//! model and the emulated AR.Drone, in process or on UDP) -> [`metrics`] -> [`telemetry`] (Rerun) ->
+//! [`readback`] (recordings as regression tests) -> [`runner`] (whole flights) -> [`app`] (the window) ->
+//! [`cli`].
 
 pub mod app;
 pub mod cli;
@@ -16,5 +20,7 @@ pub mod mission;
 pub mod model;
 pub mod params;
 pub mod readback;
+pub mod record;
+pub mod runner;
 pub mod sim;
 pub mod telemetry;

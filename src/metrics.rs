@@ -3,7 +3,7 @@
 
 use serde::Serialize;
 
-use crate::sim::{FlightObserver, TickRecord};
+use crate::record::{FlightObserver, TickRecord};
 
 /// What the metrics need of one tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

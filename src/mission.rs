@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use crate::control::Gains;
 use crate::files::{FileError, Source, relative_to};
 use crate::params::{ControlSettings, PhysicalParams};
 
@@ -391,31 +390,6 @@ impl Mission {
             })
             .collect()
     }
-
-    /// The gains the mission names, if any.
-    pub fn gains(&self) -> Result<Option<Gains>, FileError> {
-        self.gains_path.as_deref().map(load_gains).transpose()
-    }
-}
-
-/// Loads and validates a gains file (`[z]`, `[theta]`, `[x]`, each with `k1` .. `k4`).
-pub fn load_gains(path: &Path) -> Result<Gains, FileError> {
-    gains_from_source(&Source::read(path)?)
-}
-
-/// Parses and validates gains from TOML text.
-pub fn gains_from_source(src: &Source) -> Result<Gains, FileError> {
-    let g: Gains = src.parse()?;
-    for (l, i, v) in g.iter() {
-        if !v.is_finite() || v <= 0.0 {
-            let key = format!("k{i}");
-            return Err(src.error(
-                src.locate_key(Some(l), &key),
-                format!("[{l}] {key}: expected a finite gain > 0, got {v}"),
-            ));
-        }
-    }
-    Ok(g)
 }
 
 struct Compiler<'a> {

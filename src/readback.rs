@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use rerun::dataframe::external::re_chunk_store::ColumnDescriptor;
 use rerun::dataframe::{QueryEngine, QueryExpression, SparseFillStrategy};
 use rerun::external::arrow::array::{Array, AsArray};
 use rerun::external::arrow::compute::cast;
@@ -11,7 +12,7 @@ use rerun::external::arrow::datatypes::{DataType, Float64Type, Int64Type};
 
 use crate::files::FileError;
 use crate::metrics::{MetricSample, MetricsAccumulator, Summary};
-use crate::telemetry::TIMELINE;
+use crate::telemetry::schema::{self, TIMELINE};
 
 /// One recorded temporal entity: its times and, for scalars, its values.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -94,13 +95,17 @@ fn read_series(
 ) -> Result<Series, String> {
     let mut handle = engine.query(query);
     let selected = handle.selected_contents().to_vec();
-    let time_idx = selected.iter().position(|(_, d)| matches!(d, rerun::dataframe::external::re_chunk_store::ColumnDescriptor::Time(t) if t.timeline_name().as_str() == TIMELINE));
-    let scalar_idx = selected.iter().position(|(_, d)| {
-        matches!(d, rerun::dataframe::external::re_chunk_store::ColumnDescriptor::Component(c) if c.component.as_str().ends_with("scalars"))
-    });
-    let text_idx = selected.iter().position(|(_, d)| {
-        matches!(d, rerun::dataframe::external::re_chunk_store::ColumnDescriptor::Component(c) if c.component.as_str() == "TextLog:text")
-    });
+    // Columns are found by name: the timeline, the scalar and the text-log components.
+    let scalars = rerun::Scalars::descriptor_scalars().component;
+    let texts = rerun::TextLog::descriptor_text().component;
+    let column =
+        |want: &dyn Fn(&ColumnDescriptor) -> bool| selected.iter().position(|(_, d)| want(d));
+    let time_idx = column(
+        &|d| matches!(d, ColumnDescriptor::Time(t) if t.timeline_name().as_str() == TIMELINE),
+    );
+    let scalar_idx =
+        column(&|d| matches!(d, ColumnDescriptor::Component(c) if c.component == scalars));
+    let text_idx = column(&|d| matches!(d, ColumnDescriptor::Component(c) if c.component == texts));
     let mut series = Series::default();
     while let Some(row) = handle.next_row() {
         if let Some(i) = time_idx {
@@ -146,24 +151,12 @@ fn read_series(
     Ok(series)
 }
 
-/// Entities the metrics need.
-const NEEDED: [&str; 8] = [
-    "pose/x",
-    "pose/z",
-    "pose/theta",
-    "reference/x",
-    "reference/z",
-    "forces/u",
-    "bounds/thrust",
-    "bounds/pitch",
-];
-
 impl Recording {
     /// Recomputes the flight metrics from the recorded pose, reference, thrust and bound flags.
     /// `settle_time_s` overrides the one the recording holds.
     pub fn summary(&self, path: &Path, settle_time_s: Option<f64>) -> Result<Summary, FileError> {
-        let mut cols = Vec::with_capacity(NEEDED.len());
-        for name in NEEDED {
+        let mut cols = Vec::with_capacity(schema::METRIC_INPUTS.len());
+        for name in schema::METRIC_INPUTS.map(|e| e.path) {
             let s = self.temporal.get(name).ok_or_else(|| {
                 err(
                     path,
@@ -173,20 +166,25 @@ impl Recording {
             cols.push(s);
         }
         let times = &cols[0].t_ns;
-        for (name, s) in NEEDED.iter().zip(&cols) {
+        for (name, s) in schema::METRIC_INPUTS.iter().map(|e| e.path).zip(&cols) {
             if s.t_ns != *times || s.values.len() != times.len() {
                 return Err(err(
                     path,
                     format!(
-                        "`{name}` has {} samples where `pose/x` has {}: the recording is incomplete",
+                        "`{name}` has {} samples where `{}` has {}: the recording is incomplete",
                         s.values.len(),
+                        schema::POSE_X.path,
                         times.len()
                     ),
                 ));
             }
         }
         let settle = settle_time_s
-            .or_else(|| self.static_scalars.get("mission/settle_time_s").copied())
+            .or_else(|| {
+                self.static_scalars
+                    .get(schema::MISSION_SETTLE_TIME_S.path)
+                    .copied()
+            })
             .unwrap_or(5.0);
         let mut acc = MetricsAccumulator::new(settle);
         for (k, &t_ns) in times.iter().enumerate() {

@@ -3,12 +3,12 @@
 mod common;
 use common::*;
 
-use pvtol_station::cli::default_gains;
+use pvtol_station::control::default_gains;
 use pvtol_station::metrics::MetricsAccumulator;
 use pvtol_station::mission::Mission;
 use pvtol_station::model;
+use pvtol_station::record::{FlightObserver, TickRecord};
 use pvtol_station::sim::ideal::IdealFlight;
-use pvtol_station::sim::{FlightObserver, TickRecord};
 
 #[derive(Default)]
 struct Log(Vec<TickRecord>);

@@ -75,7 +75,7 @@ fn shipped_default_gains_are_the_default_design() {
     let out = bin(&["gains", "design"]);
     assert!(out.status.success());
     let designed: Gains = toml::from_str(&String::from_utf8_lossy(&out.stdout)).unwrap();
-    let shipped = pvtol_station::cli::default_gains();
+    let shipped = pvtol_station::control::default_gains();
     for ((l, i, a), (_, _, b)) in designed.iter().zip(shipped.iter()) {
         assert!(rel_eq(a, b), "K{l}{i}: designed {a}, shipped {b}");
     }
@@ -99,7 +99,7 @@ fn check_flags_a_violated_bound_and_names_it() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("hot.toml");
     // Kz1 + Kz3 = 20 > B_z = 14.08: the altitude loop can ask for more than u_max.
-    let mut g = pvtol_station::cli::default_gains();
+    let mut g = pvtol_station::control::default_gains();
     g.z.k1 = 8.0;
     g.z.k3 = 12.0;
     std::fs::write(&path, g.to_toml()).unwrap();

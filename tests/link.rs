@@ -6,17 +6,21 @@ use common::*;
 use std::net::SocketAddr;
 use std::time::Duration;
 
-use pvtol_station::cli::default_gains;
+use pvtol_station::control::default_gains;
 use pvtol_station::link::at::{self, AtCommand};
-use pvtol_station::link::client::{Dest, LinkClient, LinkConfig, LinkEvent, Transmit, WAKE_UP};
+use pvtol_station::link::client::{
+    Dest, LinkClient, LinkConfig, LinkEvent, Timer, Transmit, WAKE_UP,
+};
+use pvtol_station::link::events::{FlightError, FlightEvent};
 use pvtol_station::link::flight::{DroneFlight, FlightConfig};
 use pvtol_station::link::navdata::{
     self, ControlState, DroneState, Navdata, NavdataDemo, StateBit,
 };
 use pvtol_station::mission::Mission;
 use pvtol_station::readback;
+use pvtol_station::record::Level;
 use pvtol_station::sim::ardrone::EmulatorConfig;
-use pvtol_station::sim::inproc::InProcess;
+use pvtol_station::sim::inproc::{InProcess, RunError};
 use pvtol_station::sim::network::Faults;
 use pvtol_station::telemetry::{self, DroneRecorder, Targets, Telemetry};
 
@@ -197,11 +201,9 @@ fn in_process_ellipse_through_the_link_tracks_the_truth_within_10_cm() {
     );
     assert!(r.drone.trimmed(), "FTRIM was sent while landed");
     assert_eq!(r.drone.control_state(), ControlState::Landed);
-    assert!(
-        !rec.events.iter().any(|(_, warn, _)| *warn),
-        "{:?}",
-        rec.events
-    );
+    // The flight's story, in order, every event at the information level.
+    assert_eq!(kinds(&rec), UNATTENDED_FLIGHT, "{:?}", rec.events);
+    assert!(rec.events.iter().all(|(_, e)| e.level() == Level::Info));
     assert_everything_sent_is_bounded(r.sent.as_ref().unwrap());
 }
 
@@ -239,11 +241,8 @@ fn ten_percent_loss_and_50_ms_latency_complete_the_ellipse_without_failsafe() {
     let mut r = rig(&m, EmulatorConfig::default(), faults);
     let mut rec = DroneRecorder::new(m.settle_time_s, None);
     r.run(&mut rec, Duration::from_secs(300)).unwrap();
-    assert!(
-        !rec.events.iter().any(|(_, _, e)| e.contains("failsafe")),
-        "{:?}",
-        rec.events
-    );
+    // Under loss the stream goes quiet now and then, never for 300 ms: the same story as without faults.
+    assert_eq!(kinds(&rec), UNATTENDED_FLIGHT, "{:?}", rec.events);
     let truth = rec.truth_metrics.summary();
     assert_eq!(truth.ticks, 24_001, "the whole lap");
     assert!(
@@ -278,8 +277,40 @@ fn drone_that_stops_answering_gets_hover_within_300_ms_and_land_within_2_5_s() {
     }
     let stop = r.now;
     r.drone.answering = false;
-    let _ = r.run(&mut rec, stop + Duration::from_secs(60));
+    let end = r.run(&mut rec, stop + Duration::from_secs(60));
     rec.finish();
+    let land_after = LinkConfig::default().land_after;
+    assert_eq!(
+        end,
+        Err(RunError::Flight(FlightError::StaleNavdata {
+            after: land_after
+        }))
+    );
+    let hover_after = LinkConfig::default().hover_after;
+    let stale: Vec<&FlightEvent> = rec
+        .events
+        .iter()
+        .map(|(_, e)| e)
+        .filter(|e| e.level() != Level::Info)
+        .collect();
+    assert_eq!(
+        stale[..3],
+        [
+            &FlightEvent::StaleHover { after: hover_after },
+            &FlightEvent::StaleLand { after: land_after },
+            &FlightEvent::Failed(FlightError::StaleNavdata { after: land_after }),
+        ],
+        "{:?}",
+        rec.events
+    );
+    // A drone that never answers again never reports landed either: the landing time-out says so.
+    assert!(
+        matches!(
+            stale[3..],
+            [FlightEvent::Failed(FlightError::NoLanding { within, .. })] if *within == Duration::from_secs(20)
+        ),
+        "{stale:?}"
+    );
     let after: Vec<_> = pcmds(r.sent.as_ref().unwrap())
         .into_iter()
         .filter(|(t, _)| *t > stop)
@@ -313,18 +344,9 @@ fn drone_that_stops_answering_gets_hover_within_300_ms_and_land_within_2_5_s() {
     // The recording shows both, as events and as the values sent.
     let back = readback::read(&rrd).unwrap();
     let texts = &back.temporal["events"].texts;
-    assert!(
-        texts
-            .iter()
-            .any(|t| t.contains("no fresh navdata for 300 ms")),
-        "{texts:?}"
-    );
-    assert!(
-        texts
-            .iter()
-            .any(|t| t.contains("no fresh navdata for 2 s, landing")),
-        "{texts:?}"
-    );
+    for e in &stale {
+        assert!(texts.contains(&e.to_string()), "{e} not in {texts:?}");
+    }
     let pitch = &back.temporal["inputs/pitch"];
     let t_stop_ns = pitch
         .t_ns
@@ -361,13 +383,17 @@ fn a_drone_that_cannot_take_off_ends_the_flight_with_a_clear_error_after_a_landi
     let mut r = rig(&m, emulator, Faults::default());
     let mut rec = DroneRecorder::new(m.settle_time_s, None);
     let err = r.run(&mut rec, Duration::from_secs(60)).unwrap_err();
-    assert!(
-        err.contains("did not reach flight within 10.0 s of the take-off command"),
-        "{err}"
+    assert_eq!(
+        err,
+        RunError::Flight(FlightError::NoFlight {
+            within: Duration::from_secs(10),
+            last: Some(ControlState::Landed)
+        })
     );
     assert!(
-        err.contains("last control state Some(Landed)")
-            && err.contains("expected Flying or Hovering"),
+        err.to_string().contains(
+            "did not reach flight within 10.0 s of the take-off command: last control state Some(Landed), expected Flying or Hovering"
+        ),
         "{err}"
     );
     let cmds = pcmds(r.sent.as_ref().unwrap());
@@ -532,10 +558,103 @@ fn a_mission_queued_in_flight_takes_over_at_the_end_of_the_current_piece_and_not
     let expected = next.reference(t.t_ns as f64 * 1e-9);
     assert_eq!((t.reference.x, t.reference.z), (expected.x, expected.z));
     assert!(
-        rec.events
-            .iter()
-            .any(|(_, _, e)| e.contains("loaded, hovering; start it when ready")),
+        rec.events.iter().any(|(_, e)| *e
+            == FlightEvent::QueuedTookOver {
+                name: next.name.clone(),
+                at_s
+            }),
         "{:?}",
         rec.events
+    );
+}
+
+#[test]
+fn poll_timeout_names_the_next_deadline_and_none_once_closed() {
+    let cfg = LinkConfig::default();
+    let ms = Duration::from_millis;
+    let mut c = LinkClient::new(cfg, drone());
+    // Before anything: the first wake-up is due at once.
+    assert_eq!(c.poll_timeout(), Some(Duration::ZERO));
+    c.handle_timeout(Duration::ZERO);
+    drain(&mut c);
+    // No navdata yet: only the wake-up retry is armed (no PCMD timer), so a loop sleeps until it.
+    let t = c.timers();
+    assert_eq!(t.get(Timer::Pcmd), None);
+    assert_eq!(t.get(Timer::Send), None);
+    assert_eq!(t.get(Timer::Retry), Some(cfg.retry_period));
+    assert_eq!(c.poll_timeout(), Some(cfg.retry_period));
+    // Navdata at 50 ms: the answer is due at once, then PCMD every period.
+    c.handle_datagram(ms(50), drone(), &packet(1, &[StateBit::NavdataDemo], true));
+    assert_eq!(c.timers().get(Timer::Send), Some(ms(50)));
+    c.handle_timeout(ms(50));
+    drain(&mut c);
+    assert_eq!(c.timers().get(Timer::Send), None);
+    assert_eq!(c.timers().get(Timer::Pcmd), Some(ms(50) + cfg.pcmd_period));
+    // On the ground the stale-navdata failsafes are not armed; flying, they are, from the last fresh packet.
+    assert_eq!(c.timers().get(Timer::StaleHover), None);
+    c.takeoff();
+    assert_eq!(
+        c.timers().get(Timer::StaleHover),
+        Some(ms(50) + cfg.hover_after)
+    );
+    assert_eq!(
+        c.timers().get(Timer::StaleLand),
+        Some(ms(50) + cfg.land_after)
+    );
+    // Every deadline handled moves on: the next one is always later than the time just handled.
+    let mut now = ms(50);
+    for _ in 0..200 {
+        let next = c.poll_timeout().unwrap();
+        assert!(next > now, "{next:?} after {now:?}");
+        now = next;
+        c.handle_timeout(now);
+        drain(&mut c);
+    }
+    assert!(
+        now > cfg.land_after,
+        "the failsafes fired on the way: {now:?}"
+    );
+    // Closed: a last landing REF and hover PCMD go out at once; then nothing is armed and nothing goes out,
+    // whatever arrives.
+    c.close();
+    let last = drain(&mut c).0;
+    assert_eq!(
+        at_commands(&last),
+        [
+            AtCommand::land(),
+            AtCommand::Pcmd(pvtol_station::link::at::Pcmd::HOVER)
+        ]
+    );
+    assert_eq!(c.poll_timeout(), None);
+    c.handle_datagram(now, drone(), &packet(2, &[StateBit::ComWatchdog], true));
+    c.handle_timeout(now + Duration::from_secs(5));
+    assert!(drain(&mut c).0.is_empty());
+}
+
+#[test]
+fn a_flight_over_in_the_window_stops_sending() {
+    // The window's flight (operator mode) to a drone that never answers: after the answer time-out it is
+    // over, and from then on no wake-up (nor anything else) goes out.
+    let m = mission("hover.toml");
+    let (mut r, mut rec) = operator_rig(&m, 9);
+    r.sent = Some(Vec::new());
+    r.drone.answering = false;
+    run_for(&mut r, &mut rec, 6.0);
+    assert!(r.flight.is_done());
+    assert!(matches!(
+        r.flight.error(),
+        Some(FlightError::NoAnswer {
+            navdata_seen: false,
+            ..
+        })
+    ));
+    assert_eq!(r.flight.poll_timeout(), None);
+    let sent = r.sent.as_ref().unwrap().len();
+    assert!(sent >= 40, "wake-ups while waiting: {sent}");
+    run_for(&mut r, &mut rec, 5.0);
+    assert_eq!(
+        r.sent.as_ref().unwrap().len(),
+        sent,
+        "nothing after the end"
     );
 }

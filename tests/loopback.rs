@@ -9,7 +9,7 @@ use common::sim_drone::SimDrone;
 use std::process::Stdio;
 use std::time::Duration;
 
-use pvtol_station::cli::default_gains;
+use pvtol_station::control::default_gains;
 use pvtol_station::link::flight::{DroneFlight, FlightConfig};
 use pvtol_station::link::udp;
 use pvtol_station::mission::Mission;
@@ -64,16 +64,13 @@ fn ellipse_over_udp_takes_off_flies_the_lap_and_lands_within_10_cm_of_the_truth(
         "true RMS after settling {} m",
         s.rms_position_error_m
     );
-    let texts: Vec<&str> = rec.events.iter().map(|(_, _, t)| t.as_str()).collect();
-    for e in [
-        "take-off commanded",
-        "mission started",
-        "mission complete",
-        "landed",
-    ] {
-        assert!(texts.contains(&e), "{e} not in {texts:?}");
-    }
-    assert!(!texts.iter().any(|t| t.contains("failsafe")), "{texts:?}");
+    // The whole story, in order, every event at the information level: no failsafe, nothing ignored.
+    assert_eq!(kinds(&rec), UNATTENDED_FLIGHT, "{:?}", rec.events);
+    assert!(
+        rec.events
+            .iter()
+            .all(|(_, e)| e.level() == pvtol_station::record::Level::Info)
+    );
 }
 
 #[test]
@@ -155,13 +152,17 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
     // The hover mission's take-off and landing are the drone's own; the 10 s hold is the mission.
     let ticks = report["ticks"].as_u64().unwrap();
     assert!((1990..=2010).contains(&ticks), "{ticks}");
-    let events: Vec<String> = report["events"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|e| e.as_str().unwrap().to_owned())
-        .collect();
-    assert!(events.iter().any(|e| e.ends_with("landed")), "{events:?}");
+    let events = report["events"].as_array().unwrap();
+    let last = events.last().unwrap();
+    assert_eq!(
+        (
+            last["event"].as_str(),
+            last["level"].as_str(),
+            last["text"].as_str()
+        ),
+        (Some("landed"), Some("INFO"), Some("landed")),
+        "{events:?}"
+    );
     assert!(report["rms_position_error_m"].as_f64().unwrap() < 0.05);
     let back = pvtol_station::readback::read(&rrd).unwrap();
     for e in LINK_ENTITIES.into_iter().chain(["pose/x", "forces/u"]) {

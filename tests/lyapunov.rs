@@ -1,7 +1,7 @@
 //! Along a constant-reference step on the ideal model, V1 and V3 of eq. 5 never increase beyond
 //! integration tolerance, and their derivatives along the actual motion are <= 0.
 
-use pvtol_station::cli::default_gains;
+use pvtol_station::control::default_gains;
 use pvtol_station::files::Source;
 use pvtol_station::mission::Mission;
 use pvtol_station::model::State;

@@ -37,10 +37,11 @@ fn saved_flight_holds_every_entity_per_tick_and_check_recomputes_the_rms() {
     assert_eq!(ticks, 24_001);
 
     let rec = readback::read(&rrd).unwrap();
-    for (name, _) in SCALARS {
+    for (entity, _) in SCALARS {
+        let name = entity.path;
         let s = rec
             .temporal
-            .get(*name)
+            .get(name)
             .unwrap_or_else(|| panic!("no {name} in the recording"));
         assert_eq!(s.t_ns.len() as u64, ticks, "{name}: samples");
         assert_eq!(s.values.len() as u64, ticks, "{name}: values");
@@ -55,7 +56,19 @@ fn saved_flight_holds_every_entity_per_tick_and_check_recomputes_the_rms() {
         ticks,
         "drone pose per tick"
     );
-    assert!(rec.temporal.contains_key("world/trail"));
+    // The trail: one entity per minute of the two-minute lap (and the tick at 120 s starting a third), each
+    // segment starting where the last one ended.
+    let segments: Vec<&String> = rec
+        .temporal
+        .keys()
+        .filter(|k| k.starts_with("world/trail/"))
+        .collect();
+    assert_eq!(
+        segments,
+        ["world/trail/0000", "world/trail/0001", "world/trail/0002"],
+        "{:?}",
+        rec.temporal.keys().collect::<Vec<_>>()
+    );
     assert!(rec.temporal.contains_key("gains/z/k1") && rec.temporal.contains_key("events"));
     for s in ["world/reference", "world/waypoints"] {
         assert!(
@@ -159,5 +172,84 @@ fn check_rejects_files_that_are_not_recordings() {
     );
     let missing = readback::read(Path::new("/nonexistent/x.rrd")).unwrap_err();
     assert!(missing.to_string().contains("no such recording"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Flies `laps` two-minute laps of the ellipse on the in-process emulated AR.Drone, recorded to an `.rrd`
+/// whose trail segments are `segment_ticks` long; returns the file's size in bytes.
+fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> u64 {
+    use pvtol_station::control::default_gains;
+    use pvtol_station::link::flight::{DroneFlight, FlightConfig};
+    use pvtol_station::mission::Mission;
+    use pvtol_station::sim::ardrone::EmulatorConfig;
+    use pvtol_station::sim::inproc::InProcess;
+    use pvtol_station::telemetry::{self, DroneRecorder, Targets, Telemetry};
+    let path = dir.join(format!("laps-{laps}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"{laps} laps\"\n[[segment]]\nkind = \"ellipse\"\ncenter = {{ x = 0.0, z = 1.5 }}\n\
+             semi_axes = {{ x = 3.0, z = 1.0 }}\nperiod_s = 120.0\nlaps = {laps}\n"
+        ),
+    )
+    .unwrap();
+    let m = Mission::load(&path).unwrap();
+    let rrd = dir.join(format!("laps-{laps}-{segment_ticks}.rrd"));
+    let targets = Targets {
+        save: Some(rrd.clone()),
+        connect: None,
+    };
+    let stream = telemetry::open_stream(&targets, &m.name).unwrap();
+    let tel = Telemetry::new(stream, &m)
+        .unwrap()
+        .with_trail_segment_ticks(segment_ticks);
+    let mut rec = DroneRecorder::new(m.settle_time_s, Some(tel));
+    let flight = DroneFlight::new(
+        &m,
+        default_gains(),
+        FlightConfig::default(),
+        InProcess::drone_navdata_addr(),
+    );
+    // A battery that lasts the half hour (the emulator's default drains 6 %/min).
+    let emulator = EmulatorConfig {
+        battery_drain_per_min: 2.0,
+        ..Default::default()
+    };
+    let mut rig = InProcess::new(flight, emulator, Default::default(), 1);
+    rig.run(
+        &mut rec,
+        std::time::Duration::from_secs(u64::from(laps) * 120 + 120),
+    )
+    .unwrap();
+    rec.finish();
+    let back = readback::read(&rrd).unwrap();
+    assert_eq!(
+        back.temporal["pose/x"].values.len() as u64,
+        u64::from(laps) * 24_000 + 1,
+        "every tick recorded"
+    );
+    std::fs::metadata(&rrd).unwrap().len()
+}
+
+#[test]
+fn a_recording_grows_linearly_with_the_flight() {
+    let dir = scratch("linear");
+    let segmented = |laps: u32| {
+        recording_bytes(
+            &dir,
+            laps,
+            pvtol_station::telemetry::Telemetry::TRAIL_SEGMENT_TICKS,
+        ) as f64
+            / (2.0 * f64::from(laps))
+    };
+    // 2 and 10 minutes. With the whole trail re-logged every second (as before the segments), a minute cost
+    // 9.09 MB over 2 minutes and 13.74 MB over 30 (measured with `with_trail_segment_ticks(u64::MAX / 2)`).
+    let (short, long) = (segmented(1), segmented(5));
+    eprintln!(
+        "recording of the emulated drone: {short:.0} bytes per minute over 2 minutes, {long:.0} over 10 minutes"
+    );
+    // Linear: a minute of a long flight costs no more than a minute of a short one (whose fixed part, the
+    // blueprint and the static entities, is spread over fewer minutes).
+    assert!(long <= short * 1.05, "{long} vs {short} bytes per minute");
     let _ = std::fs::remove_dir_all(&dir);
 }

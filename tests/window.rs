@@ -540,7 +540,7 @@ fn validation_errors_show_next_to_the_field_they_concern_and_undo_clears_them() 
 }
 
 #[test]
-fn saving_over_a_file_not_loaded_here_or_dropping_parts_of_it_asks_first() {
+fn saving_over_a_file_not_loaded_here_asks_first_and_the_loaded_one_is_edited_in_place() {
     let dir = common::scratch("window-save");
     let mut h = harness(app());
     h.step();
@@ -567,7 +567,7 @@ fn saving_over_a_file_not_loaded_here_or_dropping_parts_of_it_asks_first() {
     h.step();
     h.get_by_label("Replace it").click();
     h.step();
-    let saved = pvtol_station::mission::load_gains(&gains).unwrap();
+    let saved = pvtol_station::control::Gains::load(&gains).unwrap();
     assert_eq!(
         saved,
         h.state().gains.gains,
@@ -595,35 +595,75 @@ fn saving_over_a_file_not_loaded_here_or_dropping_parts_of_it_asks_first() {
         (0.0, 1.0, 10.0),
         "the hover, at the take-off altitude"
     );
-    let omitted = h.state().mission.editor.draft.omitted.clone();
+    // The loaded file is the editor's own: saving edits it in place and asks nothing; moving the hover up
+    // half a metre changes that value alone, and the comment, [start], take-off and landing all survive.
+    h.state_mut().mission.editor.draft.waypoints[0].z = 1.5;
+    h.step();
+    h.get_by_label("Save mission").click();
+    h.step();
+    h.step();
+    assert!(h.query_by_label("Replace it").is_none(), "no question");
+    let saved = std::fs::read_to_string(&hover).unwrap();
     assert_eq!(
-        omitted,
-        ["[start]", "segment 1 (takeoff)", "segment 3 (land)"],
-        "what the draft does not hold"
+        saved,
+        original.replace("duration_s = 10.0\n", "duration_s = 10.0\nz = 1.5\n"),
+        "only the edit changed the file"
     );
-    h.get_by_label("Save mission").click();
-    h.step();
-    assert!(
-        h.query_by_label_contains(
-            "holds what the editor does not edit ([start], segment 1 (takeoff), segment 3 (land))"
-        )
-        .is_some(),
-        "{:?} {:?}",
-        h.state().mission.guard,
-        h.state().mission.error
-    );
-    h.get_by_label("Keep it").click();
-    h.step();
-    h.step();
-    assert_eq!(std::fs::read_to_string(&hover).unwrap(), original);
-    h.get_by_label("Save mission").click();
-    h.step();
-    h.step();
-    h.get_by_label("Replace it").click();
-    h.step();
     let m = pvtol_station::mission::Mission::load(&hover).unwrap();
     assert_eq!(m.name, "hover");
-    assert!(h.state().mission.editor.draft.omitted.is_empty());
+    assert_eq!(m.start, (0.0, 0.0));
+    assert_eq!(m.pieces.len(), 4, "take-off, hover, landing and its hold");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn saving_an_edited_mission_keeps_its_comments_and_what_the_editor_does_not_edit() {
+    let dir = common::scratch("window-save-comments");
+    let path = dir.join("commented.toml");
+    let original = "# Two set-points, written by hand.\nname = \"two\" # the name\nsettle_time_s = 5.0\n\n[params]\nmass_kg = 0.40 # a heavier hull\n\n# The climb is the drone's own.\n[[segment]]\nkind = \"takeoff\"\naltitude_m = 1.0\n\n[[segment]]\nkind = \"waypoints\" # the plan\ntransition_s = 2.0\npoints = [\n  { x = 0.0, z = 1.0, hold_s = 10.0 }, # first\n  { x = 1.0, z = 1.5, hold_s = 10.0 }, # second\n]\n\n[[segment]]\nkind = \"land\"\n";
+    std::fs::write(&path, original).unwrap();
+    let mut h = harness(common::ui::app_at(&path, 1.0));
+    h.step();
+    // Move the second waypoint, as a drag on the canvas does.
+    h.state_mut().mission.editor.checkpoint();
+    h.state_mut().mission.editor.move_to(1, 2.0, 1.25);
+    h.step();
+    h.get_by_label("Save mission").click();
+    h.step();
+    h.step();
+    let saved = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(
+        saved,
+        original.replace(
+            "{ x = 1.0, z = 1.5, hold_s = 10.0 }, # second",
+            "{ x = 2.0, z = 1.25, hold_s = 10.0 }, # second"
+        ),
+        "the comments, [params], take-off and landing survive; only the moved point changed"
+    );
+    // Adding a waypoint rewrites the waypoint segment alone; the rest of the file is still as written.
+    h.state_mut().mission.editor.add(3.0, 1.0);
+    h.step();
+    h.get_by_label("Save mission").click();
+    h.step();
+    h.step();
+    let saved = std::fs::read_to_string(&path).unwrap();
+    for kept in [
+        "# Two set-points, written by hand.",
+        "name = \"two\" # the name",
+        "mass_kg = 0.40 # a heavier hull",
+        "# The climb is the drone's own.",
+        "kind = \"takeoff\"",
+        "kind = \"land\"",
+    ] {
+        assert!(saved.contains(kept), "{kept:?} lost:\n{saved}");
+    }
+    let m = pvtol_station::mission::Mission::load(&path).unwrap();
+    assert_eq!(m.params.mass_kg, 0.40);
+    assert_eq!(
+        m.waypoints,
+        [(0.0, 0.0), (0.0, 1.0), (2.0, 1.25), (3.0, 1.0), (3.0, 0.0)],
+        "take-off point, the three set-points, landing point"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -773,7 +813,7 @@ fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
     .unwrap();
     let app = App::new(AppConfig {
         mission_path: path,
-        gains: pvtol_station::cli::default_gains(),
+        gains: pvtol_station::control::default_gains(),
         live: Some(live),
         viewer: "a file".into(),
         web_url: None,
@@ -824,5 +864,58 @@ fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
         .filter(|e| e.contains("mission started"))
         .count();
     assert_eq!(mission_starts, 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_gains_are_checked_for_the_vehicle_of_the_mission_flown() {
+    use pvtol_station::control::design;
+    use pvtol_station::params::PhysicalParams;
+    let dir = common::scratch("window-vehicle");
+    let light = dir.join("light.toml");
+    // A lighter vehicle than Table 1's: tau_max = 2 k1 a m g / 4 shrinks with the mass, and so does B_t.
+    std::fs::write(
+        &light,
+        "name = \"light\"\n[params]\nmass_kg = 0.25\n[[segment]]\nkind = \"hover\"\nz = 1.0\nduration_s = 5.0\n",
+    )
+    .unwrap();
+    let mut h = harness(common::ui::app_at(&light, 1.0));
+    wait_for(&mut h, "the vehicle", Duration::from_secs(10), |a| {
+        a.gains.vehicle.0 == "light"
+    });
+    h.step();
+    let bound = |c: &[design::Condition]| {
+        c.iter()
+            .find(|c| c.text == "Kt1 + Kt3 <= B_t")
+            .cloned()
+            .unwrap()
+    };
+    let shown = bound(&h.state().gains.conditions);
+    // The default gains hold for the Table 1 vehicle and break the bound for this one.
+    let g = pvtol_station::control::default_gains();
+    let table1 = bound(&design::check(
+        &g,
+        &PhysicalParams::default(),
+        &design::DesignInputs::default(),
+    ));
+    assert!(table1.holds(), "{}", table1.describe());
+    assert!(!shown.holds(), "{}", shown.describe());
+    assert!(
+        shown.rhs < table1.rhs * 0.7,
+        "B_t {} vs {}",
+        shown.rhs,
+        table1.rhs
+    );
+    assert!(
+        h.query_by_label_contains(&format!(
+            "Kt1 + Kt3 <= B_t: {:.4} vs {:.4}",
+            shown.lhs, shown.rhs
+        ))
+        .is_some()
+    );
+    assert!(
+        h.query_by_label_contains("checked for the vehicle of \"light\" ([params]): m = 0.25 kg")
+            .is_some()
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -10,13 +10,16 @@ use std::time::{Duration, Instant};
 
 use crate::control::Gains;
 use crate::link::client::LinkHealth;
-use crate::link::flight::{Action, DroneFlight, DroneTick, FlightConfig, Level, Phase};
+use crate::link::events::FlightEvent;
+use crate::link::flight::{Action, DroneFlight, DroneObserver, DroneTick, FlightConfig, Phase};
 use crate::link::navdata::ControlState;
 use crate::link::udp::{DroneAddress, UdpLink};
 use crate::mission::Mission;
 use crate::model::State;
+use crate::params::PhysicalParams;
+use crate::record::Level;
 use crate::sim::ardrone::EmulatorConfig;
-use crate::sim::inproc::{DroneObserver, InProcess};
+use crate::sim::inproc::InProcess;
 use crate::sim::network::Faults;
 use crate::telemetry::{self, Targets, Telemetry};
 
@@ -164,14 +167,16 @@ pub struct Snapshot {
     pub gains: Gains,
     /// Whether each of [`ACTIONS`] can act now, or why not.
     pub can: [Result<(), &'static str>; 8],
-    /// Events since the last snapshot: (mission time, warning, text).
-    pub events: Vec<(f64, bool, String)>,
+    /// Events since the last snapshot: (mission time, level, text).
+    pub events: Vec<(f64, Level, String)>,
     /// The recording in progress.
     pub recording: Option<std::path::PathBuf>,
     /// The last refusal or error, if any.
     pub error: Option<String>,
     /// The mission flown (its name).
     pub mission_name: String,
+    /// The vehicle of the mission flown (its `[params]`): what the gains are checked and designed for.
+    pub vehicle: PhysicalParams,
     /// The queued mission's name and when it takes over (mission clock, s).
     pub queued: Option<(String, f64)>,
 }
@@ -256,8 +261,19 @@ struct Observer {
     telemetry: Option<Telemetry>,
     live: Option<Telemetry>,
     last_tick: Option<DroneTick>,
-    events: Vec<(f64, bool, String)>,
+    events: Vec<(f64, Level, String)>,
     clock: SessionClock,
+}
+
+impl Observer {
+    /// An event of the window's own (connect, disconnect) or of the flight, at mission time `t_s`.
+    fn note(&mut self, t_s: f64, level: Level, text: String) {
+        let t_ns = self.clock.session_ns((t_s * 1e9) as i64);
+        for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
+            tel.event(t_ns, level, &text);
+        }
+        self.events.push((t_s, level, text));
+    }
 }
 
 impl DroneObserver for Observer {
@@ -271,17 +287,8 @@ impl DroneObserver for Observer {
         self.last_tick = Some(*t);
     }
 
-    fn event(&mut self, t_s: f64, level: Level, text: &str) {
-        let t_ns = self.clock.session_ns((t_s * 1e9) as i64);
-        for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.event(
-                t_ns,
-                if level == Level::Warn { "WARN" } else { "INFO" },
-                text,
-            );
-        }
-        self.events
-            .push((t_s, level == Level::Warn, text.to_owned()));
+    fn event(&mut self, t_s: f64, event: &FlightEvent) {
+        self.note(t_s, event.level(), event.to_string());
     }
 }
 
@@ -441,7 +448,7 @@ impl Loop {
         }
         self.obs.last_tick = None;
         self.obs
-            .event(0.0, Level::Info, &format!("connected to {to}"));
+            .note(0.0, Level::Info, format!("connected to {to}"));
     }
 
     fn disconnect(&mut self) {
@@ -459,7 +466,7 @@ impl Loop {
         // The flight's mission (a queued one may have taken over) is the one the next connection flies.
         self.mission = d.flight().mission().clone();
         self.drone = None;
-        self.obs.event(t, Level::Info, &text);
+        self.obs.note(t, Level::Info, text);
     }
 
     /// A drone over UDP still in the air when the loop must end is landed first (for at most 20 s): left
@@ -472,11 +479,8 @@ impl Loop {
             return;
         }
         let now = link.now();
-        self.obs.event(
-            flight.mission_time_s(now),
-            Level::Warn,
-            "the ground station is closing: landing first",
-        );
+        self.obs
+            .event(flight.mission_time_s(now), &FlightEvent::StationClosing);
         flight.land(now);
         let until = now + Duration::from_secs(20);
         while !flight.on_ground() && link.now() < until {
@@ -493,13 +497,13 @@ impl Loop {
             .into_iter()
             .flatten()
         {
-            crate::sim::FlightObserver::finish(t);
+            crate::record::FlightObserver::finish(t);
         }
     }
 
     fn record(&mut self, path: Option<std::path::PathBuf>) {
         if let Some(t) = &mut self.obs.telemetry {
-            crate::sim::FlightObserver::finish(t);
+            crate::record::FlightObserver::finish(t);
         }
         self.obs.telemetry = None;
         self.recording = None;
@@ -514,7 +518,7 @@ impl Loop {
         .and_then(|rec| Telemetry::new(rec, self.mission()))
         {
             Ok(mut t) => {
-                crate::sim::FlightObserver::gains_changed(
+                crate::record::FlightObserver::gains_changed(
                     &mut t,
                     self.obs.clock.now_ns(),
                     &self.gains,
@@ -561,7 +565,7 @@ impl Loop {
                     .into_iter()
                     .flatten()
                 {
-                    crate::sim::FlightObserver::gains_changed(t, t_ns, &g, &why);
+                    crate::record::FlightObserver::gains_changed(t, t_ns, &g, &why);
                 }
             }
             Command::SetMission(m) => match &mut self.drone {
@@ -646,6 +650,7 @@ impl Loop {
             recording: self.recording.clone(),
             error: None,
             mission_name: flight.mission().name.clone(),
+            vehicle: flight.mission().params,
             queued: flight.queued().map(|(n, t)| (n.to_owned(), t)),
         }
     }
@@ -672,6 +677,7 @@ impl Loop {
                     recording: None,
                     error: None,
                     mission_name: String::new(),
+                    vehicle: self.mission.params,
                     queued: None,
                 });
                 s.connection = None;
@@ -680,6 +686,7 @@ impl Loop {
                 s.can = ACTIONS.map(|_| Err("not connected: connect to a drone first"));
                 s.gains = self.gains;
                 s.mission_name = self.mission.name.clone();
+                s.vehicle = self.mission.params;
                 s.queued = None;
                 s.recording = self.recording.clone();
                 s
@@ -700,7 +707,7 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         clock: SessionClock::default(),
     };
     if let Some(l) = &mut obs.live {
-        crate::sim::FlightObserver::gains_changed(l, 0, &cfg.gains, "initial gains");
+        crate::record::FlightObserver::gains_changed(l, 0, &cfg.gains, "initial gains");
     }
     let mut lp = Loop {
         mission: cfg.mission.clone(),

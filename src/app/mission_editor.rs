@@ -2,7 +2,7 @@
 //! with undo and redo, loaded from and saved to the mission TOML of the foundation. Validation is the
 //! foundation's: the editor writes TOML and compiles it with [`Mission::from_source`].
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use crate::files::{FileError, Source};
 use crate::mission::{Mission, MissionSpec, SegmentSpec};
@@ -59,8 +59,20 @@ pub struct MissionDraft {
     pub ellipse: Option<EllipseEdit>,
     /// Settle time of the metrics, s.
     pub settle_time_s: f64,
-    /// What the file it was loaded from holds that the draft does not edit (and a save would drop).
-    pub omitted: Vec<String>,
+    /// The file the draft was loaded from, kept so that saving edits it in place.
+    pub source: Option<Box<Loaded>>,
+}
+
+/// A mission file as loaded into a draft: its text and the draft it gave. Saving edits that text in place
+/// (with `toml_edit`), changing only the values the operator changed, so that comments, ordering, formatting
+/// and everything the editor does not edit (take-off and landing, `[start]`, `[params]`, `[control]`, a
+/// second ellipse, ...) survive the save.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Loaded {
+    /// The file's text.
+    pub text: String,
+    /// The draft as loaded (without a source).
+    pub draft: MissionDraft,
 }
 
 /// The part of a draft that a validation error concerns.
@@ -171,28 +183,8 @@ impl MissionDraft {
             settle_time_s: spec.settle_time_s.unwrap_or(5.0),
             ..Default::default()
         };
-        let mut omitted = Vec::new();
-        for (present, what) in [
-            (spec.description.is_some(), "description"),
-            (spec.gains.is_some(), "gains file"),
-            (spec.start.is_some(), "[start]"),
-            (spec.params.is_some(), "[params]"),
-            (spec.control.is_some(), "[control]"),
-        ] {
-            if present {
-                omitted.push(what.to_owned());
-            }
-        }
         let mut at = spec.start.map(|p| (p.x, p.z)).unwrap_or((0.0, 0.0));
-        let mut waypoint_segments = 0;
-        for (i, seg) in spec.segment.into_iter().enumerate() {
-            let n = i + 1;
-            if d.ellipse.is_some() && !matches!(seg, SegmentSpec::Takeoff(_) | SegmentSpec::Land(_))
-            {
-                omitted.push(format!(
-                    "segment {n} after the ellipse (the editor flies the ellipse last)"
-                ));
-            }
+        for seg in spec.segment {
             match seg {
                 SegmentSpec::Hover(h) => {
                     at = (h.x.unwrap_or(at.0), h.z.unwrap_or(at.1));
@@ -203,10 +195,6 @@ impl MissionDraft {
                     });
                 }
                 SegmentSpec::Waypoints(w) => {
-                    waypoint_segments += 1;
-                    if waypoint_segments > 1 && w.transition_s.unwrap_or(0.0) != d.transition_s {
-                        omitted.push(format!("segment {n}'s own transition_s"));
-                    }
                     d.transition_s = w.transition_s.unwrap_or(0.0);
                     for p in w.points {
                         d.waypoints.push(Waypoint {
@@ -226,32 +214,225 @@ impl MissionDraft {
                         laps: e.laps.unwrap_or(1.0),
                     });
                 }
-                SegmentSpec::Ellipse(_) => omitted.push(format!("segment {n} (a second ellipse)")),
+                // A second ellipse stays in the file as it is (saving edits the file in place).
+                SegmentSpec::Ellipse(_) => {}
                 SegmentSpec::Takeoff(t) => {
                     // The drone climbs where it stands: what follows starts at the take-off altitude.
                     at.1 = t.altitude_m;
-                    omitted.push(format!("segment {n} (takeoff)"));
                 }
-                SegmentSpec::Land(_) => {
-                    at.1 = 0.0;
-                    omitted.push(format!("segment {n} (land)"));
-                }
+                SegmentSpec::Land(_) => at.1 = 0.0,
             }
         }
-        omitted.dedup();
-        d.omitted = omitted;
+        d.source = Some(Box::new(Loaded {
+            text: src.text,
+            draft: d.clone(),
+        }));
         Ok(d)
+    }
+
+    /// The draft was saved as `text`: later saves edit that text.
+    pub fn saved_as(&mut self, text: String) {
+        let mut draft = self.clone();
+        draft.source = None;
+        self.source = Some(Box::new(Loaded { text, draft }));
+    }
+
+    /// What saving the draft writes: the loaded file edited in place (only the values that changed, comments
+    /// and everything else kept), or for a draft not loaded from a file its own TOML.
+    pub fn to_file_text(&self) -> Result<String, String> {
+        let Some(loaded) = &self.source else {
+            return Ok(self.to_toml());
+        };
+        let mut doc: toml_edit::DocumentMut = loaded
+            .text
+            .parse()
+            .map_err(|e| format!("the loaded file no longer parses: {e}"))?;
+        let old = &loaded.draft;
+        if self.name != old.name {
+            set_value(doc.as_table_mut(), "name", self.name.as_str().into());
+        }
+        set_number(
+            doc.as_table_mut(),
+            "settle_time_s",
+            old.settle_time_s,
+            self.settle_time_s,
+        );
+        let segments = doc
+            .get_mut("segment")
+            .and_then(|i| i.as_array_of_tables_mut())
+            .ok_or("the loaded file has no [[segment]] array")?;
+        self.edit_waypoints(old, segments);
+        self.edit_ellipse(old, segments);
+        Ok(doc.to_string())
+    }
+
+    /// The waypoint segments: values changed in place while the count is the same (the k-th set-point of
+    /// the file takes the k-th of the draft); otherwise they are replaced by one `waypoints` segment where
+    /// the first of them was.
+    fn edit_waypoints(&self, old: &MissionDraft, segments: &mut toml_edit::ArrayOfTables) {
+        let owned: Vec<usize> = (0..segments.len())
+            .filter(|&i| {
+                matches!(
+                    kind_of(segments, i).as_str(),
+                    "hover" | "hold" | "waypoints"
+                )
+            })
+            .collect();
+        if self.waypoints.len() == old.waypoints.len() {
+            let mut k = 0;
+            for &i in &owned {
+                let Some(t) = segments.get_mut(i) else {
+                    continue;
+                };
+                if kind_of_table(t) == "waypoints" {
+                    set_number(t, "transition_s", old.transition_s, self.transition_s);
+                    let Some(points) = t.get_mut("points").and_then(|p| p.as_array_mut()) else {
+                        continue;
+                    };
+                    for p in points.iter_mut() {
+                        if let (Some(p), Some(new), Some(was)) = (
+                            p.as_inline_table_mut(),
+                            self.waypoints.get(k),
+                            old.waypoints.get(k),
+                        ) {
+                            set_number(p, "x", was.x, new.x);
+                            set_number(p, "z", was.z, new.z);
+                            set_number(p, "hold_s", was.hold_s, new.hold_s);
+                        }
+                        k += 1;
+                    }
+                } else if let (Some(new), Some(was)) = (self.waypoints.get(k), old.waypoints.get(k))
+                {
+                    set_number(t, "x", was.x, new.x);
+                    set_number(t, "z", was.z, new.z);
+                    set_number(t, "duration_s", was.hold_s, new.hold_s);
+                    k += 1;
+                }
+            }
+            return;
+        }
+        // Where the new segment goes: where the first waypoint segment was, else after any leading take-off.
+        let at = owned.first().copied().unwrap_or_else(|| {
+            (0..segments.len())
+                .take_while(|&i| kind_of(segments, i) == "takeoff")
+                .count()
+        });
+        let position = segments.get(at).and_then(|t| t.position());
+        for &i in owned.iter().rev() {
+            segments.remove(i);
+        }
+        if !self.waypoints.is_empty() {
+            let mut t = toml_edit::Table::new();
+            t.insert("kind", toml_edit::value("waypoints"));
+            t.insert("transition_s", toml_edit::value(self.transition_s));
+            let mut points = toml_edit::Array::new();
+            for w in &self.waypoints {
+                let mut p = toml_edit::InlineTable::new();
+                p.insert("x", w.x.into());
+                p.insert("z", w.z.into());
+                p.insert("hold_s", w.hold_s.into());
+                points.push(p);
+            }
+            t.insert("points", toml_edit::value(points));
+            t.set_position(position);
+            segments.insert(at.min(segments.len()), t);
+        }
+    }
+
+    /// The first ellipse segment: changed values in place, removed, or added after the waypoints.
+    fn edit_ellipse(&self, old: &MissionDraft, segments: &mut toml_edit::ArrayOfTables) {
+        let at = (0..segments.len()).find(|&i| kind_of(segments, i) == "ellipse");
+        match (at, &self.ellipse, &old.ellipse) {
+            (Some(i), None, _) => {
+                segments.remove(i);
+            }
+            (Some(i), Some(new), Some(was)) => {
+                let Some(t) = segments.get_mut(i) else { return };
+                for (key, n, w) in [
+                    ("center", new.center, was.center),
+                    ("semi_axes", new.semi_axes, was.semi_axes),
+                ] {
+                    if let Some(p) = t.get_mut(key).and_then(|p| p.as_inline_table_mut()) {
+                        set_number(p, "x", w.0, n.0);
+                        set_number(p, "z", w.1, n.1);
+                    }
+                }
+                set_number(t, "period_s", was.period_s, new.period_s);
+                set_number(t, "phase_deg", was.phase_deg, new.phase_deg);
+                set_number(t, "laps", was.laps, new.laps);
+            }
+            (None, Some(new), _) | (Some(_), Some(new), None) => {
+                // Parse the draft's own ellipse segment and place it before any trailing landing.
+                let text = MissionDraft {
+                    ellipse: Some(*new),
+                    ..Default::default()
+                }
+                .to_toml();
+                let Ok(doc) = text.parse::<toml_edit::DocumentMut>() else {
+                    return;
+                };
+                let Some(t) = doc
+                    .get("segment")
+                    .and_then(|s| s.as_array_of_tables())
+                    .and_then(|a| a.get(0))
+                    .cloned()
+                else {
+                    return;
+                };
+                if let Some(i) = at {
+                    segments.remove(i);
+                }
+                let tail = (0..segments.len())
+                    .rev()
+                    .take_while(|&i| kind_of(segments, i) == "land")
+                    .count();
+                let mut t = t;
+                t.set_position(None);
+                segments.insert(segments.len() - tail, t);
+            }
+            (None, None, _) => {}
+        }
     }
 }
 
-/// Saves mission TOML to `path` through a temporary file and a rename, so that a failed save leaves the
-/// file on disk as it was.
-pub fn save_atomically(path: &Path, text: &str) -> std::io::Result<()> {
-    let tmp: PathBuf = path.with_extension("toml.saving");
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(&tmp, path).inspect_err(|_| {
-        let _ = std::fs::remove_file(&tmp);
-    })
+fn kind_of_table(t: &toml_edit::Table) -> String {
+    t.get("kind")
+        .and_then(|k| k.as_str())
+        .unwrap_or_default()
+        .to_owned()
+}
+
+fn kind_of(segments: &toml_edit::ArrayOfTables, i: usize) -> String {
+    segments.get(i).map(kind_of_table).unwrap_or_default()
+}
+
+/// Sets `key` to `value`, keeping the old value's surrounding whitespace and trailing comment.
+fn set_value(t: &mut dyn toml_edit::TableLike, key: &str, value: toml_edit::Value) {
+    let mut value = value;
+    match t.get_mut(key) {
+        Some(toml_edit::Item::Value(old)) => {
+            *value.decor_mut() = old.decor().clone();
+            *old = value;
+        }
+        _ => {
+            t.insert(key, toml_edit::Item::Value(value));
+        }
+    }
+}
+
+/// Sets the number `key` to `new` where it differs from what was loaded (`was`); an unchanged value keeps
+/// its text as written (`1` stays `1`, `2.50` stays `2.50`).
+fn set_number(t: &mut dyn toml_edit::TableLike, key: &str, was: f64, new: f64) {
+    let written = t
+        .get(key)
+        .and_then(|i| i.as_float().or(i.as_integer().map(|v| v as f64)));
+    if new == was && (written.is_none() || written == Some(new)) {
+        return;
+    }
+    if written == Some(new) {
+        return;
+    }
+    set_value(t, key, new.into());
 }
 
 /// Replaces `draft` with the last of `from`, keeping the replaced one on `to`; false when `from` is empty.
@@ -287,6 +468,13 @@ impl Editor {
             draft,
             ..Default::default()
         }
+    }
+
+    /// Records `before` as the state to undo to (for edits made in place by widgets).
+    pub fn push_undo(&mut self, before: MissionDraft) {
+        let current = std::mem::replace(&mut self.draft, before);
+        self.checkpoint();
+        self.draft = current;
     }
 
     /// Records the current draft before a change (call once per user action).

@@ -70,6 +70,14 @@ impl FrameStats {
     }
 }
 
+/// One line of the event log: mission time, the level unless it is plain information, the text.
+pub fn event_line(t_s: f64, level: crate::record::Level, text: &str) -> String {
+    match level {
+        crate::record::Level::Info => format!("{t_s:8.2} s  {text}"),
+        l => format!("{t_s:8.2} s  {l} {text}"),
+    }
+}
+
 /// Closing the window while the drone is in the air.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Closing {
@@ -202,11 +210,8 @@ impl App {
             if s.connection.is_some() {
                 self.history.push(&s);
             }
-            for (t, warn, e) in &s.events {
-                self.log(format!(
-                    "{t:8.2} s  {}{e}",
-                    if *warn { "WARN " } else { "" }
-                ));
+            for (t, level, e) in &s.events {
+                self.log(event_line(*t, *level, e));
             }
             if let Some(e) = &s.error {
                 self.log(format!("refused: {e}"));
@@ -500,9 +505,26 @@ pub struct WindowOptions {
     pub size: (f32, f32),
 }
 
+/// Why the window did not run to its end.
+#[derive(Debug, thiserror::Error)]
+pub enum WindowError {
+    /// The mission (or its gains) could not be loaded.
+    #[error(transparent)]
+    Mission(#[from] crate::files::FileError),
+    /// No window could be opened: no display, or no OpenGL.
+    #[error("cannot open the window: {0}")]
+    NoDisplay(String),
+    /// The window closed before the screenshot it was opened for.
+    #[error("{}: the window closed before the screenshot was taken", .0.display())]
+    NoScreenshot(PathBuf),
+    /// The screenshot could not be saved.
+    #[error("{0}")]
+    Screenshot(String),
+}
+
 /// Opens the window and runs until it is closed.
-pub fn run_window(opts: WindowOptions) -> Result<(), String> {
-    let app = App::new(opts.app).map_err(|e| e.to_string())?;
+pub fn run_window(opts: WindowOptions) -> Result<(), WindowError> {
+    let app = App::new(opts.app)?;
     let result = std::sync::Arc::new(std::sync::Mutex::new(None));
     let window = Window {
         app,
@@ -531,16 +553,13 @@ pub fn run_window(opts: WindowOptions) -> Result<(), String> {
             Ok(Box::new(w))
         }),
     )
-    .map_err(|e| format!("cannot open the window: {e}"))?;
+    .map_err(|e| WindowError::NoDisplay(e.to_string()))?;
     match (
         opts.screenshot,
         result.lock().unwrap_or_else(|p| p.into_inner()).take(),
     ) {
-        (Some(p), None) => Err(format!(
-            "{}: the window closed before the screenshot was taken",
-            p.display()
-        )),
-        (_, Some(Err(e))) => Err(e),
+        (Some(p), None) => Err(WindowError::NoScreenshot(p)),
+        (_, Some(Err(e))) => Err(WindowError::Screenshot(e)),
         _ => Ok(()),
     }
 }

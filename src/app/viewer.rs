@@ -115,9 +115,52 @@ pub fn rerun_version_on_path() -> Option<String> {
     parse_rerun_version(text.lines().next()?).map(str::to_owned)
 }
 
-/// Starts the viewer chosen by `--viewer spawn|web|connect=URL|none` (default: spawn when a `rerun` of the
-/// SDK's version (0.36) is on the PATH, else web).
-pub fn start(choice: Option<&str>, name: &str) -> Result<Live, String> {
+/// Where the window's telemetry goes: `--viewer spawn|web|connect[=URL]|none`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ViewerChoice {
+    /// Spawn a `rerun` viewer from the PATH (or use one running).
+    Spawn,
+    /// Serve Rerun's web viewer on loopback.
+    Web,
+    /// Stream to a viewer at this gRPC URL.
+    Connect(String),
+    /// No viewer.
+    None,
+}
+
+impl std::str::FromStr for ViewerChoice {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "spawn" => Ok(Self::Spawn),
+            "web" => Ok(Self::Web),
+            "none" => Ok(Self::None),
+            "connect" => Ok(Self::Connect(telemetry::DEFAULT_CONNECT_URL.to_owned())),
+            c => match c.strip_prefix("connect=") {
+                Some(url) if !url.is_empty() => Ok(Self::Connect(url.to_owned())),
+                _ => Err(format!(
+                    "expected spawn, web, connect=URL or none, got `{s}`"
+                )),
+            },
+        }
+    }
+}
+
+/// Why the chosen viewer could not be started.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ViewerError {
+    /// `--viewer spawn` with a `rerun` of another version on the PATH: it cannot read this stream.
+    #[error("{0}")]
+    WrongVersion(String),
+    /// The viewer or its servers could not be started (ports, processes).
+    #[error("{0}")]
+    Failed(String),
+}
+
+/// Starts the viewer chosen by `--viewer` (default: spawn when a `rerun` of the SDK's version (0.36) is on
+/// the PATH, else web).
+pub fn start(choice: Option<ViewerChoice>, name: &str) -> Result<Live, ViewerError> {
     let on_path = if choice.is_none() {
         rerun_version_on_path()
     } else {
@@ -130,11 +173,11 @@ pub fn start(choice: Option<&str>, name: &str) -> Result<Live, String> {
         );
     }
     let choice = choice.unwrap_or(if on_path.as_deref().is_some_and(version_matches) {
-        "spawn"
+        ViewerChoice::Spawn
     } else {
-        "web"
+        ViewerChoice::Web
     });
-    let connect = |url: String, description: String| -> Result<Live, String> {
+    let connect = |url: String, description: String| -> Result<Live, ViewerError> {
         let stream = telemetry::open_stream(
             &Targets {
                 save: None,
@@ -142,7 +185,7 @@ pub fn start(choice: Option<&str>, name: &str) -> Result<Live, String> {
             },
             name,
         )
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| ViewerError::Failed(e.to_string()))?;
         Ok(Live {
             stream: Some(stream),
             description,
@@ -150,20 +193,20 @@ pub fn start(choice: Option<&str>, name: &str) -> Result<Live, String> {
         })
     };
     match choice {
-        "none" => Ok(Live {
+        ViewerChoice::None => Ok(Live {
             stream: None,
             description: "none".into(),
             web: None,
         }),
-        "spawn" => {
+        ViewerChoice::Spawn => {
             let found = on_path.or_else(rerun_version_on_path);
             if let Some(v) = found.as_deref().filter(|v| !version_matches(v)) {
-                return Err(format!(
+                return Err(ViewerError::WrongVersion(format!(
                     "--viewer spawn: the rerun on the PATH is {v}; this program streams Rerun {} data, which it \
                      cannot read: `pip install rerun-sdk=={}`, or use --viewer web",
                     sdk_version(),
                     sdk_version()
-                ));
+                )));
             }
             // Wait until the viewer listens: its window is open by then, so ours opens after it and on top.
             // (eframe stops running the UI of a window that is fully covered, which is what a viewer
@@ -172,29 +215,20 @@ pub fn start(choice: Option<&str>, name: &str) -> Result<Live, String> {
                 wait_for_bind: true,
                 ..Default::default()
             })
-            .map_err(|e| format!("--viewer spawn: {e}"))?;
+            .map_err(|e| ViewerError::Failed(format!("--viewer spawn: {e}")))?;
             connect(
                 telemetry::DEFAULT_CONNECT_URL.to_owned(),
                 format!("rerun viewer at {}", telemetry::DEFAULT_CONNECT_URL),
             )
         }
-        "web" => {
-            let (stream, web) = serve_web(name)?;
+        ViewerChoice::Web => {
+            let (stream, web) = serve_web(name).map_err(ViewerError::Failed)?;
             Ok(Live {
                 stream: Some(stream),
                 description: format!("web viewer at {}", web.url),
                 web: Some(web),
             })
         }
-        c if c == "connect" || c.starts_with("connect=") => {
-            let url = c
-                .strip_prefix("connect=")
-                .unwrap_or(telemetry::DEFAULT_CONNECT_URL)
-                .to_owned();
-            connect(url.clone(), format!("connected to {url}"))
-        }
-        other => Err(format!(
-            "--viewer: expected spawn, web, connect=URL or none, got `{other}`"
-        )),
+        ViewerChoice::Connect(url) => connect(url.clone(), format!("connected to {url}")),
     }
 }

@@ -1,6 +1,23 @@
 //! The twelve K gains of the controller, one table per loop, and their TOML form.
 
+use std::path::Path;
+
 use serde::{Deserialize, Serialize};
+
+use crate::files::{FileError, Source};
+
+/// The default gain set: the output of `gains design` with its defaults (the suite checks that it still is).
+pub const DEFAULT_GAINS_TOML: &str = include_str!("../../assets/gains.toml");
+
+/// The default gains, parsed from [`DEFAULT_GAINS_TOML`].
+pub fn default_gains() -> Gains {
+    Gains::from_source(&Source::from_text("assets/gains.toml", DEFAULT_GAINS_TOML)).unwrap_or_else(
+        |e| {
+            // The asset is checked by the tests; a broken build should say so loudly.
+            panic!("the built-in default gains are invalid: {e}")
+        },
+    )
+}
 
 /// The four gains of one loop, numbered as in the paper (`Kz1 .. Kz4`, `Kt1 .. Kt4`, `Kx1 .. Kx4`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -98,5 +115,28 @@ impl Gains {
     pub fn to_toml(&self) -> String {
         // Serialising plain structs of finite floats cannot fail.
         toml::to_string(self).unwrap_or_default()
+    }
+}
+
+impl Gains {
+    /// Loads and validates a gains file (`[z]`, `[theta]`, `[x]`, each with `k1` .. `k4`).
+    pub fn load(path: &Path) -> Result<Self, FileError> {
+        Self::from_source(&Source::read(path)?)
+    }
+
+    /// Parses and validates gains from TOML text; a gain that is not finite and positive is an error at its
+    /// line.
+    pub fn from_source(src: &Source) -> Result<Self, FileError> {
+        let g: Gains = src.parse()?;
+        for (l, i, v) in g.iter() {
+            if !v.is_finite() || v <= 0.0 {
+                let key = format!("k{i}");
+                return Err(src.error(
+                    src.locate_key(Some(l), &key),
+                    format!("[{l}] {key}: expected a finite gain > 0, got {v}"),
+                ));
+            }
+        }
+        Ok(g)
     }
 }

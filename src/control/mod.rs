@@ -9,4 +9,4 @@ pub mod lyapunov;
 mod controller;
 
 pub use controller::{ControlOutput, Controller, LyapunovSample, PitchReferenceFilter};
-pub use gains::{Gains, LoopGains};
+pub use gains::{Gains, LoopGains, default_gains};

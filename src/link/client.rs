@@ -163,6 +163,55 @@ pub struct LinkClient {
     queued: Vec<AtCommand>,
     transmits: VecDeque<Transmit>,
     events: VecDeque<LinkEvent>,
+    now_seen: Duration,
+    closed: bool,
+}
+
+/// The link's timers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Timer {
+    /// Commands are queued (a handshake step, COMWDG, the answer to a fresh packet): send at once.
+    Send,
+    /// The periodic REF + PCMD (armed once navdata has arrived).
+    Pcmd,
+    /// The wake-up and handshake retry (while navdata is stale or the handshake is pending).
+    Retry,
+    /// The stale-navdata hover failsafe (armed while flying).
+    StaleHover,
+    /// The stale-navdata landing failsafe (armed while flying).
+    StaleLand,
+}
+
+impl Timer {
+    /// Every timer.
+    pub const ALL: [Timer; 5] = [
+        Timer::Send,
+        Timer::Pcmd,
+        Timer::Retry,
+        Timer::StaleHover,
+        Timer::StaleLand,
+    ];
+}
+
+/// One deadline per [`Timer`]; `None` where it is not armed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Timers([Option<Duration>; 5]);
+
+impl Timers {
+    /// The deadline of `t`.
+    pub fn get(&self, t: Timer) -> Option<Duration> {
+        self.0[t as usize]
+    }
+
+    /// Arms (`Some`) or disarms (`None`) `t`.
+    pub fn set(&mut self, t: Timer, at: Option<Duration>) {
+        self.0[t as usize] = at;
+    }
+
+    /// The earliest armed deadline.
+    pub fn next(&self) -> Option<Duration> {
+        self.0.iter().flatten().min().copied()
+    }
 }
 
 impl LinkClient {
@@ -191,6 +240,8 @@ impl LinkClient {
             queued: Vec::new(),
             transmits: VecDeque::new(),
             events: VecDeque::new(),
+            now_seen: Duration::ZERO,
+            closed: false,
         }
     }
 
@@ -311,6 +362,7 @@ impl LinkClient {
 
     /// A datagram arrived on the navdata socket from `from`.
     pub fn handle_datagram(&mut self, now: Duration, from: SocketAddr, bytes: &[u8]) {
+        self.now_seen = self.now_seen.max(now);
         if from != self.navdata_addr {
             self.events.push_back(LinkEvent::IgnoredForeign(from));
             return;
@@ -430,33 +482,93 @@ impl LinkClient {
         });
     }
 
-    /// When [`Self::handle_timeout`] should next be called.
-    pub fn poll_timeout(&self) -> Duration {
-        if self.pcmd_now || !self.queued.is_empty() {
-            return Duration::ZERO;
+    /// The deadline of every timer at this moment; `None` for a timer that is not armed.
+    pub fn timers(&self) -> Timers {
+        let mut t = Timers::default();
+        if self.closed {
+            return t;
         }
-        let next_pcmd = self
-            .last_pcmd
-            .map_or(Duration::ZERO, |t| t + self.cfg.pcmd_period);
-        let next_retry = self
+        if self.pcmd_now || !self.queued.is_empty() {
+            t.set(Timer::Send, Some(self.now_seen));
+        }
+        if self.last_fresh.is_some() {
+            t.set(
+                Timer::Pcmd,
+                Some(
+                    self.last_pcmd
+                        .map_or(self.now_seen, |p| p + self.cfg.pcmd_period),
+                ),
+            );
+        }
+        let retry = self
             .last_retry
-            .map_or(Duration::ZERO, |t| t + self.cfg.retry_period);
-        let stale = self.last_fresh.map(|t| {
-            t + if self.stale_hover {
-                self.cfg.land_after
-            } else {
-                self.cfg.hover_after
+            .map_or(Duration::ZERO, |r| r + self.cfg.retry_period);
+        t.set(
+            Timer::Retry,
+            Some(match self.last_fresh {
+                // Ready and fresh: the next wake-up is due when the stream goes stale.
+                Some(f) if self.phase == Phase::Ready => retry.max(f + self.cfg.hover_after),
+                _ => retry,
+            }),
+        );
+        if let Some(f) = self.last_fresh
+            && self.wish == Wish::Flying
+        {
+            if !self.stale_hover {
+                t.set(Timer::StaleHover, Some(f + self.cfg.hover_after));
             }
+            if !self.stale_land {
+                t.set(Timer::StaleLand, Some(f + self.cfg.land_after));
+            }
+        }
+        t
+    }
+
+    /// When [`Self::handle_timeout`] should next be called: the earliest armed timer (a time at or before
+    /// the last one handed in means at once), or `None` when no timer is armed (after [`Self::close`]).
+    pub fn poll_timeout(&self) -> Option<Duration> {
+        self.timers().next()
+    }
+
+    /// Stops sending (a flight that is over, with the drone down or never reached): a last REF (landing, or
+    /// the emergency still being asked for) and a hover PCMD go out at once, then no wake-up, PCMD or retry
+    /// any more.
+    pub fn close(&mut self) {
+        if self.closed {
+            return;
+        }
+        self.wish = Wish::Landed;
+        self.queued.push(if self.emergency_pending {
+            AtCommand::emergency()
+        } else {
+            AtCommand::land()
         });
-        [Some(next_pcmd), Some(next_retry), stale]
-            .into_iter()
-            .flatten()
-            .min()
-            .unwrap_or(Duration::ZERO)
+        self.queued.push(AtCommand::Pcmd(Pcmd::HOVER));
+        let cmds = std::mem::take(&mut self.queued);
+        for payload in self.encoder.encode(&cmds) {
+            self.transmits.push_back(Transmit {
+                dest: Dest::At,
+                payload,
+            });
+        }
+        self.closed = true;
+        self.pcmd_now = false;
+    }
+
+    /// Whether [`Self::close`] was called.
+    pub fn is_closed(&self) -> bool {
+        self.closed
     }
 
     /// Drives timers: wake-ups and handshake retries, failsafes, and the periodic REF + PCMD.
     pub fn handle_timeout(&mut self, now: Duration) {
+        self.now_seen = self.now_seen.max(now);
+        if self.closed {
+            // Whatever arrived since is not answered.
+            self.queued.clear();
+            self.pcmd_now = false;
+            return;
+        }
         let age = self.last_fresh.map(|t| now.saturating_sub(t));
         let retry_due = self
             .last_retry

@@ -14,11 +14,12 @@ use std::time::Duration;
 use super::at::Pcmd;
 use super::client::{Failsafe, LinkClient, LinkConfig, LinkEvent, LinkHealth, Transmit};
 use super::estimate::{Estimator, Uncontrolled};
-use super::navdata::ControlState;
+use super::events::{FlightError, FlightEvent};
+use super::navdata::{ControlState, StateBit};
 use crate::control::inputs::{self, InnerLoopModel, RealInputs};
 use crate::control::{Controller, Gains};
-use crate::mission::{Mission, Piece};
-use crate::sim::TickRecord;
+use crate::mission::{Mission, Piece, TimedPiece};
+use crate::record::TickRecord;
 
 /// Settings of a flight through the link.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,13 +117,12 @@ pub struct DroneTick {
     pub truth: Option<(f64, f64, f64)>,
 }
 
-/// Severity of an event.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Level {
-    /// Normal progress.
-    Info,
-    /// A failsafe or a problem.
-    Warn,
+/// Receives what a flight through the link produces (the recorder, the window's loop, tests).
+pub trait DroneObserver {
+    /// One control tick.
+    fn tick(&mut self, t: &DroneTick);
+    /// An event at mission time `t_s`.
+    fn event(&mut self, t_s: f64, event: &FlightEvent);
 }
 
 /// The flight state machine.
@@ -140,8 +140,8 @@ pub struct DroneFlight {
     next_tick: Duration,
     tick: u64,
     ticks: VecDeque<DroneTick>,
-    events: VecDeque<(Duration, Level, String)>,
-    error: Option<String>,
+    events: VecDeque<(Duration, FlightEvent)>,
+    error: Option<FlightError>,
     last_state: Option<ControlState>,
     mission_t0: Option<Duration>,
     queued: Option<Queued>,
@@ -244,19 +244,19 @@ impl DroneFlight {
             Action::TakeOff => {
                 self.link.takeoff();
                 self.phase = Phase::TakingOff(now);
-                self.event(now, Level::Info, "take-off commanded");
+                self.event(now, FlightEvent::TakeoffCommanded);
             }
             Action::Start => self.start_mission(now),
             Action::Pause | Action::Hover if matches!(self.phase, Phase::Mission(_)) => {
                 if let Phase::Mission(t0) = self.phase {
                     self.link.hover();
                     self.phase = Phase::Paused(t0, now);
-                    self.event(now, Level::Info, "mission paused: hovering");
+                    self.event(now, FlightEvent::MissionPaused);
                 }
             }
             Action::Pause | Action::Hover => {
                 self.link.hover();
-                self.event(now, Level::Info, "hover commanded");
+                self.event(now, FlightEvent::HoverCommanded);
             }
             Action::Resume => {
                 if let Phase::Paused(t0, since) = self.phase {
@@ -264,14 +264,14 @@ impl DroneFlight {
                     self.phase = Phase::Mission(t0);
                     self.mission_t0 = Some(t0);
                     self.next_tick = now;
-                    self.event(now, Level::Info, "mission resumed");
+                    self.event(now, FlightEvent::MissionResumed);
                 }
             }
             Action::Abort => {
                 self.cancel_queued(now);
                 self.link.hover();
                 self.phase = Phase::Holding;
-                self.event(now, Level::Info, "mission aborted: hovering");
+                self.event(now, FlightEvent::MissionAborted);
             }
             Action::Land => self.land(now),
             Action::Emergency => self.emergency(now),
@@ -317,11 +317,10 @@ impl DroneFlight {
         });
         self.event(
             now,
-            Level::Info,
-            format!(
-                "mission \"{}\" queued: it replaces this one at t = {at_s:.1} s (the end of the current piece), then the drone hovers",
-                mission.name
-            ),
+            FlightEvent::MissionQueued {
+                name: mission.name.clone(),
+                at_s,
+            },
         );
         Ok(at_s)
     }
@@ -330,7 +329,7 @@ impl DroneFlight {
     pub fn cancel_queued(&mut self, now: Duration) -> bool {
         let had = self.queued.take().is_some();
         if had {
-            self.event(now, Level::Info, "queued mission cancelled");
+            self.event(now, FlightEvent::QueuedCancelled);
         }
         had
     }
@@ -358,8 +357,8 @@ impl DroneFlight {
     }
 
     /// The error that ended the flight, if any.
-    pub fn error(&self) -> Option<&str> {
-        self.error.as_deref()
+    pub fn error(&self) -> Option<&FlightError> {
+        self.error.as_ref()
     }
 
     /// Mission time (the recording's timeline) at `now`, s; negative before the mission.
@@ -373,15 +372,18 @@ impl DroneFlight {
         self.mission_end_s - self.mission_begin_s
     }
 
-    fn event(&mut self, now: Duration, level: Level, text: impl Into<String>) {
-        self.events.push_back((now, level, text.into()));
+    fn event(&mut self, now: Duration, event: FlightEvent) {
+        self.events.push_back((now, event));
     }
 
-    fn fail(&mut self, now: Duration, text: String) {
-        self.event(now, Level::Warn, text.clone());
-        if self.error.is_none() {
-            self.error = Some(text);
-        }
+    /// Records the error that ends the flight (the first one is kept) with an event.
+    fn set_error(&mut self, now: Duration, error: FlightError) {
+        self.event(now, FlightEvent::Failed(error.clone()));
+        self.error.get_or_insert(error);
+    }
+
+    fn fail(&mut self, now: Duration, error: FlightError) {
+        self.set_error(now, error);
         self.land(now);
     }
 
@@ -394,21 +396,25 @@ impl DroneFlight {
                 self.phase,
                 Phase::TakingOff(_) | Phase::Mission(_) | Phase::Paused(..) | Phase::Holding
             );
-            self.phase = if airborne {
-                Phase::Landing(now)
+            self.event(now, FlightEvent::LandingCommanded);
+            if airborne {
+                self.phase = Phase::Landing(now);
             } else if self.cfg.auto {
-                Phase::Done
-            } else {
-                self.phase
-            };
-            self.event(now, Level::Info, "landing commanded");
+                // Unattended and not in the air: the flight is over. A drone that reports flight (one that
+                // was flying when we connected) still hears the landing command.
+                if matches!(self.link.control_state(), Some(ControlState::Landed)) {
+                    self.finish();
+                } else {
+                    self.phase = Phase::Done;
+                }
+            }
         }
     }
 
     /// Emergency: motors off now.
     pub fn emergency(&mut self, now: Duration) {
         self.link.emergency();
-        self.event(now, Level::Warn, "EMERGENCY commanded");
+        self.event(now, FlightEvent::EmergencyCommanded);
         self.queued = None;
         self.phase = Phase::Landing(now);
     }
@@ -421,182 +427,96 @@ impl DroneFlight {
 
     fn drain_link(&mut self, now: Duration) {
         while let Some(e) = self.link.poll_event() {
-            match e {
+            let event = match e {
                 LinkEvent::Navdata(nd) => {
                     if let Some(d) = nd.demo {
                         self.est.update_timed(now, &d, nd.time.map(|t| t.secs()));
                     }
+                    continue;
                 }
-                LinkEvent::Connected => self.event(now, Level::Info, "navdata flowing"),
-                LinkEvent::Ready { full } => self.event(
-                    now,
-                    Level::Info,
-                    format!(
-                        "link ready ({} navdata)",
-                        if full { "full" } else { "demo" }
-                    ),
-                ),
+                LinkEvent::Connected => FlightEvent::NavdataFlowing,
+                LinkEvent::Ready { full } => FlightEvent::LinkReady { full },
                 LinkEvent::StateChanged { from, to } => {
                     self.last_state = Some(to);
-                    let from = from.map_or("unknown".to_owned(), |f| format!("{f:?}"));
-                    self.event(now, Level::Info, format!("drone state {from} -> {to:?}"));
+                    FlightEvent::DroneState { from, to }
                 }
                 LinkEvent::Failsafe(f) => {
-                    let text = match f {
-                        Failsafe::StaleHover => {
-                            "failsafe: no fresh navdata for 300 ms, hover command sent"
-                        }
-                        Failsafe::StaleLand => "failsafe: no fresh navdata for 2 s, landing",
-                        Failsafe::BatteryLand => "failsafe: battery low, landing",
-                        Failsafe::NonFinite => {
-                            "failsafe: non-finite command replaced by the hover command"
-                        }
-                    };
-                    self.event(now, Level::Warn, text);
-                    if matches!(f, Failsafe::StaleLand | Failsafe::BatteryLand)
-                        && matches!(
-                            self.phase,
-                            Phase::Mission(_)
-                                | Phase::TakingOff(_)
-                                | Phase::Paused(..)
-                                | Phase::Holding
-                        )
-                    {
-                        self.phase = Phase::Landing(now);
-                        self.error
-                            .get_or_insert_with(|| format!("mission aborted by a {text}"));
-                    }
+                    self.failsafe(now, f);
+                    continue;
                 }
-                LinkEvent::Recovered => {
-                    self.event(now, Level::Info, "navdata fresh again, resuming")
-                }
-                LinkEvent::IgnoredForeign(a) => self.event(
-                    now,
-                    Level::Warn,
-                    format!("ignored a datagram from {a} (not the drone)"),
-                ),
-                LinkEvent::Malformed(e) => {
-                    self.event(now, Level::Warn, format!("malformed navdata: {e}"))
-                }
-            }
+                LinkEvent::Recovered => FlightEvent::Recovered,
+                LinkEvent::IgnoredForeign(a) => FlightEvent::IgnoredForeign(a),
+                LinkEvent::Malformed(e) => FlightEvent::Malformed(e),
+            };
+            self.event(now, event);
         }
     }
 
-    /// When [`Self::handle_timeout`] should next be called.
-    pub fn poll_timeout(&self) -> Duration {
-        let link = self.link.poll_timeout();
-        match self.phase {
-            Phase::Mission(_) => link.min(self.next_tick),
-            _ => link,
+    /// The event of a failsafe the link fired; the landing ones end the flight with an error.
+    fn failsafe(&mut self, now: Duration, f: Failsafe) {
+        let cfg = *self.link.config();
+        let percent = self
+            .link
+            .latest()
+            .and_then(|n| n.demo)
+            .map(|d| d.battery_percent);
+        let threshold = cfg.battery_land_percent;
+        let (event, error) = match f {
+            Failsafe::StaleHover => (
+                FlightEvent::StaleHover {
+                    after: cfg.hover_after,
+                },
+                None,
+            ),
+            Failsafe::NonFinite => (FlightEvent::NonFiniteCommand, None),
+            Failsafe::StaleLand => (
+                FlightEvent::StaleLand {
+                    after: cfg.land_after,
+                },
+                Some(FlightError::StaleNavdata {
+                    after: cfg.land_after,
+                }),
+            ),
+            Failsafe::BatteryLand => (
+                FlightEvent::BatteryLand { percent, threshold },
+                Some(FlightError::BatteryLow { percent, threshold }),
+            ),
+        };
+        self.event(now, event);
+        if let Some(error) = error
+            && matches!(
+                self.phase,
+                Phase::Mission(_) | Phase::TakingOff(_) | Phase::Paused(..) | Phase::Holding
+            )
+        {
+            self.phase = Phase::Landing(now);
+            self.set_error(now, error);
         }
+    }
+
+    /// When [`Self::handle_timeout`] should next be called: the earliest of the link's timers and the
+    /// flight's own (the next control tick, the answer, take-off and landing time-outs), or `None` when
+    /// nothing is armed (a flight that is over).
+    pub fn poll_timeout(&self) -> Option<Duration> {
+        let started = self.started.unwrap_or(Duration::ZERO);
+        let own = match self.phase {
+            Phase::Connecting => Some(started + self.cfg.answer_timeout),
+            Phase::TakingOff(since) => Some(since + self.cfg.takeoff_timeout),
+            Phase::Mission(_) => Some(self.next_tick),
+            Phase::Landing(since) => Some(since + self.cfg.landing_timeout),
+            Phase::Idle | Phase::Holding | Phase::Paused(..) | Phase::Done => None,
+        };
+        [self.link.poll_timeout(), own].into_iter().flatten().min()
     }
 
     /// Drives the flight at `now`.
     pub fn handle_timeout(&mut self, now: Duration) {
         let started = *self.started.get_or_insert(now);
-        let state = self.link.control_state();
         match self.phase {
-            Phase::Connecting => {
-                if self.link.is_ready() && self.est.has_data() {
-                    match state {
-                        Some(ControlState::Flying | ControlState::Hovering) if self.cfg.auto => {
-                            self.start_mission(now)
-                        }
-                        Some(ControlState::Flying | ControlState::Hovering) => {
-                            self.phase = Phase::Holding
-                        }
-                        _ if !self.cfg.auto => self.phase = Phase::Idle,
-                        _ => {
-                            self.link.takeoff();
-                            self.phase = Phase::TakingOff(now);
-                            self.event(now, Level::Info, "take-off commanded");
-                        }
-                    }
-                } else if now.saturating_sub(started) > self.cfg.answer_timeout {
-                    let seen = if self.link.latest().is_some() {
-                        "navdata arrived but the demo/full-mode handshake did not complete"
-                    } else {
-                        "no navdata at all"
-                    };
-                    self.fail(
-                        now,
-                        format!(
-                            "the drone did not answer within {:.1} s: {seen}; expected navdata from the drone's navdata port after the wake-up",
-                            self.cfg.answer_timeout.as_secs_f64()
-                        ),
-                    );
-                    self.phase = Phase::Done;
-                }
-            }
-            Phase::TakingOff(since) => {
-                if matches!(state, Some(ControlState::Flying | ControlState::Hovering)) {
-                    if self.cfg.auto {
-                        self.start_mission(now);
-                    } else {
-                        self.phase = Phase::Holding;
-                        self.event(now, Level::Info, "airborne: hovering");
-                    }
-                } else if now.saturating_sub(since) > self.cfg.takeoff_timeout {
-                    self.fail(
-                        now,
-                        format!(
-                            "the drone did not reach flight within {:.1} s of the take-off command: last control state {:?}, expected Flying or Hovering",
-                            self.cfg.takeoff_timeout.as_secs_f64(),
-                            state
-                        ),
-                    );
-                }
-            }
-            Phase::Mission(t0) => {
-                if self.link.failsafe_landing() {
-                    self.phase = Phase::Landing(now);
-                } else {
-                    while now >= self.next_tick {
-                        let tick_s = self.next_tick.saturating_sub(t0).as_secs_f64();
-                        if self.queued.as_ref().is_some_and(|q| tick_s >= q.at_s) {
-                            self.take_queued(now);
-                            break;
-                        }
-                        self.control_tick(self.next_tick, t0);
-                        self.next_tick +=
-                            Duration::from_nanos(self.mission.control.control_period_ns() as u64);
-                    }
-                    if matches!(self.phase, Phase::Mission(_))
-                        && now.saturating_sub(t0).as_secs_f64() > self.mission_span_s()
-                    {
-                        self.event(now, Level::Info, "mission complete");
-                        if self.cfg.auto {
-                            self.land(now);
-                        } else {
-                            self.link.hover();
-                            self.phase = Phase::Holding;
-                        }
-                    }
-                }
-            }
-            Phase::Landing(since) => {
-                if matches!(state, Some(ControlState::Landed))
-                    || self
-                        .link
-                        .latest()
-                        .is_some_and(|n| n.state.get(super::navdata::StateBit::Emergency))
-                {
-                    self.event(now, Level::Info, "landed");
-                    self.phase = if self.cfg.auto {
-                        Phase::Done
-                    } else {
-                        Phase::Idle
-                    };
-                } else if now.saturating_sub(since) > self.cfg.landing_timeout {
-                    let text = format!(
-                        "the drone did not report landed within {:.0} s of the landing command (last state {state:?})",
-                        self.cfg.landing_timeout.as_secs_f64()
-                    );
-                    self.event(now, Level::Warn, text.clone());
-                    self.error.get_or_insert(text);
-                    self.phase = Phase::Done;
-                }
-            }
+            Phase::Connecting => self.connecting(now, started),
+            Phase::TakingOff(since) => self.taking_off(now, since),
+            Phase::Mission(t0) => self.flying_mission(now, t0),
+            Phase::Landing(since) => self.landing(now, since),
             Phase::Idle | Phase::Holding | Phase::Paused(..) => {
                 if self.link.failsafe_landing() && !matches!(self.phase, Phase::Idle) {
                     self.phase = Phase::Landing(now);
@@ -608,6 +528,120 @@ impl DroneFlight {
         self.drain_link(now);
     }
 
+    /// Waiting for navdata and the mode handshake; then take off (unattended), hover or wait.
+    fn connecting(&mut self, now: Duration, started: Duration) {
+        if self.link.is_ready() && self.est.has_data() {
+            let airborne = matches!(
+                self.link.control_state(),
+                Some(ControlState::Flying | ControlState::Hovering)
+            );
+            match (airborne, self.cfg.auto) {
+                (true, true) => self.start_mission(now),
+                (true, false) => self.phase = Phase::Holding,
+                (false, false) => self.phase = Phase::Idle,
+                (false, true) => {
+                    self.link.takeoff();
+                    self.phase = Phase::TakingOff(now);
+                    self.event(now, FlightEvent::TakeoffCommanded);
+                }
+            }
+        } else if now.saturating_sub(started) > self.cfg.answer_timeout {
+            let navdata_seen = self.link.latest().is_some();
+            self.fail(
+                now,
+                FlightError::NoAnswer {
+                    within: self.cfg.answer_timeout,
+                    navdata_seen,
+                },
+            );
+            self.finish();
+        }
+    }
+
+    /// Take-off commanded at `since`: on to the mission (unattended) or the hover once the drone flies.
+    fn taking_off(&mut self, now: Duration, since: Duration) {
+        let state = self.link.control_state();
+        if matches!(state, Some(ControlState::Flying | ControlState::Hovering)) {
+            if self.cfg.auto {
+                self.start_mission(now);
+            } else {
+                self.phase = Phase::Holding;
+                self.event(now, FlightEvent::Airborne);
+            }
+        } else if now.saturating_sub(since) > self.cfg.takeoff_timeout {
+            self.fail(
+                now,
+                FlightError::NoFlight {
+                    within: self.cfg.takeoff_timeout,
+                    last: state,
+                },
+            );
+        }
+    }
+
+    /// The mission started at `t0`: every control tick due by `now`, the queued switch, the mission's end.
+    fn flying_mission(&mut self, now: Duration, t0: Duration) {
+        if self.link.failsafe_landing() {
+            self.phase = Phase::Landing(now);
+            return;
+        }
+        let period = Duration::from_nanos(self.mission.control.control_period_ns() as u64);
+        let span_s = self.mission_span_s();
+        let past_end = |tick: Duration| tick.saturating_sub(t0).as_secs_f64() > span_s + 1e-9;
+        while now >= self.next_tick && !past_end(self.next_tick) {
+            let tick_s = self.next_tick.saturating_sub(t0).as_secs_f64();
+            if self.queued.as_ref().is_some_and(|q| tick_s >= q.at_s) {
+                self.take_queued(now);
+                return;
+            }
+            self.control_tick(self.next_tick, t0);
+            self.next_tick += period;
+        }
+        // Complete once the last tick within the mission's span (its end included) is flown.
+        if past_end(self.next_tick) {
+            self.event(now, FlightEvent::MissionComplete);
+            if self.cfg.auto {
+                self.land(now);
+            } else {
+                self.link.hover();
+                self.phase = Phase::Holding;
+            }
+        }
+    }
+
+    /// Landing commanded at `since`: landed (or in emergency), or the landing time-out.
+    fn landing(&mut self, now: Duration, since: Duration) {
+        let state = self.link.control_state();
+        let emergency = self
+            .link
+            .latest()
+            .is_some_and(|n| n.state.get(StateBit::Emergency));
+        if matches!(state, Some(ControlState::Landed)) || emergency {
+            self.event(now, FlightEvent::Landed);
+            if self.cfg.auto {
+                self.finish();
+            } else {
+                self.phase = Phase::Idle;
+            }
+        } else if now.saturating_sub(since) > self.cfg.landing_timeout {
+            self.set_error(
+                now,
+                FlightError::NoLanding {
+                    within: self.cfg.landing_timeout,
+                    last: state,
+                },
+            );
+            // The drone may still be in the air: the link keeps repeating the landing command.
+            self.phase = Phase::Done;
+        }
+    }
+
+    /// The flight is over with the drone down (or never reached): the link stops sending.
+    fn finish(&mut self) {
+        self.phase = Phase::Done;
+        self.link.close();
+    }
+
     /// The queued mission takes over at the end of a piece: hover there, with the new mission loaded.
     fn take_queued(&mut self, now: Duration) {
         let Some(q) = self.queued.take() else { return };
@@ -615,11 +649,10 @@ impl DroneFlight {
         self.phase = Phase::Holding;
         self.event(
             now,
-            Level::Info,
-            format!(
-                "end of the piece at t = {:.1} s: mission \"{}\" loaded, hovering; start it when ready",
-                q.at_s, q.mission.name
-            ),
+            FlightEvent::QueuedTookOver {
+                name: q.mission.name.clone(),
+                at_s: q.at_s,
+            },
         );
         self.load_mission(q.mission);
     }
@@ -630,7 +663,7 @@ impl DroneFlight {
         self.phase = Phase::Mission(now);
         self.mission_t0 = Some(now);
         self.next_tick = now;
-        self.event(now, Level::Info, "mission started");
+        self.event(now, FlightEvent::MissionStarted);
     }
 
     fn control_tick(&mut self, now: Duration, t0: Duration) {
@@ -687,8 +720,8 @@ impl DroneFlight {
         self.ticks.pop_front()
     }
 
-    /// The next event: (time, level, text).
-    pub fn poll_event(&mut self) -> Option<(Duration, Level, String)> {
+    /// The next event, with the time it happened.
+    pub fn poll_event(&mut self) -> Option<(Duration, FlightEvent)> {
         self.events.pop_front()
     }
 }
@@ -712,7 +745,7 @@ fn drone_window(mission: &Mission) -> (f64, f64) {
     (lead, (mission.duration_s() - tail).max(lead))
 }
 
-fn is_vertical_move(p: &crate::mission::TimedPiece, up: bool) -> bool {
+fn is_vertical_move(p: &TimedPiece, up: bool) -> bool {
     match p.piece {
         Piece::Move { from, to } => {
             from.0 == to.0 && if up { to.1 > from.1 } else { to.1 < from.1 }

@@ -1,19 +1,16 @@
-//! The edge: tokio UDP sockets that move the bytes of the sans-IO link client ([`super::flight`]) and of the
-//! emulated drone ([`crate::sim::ardrone`]). Nothing here decides anything.
+//! The edge: tokio UDP sockets that move the bytes of the sans-IO flight ([`super::flight`]). Nothing here
+//! decides anything. (The emulated drone's own sockets are in `sim::udp`.)
 
 use std::future::Future;
 use std::net::{IpAddr, SocketAddr};
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use tokio::net::UdpSocket;
 use tokio::time::Instant;
 
 use super::client::Dest;
-use super::flight::{DroneFlight, Level};
-use crate::sim::ardrone::EmulatedDrone;
-use crate::sim::inproc::DroneObserver;
-use crate::sim::network::{Channel, Faults};
+use super::events::FlightEvent;
+use super::flight::{DroneFlight, DroneObserver};
 
 /// Where the drone is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,7 +85,7 @@ impl UdpLink {
         truth: Option<TruthFn<'_>>,
     ) {
         let now = self.now();
-        if now >= flight.poll_timeout() {
+        if flight.poll_timeout().is_some_and(|t| now >= t) {
             flight.handle_timeout(now);
         }
         while let Some(t) = flight.poll_transmit() {
@@ -103,8 +100,8 @@ impl UdpLink {
             tick.truth = truth.map(|f| f());
             observer.tick(&tick);
         }
-        while let Some((_, level, text)) = flight.poll_event() {
-            observer.event(flight.mission_time_s(now), level, &text);
+        while let Some((_, event)) = flight.poll_event() {
+            observer.event(flight.mission_time_s(now), &event);
         }
     }
 
@@ -134,7 +131,8 @@ impl UdpLink {
         at_most: Duration,
     ) {
         self.service(flight, observer, None).await;
-        let deadline = flight.poll_timeout().min(self.now() + at_most);
+        let latest = self.now() + at_most;
+        let deadline = flight.poll_timeout().map_or(latest, |t| t.min(latest));
         if let Some((t, from, bytes)) = self.recv_until(deadline).await {
             flight.handle_datagram(t, from, bytes);
         }
@@ -158,7 +156,10 @@ pub async fn fly(
         if flight.is_done() {
             return Ok(());
         }
-        let deadline = flight.poll_timeout();
+        // A flight with no timer armed still listens (for at most a second at a time).
+        let deadline = flight
+            .poll_timeout()
+            .unwrap_or_else(|| link.now() + Duration::from_secs(1));
         tokio::select! {
             r = link.recv_until(deadline) => {
                 if let Some((t, from, bytes)) = r {
@@ -168,134 +169,8 @@ pub async fn fly(
             _ = &mut stop, if !stopped => {
                 stopped = true;
                 let now = link.now();
-                observer.event(flight.mission_time_s(now), Level::Warn, "interrupted: landing first");
+                observer.event(flight.mission_time_s(now), &FlightEvent::Interrupted);
                 flight.land(now);
-            }
-        }
-    }
-}
-
-/// Options of `sim-drone`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SimDroneOptions {
-    /// Address to bind (127.0.0.1 by default).
-    pub bind: IpAddr,
-    /// AT port (0: ephemeral).
-    pub at_port: u16,
-    /// Navdata port (0: ephemeral).
-    pub navdata_port: u16,
-    /// Faults applied to datagrams in both directions.
-    pub faults: Faults,
-    /// Seed of the faults.
-    pub seed: u64,
-}
-
-impl Default for SimDroneOptions {
-    fn default() -> Self {
-        Self {
-            bind: [127, 0, 0, 1].into(),
-            at_port: 5556,
-            navdata_port: 5554,
-            faults: Faults::default(),
-            seed: 1,
-        }
-    }
-}
-
-#[derive(Debug, Clone)]
-enum Incoming {
-    At(Vec<u8>),
-    Navdata(SocketAddr, Vec<u8>),
-}
-
-/// The emulated drone behind UDP sockets.
-pub struct SimDroneServer {
-    at: UdpSocket,
-    nav: UdpSocket,
-    opts: SimDroneOptions,
-    /// The drone (shared: tests read its truth and can make it stop answering).
-    pub drone: Arc<Mutex<EmulatedDrone>>,
-}
-
-impl SimDroneServer {
-    /// Binds the two ports.
-    pub async fn bind(opts: SimDroneOptions, drone: EmulatedDrone) -> std::io::Result<Self> {
-        let at = UdpSocket::bind((opts.bind, opts.at_port)).await?;
-        let nav = UdpSocket::bind((opts.bind, opts.navdata_port)).await?;
-        Ok(Self {
-            at,
-            nav,
-            opts,
-            drone: Arc::new(Mutex::new(drone)),
-        })
-    }
-
-    /// The bound AT and navdata addresses.
-    pub fn local_addrs(&self) -> std::io::Result<(SocketAddr, SocketAddr)> {
-        Ok((self.at.local_addr()?, self.nav.local_addr()?))
-    }
-
-    /// Serves until `stop` completes; `on_step` sees the drone after every physics step (for recording).
-    pub async fn run(
-        self,
-        stop: impl Future<Output = ()>,
-        mut on_step: impl FnMut(Duration, &EmulatedDrone),
-    ) -> std::io::Result<()> {
-        let step = Duration::from_millis(1);
-        let mut up: Channel<Incoming> = Channel::new(
-            self.opts.faults,
-            self.opts.seed.wrapping_mul(3).wrapping_add(1),
-        );
-        let mut down: Channel<(SocketAddr, Vec<u8>)> = Channel::new(
-            self.opts.faults,
-            self.opts.seed.wrapping_mul(7).wrapping_add(2),
-        );
-        let t0 = Instant::now();
-        let mut sim_time = Duration::ZERO;
-        let mut ticker = tokio::time::interval(step);
-        ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-        let mut stop = std::pin::pin!(stop);
-        let (mut b1, mut b2) = (vec![0u8; 8192], vec![0u8; 8192]);
-        loop {
-            tokio::select! {
-                r = self.at.recv_from(&mut b1) => {
-                    if let Ok((n, _)) = r {
-                        up.send(t0.elapsed(), Incoming::At(b1[..n].to_vec()));
-                    }
-                }
-                r = self.nav.recv_from(&mut b2) => {
-                    if let Ok((n, from)) = r {
-                        up.send(t0.elapsed(), Incoming::Navdata(from, b2[..n].to_vec()));
-                    }
-                }
-                _ = ticker.tick() => {
-                    let now = t0.elapsed();
-                    let mut out = Vec::new();
-                    {
-                        let mut d = self.drone.lock().unwrap_or_else(|p| p.into_inner());
-                        while sim_time + step <= now {
-                            sim_time += step;
-                            d.step(sim_time, step);
-                            on_step(sim_time, &d);
-                        }
-                        for i in up.deliver(now) {
-                            match i {
-                                Incoming::At(b) => {
-                                    let _ = d.handle_at(now, &b);
-                                }
-                                Incoming::Navdata(from, b) => d.handle_navdata_request(now, from, &b),
-                            }
-                        }
-                        while let Some(t) = d.poll_transmit(now) {
-                            down.send(now, t);
-                        }
-                        out.extend(down.deliver(now));
-                    }
-                    for (to, bytes) in out {
-                        let _ = self.nav.send_to(&bytes, to).await;
-                    }
-                }
-                _ = &mut stop => return Ok(()),
             }
         }
     }

@@ -511,3 +511,61 @@ impl EmulatedDrone {
         self.next_navdata
     }
 }
+
+/// A datagram that reached one of the emulated drone's ports.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ToDrone {
+    /// On the AT port (5556).
+    At(Vec<u8>),
+    /// On the navdata port (5554), from this address.
+    Navdata(SocketAddr, Vec<u8>),
+}
+
+/// How the emulated drone is driven on a network, the same for the in-process rig and for `sim-drone`:
+/// physics in fixed steps up to the time, then the datagrams that arrived, then the navdata that is due.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    /// Physics step.
+    pub step: Duration,
+    /// Time the physics has reached.
+    pub sim_time: Duration,
+}
+
+impl Drive {
+    /// Starting at zero with physics steps of `step`.
+    pub fn new(step: Duration) -> Self {
+        Self {
+            step,
+            sim_time: Duration::ZERO,
+        }
+    }
+
+    /// One round at `now`: steps the physics up to `now` (`on_step` sees the drone after each step), hands
+    /// the drone what `arrived`, and passes each navdata datagram it sends to `send` (destination, bytes).
+    pub fn round(
+        &mut self,
+        drone: &mut EmulatedDrone,
+        now: Duration,
+        arrived: impl IntoIterator<Item = ToDrone>,
+        on_step: &mut dyn FnMut(Duration, &EmulatedDrone),
+        send: &mut dyn FnMut(SocketAddr, Vec<u8>),
+    ) {
+        while self.sim_time + self.step <= now {
+            self.sim_time += self.step;
+            drone.step(self.sim_time, self.step);
+            on_step(self.sim_time, drone);
+        }
+        for datagram in arrived {
+            match datagram {
+                ToDrone::At(bytes) => {
+                    // Malformed commands are the drone's to ignore, as the real one does.
+                    let _ = drone.handle_at(now, &bytes);
+                }
+                ToDrone::Navdata(from, bytes) => drone.handle_navdata_request(now, from, &bytes),
+            }
+        }
+        while let Some((to, bytes)) = drone.poll_transmit(now) {
+            send(to, bytes);
+        }
+    }
+}

@@ -1,10 +1,10 @@
 //! A mission flown on the ideal model: RK4 physics at a fixed step, the controller at its own rate with a
 //! zero-order hold between ticks, in simulated time.
 
-use super::{FlightObserver, TickRecord};
 use crate::control::{Controller, Gains};
 use crate::mission::Mission;
 use crate::model::{self, Plant, State};
+use crate::record::{FlightObserver, TickRecord};
 
 /// A flight of a mission on the ideal PVTOL plant.
 #[derive(Debug, Clone)]

@@ -5,22 +5,34 @@
 use std::net::SocketAddr;
 use std::time::Duration;
 
-use super::ardrone::{EmulatedDrone, EmulatorConfig};
+use super::ardrone::{Drive, EmulatedDrone, EmulatorConfig, ToDrone};
 use super::network::{Channel, Faults};
 use crate::link::client::{Dest, Transmit};
-use crate::link::flight::{DroneFlight, DroneTick, Level, Phase};
+use crate::link::events::FlightError;
+use crate::link::flight::{DroneFlight, DroneObserver, Phase};
 
 /// The drone's navdata address as the client sees it (the AR.Drone's own address).
 pub const DRONE_NAVDATA: &str = "192.168.1.1:5554";
 /// The ground station's navdata address as the drone sees it.
 pub const CLIENT_NAVDATA: &str = "192.168.1.2:5554";
 
-/// Receives what a flight through the link produces.
-pub trait DroneObserver {
-    /// One control tick.
-    fn tick(&mut self, t: &DroneTick);
-    /// An event at mission time `t_s`.
-    fn event(&mut self, t_s: f64, level: Level, text: &str);
+/// Why [`InProcess::run`] did not end with a completed flight.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// The flight failed.
+    #[error("{0}")]
+    Flight(FlightError),
+    /// The flight was still going when the simulated time ran out.
+    #[error(
+        "the flight did not finish within {:.0} s of simulated time (phase {phase:?})",
+        limit.as_secs_f64()
+    )]
+    TimedOut {
+        /// The limit.
+        limit: Duration,
+        /// Where the flight was.
+        phase: Phase,
+    },
 }
 
 /// The in-process rig: the flight, the emulator and the two directions of the simulated Wi-Fi.
@@ -35,8 +47,8 @@ pub struct InProcess {
     pub downlink: Channel<Vec<u8>>,
     /// Simulated time.
     pub now: Duration,
-    /// Physics step of the emulator.
-    pub step: Duration,
+    /// Physics of the emulator, as `sim-drone` drives it.
+    pub drive: Drive,
     /// Every datagram the ground station sent, with its time, if set (for tests).
     pub sent: Option<Vec<(Duration, Transmit)>>,
     drone_addr: SocketAddr,
@@ -52,7 +64,7 @@ impl InProcess {
             uplink: Channel::new(faults, seed.wrapping_mul(3).wrapping_add(1)),
             downlink: Channel::new(faults, seed.wrapping_mul(7).wrapping_add(2)),
             now: Duration::ZERO,
-            step: Duration::from_millis(1),
+            drive: Drive::new(Duration::from_millis(1)),
             sent: None,
             drone_addr: DRONE_NAVDATA
                 .parse()
@@ -70,27 +82,25 @@ impl InProcess {
 
     /// Advances one physics step, delivering and sending what is due.
     pub fn advance(&mut self, observer: &mut dyn DroneObserver) {
-        self.now += self.step;
+        self.now += self.drive.step;
         let now = self.now;
-        self.drone.step(now, self.step);
-        for t in self.uplink.deliver(now) {
-            match t.dest {
-                Dest::At => {
-                    let _ = self.drone.handle_at(now, &t.payload);
-                }
-                Dest::Navdata => {
-                    self.drone
-                        .handle_navdata_request(now, self.client_addr, &t.payload)
-                }
-            }
-        }
-        while let Some((_, bytes)) = self.drone.poll_transmit(now) {
-            self.downlink.send(now, bytes);
-        }
+        let client = self.client_addr;
+        let arrived = self.uplink.deliver(now).into_iter().map(|t| match t.dest {
+            Dest::At => ToDrone::At(t.payload),
+            Dest::Navdata => ToDrone::Navdata(client, t.payload),
+        });
+        let downlink = &mut self.downlink;
+        self.drive.round(
+            &mut self.drone,
+            now,
+            arrived,
+            &mut |_, _| {},
+            &mut |_, bytes| downlink.send(now, bytes),
+        );
         for bytes in self.downlink.deliver(now) {
             self.flight.handle_datagram(now, self.drone_addr, &bytes);
         }
-        if now >= self.flight.poll_timeout() {
+        if self.flight.poll_timeout().is_some_and(|t| now >= t) {
             self.flight.handle_timeout(now);
         }
         while let Some(t) = self.flight.poll_transmit() {
@@ -104,20 +114,23 @@ impl InProcess {
             tick.truth = Some((truth.pos[0], truth.pos[2], truth.theta));
             observer.tick(&tick);
         }
-        while let Some((_, level, text)) = self.flight.poll_event() {
-            observer.event(self.flight.mission_time_s(now), level, &text);
+        while let Some((_, event)) = self.flight.poll_event() {
+            observer.event(self.flight.mission_time_s(now), &event);
         }
     }
 
     /// Runs until the flight is done or `limit` of simulated time has passed.
-    pub fn run(&mut self, observer: &mut dyn DroneObserver, limit: Duration) -> Result<(), String> {
+    pub fn run(
+        &mut self,
+        observer: &mut dyn DroneObserver,
+        limit: Duration,
+    ) -> Result<(), RunError> {
         while !self.flight.is_done() {
             if self.now > limit {
-                return Err(format!(
-                    "the flight did not finish within {:.0} s of simulated time (phase {:?})",
-                    limit.as_secs_f64(),
-                    self.flight.phase()
-                ));
+                return Err(RunError::TimedOut {
+                    limit,
+                    phase: self.flight.phase(),
+                });
             }
             self.advance(observer);
         }
@@ -126,7 +139,7 @@ impl InProcess {
             self.advance(observer);
         }
         match self.flight.error() {
-            Some(e) => Err(e.to_owned()),
+            Some(e) => Err(RunError::Flight(e.clone())),
             None => Ok(()),
         }
     }

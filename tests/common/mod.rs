@@ -51,3 +51,23 @@ pub const LINK_ENTITIES: [&str; 13] = [
     "uncontrolled/phi",
     "uncontrolled/psi",
 ];
+
+/// The kinds of the events of a flight, in order, without the drone's state changes.
+pub fn kinds(rec: &pvtol_station::telemetry::DroneRecorder) -> Vec<&'static str> {
+    rec.events
+        .iter()
+        .map(|(_, e)| e.kind())
+        .filter(|k| *k != "drone_state")
+        .collect()
+}
+
+/// What an unattended flight without trouble reports, in order.
+pub const UNATTENDED_FLIGHT: [&str; 7] = [
+    "navdata_flowing",
+    "link_ready",
+    "takeoff_commanded",
+    "mission_started",
+    "mission_complete",
+    "landing_commanded",
+    "landed",
+];

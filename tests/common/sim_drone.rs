@@ -19,8 +19,8 @@ pub struct SimDrone {
 impl SimDrone {
     /// Binds and starts serving.
     pub fn start() -> Self {
-        use pvtol_station::link::udp::{SimDroneOptions, SimDroneServer};
         use pvtol_station::sim::ardrone::{EmulatedDrone, EmulatorConfig};
+        use pvtol_station::sim::udp::{SimDroneOptions, SimDroneServer};
         let (tx, rx) = std::sync::mpsc::channel();
         let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
         let thread = std::thread::spawn(move || {

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use egui_kittest::Harness;
 use pvtol_station::app::flight_loop::Connection;
 use pvtol_station::app::{App, AppConfig};
-use pvtol_station::cli::default_gains;
+use pvtol_station::control::default_gains;
 use pvtol_station::link::flight::Phase;
 use pvtol_station::sim::ardrone::EmulatorConfig;
 

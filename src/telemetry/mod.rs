@@ -12,12 +12,17 @@ use rerun::blueprint::{
 };
 
 use crate::control::Gains;
+use crate::link::events::FlightEvent;
+use crate::link::flight::{DroneObserver, DroneTick};
+use crate::metrics::{MetricSample, MetricsAccumulator};
 use crate::mission::Mission;
 use crate::model;
-use crate::sim::{FlightObserver, TickRecord};
+use crate::record::{FlightObserver, Level, TickRecord};
 
-/// The timeline: seconds since mission start.
-pub const TIMELINE: &str = "time";
+pub mod schema;
+
+use schema::Entity;
+pub use schema::TIMELINE;
 
 /// Application id of recordings.
 pub const APP_ID: &str = "pvtol-station";
@@ -28,9 +33,6 @@ pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 /// AR.Drone 2.0 with its indoor hull: length, width, height, m.
 pub const DRONE_SIZE_M: [f32; 3] = [0.517, 0.451, 0.127];
 
-/// Entity of the drone body (a box, pitched).
-pub const DRONE_ENTITY: &str = "world/drone";
-
 /// Extractor of one scalar of a tick.
 pub type ScalarFn = fn(&TickRecord) -> f64;
 
@@ -38,29 +40,31 @@ fn flag(b: bool) -> f64 {
     if b { 1.0 } else { 0.0 }
 }
 
-/// Every per-tick scalar entity and how it is read from a tick. SI units (m, rad, N, N m).
-pub const SCALARS: &[(&str, ScalarFn)] = &[
-    ("pose/x", |r| r.state[model::X]),
-    ("pose/z", |r| r.state[model::Z]),
-    ("pose/theta", |r| r.state[model::THETA]),
-    ("reference/x", |r| r.reference.x),
-    ("reference/z", |r| r.reference.z),
-    ("reference/theta", |r| r.control.theta_d),
-    ("reference/theta_eq18", |r| r.control.theta_d_raw),
-    ("forces/u", |r| r.control.u_n),
-    ("forces/tau_theta", |r| r.control.tau_theta_nm),
-    ("forces/f1", |r| r.rotors.0[0]),
-    ("forces/f2", |r| r.rotors.0[1]),
-    ("forces/f3", |r| r.rotors.0[2]),
-    ("forces/f4", |r| r.rotors.0[3]),
-    ("lyapunov/v_z", |r| r.lyapunov.v_z),
-    ("lyapunov/v_theta", |r| r.lyapunov.v_theta),
-    ("lyapunov/v_z_dot", |r| r.lyapunov.v_z_dot),
-    ("lyapunov/v_theta_dot", |r| r.lyapunov.v_theta_dot),
-    ("lyapunov/v_x", |r| r.lyapunov.v_x),
-    ("bounds/thrust", |r| flag(r.control.thrust_bound_active)),
-    ("bounds/pitch", |r| flag(r.control.pitch_bound_active)),
-    ("bounds/rotor", |r| flag(r.rotor_bound_active)),
+/// Every per-tick scalar entity and how it is read from a tick.
+pub const SCALARS: &[(Entity, ScalarFn)] = &[
+    (schema::POSE_X, |r| r.state[model::X]),
+    (schema::POSE_Z, |r| r.state[model::Z]),
+    (schema::POSE_THETA, |r| r.state[model::THETA]),
+    (schema::REFERENCE_X, |r| r.reference.x),
+    (schema::REFERENCE_Z, |r| r.reference.z),
+    (schema::REFERENCE_THETA, |r| r.control.theta_d),
+    (schema::REFERENCE_THETA_EQ18, |r| r.control.theta_d_raw),
+    (schema::FORCES_U, |r| r.control.u_n),
+    (schema::FORCES_TAU_THETA, |r| r.control.tau_theta_nm),
+    (schema::FORCES_F[0], |r| r.rotors.0[0]),
+    (schema::FORCES_F[1], |r| r.rotors.0[1]),
+    (schema::FORCES_F[2], |r| r.rotors.0[2]),
+    (schema::FORCES_F[3], |r| r.rotors.0[3]),
+    (schema::LYAPUNOV_V_Z, |r| r.lyapunov.v_z),
+    (schema::LYAPUNOV_V_THETA, |r| r.lyapunov.v_theta),
+    (schema::LYAPUNOV_V_Z_DOT, |r| r.lyapunov.v_z_dot),
+    (schema::LYAPUNOV_V_THETA_DOT, |r| r.lyapunov.v_theta_dot),
+    (schema::LYAPUNOV_V_X, |r| r.lyapunov.v_x),
+    (schema::BOUNDS_THRUST, |r| {
+        flag(r.control.thrust_bound_active)
+    }),
+    (schema::BOUNDS_PITCH, |r| flag(r.control.pitch_bound_active)),
+    (schema::BOUNDS_ROTOR, |r| flag(r.rotor_bound_active)),
 ];
 
 /// Where a recording goes.
@@ -120,29 +124,31 @@ pub fn open_stream(
 /// The viewer layout of the paper's figures: x, z and theta each against its reference; the abstract and
 /// rotor forces; the Lyapunov functions; the XZ view and the event log.
 pub fn blueprint() -> Blueprint {
-    let ts = |name: &str, contents: &[&str]| {
-        ContainerLike::from(TimeSeriesView::new(name).with_contents(contents.iter().copied()))
+    use schema::*;
+    let ts = |name: &str, contents: &[Entity]| {
+        ContainerLike::from(
+            TimeSeriesView::new(name).with_contents(contents.iter().map(|e| e.path)),
+        )
     };
     Blueprint::new(Horizontal::new(vec![
         ContainerLike::from(Vertical::new(vec![
-            ts("x (m)", &["pose/x", "reference/x"]),
-            ts("z (m)", &["pose/z", "reference/z"]),
-            ts("theta (rad)", &["pose/theta", "reference/theta"]),
+            ts("x (m)", &[POSE_X, REFERENCE_X]),
+            ts("z (m)", &[POSE_Z, REFERENCE_Z]),
+            ts("theta (rad)", &[POSE_THETA, REFERENCE_THETA]),
         ])),
         ContainerLike::from(Vertical::new(vec![
             ts(
                 "abstract forces: u (N), tau_theta (N m)",
-                &["forces/u", "forces/tau_theta"],
+                &[FORCES_U, FORCES_TAU_THETA],
             ),
-            ts(
-                "rotor forces f1..f4 (N)",
-                &["forces/f1", "forces/f2", "forces/f3", "forces/f4"],
+            ts("rotor forces f1..f4 (N)", &FORCES_F),
+            ContainerLike::from(
+                TimeSeriesView::new("Lyapunov functions").with_contents([LYAPUNOV_ALL]),
             ),
-            ts("Lyapunov functions", &["lyapunov/**"]),
         ])),
         ContainerLike::from(Vertical::new(vec![
-            ContainerLike::from(Spatial3DView::new("XZ plane").with_origin("world")),
-            ContainerLike::from(TextLogView::new("events").with_contents(["events"])),
+            ContainerLike::from(Spatial3DView::new("XZ plane").with_origin(WORLD)),
+            ContainerLike::from(TextLogView::new("events").with_contents([EVENTS])),
         ])),
     ]))
 }
@@ -225,7 +231,10 @@ pub struct Telemetry {
     translations: Vec<[f32; 3]>,
     rotations: Vec<f32>,
     trail: Vec<[f32; 3]>,
-    trail_rows: Vec<(i64, Vec<[f32; 3]>)>,
+    trail_minute: u64,
+    trail_segment_ticks: u64,
+    last_event_ns: Option<i64>,
+    trail_rows: Vec<(i64, u64, Vec<[f32; 3]>)>,
     extra: ScalarColumns,
     flush_ticks: usize,
     ticks: u64,
@@ -239,10 +248,13 @@ impl Telemetry {
     pub const FLUSH_TICKS: usize = 2000;
     /// Ticks buffered for flights in real time (0.2 s: the viewer stays live).
     pub const LIVE_FLUSH_TICKS: usize = 40;
-    /// One row of the trail (the path so far) every this many ticks.
+    /// One row of the trail (the current minute's segment so far) every this many ticks.
     pub const TRAIL_ROW_EVERY: u64 = 200;
     /// One trail point every this many ticks.
     pub const TRAIL_EVERY: u64 = 20;
+    /// Ticks of one trail segment (a minute at 200 Hz): each segment is an entity of its own, so that a
+    /// row repeats at most a minute of points and the recording grows linearly with the flight.
+    pub const TRAIL_SEGMENT_TICKS: u64 = 12_000;
 
     /// Starts a recording of `mission`: blueprint, world frame, planned path, waypoints, drone body.
     pub fn new(rec: RecordingStream, mission: &Mission) -> Result<Self, TelemetryError> {
@@ -251,7 +263,7 @@ impl Telemetry {
             activation: Default::default(),
         })
         .map_err(rr)?;
-        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
+        rec.log_static(schema::WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
             .map_err(rr)?;
         let path: Vec<[f32; 3]> = mission
             .path(0.05)
@@ -259,7 +271,7 @@ impl Telemetry {
             .map(|(x, z)| [x as f32, 0.0, z as f32])
             .collect();
         rec.log_static(
-            "world/reference",
+            schema::WORLD_REFERENCE,
             &rerun::LineStrips3D::new([path])
                 .with_colors([0x8888FFFF])
                 .with_radii([0.01]),
@@ -271,7 +283,7 @@ impl Telemetry {
             .map(|&(x, z)| [x as f32, 0.0, z as f32])
             .collect();
         rec.log_static(
-            "world/waypoints",
+            schema::WORLD_WAYPOINTS,
             &rerun::Points3D::new(wps)
                 .with_colors([0xFFAA00FF])
                 .with_radii([0.05]),
@@ -279,42 +291,45 @@ impl Telemetry {
         .map_err(rr)?;
         let [l, w, h] = DRONE_SIZE_M;
         rec.log_static(
-            "world/trail",
-            &rerun::LineStrips3D::update_fields()
-                .with_colors([0x30C050FF])
-                .with_radii([0.008]),
-        )
-        .map_err(rr)?;
-        rec.log_static(
-            DRONE_ENTITY,
+            schema::WORLD_DRONE,
             &rerun::Boxes3D::from_half_sizes([(l / 2.0, w / 2.0, h / 2.0)])
                 .with_colors([0x30C050FF])
                 .with_fill_mode(rerun::FillMode::Solid),
         )
         .map_err(rr)?;
         rec.log_static(
-            "mission/settle_time_s",
+            schema::MISSION_SETTLE_TIME_S.path,
             &rerun::Scalars::single(mission.settle_time_s),
         )
         .map_err(rr)?;
         rec.log_static(
-            "mission/file",
+            schema::MISSION_FILE,
             &rerun::TextDocument::new(mission.path.display().to_string()),
         )
         .map_err(rr)?;
         Ok(Self {
             rec,
             times_ns: Vec::with_capacity(Self::FLUSH_TICKS),
-            scalars: ScalarColumns::new(SCALARS.iter().map(|(name, _)| *name)),
+            scalars: ScalarColumns::new(SCALARS.iter().map(|(e, _)| e.path)),
             translations: Vec::with_capacity(Self::FLUSH_TICKS),
             rotations: Vec::with_capacity(Self::FLUSH_TICKS),
             trail: Vec::new(),
+            trail_minute: 0,
+            trail_segment_ticks: Self::TRAIL_SEGMENT_TICKS,
+            last_event_ns: None,
             trail_rows: Vec::new(),
             extra: ScalarColumns::default(),
             flush_ticks: Self::FLUSH_TICKS,
             ticks: 0,
             last_error: None,
         })
+    }
+
+    /// Sets the ticks of one trail segment ([`Self::TRAIL_SEGMENT_TICKS`] by default; `u64::MAX` logs the
+    /// whole path so far every second on one entity, as recordings did before the trail was segmented).
+    pub fn with_trail_segment_ticks(mut self, ticks: u64) -> Self {
+        self.trail_segment_ticks = ticks.max(Self::TRAIL_ROW_EVERY);
+        self
     }
 
     /// Sets how many ticks are buffered before they are sent.
@@ -356,25 +371,20 @@ impl Telemetry {
             .map_err(|e| e.to_string())
             .and_then(|cols| {
                 self.rec
-                    .send_columns(DRONE_ENTITY, [time_col()], cols)
+                    .send_columns(schema::WORLD_DRONE, [time_col()], cols)
                     .map_err(|e| e.to_string())
             });
         self.note(r);
-        // The trail: one row per second of flight, each the whole path so far.
-        let rows = std::mem::take(&mut self.trail_rows);
-        if !rows.is_empty() {
-            let times =
-                rerun::TimeColumn::new_duration_nanos(TIMELINE, rows.iter().map(|(t, _)| *t));
-            let n = rows.len();
-            let r = rerun::LineStrips3D::update_fields()
-                .with_strips(rows.into_iter().map(|(_, strip)| strip))
-                .columns(std::iter::repeat_n(1, n))
-                .map_err(|e| e.to_string())
-                .and_then(|cols| {
-                    self.rec
-                        .send_columns("world/trail", [times], cols)
-                        .map_err(|e| e.to_string())
-                });
+        // The trail: one row per second, each the current minute's segment so far, on that minute's entity.
+        for (t_ns, minute, strip) in std::mem::take(&mut self.trail_rows) {
+            self.rec
+                .set_time(TIMELINE, rerun::TimeCell::from_duration_nanos(t_ns));
+            let r = self.rec.log(
+                schema::trail_segment(minute),
+                &rerun::LineStrips3D::new([strip])
+                    .with_colors([0x30C050FF])
+                    .with_radii([0.008]),
+            );
             self.note(r);
         }
     }
@@ -391,12 +401,17 @@ impl Telemetry {
         self.push_tick(r);
     }
 
-    /// A text event at `t_ns` on the timeline.
-    pub fn event(&mut self, t_ns: i64, level: &str, text: &str) {
-        self.rec.set_duration_secs(TIMELINE, t_ns as f64 * 1e-9);
-        let r = self
-            .rec
-            .log("events", &rerun::TextLog::new(text).with_level(level));
+    /// A text event at `t_ns` on the timeline. Events at the same instant are recorded a nanosecond apart,
+    /// so that each is a row of its own (a query returns one row per time).
+    pub fn event(&mut self, t_ns: i64, level: Level, text: &str) {
+        let t_ns = self.last_event_ns.map_or(t_ns, |last| t_ns.max(last + 1));
+        self.last_event_ns = Some(t_ns);
+        self.rec
+            .set_time(TIMELINE, rerun::TimeCell::from_duration_nanos(t_ns));
+        let r = self.rec.log(
+            schema::EVENTS,
+            &rerun::TextLog::new(text).with_level(level.as_str()),
+        );
         self.note(r);
     }
 
@@ -411,11 +426,20 @@ impl Telemetry {
         self.translations.push([x, 0.0, z]);
         // Positive theta tilts the thrust towards +x: a right-handed rotation about +y.
         self.rotations.push(th);
+        let minute = self.ticks / self.trail_segment_ticks;
+        if minute != self.trail_minute {
+            // A new segment starts where the last one ended, so that the trail has no gap.
+            self.trail_minute = minute;
+            let last = self.trail.last().copied();
+            self.trail.clear();
+            self.trail.extend(last);
+        }
         if self.ticks.is_multiple_of(Self::TRAIL_EVERY) {
             self.trail.push([x, 0.0, z]);
         }
         if self.ticks.is_multiple_of(Self::TRAIL_ROW_EVERY) {
-            self.trail_rows.push((r.t_ns, self.trail.clone()));
+            self.trail_rows
+                .push((r.t_ns, self.trail_minute, self.trail.clone()));
         }
         self.ticks += 1;
         if self.times_ns.len() >= self.flush_ticks {
@@ -435,18 +459,18 @@ impl FlightObserver for Telemetry {
 
     fn gains_changed(&mut self, t_ns: i64, gains: &Gains, why: &str) {
         self.flush_columns();
-        self.rec.set_duration_secs(TIMELINE, t_ns as f64 * 1e-9);
+        self.rec
+            .set_time(TIMELINE, rerun::TimeCell::from_duration_nanos(t_ns));
         let mut text = format!("gains ({why}):");
         for (l, i, v) in gains.iter() {
-            let r = self
-                .rec
-                .log(format!("gains/{l}/k{i}"), &rerun::Scalars::single(v));
+            let r = self.rec.log(schema::gain(l, i), &rerun::Scalars::single(v));
             self.note(r);
             text.push_str(&format!(" K{l}{i}={v:.6}"));
         }
-        let r = self
-            .rec
-            .log("events", &rerun::TextLog::new(text).with_level("INFO"));
+        let r = self.rec.log(
+            schema::EVENTS,
+            &rerun::TextLog::new(text).with_level(Level::Info.as_str()),
+        );
         self.note(r);
     }
 
@@ -470,24 +494,29 @@ pub fn fresh_path(dir: &Path, stem: &str) -> PathBuf {
 }
 
 /// The per-tick entities of a flight through the link, beyond those of the ideal runs.
-pub fn drone_extras(t: &crate::link::flight::DroneTick) -> Vec<(&'static str, f64)> {
+pub fn drone_extras(t: &DroneTick) -> Vec<(&'static str, f64)> {
+    use schema::*;
     let mut extra: Vec<(&'static str, f64)> = vec![
-        ("inputs/roll", t.sent.roll as f64),
-        ("inputs/pitch", t.sent.pitch as f64),
-        ("inputs/yaw_rate", t.sent.yaw as f64),
-        ("inputs/vz", t.sent.gaz as f64),
-        ("navdata/battery", t.battery_percent),
-        ("navdata/altitude", t.altitude_m),
-        ("navdata/state", t.state_bits as f64),
-        ("link/rate_hz", t.health.rate_hz),
-        ("link/loss", t.health.loss),
-        ("link/age_ms", t.health.age_ms),
-        ("uncontrolled/y", t.uncontrolled.y),
-        ("uncontrolled/phi", t.uncontrolled.phi),
-        ("uncontrolled/psi", t.uncontrolled.psi),
+        (INPUTS_ROLL.path, t.sent.roll as f64),
+        (INPUTS_PITCH.path, t.sent.pitch as f64),
+        (INPUTS_YAW_RATE.path, t.sent.yaw as f64),
+        (INPUTS_VZ.path, t.sent.gaz as f64),
+        (NAVDATA_BATTERY.path, t.battery_percent),
+        (NAVDATA_ALTITUDE.path, t.altitude_m),
+        (NAVDATA_STATE.path, t.state_bits as f64),
+        (LINK_RATE_HZ.path, t.health.rate_hz),
+        (LINK_LOSS.path, t.health.loss),
+        (LINK_AGE_MS.path, t.health.age_ms),
+        (UNCONTROLLED_Y.path, t.uncontrolled.y),
+        (UNCONTROLLED_PHI.path, t.uncontrolled.phi),
+        (UNCONTROLLED_PSI.path, t.uncontrolled.psi),
     ];
     if let Some((x, z, theta)) = t.truth {
-        extra.extend([("truth/x", x), ("truth/z", z), ("truth/theta", theta)]);
+        extra.extend([
+            (TRUTH_X.path, x),
+            (TRUTH_Z.path, z),
+            (TRUTH_THETA.path, theta),
+        ]);
     }
     extra
 }
@@ -496,23 +525,23 @@ pub fn drone_extras(t: &crate::link::flight::DroneTick) -> Vec<(&'static str, f6
 /// ideal runs plus the real inputs sent, navdata, link health, the uncontrolled variables and the truth.
 pub struct DroneRecorder {
     /// Metrics from the estimated pose (what the recording's `pose/*` holds).
-    pub metrics: crate::metrics::MetricsAccumulator,
+    pub metrics: MetricsAccumulator,
     /// Metrics from the true pose, where the emulator runs in the same process.
-    pub truth_metrics: crate::metrics::MetricsAccumulator,
+    pub truth_metrics: MetricsAccumulator,
     /// The recording, if any.
     pub telemetry: Option<Telemetry>,
-    /// Every event: (mission time, warning?, text).
-    pub events: Vec<(f64, bool, String)>,
+    /// Every event, with its mission time, s.
+    pub events: Vec<(f64, FlightEvent)>,
     /// Every tick, if kept (tests).
-    pub ticks: Option<Vec<crate::link::flight::DroneTick>>,
+    pub ticks: Option<Vec<DroneTick>>,
 }
 
 impl DroneRecorder {
     /// A recorder with the mission's settle time.
     pub fn new(settle_time_s: f64, telemetry: Option<Telemetry>) -> Self {
         Self {
-            metrics: crate::metrics::MetricsAccumulator::new(settle_time_s),
-            truth_metrics: crate::metrics::MetricsAccumulator::new(settle_time_s),
+            metrics: MetricsAccumulator::new(settle_time_s),
+            truth_metrics: MetricsAccumulator::new(settle_time_s),
             telemetry,
             events: Vec::new(),
             ticks: None,
@@ -527,12 +556,12 @@ impl DroneRecorder {
     }
 }
 
-impl crate::sim::inproc::DroneObserver for DroneRecorder {
-    fn tick(&mut self, t: &crate::link::flight::DroneTick) {
+impl DroneObserver for DroneRecorder {
+    fn tick(&mut self, t: &DroneTick) {
         let r = &t.record;
-        self.metrics.add(crate::metrics::MetricSample::from_tick(r));
+        self.metrics.add(MetricSample::from_tick(r));
         if let Some((x, z, theta)) = t.truth {
-            let mut s = crate::metrics::MetricSample::from_tick(r);
+            let mut s = MetricSample::from_tick(r);
             (s.x, s.z, s.theta) = (x, z, theta);
             self.truth_metrics.add(s);
         }
@@ -545,12 +574,11 @@ impl crate::sim::inproc::DroneObserver for DroneRecorder {
         }
     }
 
-    fn event(&mut self, t_s: f64, level: crate::link::flight::Level, text: &str) {
-        let warn = level == crate::link::flight::Level::Warn;
+    fn event(&mut self, t_s: f64, event: &FlightEvent) {
         if let Some(tel) = &mut self.telemetry {
-            tel.event((t_s * 1e9) as i64, if warn { "WARN" } else { "INFO" }, text);
+            tel.event((t_s * 1e9) as i64, event.level(), &event.to_string());
         }
-        self.events.push((t_s, warn, text.to_owned()));
+        self.events.push((t_s, event.clone()));
     }
 }
 
@@ -564,13 +592,13 @@ pub struct TruthRecorder {
 
 impl TruthRecorder {
     const NAMES: [&'static str; 7] = [
-        "truth/x",
-        "truth/z",
-        "truth/theta",
-        "uncontrolled/y",
-        "uncontrolled/phi",
-        "uncontrolled/psi",
-        "navdata/battery",
+        schema::TRUTH_X.path,
+        schema::TRUTH_Z.path,
+        schema::TRUTH_THETA.path,
+        schema::UNCONTROLLED_Y.path,
+        schema::UNCONTROLLED_PHI.path,
+        schema::UNCONTROLLED_PSI.path,
+        schema::NAVDATA_BATTERY.path,
     ];
 
     /// A recorder to `rec` (or none).

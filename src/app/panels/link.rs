@@ -1,0 +1,171 @@
+//! The link panel: which drone, connect and disconnect, its health at a glance, the emulator's faults.
+
+use egui::RichText;
+
+use super::{AMBER, RED, Shared, gated_button, level, phase_name};
+use crate::app::flight_loop::{Command, Connection, FaultKnobs};
+use crate::link::udp::DroneAddress;
+
+/// The link: which drone (the emulator or an address), connect and disconnect, its state and link health at
+/// a glance, and the emulator's fault knobs.
+#[derive(Debug, Clone)]
+pub struct LinkPanel {
+    /// Fly a drone over UDP (true) or the emulator in this process (false) at the next connect.
+    pub use_udp: bool,
+    /// The drone's IP address, as typed.
+    pub address: String,
+    /// The drone's AT port.
+    pub at_port: u16,
+    /// The drone's navdata port.
+    pub navdata_port: u16,
+    /// Ask for the full ~200 Hz navdata stream at the next connect (the demo stream is 15 Hz).
+    pub full_navdata: bool,
+    /// Fault knobs of the emulator.
+    pub knobs: FaultKnobs,
+    /// What is wrong with the address, if anything.
+    pub address_error: Option<String>,
+}
+
+impl Default for LinkPanel {
+    fn default() -> Self {
+        Self {
+            use_udp: false,
+            address: "192.168.1.1".into(),
+            at_port: 5556,
+            navdata_port: 5554,
+            full_navdata: false,
+            knobs: FaultKnobs::default(),
+            address_error: None,
+        }
+    }
+}
+
+impl LinkPanel {
+    /// The connection the fields describe, or what is wrong with the address.
+    pub fn connection(&self) -> Result<Connection, String> {
+        if !self.use_udp {
+            return Ok(Connection::Emulated);
+        }
+        let text = self.address.trim();
+        let ip: std::net::IpAddr = text.parse().map_err(|_| {
+            format!(
+                "drone address: expected an IP address such as 192.168.1.1 (the AR.Drone's own), got {text:?}"
+            )
+        })?;
+        if self.at_port == 0 || self.navdata_port == 0 {
+            return Err(
+                "drone ports: expected 1-65535 (the AR.Drone uses AT 5556, navdata 5554)".into(),
+            );
+        }
+        Ok(Connection::Drone(DroneAddress {
+            ip,
+            at_port: self.at_port,
+            navdata_port: self.navdata_port,
+        }))
+    }
+
+    /// Draws the panel.
+    pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
+        ui.heading("Link");
+        let connection = sh.snap.and_then(|s| s.connection);
+        match connection {
+            Some(c) => ui.label(RichText::new(format!("Connected: {c}")).strong()),
+            None if sh.snap.is_some() => ui.colored_label(AMBER, "Disconnected"),
+            None => ui.colored_label(AMBER, "flight loop starting"),
+        };
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut self.use_udp, false, "Emulated AR.Drone");
+            ui.radio_value(&mut self.use_udp, true, "AR.Drone over UDP");
+        });
+        if self.use_udp {
+            ui.horizontal(|ui| {
+                let l = ui.label("Drone address");
+                ui.add(egui::TextEdit::singleline(&mut self.address).desired_width(120.0))
+                    .labelled_by(l.id);
+            });
+            ui.horizontal(|ui| {
+                let l = ui.label("AT port");
+                ui.add(egui::DragValue::new(&mut self.at_port).range(1..=65535))
+                    .labelled_by(l.id);
+                let l = ui.label("Navdata port");
+                ui.add(egui::DragValue::new(&mut self.navdata_port).range(1..=65535))
+                    .labelled_by(l.id);
+            });
+        }
+        ui.checkbox(&mut self.full_navdata, "Full navdata (200 Hz)")
+            .on_hover_text("at the next connect; the demo stream is 15 Hz");
+        ui.horizontal(|ui| {
+            let can_connect = match (sh.snap, connection) {
+                (None, _) => Err("waiting for the flight loop"),
+                (Some(_), Some(_)) => Err("connected: disconnect first"),
+                (Some(_), None) => Ok(()),
+            };
+            let r = gated_button(ui, "Connect", can_connect);
+            if r.clicked() {
+                match self.connection() {
+                    Ok(c) => {
+                        self.address_error = None;
+                        sh.send(Command::Connect {
+                            to: c,
+                            full_navdata: self.full_navdata,
+                        });
+                    }
+                    Err(e) => self.address_error = Some(e),
+                }
+            }
+            let can_disconnect = sh
+                .snap
+                .map_or(Err("waiting for the flight loop"), |s| s.can_disconnect);
+            let r = gated_button(ui, "Disconnect", can_disconnect);
+            if r.clicked() {
+                sh.send(Command::Disconnect);
+            }
+        });
+        if let Some(e) = &self.address_error {
+            ui.colored_label(RED, e);
+        }
+        if let Some(s) = sh.snap.filter(|s| s.connection.is_some()) {
+            let state = s
+                .control_state
+                .map_or("unknown".to_owned(), |c| format!("{c:?}"));
+            ui.label(format!("State: {state}   phase: {}", phase_name(s.phase)));
+            let b = s.battery_percent.unwrap_or(f64::NAN);
+            ui.colored_label(level(b, 30.0, 15.0, false), format!("Battery: {b:.0} %"));
+            let h = s.health;
+            ui.colored_label(
+                level(h.rate_hz, 10.0, 5.0, false),
+                format!("Navdata rate: {:.1} Hz", h.rate_hz),
+            );
+            ui.colored_label(
+                level(h.loss * 100.0, 5.0, 20.0, true),
+                format!("Loss: {:.1} %", h.loss * 100.0),
+            );
+            ui.colored_label(
+                level(h.age_ms, 150.0, 300.0, true),
+                format!("Last packet: {:.0} ms ago", h.age_ms),
+            );
+        }
+        ui.separator();
+        ui.label(RichText::new("Emulator faults").strong());
+        if connection.is_some_and(|c| c != Connection::Emulated) {
+            ui.label("(they apply to the emulated drone only)");
+        }
+        let k = &mut self.knobs;
+        let mut changed = false;
+        changed |= ui
+            .add(egui::Slider::new(&mut k.loss, 0.0..=0.5).text("loss"))
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut k.latency_ms, 0.0..=300.0).text("latency (ms)"))
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut k.gust_mps2, 0.0..=2.0).text("wind gust (m/s²)"))
+            .changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut k.noise, 0.0..=10.0).text("sensor noise (x)"))
+            .changed();
+        if changed {
+            sh.send(Command::Faults(*k));
+        }
+    }
+}

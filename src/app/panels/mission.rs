@@ -1,0 +1,389 @@
+//! The mission editor panel: the waypoint list, the ellipse, the file, and sending the mission to the flight.
+
+use std::path::PathBuf;
+
+use super::{AMBER, GREEN, RED, SaveGuard, Shared};
+use crate::app::flight_loop::Command;
+use crate::app::mission_editor::{DraftField, Editor, EllipseEdit, MissionDraft};
+use crate::link::flight::Phase;
+
+/// The mission editor panel: list, ellipse, file, apply.
+#[derive(Debug, Clone)]
+pub struct MissionPanel {
+    /// The editor.
+    pub editor: Editor,
+    /// Mission file path.
+    pub path: String,
+    /// Validation or file error to show.
+    pub error: Option<String>,
+    /// Last message.
+    pub message: Option<String>,
+    /// A mission waiting for the operator to confirm the switch point, while another runs.
+    pub confirm: Option<crate::mission::Mission>,
+    /// Asks before replacing a file not loaded here, or the loaded one when saving would drop parts of it.
+    pub guard: SaveGuard,
+    /// The draft validated by the foundation's rules: the mission, or the field an error concerns and the
+    /// error (refreshed by [`Self::validate`]).
+    pub check: Result<crate::mission::Mission, (DraftField, String)>,
+    /// The draft `check` was computed from.
+    checked: Option<MissionDraft>,
+}
+
+impl MissionPanel {
+    /// A panel editing `draft`, from `path`.
+    pub fn new(draft: MissionDraft, path: String) -> Self {
+        Self {
+            editor: Editor::new(draft),
+            error: None,
+            message: None,
+            confirm: None,
+            guard: SaveGuard {
+                own: Some(PathBuf::from(&path)),
+                asking: None,
+            },
+            path,
+            check: Err((DraftField::Mission, "not validated yet".into())),
+            checked: None,
+        }
+    }
+
+    fn save(&mut self, p: &std::path::Path) {
+        // The loaded file edited in place, checked by the foundation's rules before it is written.
+        let text = self.editor.draft.to_file_text().and_then(|text| {
+            crate::mission::Mission::from_source(&crate::files::Source::from_text(p, text.clone()))
+                .map(|_| text)
+                .map_err(|e| e.to_string())
+        });
+        let text = match text {
+            Ok(t) => t,
+            Err(e) => {
+                self.error = Some(format!("{}: not saved: {e}", p.display()));
+                return;
+            }
+        };
+        match crate::files::replace(p, &text) {
+            Ok(()) => {
+                self.error = None;
+                self.message = Some(format!("saved {}", p.display()));
+                self.guard.own = Some(p.to_owned());
+                self.editor.draft.saved_as(text);
+            }
+            Err(e) => {
+                self.error = Some(format!(
+                    "{}: cannot save: {e} (the file on disk is unchanged)",
+                    p.display()
+                ))
+            }
+        }
+    }
+
+    /// Validates the draft when it changed (called every frame: the canvas previews it, the fields show its
+    /// errors).
+    pub fn validate(&mut self) {
+        if self.checked.as_ref() == Some(&self.editor.draft) {
+            return;
+        }
+        self.check = self
+            .editor
+            .draft
+            .validate(std::path::Path::new(&self.path))
+            .map_err(|(f, e)| (f, e.message));
+        self.checked = Some(self.editor.draft.clone());
+    }
+
+    /// The validation error about `field`, if any.
+    fn field_error(&self, field: DraftField) -> Option<&str> {
+        match &self.check {
+            Err((f, e)) if *f == field => Some(e),
+            _ => None,
+        }
+    }
+
+    /// Draws the panel: the file, the apply row (and the confirmation while a mission runs), the waypoints,
+    /// the ellipse.
+    pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
+        ui.heading("Mission");
+        let running = sh
+            .snap
+            .is_some_and(|s| matches!(s.phase, Phase::Mission(_) | Phase::Paused(..)));
+        self.file_ui(ui);
+        self.apply_ui(ui, sh, running);
+        if let Some(e) = &self.error {
+            ui.colored_label(RED, e);
+        } else if let Some(m) = &self.message {
+            ui.colored_label(GREEN, m);
+        }
+        if let Some(e) = self.field_error(DraftField::Mission) {
+            ui.colored_label(RED, format!("mission: {e}"));
+        }
+        self.waypoints_ui(ui);
+        ui.separator();
+        self.ellipse_ui(ui);
+    }
+
+    /// The mission file: its path, load and save.
+    fn file_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let l = ui.label("Mission file");
+            ui.add(egui::TextEdit::singleline(&mut self.path).desired_width(f32::INFINITY))
+                .labelled_by(l.id);
+        });
+        ui.horizontal(|ui| {
+            if ui.button("Load mission").clicked() {
+                match MissionDraft::load(&PathBuf::from(&self.path)) {
+                    Ok(d) => {
+                        self.editor.checkpoint();
+                        self.editor.draft = d;
+                        self.guard.own = Some(PathBuf::from(&self.path));
+                        self.error = None;
+                        self.message = Some(format!("loaded {}", self.path));
+                    }
+                    Err(e) => self.error = Some(e.to_string()),
+                }
+            }
+            if ui.button("Save mission").clicked() {
+                let p = PathBuf::from(&self.path);
+                match self.editor.draft.compile(&p) {
+                    Err(e) => self.error = Some(e.to_string()),
+                    Ok(_) => {
+                        if self.guard.may_save(&p) {
+                            self.save(&p);
+                        }
+                    }
+                }
+            }
+        });
+        if let Some(p) = self.guard.ui(ui) {
+            self.save(&p);
+        }
+    }
+
+    /// Undo, redo, "Use this mission", and the switch-point confirmation while a mission runs.
+    fn apply_ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>, running: bool) {
+        ui.horizontal(|ui| {
+            let (u, r) = self.editor.can_undo();
+            if ui.add_enabled(u, egui::Button::new("Undo")).clicked() {
+                self.editor.undo();
+            }
+            if ui.add_enabled(r, egui::Button::new("Redo")).clicked() {
+                self.editor.redo();
+            }
+            let apply = ui.button("Use this mission").on_hover_text(if running {
+                "a mission is running: you choose whether the new one takes over at the end of the current piece"
+            } else {
+                "send the edited mission to the flight"
+            });
+            if apply.clicked() {
+                match self.editor.draft.compile(&PathBuf::from(&self.path)) {
+                    Ok(m) if running => {
+                        self.error = None;
+                        self.confirm = Some(m);
+                    }
+                    Ok(m) => {
+                        sh.send(Command::SetMission(Box::new(m)));
+                        self.error = None;
+                        self.message = Some("mission sent to the flight".into());
+                    }
+                    Err(e) => self.error = Some(e.to_string()),
+                }
+            }
+        });
+        if !running {
+            self.confirm = None;
+        }
+        if let Some(m) = &self.confirm {
+            ui.colored_label(
+                AMBER,
+                format!(
+                    "A mission is running. Switch to \"{}\" at the end of the piece being flown (the current move, hold or lap)? The drone then hovers until you start it.",
+                    m.name
+                ),
+            );
+            ui.horizontal(|ui| {
+                if ui.button("Switch at the end of the piece").clicked()
+                    && let Some(m) = self.confirm.take()
+                {
+                    sh.send(Command::QueueMission(Box::new(m)));
+                    self.message = Some("mission queued".into());
+                }
+                if ui.button("Keep the current mission").clicked() {
+                    self.confirm = None;
+                }
+            });
+        }
+        if let Some((name, at_s)) = sh.snap.and_then(|s| s.queued.as_ref()) {
+            ui.horizontal(|ui| {
+                ui.colored_label(
+                    AMBER,
+                    format!("queued: \"{name}\" takes over at t = {at_s:.1} s"),
+                );
+                if ui.button("Cancel the queued mission").clicked() {
+                    sh.send(Command::CancelQueued);
+                }
+            });
+        }
+    }
+
+    /// One waypoint's row: select, x, z, hold, up, down, delete; the action asked for, if any.
+    fn waypoint_row(&mut self, ui: &mut egui::Ui, i: usize, n: usize) -> Option<RowAction> {
+        let mut action = None;
+        ui.horizontal(|ui| {
+            let selected = self.editor.selected == Some(i);
+            if ui
+                .selectable_label(selected, format!("#{}", i + 1))
+                .clicked()
+            {
+                self.editor.selected = Some(i);
+            }
+            let before = self.editor.draft.clone();
+            let w = &mut self.editor.draft.waypoints[i];
+            let lx = ui.label("x");
+            let c1 = ui
+                .add(egui::DragValue::new(&mut w.x).speed(0.05))
+                .labelled_by(lx.id);
+            let lz = ui.label("z");
+            let c2 = ui
+                .add(
+                    egui::DragValue::new(&mut w.z)
+                        .speed(0.05)
+                        .range(0.0..=100.0),
+                )
+                .labelled_by(lz.id);
+            let lh = ui.label("hold s");
+            let c3 = ui
+                .add(
+                    egui::DragValue::new(&mut w.hold_s)
+                        .speed(0.5)
+                        .range(0.1..=3600.0),
+                )
+                .labelled_by(lh.id);
+            let fields = [&c1, &c2, &c3];
+            if fields
+                .iter()
+                .any(|r| r.drag_started() || (r.changed() && !r.dragged()))
+            {
+                // One undo step per edit: record the draft as it was before it.
+                self.editor.push_undo(before);
+            }
+            if ui
+                .add_enabled(i > 0, egui::Button::new("up").small())
+                .clicked()
+            {
+                action = Some(RowAction::Up);
+            }
+            if ui
+                .add_enabled(i + 1 < n, egui::Button::new("down").small())
+                .clicked()
+            {
+                action = Some(RowAction::Down);
+            }
+            if ui.small_button("delete").clicked() {
+                action = Some(RowAction::Delete);
+            }
+        });
+        if let Some(e) = self.field_error(DraftField::Waypoint(i)) {
+            ui.colored_label(RED, format!("#{}: {e}", i + 1));
+        }
+        action
+    }
+
+    /// The waypoint list and its row actions.
+    fn waypoints_ui(&mut self, ui: &mut egui::Ui) {
+        ui.label("Waypoints (click the canvas to add, drag to move):");
+        let mut action: Option<(usize, RowAction)> = None;
+        let n = self.editor.draft.waypoints.len();
+        egui::ScrollArea::vertical()
+            .max_height(180.0)
+            .show(ui, |ui| {
+                for i in 0..n {
+                    if let Some(a) = self.waypoint_row(ui, i, n) {
+                        action = Some((i, a));
+                    }
+                }
+            });
+        if let Some(e) = self.field_error(DraftField::Waypoints) {
+            ui.colored_label(RED, e);
+        }
+        match action {
+            Some((i, RowAction::Up)) => self.editor.move_up(i),
+            Some((i, RowAction::Down)) => self.editor.move_down(i),
+            Some((i, RowAction::Delete)) => self.editor.delete(i),
+            None => {}
+        }
+        if let Some(i) = self.editor.selected
+            && ui.button("Delete selected waypoint").clicked()
+        {
+            self.editor.delete(i);
+        }
+    }
+
+    /// The ellipse segment: on or off, and its labelled fields.
+    fn ellipse_ui(&mut self, ui: &mut egui::Ui) {
+        let mut has = self.editor.draft.ellipse.is_some();
+        if ui
+            .checkbox(&mut has, "Ellipse after the waypoints")
+            .changed()
+        {
+            self.editor.checkpoint();
+            self.editor.draft.ellipse = has.then(EllipseEdit::default);
+        }
+        let before = self.editor.draft.clone();
+        let Some(e) = &mut self.editor.draft.ellipse else {
+            return;
+        };
+        let mut responses = Vec::new();
+        let mut field =
+            |ui: &mut egui::Ui, label: &str, v: &mut f64, speed: f64, range: Option<(f64, f64)>| {
+                let l = ui.label(label);
+                let mut d = egui::DragValue::new(v).speed(speed);
+                if let Some((lo, hi)) = range {
+                    d = d.range(lo..=hi);
+                }
+                responses.push(ui.add(d).labelled_by(l.id));
+            };
+        ui.horizontal(|ui| {
+            field(ui, "centre x", &mut e.center.0, 0.05, None);
+            field(ui, "centre z", &mut e.center.1, 0.05, None);
+            field(
+                ui,
+                "semi-axis x",
+                &mut e.semi_axes.0,
+                0.05,
+                Some((0.01, 50.0)),
+            );
+            field(
+                ui,
+                "semi-axis z",
+                &mut e.semi_axes.1,
+                0.05,
+                Some((0.01, 50.0)),
+            );
+        });
+        ui.horizontal(|ui| {
+            field(ui, "period s", &mut e.period_s, 1.0, Some((1.0, 3600.0)));
+            field(ui, "phase deg", &mut e.phase_deg, 1.0, None);
+            field(ui, "laps", &mut e.laps, 0.1, Some((0.1, 100.0)));
+        });
+        // One undo step per edit, as for the waypoints.
+        if responses
+            .iter()
+            .any(|r| r.drag_started() || (r.changed() && !r.dragged()))
+        {
+            self.editor.push_undo(before);
+        }
+        if let Err((DraftField::Ellipse, e)) = &self.check {
+            ui.colored_label(RED, format!("ellipse: {e}"));
+        }
+    }
+}
+
+/// What a waypoint row's buttons ask for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RowAction {
+    /// Move it one place earlier.
+    Up,
+    /// Move it one place later.
+    Down,
+    /// Delete it.
+    Delete,
+}

@@ -1,0 +1,182 @@
+//! `fly`: a mission on the ideal model, the in-process emulated AR.Drone, or a drone over UDP; prints a
+//! summary (or one JSON object).
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::Args;
+
+use super::{DroneArgs, Failure};
+use crate::metrics::Summary;
+use crate::mission::Mission;
+use crate::runner::{self, FlyReport, LinkOptions};
+use crate::telemetry::{self, Targets};
+
+/// Which vehicle `fly` flies without `--drone`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Model {
+    /// The ideal PVTOL model of eqs. 1-3.
+    Ideal,
+    /// The emulated AR.Drone in this process, through the real codecs and link state machine, without sockets.
+    Ardrone,
+}
+
+/// `fly` arguments.
+#[derive(Debug, Args)]
+pub struct FlyArgs {
+    /// Mission TOML file.
+    pub mission: PathBuf,
+    /// Gains TOML file (overrides the mission's).
+    #[arg(long)]
+    pub gains: Option<PathBuf>,
+    /// Save the flight to this .rrd file (never overwritten).
+    #[arg(long)]
+    pub save: Option<PathBuf>,
+    /// Stream to a running Rerun viewer (default URL rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, num_args = 0..=1, default_missing_value = telemetry::DEFAULT_CONNECT_URL)]
+    pub connect: Option<String>,
+    /// Print the summary as one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Vehicle to fly when no `--drone` is given.
+    #[arg(long, value_enum, default_value_t = Model::Ideal)]
+    pub model: Model,
+    /// The drone to fly over UDP, if any.
+    #[command(flatten)]
+    pub link: DroneArgs,
+    /// Ask for the full ~200 Hz navdata stream instead of the 15 Hz demo stream.
+    #[arg(long)]
+    pub full_navdata: bool,
+    /// Seconds the drone has to reach flight after the take-off command.
+    #[arg(long, default_value_t = 10.0, value_parser = positive_seconds)]
+    pub takeoff_timeout_s: f64,
+}
+
+impl FlyArgs {
+    /// `fly MISSION` with every other option at its default.
+    pub fn new(mission: PathBuf) -> Self {
+        Self {
+            mission,
+            gains: None,
+            save: None,
+            connect: None,
+            json: false,
+            model: Model::Ideal,
+            link: DroneArgs::default(),
+            full_navdata: false,
+            takeoff_timeout_s: 10.0,
+        }
+    }
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("expected a number of seconds, got `{s}`"))?;
+    if v.is_finite() && v > 0.0 && v <= 3600.0 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "expected a positive number of seconds up to 3600, got {v}"
+        ))
+    }
+}
+
+/// Flies the mission of `a` and prints its report; returns it.
+pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
+    let m = Mission::load(&a.mission)?;
+    let gains = runner::resolve_gains(&m, a.gains.as_deref())?;
+    let targets = Targets {
+        save: a.save.clone(),
+        connect: a.connect.clone(),
+    };
+    let recording = targets.save.is_some() || targets.connect.is_some();
+    let targets = recording.then_some(&targets);
+    let result = if a.link.drone.is_some() || a.model == Model::Ardrone {
+        let mut opts = LinkOptions {
+            drone: a.link.address(),
+            ..Default::default()
+        };
+        opts.flight.link.full_navdata = a.full_navdata;
+        opts.flight.takeoff_timeout = Duration::from_secs_f64(a.takeoff_timeout_s);
+        runner::fly_link(&m, gains, &opts, targets).map_err(|f| (f.error, f.report))
+    } else {
+        runner::fly_ideal(&m, gains, targets).map_err(|e| (e, None))
+    };
+    match result {
+        Ok(report) => {
+            print(a.json, &report);
+            Ok(report)
+        }
+        Err((error, report)) => {
+            if let Some(r) = &report {
+                print(a.json, r);
+            }
+            Err(error.into())
+        }
+    }
+}
+
+fn print(json: bool, r: &FlyReport) {
+    if json {
+        match serde_json::to_string(r) {
+            Ok(line) => println!("{line}"),
+            Err(e) => eprintln!("error: the report cannot be written as JSON: {e}"),
+        }
+    } else {
+        print_report(r);
+    }
+}
+
+/// Prints a summary as the terminal shows it.
+pub fn print_summary(s: &Summary) {
+    println!("  ticks                         {}", s.ticks);
+    println!("  simulated time                {:.3} s", s.sim_time_s);
+    println!(
+        "  RMS position error (t >= {:.1} s) {:.6} m",
+        s.settle_time_s, s.rms_position_error_m
+    );
+    println!(
+        "  max position error (t >= {:.1} s) {:.6} m",
+        s.settle_time_s, s.max_position_error_m
+    );
+    println!(
+        "  RMS / max position error (all) {:.6} / {:.6} m",
+        s.rms_position_error_all_m, s.max_position_error_all_m
+    );
+    println!(
+        "  final position error          {:.6} m",
+        s.final_position_error_m
+    );
+    println!(
+        "  max |theta|                   {:.3} deg",
+        s.max_abs_theta_deg
+    );
+    println!("  max u                         {:.4} N", s.max_u_n);
+    println!(
+        "  ticks with a bound active     {:.2} % (thrust {:.2} %, pitch {:.2} %)",
+        100.0 * s.saturation_fraction,
+        100.0 * s.thrust_saturation_fraction,
+        100.0 * s.pitch_saturation_fraction
+    );
+    println!(
+        "  thrust impulse (int u dt)     {:.3} N s",
+        s.thrust_impulse_ns
+    );
+}
+
+fn print_report(r: &FlyReport) {
+    println!("mission: {}", r.mission);
+    for e in &r.events {
+        println!("  event {:.3} s {} {}", e.t_s, e.level, e.text);
+    }
+    print_summary(&r.summary);
+    if let Some(t) = &r.truth {
+        println!("  true pose (emulator):");
+        print_summary(t);
+    }
+    println!("  wall time                     {:.3} s", r.wall_time_s);
+    if let Some(p) = &r.recording {
+        println!("  recording                     {}", p.display());
+    }
+}

@@ -1,0 +1,179 @@
+//! The command line, one file per command (as Rerun's CLI keeps them): [`fly`], [`gains`], [`check`],
+//! [`sim_drone`] and [`window`] (the operator's window, the default, or `--headless`). The flights themselves
+//! are run by the library ([`crate::runner`]); this module parses, prints and chooses exit codes.
+//!
+//! Exit codes ([`ExitCode`]): 0 success; 1 a check or the flight failed; 2 bad input (a file, a flag, an
+//! existing file that is never overwritten); 3 the operating system refused (a socket, a write, the display
+//! for a screenshot, the recording's I/O).
+
+pub mod check;
+pub mod fly;
+pub mod gains;
+pub mod sim_drone;
+pub mod window;
+
+use std::path::{Path, PathBuf};
+
+use clap::{Parser, Subcommand};
+
+use crate::files::FileError;
+use crate::runner::RunError;
+use crate::telemetry::TelemetryError;
+
+pub use self::fly::{FlyArgs, Model};
+pub use self::window::WindowSize;
+
+/// pvtol-station: fly a Parrot AR.Drone through XZ missions under the paper's Lyapunov-based controller.
+#[derive(Debug, Parser)]
+#[command(name = "pvtol-station", version, about)]
+pub struct Cli {
+    /// What to do; without a command, opens the operator's window on missions/ellipse.toml.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// The window's options (without a command).
+    #[command(flatten)]
+    pub window: window::WindowArgs,
+}
+
+/// Where an AR.Drone is on the network.
+#[derive(Debug, Clone, clap::Args)]
+pub struct DroneArgs {
+    /// Fly the AR.Drone at this IP over UDP (192.168.1.1 on its own Wi-Fi, or where `sim-drone` runs).
+    #[arg(long)]
+    pub drone: Option<std::net::IpAddr>,
+    /// The drone's AT port (with --drone).
+    #[arg(long, default_value_t = 5556)]
+    pub at_port: u16,
+    /// The drone's navdata port (with --drone).
+    #[arg(long, default_value_t = 5554)]
+    pub navdata_port: u16,
+}
+
+impl Default for DroneArgs {
+    fn default() -> Self {
+        Self {
+            drone: None,
+            at_port: 5556,
+            navdata_port: 5554,
+        }
+    }
+}
+
+impl DroneArgs {
+    /// The drone's address, when `--drone` was given.
+    pub fn address(&self) -> Option<crate::link::udp::DroneAddress> {
+        self.drone.map(|ip| crate::link::udp::DroneAddress {
+            ip,
+            at_port: self.at_port,
+            navdata_port: self.navdata_port,
+        })
+    }
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Fly a mission on the ideal model and print a summary.
+    Fly(FlyArgs),
+    /// Design or check gain sets (section 3.4).
+    #[command(subcommand)]
+    Gains(gains::GainsCommand),
+    /// Recompute a saved flight's metrics from its recording and check them against bounds.
+    Check(check::CheckArgs),
+    /// Run the emulated AR.Drone on UDP (AT commands in, navdata out) until Ctrl-C.
+    SimDrone(sim_drone::SimDroneArgs),
+}
+
+/// The process exit codes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExitCode {
+    /// 1: a check of `check` or `gains check` failed, or the flight failed.
+    Failed = 1,
+    /// 2: bad input: the message names the file, line and column, or the flag, and what was expected.
+    BadInput = 2,
+    /// 3: the operating system refused: a socket, a write, the display, the recording's I/O.
+    System = 3,
+}
+
+/// A failure of a command: exit code and message.
+#[derive(Debug)]
+pub struct Failure {
+    /// Process exit code.
+    pub code: ExitCode,
+    /// What to print on stderr.
+    pub message: String,
+}
+
+impl Failure {
+    /// A failure with `code`.
+    pub fn new(code: ExitCode, message: impl Into<String>) -> Self {
+        Self {
+            code,
+            message: message.into(),
+        }
+    }
+}
+
+impl From<FileError> for Failure {
+    fn from(e: FileError) -> Self {
+        Self::new(ExitCode::BadInput, e.to_string())
+    }
+}
+
+impl From<RunError> for Failure {
+    fn from(e: RunError) -> Self {
+        let code = match &e {
+            RunError::Open(TelemetryError::Exists(_)) => ExitCode::BadInput,
+            RunError::Open(TelemetryError::Rerun(_)) | RunError::Recording(_) | RunError::Io(_) => {
+                ExitCode::System
+            }
+            RunError::Flight(_) | RunError::SimTimeout { .. } => ExitCode::Failed,
+        };
+        Self::new(code, e.to_string())
+    }
+}
+
+pub(crate) fn bad_input(message: impl Into<String>) -> Failure {
+    Failure::new(ExitCode::BadInput, message)
+}
+
+/// Runs the command line; returns the exit code.
+pub fn main_with(cli: Cli) -> i32 {
+    let result = match cli.command {
+        None if cli.window.headless => window::fly_default(),
+        None => window::run(&cli.window),
+        Some(Command::Fly(a)) => fly::run(&a).map(|_| ()),
+        Some(Command::Gains(g)) => gains::run(&g),
+        Some(Command::Check(a)) => check::run(&a),
+        Some(Command::SimDrone(a)) => sim_drone::run(&a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(f) => {
+            eprintln!("error: {}", f.message);
+            f.code as i32
+        }
+    }
+}
+
+/// Writes a new file, atomically: refuses a path that exists (never overwritten), and writes through a
+/// temporary file that is persisted without clobbering, so that a failed write leaves nothing behind and a
+/// file created meanwhile is not replaced.
+pub fn write_new(path: &Path, text: &str) -> Result<(), Failure> {
+    match crate::files::write_new(path, text) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Err(bad_input(format!(
+            "{}: already exists; not overwritten",
+            path.display()
+        ))),
+        Err(e) => Err(Failure::new(
+            ExitCode::System,
+            format!("{}: cannot write: {e}", path.display()),
+        )),
+    }
+}
+
+/// The default recording of `--headless`: `ellipse.rrd`, or the next free name.
+pub(crate) fn default_recording() -> PathBuf {
+    crate::telemetry::fresh_path(Path::new("."), "ellipse")
+}

@@ -1,0 +1,340 @@
+//! What a flight through the link reports: typed events ([`FlightEvent`]) with a [`Level`], and the error that
+//! ended a flight ([`FlightError`]). Each has a `Display` for people; the figures in the texts (failsafe delays,
+//! time-outs, battery threshold) are those of the flight's configuration, carried in the variants.
+
+use std::fmt;
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use super::navdata::{ControlState, NavdataError};
+use crate::record::Level;
+
+/// A duration for people: `300 ms` under a second, else `2 s`, `2.5 s`.
+pub fn human_duration(d: Duration) -> String {
+    if d < Duration::from_secs(1) {
+        format!("{} ms", d.as_millis())
+    } else {
+        format!("{} s", (d.as_secs_f64() * 1000.0).round() / 1000.0)
+    }
+}
+
+/// Why a flight through the link ended in failure.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FlightError {
+    /// No navdata (or no completed mode handshake) within the answer time-out of the first wake-up.
+    NoAnswer {
+        /// The time-out.
+        within: Duration,
+        /// Whether any navdata arrived at all.
+        navdata_seen: bool,
+    },
+    /// The drone did not report flight within the take-off time-out.
+    NoFlight {
+        /// The time-out.
+        within: Duration,
+        /// The last control state reported.
+        last: Option<ControlState>,
+    },
+    /// The drone did not report landed within the landing time-out.
+    NoLanding {
+        /// The time-out.
+        within: Duration,
+        /// The last control state reported.
+        last: Option<ControlState>,
+    },
+    /// The stale-navdata failsafe landed the drone.
+    StaleNavdata {
+        /// No fresh navdata for this long.
+        after: Duration,
+    },
+    /// The battery failsafe landed the drone.
+    BatteryLow {
+        /// The battery reported, percent (None if the packet carried none).
+        percent: Option<u32>,
+        /// The configured threshold, percent.
+        threshold: u32,
+    },
+}
+
+impl fmt::Display for FlightError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::NoAnswer {
+                within,
+                navdata_seen,
+            } => {
+                let seen = if *navdata_seen {
+                    "navdata arrived but the demo/full-mode handshake did not complete"
+                } else {
+                    "no navdata at all"
+                };
+                write!(
+                    f,
+                    "the drone did not answer within {:.1} s: {seen}; expected navdata from the drone's navdata port after the wake-up",
+                    within.as_secs_f64()
+                )
+            }
+            Self::NoFlight { within, last } => write!(
+                f,
+                "the drone did not reach flight within {:.1} s of the take-off command: last control state {last:?}, expected Flying or Hovering",
+                within.as_secs_f64()
+            ),
+            Self::NoLanding { within, last } => write!(
+                f,
+                "the drone did not report landed within {:.0} s of the landing command (last state {last:?})",
+                within.as_secs_f64()
+            ),
+            Self::StaleNavdata { after } => write!(
+                f,
+                "mission aborted by the failsafe: no fresh navdata for {}, landing",
+                human_duration(*after)
+            ),
+            Self::BatteryLow { percent, threshold } => {
+                let at = percent.map_or("low".to_owned(), |p| format!("at {p} %"));
+                write!(
+                    f,
+                    "mission aborted by the failsafe: battery {at} (the station lands at or under {threshold} %)"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for FlightError {}
+
+/// Something that happened in a flight through the link.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FlightEvent {
+    /// The first navdata arrived.
+    NavdataFlowing,
+    /// The drone streams in the requested mode.
+    LinkReady {
+        /// Full (~200 Hz) rather than demo (15 Hz) navdata.
+        full: bool,
+    },
+    /// The drone's major control state changed.
+    DroneState {
+        /// Before (None at the first packet).
+        from: Option<ControlState>,
+        /// After.
+        to: ControlState,
+    },
+    /// Take-off commanded.
+    TakeoffCommanded,
+    /// The drone reports flight and hovers, waiting for the operator.
+    Airborne,
+    /// The mission clock started.
+    MissionStarted,
+    /// The mission clock stopped; the drone hovers.
+    MissionPaused,
+    /// The mission clock runs again.
+    MissionResumed,
+    /// The mission was ended by the operator; the drone hovers.
+    MissionAborted,
+    /// The mission's last piece ended.
+    MissionComplete,
+    /// Hover commanded by the operator.
+    HoverCommanded,
+    /// A mission was queued for the end of the current piece.
+    MissionQueued {
+        /// Its name.
+        name: String,
+        /// When it takes over, mission clock, s.
+        at_s: f64,
+    },
+    /// The queued mission was dropped.
+    QueuedCancelled,
+    /// The queued mission took over at the end of a piece; the drone hovers.
+    QueuedTookOver {
+        /// Its name.
+        name: String,
+        /// Where it took over, mission clock, s.
+        at_s: f64,
+    },
+    /// Landing commanded.
+    LandingCommanded,
+    /// The drone reports landed.
+    Landed,
+    /// Motors off commanded.
+    EmergencyCommanded,
+    /// Failsafe: no fresh navdata for `after`; the hover command is sent.
+    StaleHover {
+        /// The configured delay.
+        after: Duration,
+    },
+    /// Failsafe: no fresh navdata for `after`; landing.
+    StaleLand {
+        /// The configured delay.
+        after: Duration,
+    },
+    /// Failsafe: battery at or under the threshold; landing.
+    BatteryLand {
+        /// The battery reported, percent.
+        percent: Option<u32>,
+        /// The configured threshold, percent.
+        threshold: u32,
+    },
+    /// Failsafe: a non-finite command was replaced by the hover command.
+    NonFiniteCommand,
+    /// Fresh navdata again after the stale-hover failsafe.
+    Recovered,
+    /// A datagram from another address than the drone's was ignored.
+    IgnoredForeign(SocketAddr),
+    /// A navdata packet that did not parse was dropped.
+    Malformed(NavdataError),
+    /// Ctrl-C: landing first.
+    Interrupted,
+    /// The ground station is closing with the drone in the air: landing first.
+    StationClosing,
+    /// The flight failed (it lands first where it can).
+    Failed(FlightError),
+}
+
+impl FlightEvent {
+    /// How serious it is.
+    pub fn level(&self) -> Level {
+        use FlightEvent::*;
+        match self {
+            Failed(_) => Level::Error,
+            EmergencyCommanded
+            | StaleHover { .. }
+            | StaleLand { .. }
+            | BatteryLand { .. }
+            | NonFiniteCommand
+            | IgnoredForeign(_)
+            | Malformed(_)
+            | Interrupted
+            | StationClosing => Level::Warn,
+            _ => Level::Info,
+        }
+    }
+
+    /// A short stable name of the kind of event, for machines (`fly --json`): `landed`, `stale_hover`, ...
+    pub fn kind(&self) -> &'static str {
+        use FlightEvent::*;
+        match self {
+            NavdataFlowing => "navdata_flowing",
+            LinkReady { .. } => "link_ready",
+            DroneState { .. } => "drone_state",
+            TakeoffCommanded => "takeoff_commanded",
+            Airborne => "airborne",
+            MissionStarted => "mission_started",
+            MissionPaused => "mission_paused",
+            MissionResumed => "mission_resumed",
+            MissionAborted => "mission_aborted",
+            MissionComplete => "mission_complete",
+            HoverCommanded => "hover_commanded",
+            MissionQueued { .. } => "mission_queued",
+            QueuedCancelled => "queued_cancelled",
+            QueuedTookOver { .. } => "queued_took_over",
+            LandingCommanded => "landing_commanded",
+            Landed => "landed",
+            EmergencyCommanded => "emergency_commanded",
+            StaleHover { .. } => "stale_hover",
+            StaleLand { .. } => "stale_land",
+            BatteryLand { .. } => "battery_land",
+            NonFiniteCommand => "non_finite_command",
+            Recovered => "recovered",
+            IgnoredForeign(_) => "ignored_foreign",
+            Malformed(_) => "malformed",
+            Interrupted => "interrupted",
+            StationClosing => "station_closing",
+            Failed(_) => "failed",
+        }
+    }
+}
+
+impl fmt::Display for FlightEvent {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use FlightEvent::*;
+        match self {
+            NavdataFlowing => f.write_str("navdata flowing"),
+            LinkReady { full } => write!(
+                f,
+                "link ready ({} navdata)",
+                if *full { "full" } else { "demo" }
+            ),
+            DroneState { from, to } => match from {
+                Some(from) => write!(f, "drone state {from:?} -> {to:?}"),
+                None => write!(f, "drone state unknown -> {to:?}"),
+            },
+            TakeoffCommanded => f.write_str("take-off commanded"),
+            Airborne => f.write_str("airborne: hovering"),
+            MissionStarted => f.write_str("mission started"),
+            MissionPaused => f.write_str("mission paused: hovering"),
+            MissionResumed => f.write_str("mission resumed"),
+            MissionAborted => f.write_str("mission aborted: hovering"),
+            MissionComplete => f.write_str("mission complete"),
+            HoverCommanded => f.write_str("hover commanded"),
+            MissionQueued { name, at_s } => write!(
+                f,
+                "mission \"{name}\" queued: it replaces this one at t = {at_s:.1} s (the end of the current piece), then the drone hovers"
+            ),
+            QueuedCancelled => f.write_str("queued mission cancelled"),
+            QueuedTookOver { name, at_s } => write!(
+                f,
+                "end of the piece at t = {at_s:.1} s: mission \"{name}\" loaded, hovering; start it when ready"
+            ),
+            LandingCommanded => f.write_str("landing commanded"),
+            Landed => f.write_str("landed"),
+            EmergencyCommanded => f.write_str("EMERGENCY commanded"),
+            StaleHover { after } => write!(
+                f,
+                "failsafe: no fresh navdata for {}, hover command sent",
+                human_duration(*after)
+            ),
+            StaleLand { after } => write!(
+                f,
+                "failsafe: no fresh navdata for {}, landing",
+                human_duration(*after)
+            ),
+            BatteryLand { percent, threshold } => match percent {
+                Some(p) => write!(
+                    f,
+                    "failsafe: battery at {p} % (at or under {threshold} %), landing"
+                ),
+                None => write!(f, "failsafe: battery at or under {threshold} %, landing"),
+            },
+            NonFiniteCommand => {
+                f.write_str("failsafe: non-finite command replaced by the hover command")
+            }
+            Recovered => f.write_str("navdata fresh again, resuming"),
+            IgnoredForeign(a) => write!(f, "ignored a datagram from {a} (not the drone)"),
+            Malformed(e) => write!(f, "malformed navdata: {e}"),
+            Interrupted => f.write_str("interrupted: landing first"),
+            StationClosing => f.write_str("the ground station is closing: landing first"),
+            Failed(e) => write!(f, "flight failed: {e}"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failsafe_texts_carry_the_configured_delays() {
+        let e = FlightEvent::StaleHover {
+            after: Duration::from_millis(450),
+        };
+        assert_eq!(
+            e.to_string(),
+            "failsafe: no fresh navdata for 450 ms, hover command sent"
+        );
+        let e = FlightEvent::StaleLand {
+            after: Duration::from_millis(3500),
+        };
+        assert_eq!(
+            e.to_string(),
+            "failsafe: no fresh navdata for 3.5 s, landing"
+        );
+        assert_eq!(e.level(), Level::Warn);
+        assert_eq!(
+            FlightEvent::Failed(FlightError::StaleNavdata {
+                after: Duration::from_secs(2)
+            })
+            .level(),
+            Level::Error
+        );
+    }
+}

@@ -1,0 +1,133 @@
+//! The record of a flight, below the link and the simulators that produce it and the metrics, telemetry and
+//! window that consume it: one control tick ([`TickRecord`]), the observer of a flight ([`FlightObserver`])
+//! and the severity of an event ([`Level`]).
+
+use crate::control::{ControlOutput, Controller, Gains, LyapunovSample};
+use crate::mission::Reference;
+use crate::model::{self, RotorForces, State};
+
+/// Everything known about one control tick of a flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickRecord {
+    /// Tick number, from 0.
+    pub tick: u64,
+    /// Time since mission start, ns.
+    pub t_ns: i64,
+    /// Plant state at the tick.
+    pub state: State,
+    /// Reference at the tick.
+    pub reference: Reference,
+    /// What the controller computed.
+    pub control: ControlOutput,
+    /// Rotor forces applied until the next tick.
+    pub rotors: RotorForces,
+    /// Whether a rotor force was clamped to `[0, u_max / 4]`.
+    pub rotor_bound_active: bool,
+    /// Lyapunov functions at the tick.
+    pub lyapunov: LyapunovSample,
+}
+
+impl TickRecord {
+    /// One control tick at `t_ns` on the (measured or estimated) `state`: the controller's output, the rotor
+    /// forces it maps to, and the Lyapunov functions under those forces.
+    pub fn compute(
+        controller: &mut Controller,
+        tick: u64,
+        t_ns: i64,
+        state: State,
+        reference: Reference,
+    ) -> Self {
+        let control = controller.tick(&state, &reference);
+        let p = controller.params;
+        let mixed = model::mix(&p, control.u_n, control.tau_theta_nm);
+        let (u, tau) = (mixed.rotors.thrust_n(), mixed.rotors.tau_theta_nm(p.k1_m));
+        let lyapunov = controller.lyapunov(&state, &reference, &control, u, tau);
+        Self {
+            tick,
+            t_ns,
+            state,
+            reference,
+            control,
+            rotors: mixed.rotors,
+            rotor_bound_active: mixed.rotor_bound_active,
+            lyapunov,
+        }
+    }
+
+    /// Time since mission start, s.
+    pub fn t_s(&self) -> f64 {
+        self.t_ns as f64 * 1e-9
+    }
+}
+
+/// Receives a flight as it happens (metrics, telemetry, the window).
+pub trait FlightObserver {
+    /// One control tick.
+    fn tick(&mut self, record: &TickRecord);
+    /// The gains changed (or were set at the start); `why` says by whom.
+    fn gains_changed(&mut self, _t_ns: i64, _gains: &Gains, _why: &str) {}
+    /// The flight ended.
+    fn finish(&mut self) {}
+}
+
+impl<A: FlightObserver, B: FlightObserver> FlightObserver for (A, B) {
+    fn tick(&mut self, r: &TickRecord) {
+        self.0.tick(r);
+        self.1.tick(r);
+    }
+    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
+        self.0.gains_changed(t_ns, g, why);
+        self.1.gains_changed(t_ns, g, why);
+    }
+    fn finish(&mut self) {
+        self.0.finish();
+        self.1.finish();
+    }
+}
+
+impl<T: FlightObserver> FlightObserver for Option<T> {
+    fn tick(&mut self, r: &TickRecord) {
+        if let Some(o) = self {
+            o.tick(r);
+        }
+    }
+    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
+        if let Some(o) = self {
+            o.gains_changed(t_ns, g, why);
+        }
+    }
+    fn finish(&mut self) {
+        if let Some(o) = self {
+            o.finish();
+        }
+    }
+}
+
+/// Severity of an event, kept as this enum from the flight to the window, the JSON and the recording.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
+#[serde(rename_all = "UPPERCASE")]
+pub enum Level {
+    /// Normal progress.
+    Info,
+    /// A failsafe fired, or something was ignored.
+    Warn,
+    /// The flight failed.
+    Error,
+}
+
+impl Level {
+    /// The level as Rerun's text log names it (`INFO`, `WARN`, `ERROR`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Level::Info => "INFO",
+            Level::Warn => "WARN",
+            Level::Error => "ERROR",
+        }
+    }
+}
+
+impl std::fmt::Display for Level {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}

@@ -1,0 +1,156 @@
+//! The recording's schema: every entity path a flight writes, with the unit of its values. The writer
+//! ([`super::Telemetry`]), the blueprint ([`super::blueprint`]) and the reader (`readback`) all name
+//! entities through these constants, so a rename is one edit and a mismatch cannot compile.
+
+/// The timeline: seconds since mission start (each control tick is one sample).
+pub const TIMELINE: &str = "time";
+
+/// One recorded entity: its path and the unit of its values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Entity {
+    /// The entity path, e.g. `pose/x`.
+    pub path: &'static str,
+    /// SI unit of the values (`1` for flags and ratios, `%` for the battery, empty for text and geometry).
+    pub unit: &'static str,
+}
+
+const fn e(path: &'static str, unit: &'static str) -> Entity {
+    Entity { path, unit }
+}
+
+/// x of the vehicle (the estimate, on a drone).
+pub const POSE_X: Entity = e("pose/x", "m");
+/// z of the vehicle.
+pub const POSE_Z: Entity = e("pose/z", "m");
+/// theta of the vehicle.
+pub const POSE_THETA: Entity = e("pose/theta", "rad");
+/// x_d.
+pub const REFERENCE_X: Entity = e("reference/x", "m");
+/// z_d.
+pub const REFERENCE_Z: Entity = e("reference/z", "m");
+/// The theta_d the pitch loop tracks (after the filter).
+pub const REFERENCE_THETA: Entity = e("reference/theta", "rad");
+/// Eq. 18's theta_d after its bound, before the filter.
+pub const REFERENCE_THETA_EQ18: Entity = e("reference/theta_eq18", "rad");
+/// Abstract thrust u.
+pub const FORCES_U: Entity = e("forces/u", "N");
+/// Abstract pitch torque tau_theta.
+pub const FORCES_TAU_THETA: Entity = e("forces/tau_theta", "N m");
+/// Rotor forces f1 .. f4.
+pub const FORCES_F: [Entity; 4] = [
+    e("forces/f1", "N"),
+    e("forces/f2", "N"),
+    e("forces/f3", "N"),
+    e("forces/f4", "N"),
+];
+/// V1 of eq. 5.
+pub const LYAPUNOV_V_Z: Entity = e("lyapunov/v_z", "");
+/// V3 of eq. 5.
+pub const LYAPUNOV_V_THETA: Entity = e("lyapunov/v_theta", "");
+/// dV1/dt along the motion.
+pub const LYAPUNOV_V_Z_DOT: Entity = e("lyapunov/v_z_dot", "1/s");
+/// dV3/dt along the motion.
+pub const LYAPUNOV_V_THETA_DOT: Entity = e("lyapunov/v_theta_dot", "1/s");
+/// X^T P X of section 3.3.
+pub const LYAPUNOV_V_X: Entity = e("lyapunov/v_x", "");
+/// The Lyapunov entities, as a blueprint query.
+pub const LYAPUNOV_ALL: &str = "lyapunov/**";
+/// 1 when the thrust bound `[0, u_max]` was active.
+pub const BOUNDS_THRUST: Entity = e("bounds/thrust", "1");
+/// 1 when the pitch bound `+-theta_max` was active.
+pub const BOUNDS_PITCH: Entity = e("bounds/pitch", "1");
+/// 1 when a rotor force was clamped.
+pub const BOUNDS_ROTOR: Entity = e("bounds/rotor", "1");
+
+/// Normalized PCMD roll sent.
+pub const INPUTS_ROLL: Entity = e("inputs/roll", "1");
+/// Normalized PCMD pitch sent.
+pub const INPUTS_PITCH: Entity = e("inputs/pitch", "1");
+/// Normalized PCMD yaw rate sent.
+pub const INPUTS_YAW_RATE: Entity = e("inputs/yaw_rate", "1");
+/// Normalized PCMD vertical speed (gaz) sent.
+pub const INPUTS_VZ: Entity = e("inputs/vz", "1");
+/// Battery from navdata.
+pub const NAVDATA_BATTERY: Entity = e("navdata/battery", "%");
+/// Sonar altitude from navdata.
+pub const NAVDATA_ALTITUDE: Entity = e("navdata/altitude", "m");
+/// The 32 state bits, as a number.
+pub const NAVDATA_STATE: Entity = e("navdata/state", "");
+/// Fresh navdata per second.
+pub const LINK_RATE_HZ: Entity = e("link/rate_hz", "Hz");
+/// Loss from sequence gaps.
+pub const LINK_LOSS: Entity = e("link/loss", "1");
+/// Age of the last fresh packet.
+pub const LINK_AGE_MS: Entity = e("link/age_ms", "ms");
+/// The paper's uncontrolled y.
+pub const UNCONTROLLED_Y: Entity = e("uncontrolled/y", "m");
+/// The paper's uncontrolled phi.
+pub const UNCONTROLLED_PHI: Entity = e("uncontrolled/phi", "rad");
+/// The paper's uncontrolled psi.
+pub const UNCONTROLLED_PSI: Entity = e("uncontrolled/psi", "rad");
+/// The emulator's true x.
+pub const TRUTH_X: Entity = e("truth/x", "m");
+/// The emulator's true z.
+pub const TRUTH_Z: Entity = e("truth/z", "m");
+/// The emulator's true theta.
+pub const TRUTH_THETA: Entity = e("truth/theta", "rad");
+
+/// The world frame of the XZ view.
+pub const WORLD: &str = "world";
+/// The planned path (static).
+pub const WORLD_REFERENCE: &str = "world/reference";
+/// The set-points (static).
+pub const WORLD_WAYPOINTS: &str = "world/waypoints";
+/// The path flown: one child entity per minute of flight (`world/trail/0000`, ...), each growing as it is
+/// flown, so that a recording grows linearly with the flight's length.
+pub const WORLD_TRAIL: &str = "world/trail";
+/// The drone body (a box, pitched).
+pub const WORLD_DRONE: &str = "world/drone";
+/// The text event log.
+pub const EVENTS: &str = "events";
+/// The mission's settle time (static), s.
+pub const MISSION_SETTLE_TIME_S: Entity = e("mission/settle_time_s", "s");
+/// The mission file (static text).
+pub const MISSION_FILE: &str = "mission/file";
+
+/// The entity of one trail segment: the `minute`-th minute of flight.
+pub fn trail_segment(minute: u64) -> String {
+    format!("{WORLD_TRAIL}/{minute:04}")
+}
+
+/// The entity of gain `k{i}` of loop `l` (`z`, `theta`, `x`).
+pub fn gain(l: &str, i: usize) -> String {
+    format!("gains/{l}/k{i}")
+}
+
+/// What `check` reads to recompute the metrics, in the order [`crate::metrics::MetricSample`] takes them.
+pub const METRIC_INPUTS: [Entity; 8] = [
+    POSE_X,
+    POSE_Z,
+    POSE_THETA,
+    REFERENCE_X,
+    REFERENCE_Z,
+    FORCES_U,
+    BOUNDS_THRUST,
+    BOUNDS_PITCH,
+];
+
+/// Entities a flight through the link records every tick beyond those of the ideal runs.
+pub const LINK_EXTRAS: [Entity; 13] = [
+    INPUTS_ROLL,
+    INPUTS_PITCH,
+    INPUTS_YAW_RATE,
+    INPUTS_VZ,
+    NAVDATA_BATTERY,
+    NAVDATA_ALTITUDE,
+    NAVDATA_STATE,
+    LINK_RATE_HZ,
+    LINK_LOSS,
+    LINK_AGE_MS,
+    UNCONTROLLED_Y,
+    UNCONTROLLED_PHI,
+    UNCONTROLLED_PSI,
+];
+
+/// The emulator's truth, where it runs in the same process.
+pub const TRUTH: [Entity; 3] = [TRUTH_X, TRUTH_Z, TRUTH_THETA];
