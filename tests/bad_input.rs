@@ -137,3 +137,56 @@ fn a_screenshot_run_never_flies_a_real_drone() {
     );
     assert!(!png.exists());
 }
+
+#[test]
+fn bad_flags_are_exit_2_and_what_the_system_refuses_is_exit_3() {
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_pvtol-station"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(args)
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    for (args, expected) in [
+        (
+            &["--window-size", "10x10"][..],
+            "expected WIDTHxHEIGHT in pixels like 1600x1000",
+        ),
+        (
+            &["--viewer", "bogus"],
+            "expected spawn, web, connect=URL or none, got `bogus`",
+        ),
+        (
+            &["sim-drone", "--loss", "2"],
+            "expected a fraction in [0, 1], got `2`",
+        ),
+        (
+            &["fly", "missions/hover.toml", "--takeoff-timeout-s=-1"],
+            "expected a positive number of seconds",
+        ),
+    ] {
+        let (code, err) = run(args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+    }
+    // A port already taken: the operating system refuses, exit 3.
+    let taken = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port().to_string();
+    let (code, err) = run(&["sim-drone", "--at-port", &port, "--navdata-port", "0"]);
+    assert_eq!(code, Some(3), "{err}");
+    assert!(
+        err.contains(&format!("cannot bind 127.0.0.1 (AT {port}")),
+        "{err}"
+    );
+    // A file that cannot be written (its directory does not exist): exit 3, and nothing is left behind.
+    let (code, err) = run(&["gains", "design", "--out", "/nonexistent-dir/g.toml"]);
+    assert_eq!(code, Some(3), "{err}");
+    assert!(
+        err.contains("/nonexistent-dir/g.toml: cannot write"),
+        "{err}"
+    );
+}
