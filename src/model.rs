@@ -135,6 +135,16 @@ impl Plant {
     }
 }
 
+/// An angle wrapped to (-pi, pi], rad.
+pub fn wrap_pi(a: f64) -> f64 {
+    let w = a.rem_euclid(std::f64::consts::TAU);
+    if w > std::f64::consts::PI {
+        w - std::f64::consts::TAU
+    } else {
+        w
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -177,3 +187,4 @@ mod tests {
         );
     }
 }
+

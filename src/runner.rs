@@ -69,6 +69,9 @@ pub struct FlyReport {
     pub truth: Option<Summary>,
     /// Events of a flight through the link (failsafes, state changes), with their mission time.
     pub events: Vec<EventRecord>,
+    /// Control ticks of a flight through the link that found no finite estimate and hovered instead (a flight
+    /// with any fails, exit 1).
+    pub ticks_without_estimate: u64,
 }
 
 /// Why a flight run did not succeed.
@@ -93,6 +96,12 @@ pub enum RunError {
         limit: Duration,
         /// Where the flight was.
         phase: Phase,
+    },
+    /// Control ticks found no finite estimate (they hovered instead).
+    #[error("flight failed: {ticks} control tick(s) found no finite estimate and hovered instead")]
+    NoEstimate {
+        /// How many.
+        ticks: u64,
     },
     /// The operating system refused (a socket, the runtime).
     #[error("{0}")]
@@ -148,6 +157,7 @@ pub fn fly_ideal(
         recording: targets.and_then(|t| t.save.clone()),
         truth: None,
         events: Vec::new(),
+        ticks_without_estimate: 0,
     })
 }
 
@@ -178,6 +188,7 @@ pub fn fly_link(
     };
     let telemetry = open_telemetry(m, targets, flush)?;
     let mut recorder = DroneRecorder::new(m.settle_time_s, telemetry);
+    let ticks_without_estimate;
     let result = match opts.drone {
         Some(drone) => {
             let mut flight = DroneFlight::new(m, gains, opts.flight, drone.navdata());
@@ -194,6 +205,7 @@ pub fn fly_link(
                     let _ = tokio::signal::ctrl_c().await;
                 },
             ));
+            ticks_without_estimate = flight.ticks_without_estimate();
             match (io, flight.error()) {
                 (Err(e), _) => Err(RunError::Io(e)),
                 (Ok(()), Some(e)) => Err(RunError::Flight(e.clone())),
@@ -204,7 +216,9 @@ pub fn fly_link(
             let flight = DroneFlight::new(m, gains, opts.flight, InProcess::drone_navdata_addr());
             let mut rig = InProcess::new(flight, opts.emulator, Default::default(), 1);
             let limit = Duration::from_secs_f64(m.duration_s() + 120.0);
-            rig.run(&mut recorder, limit).map_err(|e| match e {
+            let r = rig.run(&mut recorder, limit);
+            ticks_without_estimate = rig.flight.ticks_without_estimate();
+            r.map_err(|e| match e {
                 inproc::RunError::Flight(e) => RunError::Flight(e),
                 inproc::RunError::TimedOut { limit, phase } => {
                     RunError::SimTimeout { limit, phase }
@@ -227,6 +241,7 @@ pub fn fly_link(
             .iter()
             .map(|(t, e)| EventRecord::new(*t, e))
             .collect(),
+        ticks_without_estimate,
     };
     let recording_error = recorder
         .telemetry
@@ -235,6 +250,9 @@ pub fn fly_link(
     let error = match (recording_error, result) {
         (Some(e), _) => RunError::Recording(e),
         (None, Err(e)) => e,
+        (None, Ok(())) if ticks_without_estimate > 0 => RunError::NoEstimate {
+            ticks: ticks_without_estimate,
+        },
         (None, Ok(())) => return Ok(report),
     };
     Err(Box::new(FailedRun {

@@ -16,6 +16,7 @@ use pvtol_station::link::flight::{DroneFlight, FlightConfig};
 use pvtol_station::link::navdata::{
     self, ControlState, DroneState, Navdata, NavdataDemo, StateBit,
 };
+use pvtol_station::link::trust::{DropReport, Dropped};
 use pvtol_station::mission::Mission;
 use pvtol_station::readback;
 use pvtol_station::record::Level;
@@ -150,7 +151,15 @@ fn navdata_from_another_port_is_ignored() {
         &packet(99, &[StateBit::Emergency], true),
     );
     let (_, e) = drain(&mut c);
-    assert_eq!(e, vec![LinkEvent::IgnoredForeign(rogue)]);
+    assert_eq!(
+        e,
+        vec![LinkEvent::Dropped(DropReport {
+            latest: Dropped::Foreign(rogue),
+            count: 1,
+            over: Duration::ZERO
+        })]
+    );
+    assert_eq!(c.health(Duration::from_millis(5)).dropped, 1);
     assert_eq!(c.latest().unwrap().sequence, 1);
     assert!(!c.latest().unwrap().state.get(StateBit::Emergency));
 }
@@ -657,4 +666,129 @@ fn a_flight_over_in_the_window_stops_sending() {
         sent,
         "nothing after the end"
     );
+}
+
+#[test]
+fn a_flood_of_fresh_navdata_gets_at_most_one_pcmd_per_5_ms() {
+    let cfg = LinkConfig::default();
+    let mut c = LinkClient::new(cfg, drone());
+    let us = Duration::from_micros;
+    c.handle_datagram(us(0), drone(), &packet(1, &[StateBit::NavdataDemo], true));
+    c.takeoff();
+    let mut pcmd_times = Vec::new();
+    // 10 000 valid packets a second for a second (each newer than the last), the link serviced as a loop
+    // would: at every deadline and after every datagram.
+    for k in 1..=10_000u32 {
+        let now = us(u64::from(k) * 100);
+        c.handle_datagram(now, drone(), &packet(k + 1, &[StateBit::NavdataDemo], true));
+        if c.poll_timeout().is_some_and(|t| t <= now) {
+            c.handle_timeout(now);
+        }
+        for t in drain(&mut c).0 {
+            if at_commands(&[t])
+                .iter()
+                .any(|a| matches!(a, AtCommand::Pcmd(_)))
+            {
+                pcmd_times.push(now);
+            }
+        }
+    }
+    assert!(
+        pcmd_times
+            .windows(2)
+            .all(|w| w[1] - w[0] >= cfg.pcmd_min_spacing),
+        "PCMDs closer than {:?}",
+        cfg.pcmd_min_spacing
+    );
+    assert!(
+        (190..=201).contains(&pcmd_times.len()),
+        "{} PCMDs in a second",
+        pcmd_times.len()
+    );
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+    /// Whatever bit patterns the demo option carries, the estimate stays finite and every PCMD sent is
+    /// finite and within [-1, 1].
+    #[test]
+    fn arbitrary_demo_values_never_give_a_non_finite_estimate_or_an_unbounded_pcmd(
+        packets in proptest::collection::vec(
+            (proptest::array::uniform6(proptest::num::u32::ANY), proptest::num::i32::ANY,
+             proptest::num::u32::ANY, proptest::num::u32::ANY),
+            1..60,
+        )
+    ) {
+        let m = mission("hover.toml");
+        let mut flight = DroneFlight::new(&m, default_gains(), FlightConfig::default(), drone());
+        let ms = Duration::from_millis;
+        // A drone already flying: the unattended flight starts its mission at once.
+        let hovering = |seq: u32, demo: NavdataDemo, state: DroneState| {
+            navdata::encode(&Navdata {
+                header: navdata::HEADER,
+                state,
+                sequence: seq,
+                demo: Some(demo),
+                ..Default::default()
+            })
+        };
+        let mut state = DroneState::default();
+        state.set(StateBit::NavdataDemo, true);
+        let calm = NavdataDemo {
+            ctrl_state: ControlState::Hovering.ctrl_state(),
+            battery_percent: 80,
+            altitude_mm: 1000,
+            ..Default::default()
+        };
+        flight.handle_datagram(ms(0), drone(), &hovering(1, calm, state));
+        flight.handle_timeout(ms(0));
+        let mut sent = Vec::new();
+        let mut now = ms(0);
+        let mut ticks = 0;
+        // The drone's own emergency (bit 31) ends the flight: with it in the first packet nothing is flown.
+        let first_emergency = DroneState(packets[0].3).get(StateBit::Emergency);
+        for (k, (f, altitude_mm, battery_percent, bits)) in packets.into_iter().enumerate() {
+            let demo = NavdataDemo {
+                ctrl_state: ControlState::Flying.ctrl_state(),
+                battery_percent,
+                theta_mdeg: f32::from_bits(f[0]),
+                phi_mdeg: f32::from_bits(f[1]),
+                psi_mdeg: f32::from_bits(f[2]),
+                altitude_mm,
+                vx_mmps: f32::from_bits(f[3]),
+                vy_mmps: f32::from_bits(f[4]),
+                vz_mmps: f32::from_bits(f[5]),
+                ..Default::default()
+            };
+            let mut st = DroneState(bits);
+            st.set(StateBit::NavdataDemo, true);
+            st.set(StateBit::NavdataBootstrap, false);
+            flight.handle_datagram(now, drone(), &hovering(k as u32 + 2, demo, st));
+            for _ in 0..14 {
+                now += ms(5);
+                if flight.poll_timeout().is_some_and(|t| t <= now) {
+                    flight.handle_timeout(now);
+                }
+                while let Some(t) = flight.poll_transmit() {
+                    sent.push(t);
+                }
+                let e = flight.estimate(now);
+                proptest::prop_assert!(e.iter().all(|v| v.is_finite()), "estimate {e:?}");
+                while let Some(t) = flight.poll_tick() {
+                    ticks += 1;
+                    proptest::prop_assert!(t.record.state.iter().all(|v| v.is_finite()));
+                }
+            }
+        }
+        for c in at_commands(&sent) {
+            if let AtCommand::Pcmd(p) = c {
+                for v in [p.roll, p.pitch, p.gaz, p.yaw] {
+                    proptest::prop_assert!(v.is_finite() && (-1.0..=1.0).contains(&v), "{p:?}");
+                }
+            }
+        }
+        proptest::prop_assert_eq!(flight.ticks_without_estimate(), 0);
+        proptest::prop_assert!(first_emergency || ticks > 0, "the mission was flown");
+    }
 }

@@ -127,7 +127,9 @@ impl From<RunError> for Failure {
             RunError::Open(TelemetryError::Rerun(_)) | RunError::Recording(_) | RunError::Io(_) => {
                 ExitCode::System
             }
-            RunError::Flight(_) | RunError::SimTimeout { .. } => ExitCode::Failed,
+            RunError::Flight(_) | RunError::SimTimeout { .. } | RunError::NoEstimate { .. } => {
+                ExitCode::Failed
+            }
         };
         Self::new(code, e.to_string())
     }

@@ -14,6 +14,7 @@ use std::time::Duration;
 
 use super::at::{AtCommand, AtEncoder, Pcmd};
 use super::navdata::{self, ControlState, Navdata, StateBit};
+use super::trust::{self, DropReport, DropReports, Dropped, SequenceVerdict, SequenceWindow};
 
 /// The wake-up the SDK sends to the navdata port: the int32 1.
 pub const WAKE_UP: [u8; 4] = [1, 0, 0, 0];
@@ -23,6 +24,9 @@ pub const WAKE_UP: [u8; 4] = [1, 0, 0, 0];
 pub struct LinkConfig {
     /// PCMD period (default 30 ms).
     pub pcmd_period: Duration,
+    /// Least time between two REF + PCMD datagrams, however fast navdata arrives (default 5 ms: at most
+    /// 200 a second, the rate of the full navdata stream).
+    pub pcmd_min_spacing: Duration,
     /// Wake-up and handshake retry period.
     pub retry_period: Duration,
     /// No fresh navdata for this long: hover command and an event (default 300 ms).
@@ -42,6 +46,7 @@ impl Default for LinkConfig {
     fn default() -> Self {
         Self {
             pcmd_period: Duration::from_millis(30),
+            pcmd_min_spacing: Duration::from_millis(5),
             retry_period: Duration::from_millis(100),
             hover_after: Duration::from_millis(300),
             land_after: Duration::from_secs(2),
@@ -106,10 +111,16 @@ pub enum LinkEvent {
     Failsafe(Failsafe),
     /// Fresh navdata again after a stale-hover failsafe.
     Recovered,
-    /// A datagram from another address was ignored.
-    IgnoredForeign(SocketAddr),
-    /// A navdata packet that did not parse.
-    Malformed(navdata::NavdataError),
+    /// Datagrams were dropped (from strangers, malformed, stale, with an unconfirmed sequence jump, or with
+    /// implausible values): at most one report per kind a second.
+    Dropped(DropReport),
+    /// The drone's sequence numbers restarted (or jumped), confirmed by consecutive packets.
+    SequenceRestart {
+        /// The last accepted before.
+        from: u32,
+        /// The new origin.
+        to: u32,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -136,6 +147,10 @@ pub struct LinkHealth {
     pub loss: f64,
     /// Age of the last fresh packet, ms (infinite before the first).
     pub age_ms: f64,
+    /// Datagrams dropped since the link started (strangers', malformed, stale, unconfirmed, implausible).
+    pub dropped: u64,
+    /// Of those, packets with implausible values.
+    pub implausible: u64,
 }
 
 /// The sans-IO link client.
@@ -148,7 +163,8 @@ pub struct LinkClient {
     last_retry: Option<Duration>,
     last_pcmd: Option<Duration>,
     last_fresh: Option<Duration>,
-    last_seq: Option<u32>,
+    seq: SequenceWindow,
+    drops: DropReports,
     arrivals: VecDeque<(Duration, u32)>,
     latest: Option<Navdata>,
     command: Pcmd,
@@ -180,22 +196,25 @@ pub enum Timer {
     StaleHover,
     /// The stale-navdata landing failsafe (armed while flying).
     StaleLand,
+    /// A report of dropped datagrams that has come due.
+    Report,
 }
 
 impl Timer {
     /// Every timer.
-    pub const ALL: [Timer; 5] = [
+    pub const ALL: [Timer; 6] = [
         Timer::Send,
         Timer::Pcmd,
         Timer::Retry,
         Timer::StaleHover,
         Timer::StaleLand,
+        Timer::Report,
     ];
 }
 
 /// One deadline per [`Timer`]; `None` where it is not armed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Timers([Option<Duration>; 5]);
+pub struct Timers([Option<Duration>; 6]);
 
 impl Timers {
     /// The deadline of `t`.
@@ -225,7 +244,8 @@ impl LinkClient {
             last_retry: None,
             last_pcmd: None,
             last_fresh: None,
-            last_seq: None,
+            seq: SequenceWindow::default(),
+            drops: DropReports::default(),
             arrivals: VecDeque::new(),
             latest: None,
             command: Pcmd::HOVER,
@@ -357,6 +377,8 @@ impl LinkClient {
             age_ms: self
                 .last_fresh
                 .map_or(f64::INFINITY, |t| now.saturating_sub(t).as_secs_f64() * 1e3),
+            dropped: self.drops.totals().iter().sum(),
+            implausible: self.drops.totals()[4],
         }
     }
 
@@ -364,27 +386,32 @@ impl LinkClient {
     pub fn handle_datagram(&mut self, now: Duration, from: SocketAddr, bytes: &[u8]) {
         self.now_seen = self.now_seen.max(now);
         if from != self.navdata_addr {
-            self.events.push_back(LinkEvent::IgnoredForeign(from));
-            return;
+            return self.dropped(now, Dropped::Foreign(from));
         }
         let nd = match navdata::parse(bytes) {
             Ok(nd) => nd,
-            Err(e) => {
-                self.events.push_back(LinkEvent::Malformed(e));
-                return;
+            Err(e) => return self.dropped(now, Dropped::Malformed(e)),
+        };
+        // Values first: a packet that fails is dropped whole and moves nothing, not even the sequence.
+        if let Some(Err(e)) = nd.demo.as_ref().map(trust::check_demo) {
+            return self.dropped(now, Dropped::Implausible(e));
+        }
+        let gap = match self.seq.accept(nd.sequence) {
+            SequenceVerdict::Fresh { gap } => gap,
+            SequenceVerdict::NewOrigin { from, to } => {
+                self.events
+                    .push_back(LinkEvent::SequenceRestart { from, to });
+                0
+            }
+            SequenceVerdict::Stale => {
+                let sequence = nd.sequence;
+                return self.dropped(now, Dropped::Stale { sequence });
+            }
+            SequenceVerdict::Unconfirmed => {
+                let sequence = nd.sequence;
+                return self.dropped(now, Dropped::Unconfirmed { sequence });
             }
         };
-        if let Some(last) = self.last_seq
-            && nd.sequence <= last
-            // A drone that rebooted starts again at 1.
-            && !(nd.sequence == 1 && last > 1)
-        {
-            return;
-        }
-        let gap = self
-            .last_seq
-            .map_or(0, |l| nd.sequence.saturating_sub(l).saturating_sub(1));
-        self.last_seq = Some(nd.sequence);
         self.arrivals.push_back((now, gap.min(1000)));
         while self
             .arrivals
@@ -410,7 +437,7 @@ impl LinkClient {
             self.events
                 .push_back(LinkEvent::StateChanged { from: before, to });
         }
-        if state.get(StateBit::ComWatchdog) {
+        if state.get(StateBit::ComWatchdog) && !self.queued.contains(&AtCommand::Comwdg) {
             self.queued.push(AtCommand::Comwdg);
         }
         if state.get(StateBit::Emergency) && self.emergency_pending && self.wish == Wish::Landed {
@@ -429,6 +456,13 @@ impl LinkClient {
         self.advance_handshake(now, &nd);
         self.pcmd_now |= self.cfg.pcmd_on_navdata && self.phase == Phase::Ready;
         self.events.push_back(LinkEvent::Navdata(Box::new(nd)));
+    }
+
+    /// Counts a dropped datagram; its kind's report goes out now if one is due.
+    fn dropped(&mut self, now: Duration, d: Dropped) {
+        if let Some(r) = self.drops.drop(now, d) {
+            self.events.push_back(LinkEvent::Dropped(r));
+        }
     }
 
     fn advance_handshake(&mut self, now: Duration, nd: &Navdata) {
@@ -488,9 +522,20 @@ impl LinkClient {
         if self.closed {
             return t;
         }
-        if self.pcmd_now || !self.queued.is_empty() {
+        if !self.queued.is_empty() {
             t.set(Timer::Send, Some(self.now_seen));
         }
+        if self.pcmd_now {
+            let earliest = self
+                .last_pcmd
+                .map_or(self.now_seen, |p| p + self.cfg.pcmd_min_spacing);
+            let send = [t.get(Timer::Send), Some(earliest)]
+                .into_iter()
+                .flatten()
+                .min();
+            t.set(Timer::Send, send);
+        }
+        t.set(Timer::Report, self.drops.next_due());
         if self.last_fresh.is_some() {
             t.set(
                 Timer::Pcmd,
@@ -605,10 +650,16 @@ impl LinkClient {
                     .push_back(LinkEvent::Failsafe(Failsafe::StaleLand));
             }
         }
-        let pcmd_due = std::mem::take(&mut self.pcmd_now)
-            || self
-                .last_pcmd
-                .is_none_or(|t| now.saturating_sub(t) >= self.cfg.pcmd_period);
+        for r in self.drops.poll(now) {
+            self.events.push_back(LinkEvent::Dropped(r));
+        }
+        let since_pcmd = self.last_pcmd.map(|t| now.saturating_sub(t));
+        let spaced = since_pcmd.is_none_or(|d| d >= self.cfg.pcmd_min_spacing);
+        let pcmd_due =
+            (self.pcmd_now && spaced) || since_pcmd.is_none_or(|d| d >= self.cfg.pcmd_period);
+        if pcmd_due {
+            self.pcmd_now = false;
+        }
         if pcmd_due && self.last_fresh.is_some() {
             self.last_pcmd = Some(now);
             let landed = matches!(self.control_state(), Some(ControlState::Landed));

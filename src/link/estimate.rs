@@ -55,7 +55,7 @@ impl Estimator {
         let z = d.altitude_mm as f64 * 1e-3;
         let psi_abs = (d.psi_mdeg as f64 * 1e-3).to_radians();
         let psi0 = *self.psi0.get_or_insert(psi_abs);
-        let psi = psi_abs - psi0;
+        let psi = crate::model::wrap_pi(psi_abs - psi0);
         // Body velocity (forward, right) into the world frame of the first heading (x forward, y left).
         let (vf, vr) = (d.vx_mmps as f64 * 1e-3, d.vy_mmps as f64 * 1e-3);
         let (c, s) = (psi.cos(), psi.sin());

@@ -3,10 +3,10 @@
 //! time-outs, battery threshold) are those of the flight's configuration, carried in the variants.
 
 use std::fmt;
-use std::net::SocketAddr;
 use std::time::Duration;
 
-use super::navdata::{ControlState, NavdataError};
+use super::navdata::{ControlState, DroneState, StateBit};
+use super::trust::DropReport;
 use crate::record::Level;
 
 /// A duration for people: `300 ms` under a second, else `2 s`, `2.5 s`.
@@ -46,6 +46,11 @@ pub enum FlightError {
     StaleNavdata {
         /// No fresh navdata for this long.
         after: Duration,
+    },
+    /// The drone reported its emergency state (state bit 31) in flight: its motors are off.
+    DroneEmergency {
+        /// The state bits it reported.
+        state: DroneState,
     },
     /// The battery failsafe landed the drone.
     BatteryLow {
@@ -89,6 +94,18 @@ impl fmt::Display for FlightError {
                 "mission aborted by the failsafe: no fresh navdata for {}, landing",
                 human_duration(*after)
             ),
+            Self::DroneEmergency { state } => {
+                let causes = emergency_causes(*state);
+                write!(
+                    f,
+                    "the drone reported an emergency in flight (state bit 31: motors off); {}",
+                    if causes.is_empty() {
+                        "no cause among its state bits".to_owned()
+                    } else {
+                        format!("its state bits say: {}", causes.join(", "))
+                    }
+                )
+            }
             Self::BatteryLow { percent, threshold } => {
                 let at = percent.map_or("low".to_owned(), |p| format!("at {p} %"));
                 write!(
@@ -101,6 +118,28 @@ impl fmt::Display for FlightError {
 }
 
 impl std::error::Error for FlightError {}
+
+/// The causes of an emergency that the drone's state bits name (`ardrone-protocol.md`).
+pub fn emergency_causes(state: DroneState) -> Vec<&'static str> {
+    [
+        (
+            StateBit::UserEmergencyLanding,
+            "user emergency landing (16)",
+        ),
+        (StateBit::CutoutDetected, "motor cutout (22)"),
+        (StateBit::MotorsProblem, "motors problem (12)"),
+        (StateBit::AnglesOutOfRange, "angles out of range (19)"),
+        (StateBit::TooMuchWind, "too much wind (20)"),
+        (StateBit::UltrasoundDeaf, "ultrasound deaf (21)"),
+        (StateBit::BatteryLow, "battery low (15)"),
+        (StateBit::SoftwareFault, "software fault (14)"),
+        (StateBit::CommunicationLost, "communication lost (13)"),
+    ]
+    .into_iter()
+    .filter(|(b, _)| state.get(*b))
+    .map(|(_, name)| name)
+    .collect()
+}
 
 /// Something that happened in a flight through the link.
 #[derive(Debug, Clone, PartialEq)]
@@ -178,10 +217,21 @@ pub enum FlightEvent {
     NonFiniteCommand,
     /// Fresh navdata again after the stale-hover failsafe.
     Recovered,
-    /// A datagram from another address than the drone's was ignored.
-    IgnoredForeign(SocketAddr),
-    /// A navdata packet that did not parse was dropped.
-    Malformed(NavdataError),
+    /// Datagrams were dropped: from strangers, malformed, stale or replayed, with an unconfirmed sequence
+    /// jump, or with implausible values (at most one report per kind a second).
+    Dropped(DropReport),
+    /// The drone's sequence numbers restarted (confirmed by consecutive packets).
+    SequenceRestart {
+        /// The last accepted before.
+        from: u32,
+        /// The new origin.
+        to: u32,
+    },
+    /// Control ticks were flown without a finite estimate (the hover command was sent instead).
+    NoEstimate {
+        /// Such ticks so far.
+        ticks: u64,
+    },
     /// Ctrl-C: landing first.
     Interrupted,
     /// The ground station is closing with the drone in the air: landing first.
@@ -201,8 +251,9 @@ impl FlightEvent {
             | StaleLand { .. }
             | BatteryLand { .. }
             | NonFiniteCommand
-            | IgnoredForeign(_)
-            | Malformed(_)
+            | Dropped(_)
+            | SequenceRestart { .. }
+            | NoEstimate { .. }
             | Interrupted
             | StationClosing => Level::Warn,
             _ => Level::Info,
@@ -235,8 +286,9 @@ impl FlightEvent {
             BatteryLand { .. } => "battery_land",
             NonFiniteCommand => "non_finite_command",
             Recovered => "recovered",
-            IgnoredForeign(_) => "ignored_foreign",
-            Malformed(_) => "malformed",
+            Dropped(_) => "dropped",
+            SequenceRestart { .. } => "sequence_restart",
+            NoEstimate { .. } => "no_estimate",
             Interrupted => "interrupted",
             StationClosing => "station_closing",
             Failed(_) => "failed",
@@ -299,8 +351,15 @@ impl fmt::Display for FlightEvent {
                 f.write_str("failsafe: non-finite command replaced by the hover command")
             }
             Recovered => f.write_str("navdata fresh again, resuming"),
-            IgnoredForeign(a) => write!(f, "ignored a datagram from {a} (not the drone)"),
-            Malformed(e) => write!(f, "malformed navdata: {e}"),
+            Dropped(r) => write!(f, "{r}"),
+            SequenceRestart { from, to } => write!(
+                f,
+                "navdata sequence restarted: {from} -> {to}, confirmed by consecutive packets"
+            ),
+            NoEstimate { ticks } => write!(
+                f,
+                "no finite estimate at {ticks} control tick(s): hover command sent instead"
+            ),
             Interrupted => f.write_str("interrupted: landing first"),
             StationClosing => f.write_str("the ground station is closing: landing first"),
             Failed(e) => write!(f, "flight failed: {e}"),

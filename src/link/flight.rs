@@ -145,6 +145,8 @@ pub struct DroneFlight {
     last_state: Option<ControlState>,
     mission_t0: Option<Duration>,
     queued: Option<Queued>,
+    ticks_without_estimate: u64,
+    last_no_estimate_event: Option<Duration>,
 }
 
 /// A mission the operator confirmed for the end of the current piece of the running one.
@@ -182,6 +184,8 @@ impl DroneFlight {
             last_state: None,
             mission_t0: None,
             queued: None,
+            ticks_without_estimate: 0,
+            last_no_estimate_event: None,
         }
     }
 
@@ -341,6 +345,11 @@ impl DroneFlight {
             .map(|q| (q.mission.name.as_str(), q.at_s))
     }
 
+    /// Control ticks that found no finite estimate (and hovered instead).
+    pub fn ticks_without_estimate(&self) -> u64 {
+        self.ticks_without_estimate
+    }
+
     /// The mission.
     pub fn mission(&self) -> &Mission {
         &self.mission
@@ -432,6 +441,9 @@ impl DroneFlight {
                     if let Some(d) = nd.demo {
                         self.est.update_timed(now, &d, nd.time.map(|t| t.secs()));
                     }
+                    if nd.state.get(StateBit::Emergency) {
+                        self.drone_emergency(now, nd.state);
+                    }
                     continue;
                 }
                 LinkEvent::Connected => FlightEvent::NavdataFlowing,
@@ -445,10 +457,31 @@ impl DroneFlight {
                     continue;
                 }
                 LinkEvent::Recovered => FlightEvent::Recovered,
-                LinkEvent::IgnoredForeign(a) => FlightEvent::IgnoredForeign(a),
-                LinkEvent::Malformed(e) => FlightEvent::Malformed(e),
+                LinkEvent::Dropped(r) => FlightEvent::Dropped(r),
+                LinkEvent::SequenceRestart { from, to } => {
+                    FlightEvent::SequenceRestart { from, to }
+                }
             };
             self.event(now, event);
+        }
+    }
+
+    /// The drone reports its emergency state (bit 31): in flight (and not at our own emergency command) the
+    /// mission ends at once with an error, whatever the control state says; no take-off REF follows.
+    fn drone_emergency(&mut self, now: Duration, state: super::navdata::DroneState) {
+        if !matches!(
+            self.phase,
+            Phase::TakingOff(_) | Phase::Mission(_) | Phase::Paused(..) | Phase::Holding
+        ) {
+            return;
+        }
+        self.queued = None;
+        self.link.land();
+        self.set_error(now, FlightError::DroneEmergency { state });
+        if self.cfg.auto {
+            self.finish();
+        } else {
+            self.phase = Phase::Idle;
         }
     }
 
@@ -670,13 +703,24 @@ impl DroneFlight {
         let t_ns = now.saturating_sub(t0).as_nanos() as i64;
         let t_s = t_ns as f64 * 1e-9;
         let reference = self.mission.reference(self.mission_begin_s + t_s);
-        let record = TickRecord::compute(
-            &mut self.controller,
-            self.tick,
-            t_ns,
-            self.est.state(now),
-            reference,
-        );
+        let estimate = self.est.state(now);
+        if !estimate.iter().all(|v| v.is_finite()) {
+            // Never reached through the plausibility checks; if it is, the tick hovers and says so.
+            self.ticks_without_estimate += 1;
+            self.link.hover();
+            if self.ticks_without_estimate == 1
+                || self
+                    .last_no_estimate_event
+                    .is_none_or(|t| now.saturating_sub(t) >= Duration::from_secs(1))
+            {
+                self.last_no_estimate_event = Some(now);
+                let ticks = self.ticks_without_estimate;
+                self.event(now, FlightEvent::NoEstimate { ticks });
+            }
+            return;
+        }
+        let record =
+            TickRecord::compute(&mut self.controller, self.tick, t_ns, estimate, reference);
         let (state, control) = (record.state, record.control);
         let p = self.mission.params;
         let inp = inputs::real_inputs(

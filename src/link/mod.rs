@@ -8,4 +8,5 @@ pub mod estimate;
 pub mod events;
 pub mod flight;
 pub mod navdata;
+pub mod trust;
 pub mod udp;

@@ -7,7 +7,9 @@
 //! constant (`dphi/dt = (phi_cmd - phi) / 0.1`, `phi_cmd = roll x euler_angle_max`); the vertical speed follows
 //! `gaz x control_vz_max` with 0.7 s (`d2z/dt2 = 1.4 (vz_cmd - dz/dt)`); yaw `d2psi/dt2 = 10 (yaw x
 //! control_yaw - dpsi/dt)`; horizontally the thrust tilted by the attitude accelerates the body against a
-//! linear drag of 0.58 1/s. Take-off climbs to 1 m; landing descends at 0.5 m/s. Pitch in navdata follows the
+//! linear drag of 0.58 1/s. Take-off climbs at 0.7 m/s and comes to rest at `takeoff_altitude_m` (1 m, the
+//! altitude `hover.toml` takes off to); `control:altitude_max` is a ceiling; yaw is reported wrapped to
+//! (-180, 180] degrees; landing descends at 0.5 m/s. Pitch in navdata follows the
 //! drone's convention (+ nose up, so that a negative pitch command flies forward).
 
 use std::net::SocketAddr;
@@ -57,6 +59,8 @@ pub struct EmulatorConfig {
     pub gust_mps2: f64,
     /// Fault: the motors do not start (state bit 12), so the drone never takes off.
     pub motor_fault: bool,
+    /// Where navdata goes when a second host writes to the navdata port.
+    pub navdata_client: NavdataClient,
     /// Seed of all noise.
     pub seed: u64,
 }
@@ -81,9 +85,26 @@ impl Default for EmulatorConfig {
             attitude_noise_rad: 0.001,
             gust_mps2: 0.0,
             motor_fault: false,
+            navdata_client: NavdataClient::Latest,
             seed: 1,
         }
     }
+}
+
+/// Who the emulated drone streams navdata to.
+///
+/// The protocol notes say only that the drone answers to the address and port the request came from; the SDK
+/// and node-ar-drone each send one request per session and say nothing of a second client. The emulator
+/// follows the latest request by default, so that a station that restarts on a new port gets its stream
+/// back; a station never relies on it, since it ignores every datagram that is not from the drone's own
+/// navdata address.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NavdataClient {
+    /// The host that wrote to the navdata port last (the default).
+    #[default]
+    Latest,
+    /// The first host that wrote to it; later requests from others are ignored.
+    First,
 }
 
 /// The true state of the emulated body (world frame: x forward at take-off heading, z up).
@@ -189,9 +210,13 @@ impl EmulatedDrone {
         self.client
     }
 
-    /// A datagram arrived on the navdata port from `from`: the client asks for navdata there.
+    /// A datagram arrived on the navdata port from `from`: the client asks for navdata there. Where the
+    /// stream goes then is [`EmulatorConfig::navdata_client`]'s choice.
     pub fn handle_navdata_request(&mut self, _now: Duration, from: SocketAddr, _bytes: &[u8]) {
-        self.client = Some(from);
+        match (self.cfg.navdata_client, self.client) {
+            (NavdataClient::First, Some(_)) => {}
+            _ => self.client = Some(from),
+        }
     }
 
     /// A datagram arrived on the AT port. Malformed commands are rejected (and returned with their reason);
@@ -353,8 +378,12 @@ impl EmulatedDrone {
         let v_left = -t.vel[0] * s + t.vel[1] * c;
         match self.control {
             ControlState::TakingOff => {
+                // Climb at 0.7 m/s and stop climbing where the vertical-speed loop, left to brake on its own
+                // (first order: it travels v T further), comes to rest at the take-off altitude.
                 vz_cmd = 0.7;
-                if t.pos[2] >= self.cfg.takeoff_altitude_m {
+                if t.pos[2] + t.vel[2] * self.cfg.vz_time_constant_s >= self.cfg.takeoff_altitude_m
+                {
+                    vz_cmd = 0.0;
                     self.control = ControlState::Hovering;
                 }
             }
@@ -382,7 +411,9 @@ impl EmulatedDrone {
             }
             _ => {}
         }
-        if t.pos[2] * 1e3 >= self.cfg.altitude_max_mm {
+        // The ceiling `control:altitude_max`: no climb once the climb left to brake would pass it.
+        let ceiling_m = self.cfg.altitude_max_mm * 1e-3;
+        if t.pos[2] + t.vel[2].max(0.0) * self.cfg.vz_time_constant_s >= ceiling_m {
             vz_cmd = vz_cmd.min(0.0);
         }
         let t = &mut self.truth;
@@ -399,7 +430,8 @@ impl EmulatedDrone {
         t.phi += (phi_cmd - t.phi) * h / tau;
         let psi_acc = 10.0 * (yaw_rate_cmd - t.psi_rate);
         t.psi_rate += psi_acc * h;
-        t.psi += t.psi_rate * h;
+        // Yaw as the drone reports it: wrapped to (-180, 180] degrees.
+        t.psi = crate::model::wrap_pi(t.psi + t.psi_rate * h);
         let zdd = (vz_cmd - t.vel[2]) / self.cfg.vz_time_constant_s;
         // Thrust per unit mass that gives this vertical acceleration at this attitude.
         let thrust = (zdd + g) / (t.theta.cos() * t.phi.cos()).max(0.2);
@@ -417,6 +449,11 @@ impl EmulatedDrone {
         t.vel[2] += zdd * h;
         for i in 0..3 {
             t.pos[i] += t.vel[i] * h;
+        }
+        if t.pos[2] > ceiling_m {
+            // The onboard altitude loop holds the ceiling.
+            t.pos[2] = ceiling_m;
+            t.vel[2] = t.vel[2].min(0.0);
         }
         if t.pos[2] <= 0.0 {
             t.pos[2] = 0.0;

@@ -507,6 +507,7 @@ pub fn drone_extras(t: &DroneTick) -> Vec<(&'static str, f64)> {
         (LINK_RATE_HZ.path, t.health.rate_hz),
         (LINK_LOSS.path, t.health.loss),
         (LINK_AGE_MS.path, t.health.age_ms),
+        (LINK_DROPPED.path, t.health.dropped as f64),
         (UNCONTROLLED_Y.path, t.uncontrolled.y),
         (UNCONTROLLED_PHI.path, t.uncontrolled.phi),
         (UNCONTROLLED_PSI.path, t.uncontrolled.psi),

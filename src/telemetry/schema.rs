@@ -82,6 +82,8 @@ pub const LINK_RATE_HZ: Entity = e("link/rate_hz", "Hz");
 pub const LINK_LOSS: Entity = e("link/loss", "1");
 /// Age of the last fresh packet.
 pub const LINK_AGE_MS: Entity = e("link/age_ms", "ms");
+/// Datagrams dropped since the link started (strangers', malformed, stale, unconfirmed, implausible).
+pub const LINK_DROPPED: Entity = e("link/dropped", "1");
 /// The paper's uncontrolled y.
 pub const UNCONTROLLED_Y: Entity = e("uncontrolled/y", "m");
 /// The paper's uncontrolled phi.
@@ -136,7 +138,7 @@ pub const METRIC_INPUTS: [Entity; 8] = [
 ];
 
 /// Entities a flight through the link records every tick beyond those of the ideal runs.
-pub const LINK_EXTRAS: [Entity; 13] = [
+pub const LINK_EXTRAS: [Entity; 14] = [
     INPUTS_ROLL,
     INPUTS_PITCH,
     INPUTS_YAW_RATE,
@@ -147,6 +149,7 @@ pub const LINK_EXTRAS: [Entity; 13] = [
     LINK_RATE_HZ,
     LINK_LOSS,
     LINK_AGE_MS,
+    LINK_DROPPED,
     UNCONTROLLED_Y,
     UNCONTROLLED_PHI,
     UNCONTROLLED_PSI,

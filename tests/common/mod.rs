@@ -36,7 +36,7 @@ pub fn scratch(name: &str) -> PathBuf {
 }
 
 /// Entities a flight through the link records beyond those of the ideal runs (the list).
-pub const LINK_ENTITIES: [&str; 13] = [
+pub const LINK_ENTITIES: [&str; 14] = [
     "inputs/roll",
     "inputs/pitch",
     "inputs/yaw_rate",
@@ -47,6 +47,7 @@ pub const LINK_ENTITIES: [&str; 13] = [
     "link/rate_hz",
     "link/loss",
     "link/age_ms",
+    "link/dropped",
     "uncontrolled/y",
     "uncontrolled/phi",
     "uncontrolled/psi",

@@ -1,0 +1,405 @@
+//! What the link trusts of a navdata packet before anything acts on it: values within physical ranges
+//! ([`check_demo`]), a sequence number within a window of the last one ([`SequenceWindow`]), and for what is
+//! dropped, counts reported at most once a second per kind ([`DropReports`]), so that a flood of datagrams
+//! can neither take over the flight nor grow the event log.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use super::navdata::{NavdataDemo, NavdataError};
+
+/// Largest |pitch| and |roll| accepted, millidegrees: the drone cannot report beyond a half turn.
+pub const MAX_TILT_MDEG: f32 = 180_000.0;
+/// Largest |yaw| accepted, millidegrees: the drone reports yaw in (-180, 180] degrees (one degree of slack).
+pub const MAX_YAW_MDEG: f32 = 181_000.0;
+/// Largest sonar altitude accepted, mm: `control:altitude_max` goes up to 100 000 mm (no limit).
+pub const MAX_ALTITUDE_MM: i32 = 100_000;
+/// Largest |body velocity| accepted on each axis, mm/s: 15 m/s, above the AR.Drone's top speed.
+pub const MAX_SPEED_MMPS: f32 = 15_000.0;
+
+/// A navdata value outside what a drone can report.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum Implausible {
+    /// A value that is NaN or infinite.
+    #[error("{field} is not finite ({value})")]
+    NotFinite {
+        /// The demo field.
+        field: &'static str,
+        /// What it held.
+        value: f32,
+    },
+    /// A value outside its range.
+    #[error("{field} = {value} is outside [{min}, {max}]")]
+    OutOfRange {
+        /// The demo field.
+        field: &'static str,
+        /// What it held.
+        value: f64,
+        /// Smallest accepted.
+        min: f64,
+        /// Largest accepted.
+        max: f64,
+    },
+}
+
+/// Checks every value of a demo option that the estimator and the failsafes use.
+pub fn check_demo(d: &NavdataDemo) -> Result<(), Implausible> {
+    let floats = [
+        ("theta_mdeg", d.theta_mdeg, MAX_TILT_MDEG),
+        ("phi_mdeg", d.phi_mdeg, MAX_TILT_MDEG),
+        ("psi_mdeg", d.psi_mdeg, MAX_YAW_MDEG),
+        ("vx_mmps", d.vx_mmps, MAX_SPEED_MMPS),
+        ("vy_mmps", d.vy_mmps, MAX_SPEED_MMPS),
+        ("vz_mmps", d.vz_mmps, MAX_SPEED_MMPS),
+    ];
+    for (field, value, max) in floats {
+        if !value.is_finite() {
+            return Err(Implausible::NotFinite { field, value });
+        }
+        if value.abs() > max {
+            return Err(Implausible::OutOfRange {
+                field,
+                value: value as f64,
+                min: -(max as f64),
+                max: max as f64,
+            });
+        }
+    }
+    if !(0..=MAX_ALTITUDE_MM).contains(&d.altitude_mm) {
+        return Err(Implausible::OutOfRange {
+            field: "altitude_mm",
+            value: d.altitude_mm as f64,
+            min: 0.0,
+            max: MAX_ALTITUDE_MM as f64,
+        });
+    }
+    if d.battery_percent > 100 {
+        return Err(Implausible::OutOfRange {
+            field: "battery_percent",
+            value: d.battery_percent as f64,
+            min: 0.0,
+            max: 100.0,
+        });
+    }
+    Ok(())
+}
+
+/// What [`SequenceWindow::accept`] decides of a sequence number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SequenceVerdict {
+    /// Newer, within the window: fresh (`gap` packets were lost in between).
+    Fresh {
+        /// Packets missing between the last one and this.
+        gap: u32,
+    },
+    /// Not newer than the last accepted (a repeat or a replay): dropped.
+    Stale,
+    /// Far ahead of, or behind, the last one: dropped unless the next packets confirm the new origin.
+    Unconfirmed,
+    /// The new origin was confirmed by consecutive packets (a drone that restarted): fresh from here on.
+    NewOrigin {
+        /// The last accepted before.
+        from: u32,
+        /// The new one.
+        to: u32,
+    },
+}
+
+/// Sequence numbers with a window: a packet is fresh if it is newer than the last accepted by at most
+/// [`Self::WINDOW`]; a jump beyond that, or back to a lower number (the drone restarted), is trusted only after
+/// [`Self::CONFIRMATIONS`] consecutive packets follow on from it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SequenceWindow {
+    last: Option<u32>,
+    /// A new origin being confirmed: its latest sequence and how many packets followed on from it.
+    candidate: Option<(u32, u32)>,
+}
+
+impl SequenceWindow {
+    /// How far ahead a fresh packet may be: 10 s of the ~200 Hz full stream (numbers are compared as plain
+    /// integers: the drone counts up from 1 and does not wrap in a flight).
+    pub const WINDOW: u32 = 2000;
+    /// Consecutive packets that confirm a new origin.
+    pub const CONFIRMATIONS: u32 = 5;
+
+    /// The last accepted sequence number.
+    pub fn last(&self) -> Option<u32> {
+        self.last
+    }
+
+    /// Decides on `seq`, and remembers it when it is fresh.
+    pub fn accept(&mut self, seq: u32) -> SequenceVerdict {
+        let Some(last) = self.last else {
+            self.last = Some(seq);
+            return SequenceVerdict::Fresh { gap: 0 };
+        };
+        if seq > last && seq - last <= Self::WINDOW {
+            self.last = Some(seq);
+            self.candidate = None;
+            return SequenceVerdict::Fresh {
+                gap: seq - last - 1,
+            };
+        }
+        let stale = seq <= last && last - seq <= Self::WINDOW;
+        // Not fresh: follow it as a possible new origin (a drone that restarted counts up from 1 again).
+        self.candidate = match self.candidate {
+            Some((c, n)) if seq > c && seq - c <= Self::WINDOW => Some((seq, n + 1)),
+            _ => Some((seq, 1)),
+        };
+        match self.candidate {
+            Some((_, n)) if n >= Self::CONFIRMATIONS => {
+                self.last = Some(seq);
+                self.candidate = None;
+                SequenceVerdict::NewOrigin {
+                    from: last,
+                    to: seq,
+                }
+            }
+            _ if stale => SequenceVerdict::Stale,
+            _ => SequenceVerdict::Unconfirmed,
+        }
+    }
+}
+
+/// Why a datagram was dropped.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Dropped {
+    /// It came from another address than the drone's navdata port.
+    Foreign(SocketAddr),
+    /// It did not parse as navdata.
+    Malformed(NavdataError),
+    /// Its sequence was not newer than the last (a repeat or a replay).
+    Stale {
+        /// Its sequence number.
+        sequence: u32,
+    },
+    /// Its sequence jumped far from the last and nothing confirmed the jump.
+    Unconfirmed {
+        /// Its sequence number.
+        sequence: u32,
+    },
+    /// A value was outside what a drone reports.
+    Implausible(Implausible),
+}
+
+impl Dropped {
+    /// The kind, as an index into the counters.
+    fn kind(&self) -> usize {
+        match self {
+            Dropped::Foreign(_) => 0,
+            Dropped::Malformed(_) => 1,
+            Dropped::Stale { .. } => 2,
+            Dropped::Unconfirmed { .. } => 3,
+            Dropped::Implausible(_) => 4,
+        }
+    }
+
+    /// Short name of the kind.
+    pub fn kind_name(&self) -> &'static str {
+        [
+            "foreign",
+            "malformed",
+            "stale",
+            "unconfirmed",
+            "implausible",
+        ][self.kind()]
+    }
+}
+
+impl std::fmt::Display for Dropped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Dropped::Foreign(a) => write!(f, "from {a} (not the drone)"),
+            Dropped::Malformed(e) => write!(f, "of malformed navdata (last: {e})"),
+            Dropped::Stale { sequence } => {
+                write!(
+                    f,
+                    "of navdata not newer than the last (last: sequence {sequence})"
+                )
+            }
+            Dropped::Unconfirmed { sequence } => write!(
+                f,
+                "of navdata with an unconfirmed sequence jump (last: sequence {sequence})"
+            ),
+            Dropped::Implausible(e) => write!(f, "of implausible navdata (last: {e})"),
+        }
+    }
+}
+
+/// A report of dropped datagrams of one kind: how many since the last report, the latest one, over how long.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DropReport {
+    /// The latest dropped datagram of the kind.
+    pub latest: Dropped,
+    /// How many since the last report of the kind.
+    pub count: u64,
+    /// Since the last report of the kind (or the first drop).
+    pub over: Duration,
+}
+
+impl std::fmt::Display for DropReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let s = if self.count == 1 { "" } else { "s" };
+        write!(
+            f,
+            "ignored {} datagram{s} {} in the last {:.1} s",
+            self.count,
+            self.latest,
+            self.over.as_secs_f64()
+        )
+    }
+}
+
+#[derive(Debug, Clone, Default)]
+struct Counter {
+    pending: u64,
+    latest: Option<Dropped>,
+    since: Option<Duration>,
+    last_report: Option<Duration>,
+    total: u64,
+}
+
+/// Counts dropped datagrams per kind and reports each kind at most once per [`Self::PERIOD`].
+#[derive(Debug, Clone, Default)]
+pub struct DropReports {
+    counters: [Counter; 5],
+}
+
+impl DropReports {
+    /// At most one report per kind in this time.
+    pub const PERIOD: Duration = Duration::from_secs(1);
+
+    /// Counts `d` at `now`; returns a report when its kind is due one (the first drop at once).
+    pub fn drop(&mut self, now: Duration, d: Dropped) -> Option<DropReport> {
+        let c = &mut self.counters[d.kind()];
+        c.pending += 1;
+        c.total += 1;
+        c.since.get_or_insert(now);
+        c.latest = Some(d);
+        Self::due(c, now)
+    }
+
+    /// Reports that have come due by `now` (kinds with drops left unreported for a period).
+    pub fn poll(&mut self, now: Duration) -> Vec<DropReport> {
+        self.counters
+            .iter_mut()
+            .filter_map(|c| Self::due(c, now))
+            .collect()
+    }
+
+    fn due(c: &mut Counter, now: Duration) -> Option<DropReport> {
+        if c.pending == 0
+            || c.last_report
+                .is_some_and(|t| now.saturating_sub(t) < Self::PERIOD)
+        {
+            return None;
+        }
+        let report = DropReport {
+            latest: c.latest.take()?,
+            count: std::mem::take(&mut c.pending),
+            over: now.saturating_sub(c.since.take().unwrap_or(now)),
+        };
+        c.last_report = Some(now);
+        Some(report)
+    }
+
+    /// When the next report is due, if any drop is waiting for one.
+    pub fn next_due(&self) -> Option<Duration> {
+        self.counters
+            .iter()
+            .filter(|c| c.pending > 0)
+            .map(|c| c.last_report.map_or(Duration::ZERO, |t| t + Self::PERIOD))
+            .min()
+    }
+
+    /// Datagrams dropped in all, per kind: foreign, malformed, stale, unconfirmed, implausible.
+    pub fn totals(&self) -> [u64; 5] {
+        self.counters.each_ref().map(|c| c.total)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_far_jump_needs_confirmations_and_replays_are_stale() {
+        let mut w = SequenceWindow::default();
+        assert_eq!(w.accept(100), SequenceVerdict::Fresh { gap: 0 });
+        assert_eq!(w.accept(103), SequenceVerdict::Fresh { gap: 2 });
+        assert_eq!(w.accept(103), SequenceVerdict::Stale);
+        assert_eq!(
+            w.accept(1),
+            SequenceVerdict::Stale,
+            "a replay of an old packet"
+        );
+        assert_eq!(w.accept(u32::MAX), SequenceVerdict::Unconfirmed);
+        assert_eq!(
+            w.accept(104),
+            SequenceVerdict::Fresh { gap: 0 },
+            "the real stream goes on"
+        );
+        // A restart: the drone counts from 1 again; five consecutive packets confirm it.
+        let mut w = SequenceWindow::default();
+        w.accept(50_000);
+        for s in 1..SequenceWindow::CONFIRMATIONS {
+            assert_eq!(w.accept(s), SequenceVerdict::Unconfirmed);
+        }
+        assert_eq!(
+            w.accept(SequenceWindow::CONFIRMATIONS),
+            SequenceVerdict::NewOrigin {
+                from: 50_000,
+                to: SequenceWindow::CONFIRMATIONS
+            }
+        );
+        assert_eq!(w.accept(6), SequenceVerdict::Fresh { gap: 0 });
+        // Repeating one number never confirms anything, far from the last or near it.
+        let mut w = SequenceWindow::default();
+        w.accept(50_000);
+        for _ in 0..100 {
+            assert_eq!(w.accept(1), SequenceVerdict::Unconfirmed);
+        }
+        let mut w = SequenceWindow::default();
+        w.accept(80);
+        for _ in 0..100 {
+            assert_eq!(w.accept(1), SequenceVerdict::Stale);
+        }
+        // An early restart (near the last number) is confirmed the same way.
+        for s in 2..=SequenceWindow::CONFIRMATIONS {
+            let v = w.accept(s);
+            assert!(
+                v == SequenceVerdict::Stale || matches!(v, SequenceVerdict::NewOrigin { .. }),
+                "{v:?}"
+            );
+        }
+        assert_eq!(w.last(), Some(SequenceWindow::CONFIRMATIONS));
+    }
+
+    #[test]
+    fn drops_are_reported_at_most_once_a_second_per_kind() {
+        let mut r = DropReports::default();
+        let from: SocketAddr = "127.0.0.1:40412".parse().unwrap();
+        let ms = Duration::from_millis;
+        let first = r.drop(ms(0), Dropped::Foreign(from)).unwrap();
+        assert_eq!(first.count, 1);
+        let mut reports = 0;
+        for i in 1..5000u64 {
+            reports += usize::from(r.drop(ms(i / 5), Dropped::Foreign(from)).is_some());
+        }
+        assert_eq!(reports, 0, "within the first second");
+        let late = r.drop(ms(1000), Dropped::Foreign(from)).unwrap();
+        assert_eq!(late.count, 5000);
+        assert_eq!(
+            late.to_string(),
+            "ignored 5000 datagrams from 127.0.0.1:40412 (not the drone) in the last 1.0 s"
+        );
+        // Another kind is reported on its own.
+        assert!(r.drop(ms(1001), Dropped::Stale { sequence: 3 }).is_some());
+        // What is left unreported comes out once the period has passed.
+        r.drop(ms(1500), Dropped::Foreign(from));
+        assert_eq!(r.next_due(), Some(ms(2000)));
+        assert!(r.poll(ms(1999)).is_empty());
+        assert_eq!(r.poll(ms(2000)).len(), 1);
+        assert_eq!(r.totals()[0], 5002);
+    }
+}

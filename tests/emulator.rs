@@ -1,0 +1,145 @@
+//! The emulated AR.Drone against the drone's own documented behaviour: its automatic take-off comes to rest
+//! at the take-off altitude, `control:altitude_max` is a ceiling, yaw is reported wrapped, and its choice of
+//! navdata client is the documented one.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use pvtol_station::link::at::{AtCommand, AtEncoder, Pcmd};
+use pvtol_station::link::navdata::{self, ControlState};
+use pvtol_station::sim::ardrone::{Drive, EmulatedDrone, EmulatorConfig, NavdataClient, ToDrone};
+
+const STATION: &str = "192.168.1.2:5554";
+
+/// Flies the emulator for `s` seconds from `t0`, sending `cmds` every 30 ms; returns the time reached.
+fn fly(
+    d: &mut EmulatedDrone,
+    drive: &mut Drive,
+    enc: &mut AtEncoder,
+    cmds: &[AtCommand],
+    s: f64,
+    mut each: impl FnMut(&EmulatedDrone, &[u8]),
+) {
+    let end = drive.sim_time + Duration::from_secs_f64(s);
+    let mut next_cmd = drive.sim_time;
+    while drive.sim_time < end {
+        let now = drive.sim_time + drive.step;
+        let arrived: Vec<ToDrone> = if now >= next_cmd {
+            next_cmd = now + Duration::from_millis(30);
+            enc.encode(cmds).into_iter().map(ToDrone::At).collect()
+        } else {
+            Vec::new()
+        };
+        let mut out = Vec::new();
+        drive.round(d, now, arrived, &mut |_, _| {}, &mut |_, b| out.push(b));
+        for b in out {
+            each(d, &b);
+        }
+    }
+}
+
+fn airborne() -> (EmulatedDrone, Drive, AtEncoder) {
+    let mut d = EmulatedDrone::new(EmulatorConfig::default());
+    let mut drive = Drive::new(Duration::from_millis(1));
+    let station: SocketAddr = STATION.parse().unwrap();
+    drive.round(
+        &mut d,
+        drive.step,
+        [ToDrone::Navdata(station, vec![1, 0, 0, 0])],
+        &mut |_, _| {},
+        &mut |_, _| {},
+    );
+    let mut enc = AtEncoder::default();
+    fly(
+        &mut d,
+        &mut drive,
+        &mut enc,
+        &[
+            AtCommand::Config {
+                key: "general:navdata_demo".into(),
+                value: "TRUE".into(),
+            },
+            AtCommand::takeoff(),
+            AtCommand::Pcmd(Pcmd::HOVER),
+        ],
+        8.0,
+        |_, _| {},
+    );
+    (d, drive, enc)
+}
+
+#[test]
+fn the_take_off_comes_to_rest_at_the_take_off_altitude() {
+    let (d, ..) = airborne();
+    assert_eq!(d.control_state(), ControlState::Hovering);
+    let z = d.truth().pos[2];
+    let target = EmulatorConfig::default().takeoff_altitude_m;
+    assert!(
+        (z - target).abs() < 0.03,
+        "settled at {z} m, expected {target} m"
+    );
+    assert!(
+        d.truth().vel[2].abs() < 0.01,
+        "at rest: {} m/s",
+        d.truth().vel[2]
+    );
+}
+
+#[test]
+fn altitude_max_is_a_ceiling_and_yaw_is_reported_wrapped() {
+    let (mut d, mut drive, mut enc) = airborne();
+    let ceiling = EmulatorConfig::default().altitude_max_mm * 1e-3;
+    let (mut highest, mut psi_range) = (0.0f64, (f32::MAX, f32::MIN));
+    // Full climb and full yaw rate for 7 s: 0.7 m/s would climb 4.9 m, and the yaw turns 700 degrees.
+    fly(
+        &mut d,
+        &mut drive,
+        &mut enc,
+        &[
+            AtCommand::takeoff(),
+            AtCommand::Pcmd(Pcmd::progressive(0.0, 0.0, 1.0, 1.0)),
+        ],
+        7.0,
+        |d, bytes| {
+            highest = highest.max(d.truth().pos[2]);
+            if let Ok(nd) = navdata::parse(bytes)
+                && let Some(demo) = nd.demo
+            {
+                psi_range = (
+                    psi_range.0.min(demo.psi_mdeg),
+                    psi_range.1.max(demo.psi_mdeg),
+                );
+            }
+        },
+    );
+    assert!(
+        highest <= ceiling + 1e-9,
+        "climbed to {highest} m past {ceiling} m"
+    );
+    assert!(highest > ceiling - 0.05, "reached the ceiling: {highest} m");
+    assert!(
+        psi_range.0 >= -180_000.0 && psi_range.1 <= 180_000.0,
+        "psi reported in {psi_range:?} mdeg"
+    );
+    assert!(
+        psi_range.1 - psi_range.0 > 300_000.0,
+        "the yaw went round: {psi_range:?}"
+    );
+}
+
+#[test]
+fn navdata_follows_the_latest_request_by_default_or_the_first_when_configured() {
+    let (a, b): (SocketAddr, SocketAddr) = (
+        "192.168.1.2:5554".parse().unwrap(),
+        "192.168.1.3:40000".parse().unwrap(),
+    );
+    for (policy, expected) in [(NavdataClient::Latest, b), (NavdataClient::First, a)] {
+        let mut d = EmulatedDrone::new(EmulatorConfig {
+            navdata_client: policy,
+            ..Default::default()
+        });
+        d.handle_navdata_request(Duration::ZERO, a, &[1, 0, 0, 0]);
+        d.handle_navdata_request(Duration::from_millis(1), b, &[1]);
+        assert_eq!(d.client(), Some(expected), "{policy:?}");
+    }
+}
