@@ -282,14 +282,18 @@ fn assert_active_after(o: &Outcome, t: f64) {
         "first active PCMD after {t} s: {active:?}\n{}",
         o.describe()
     );
-    // And the hold went on under the controller: most PCMDs of the next second are active.
-    let next: Vec<_> = o
-        .pcmds_after(t)
+    // And the hold went on under the controller: not one hover command (flag 0) in the second around it.
+    let around: Vec<_> = o
+        .pcmds_after(t - 0.5)
         .into_iter()
         .filter(|(at, _)| *at < t + 1.0)
         .collect();
-    let share = next.iter().filter(|(_, a)| *a).count() as f64 / next.len().max(1) as f64;
-    assert!(share > 0.9, "{share} of {} PCMDs active", next.len());
+    assert!(
+        around.len() > 30 && around.iter().all(|(_, a)| *a),
+        "{} PCMDs, hover at {:?}",
+        around.len(),
+        around.iter().filter(|(_, a)| !*a).collect::<Vec<_>>()
+    );
 }
 
 #[test]
