@@ -1,7 +1,7 @@
 //! A mission flown through the link, sans-IO: the link client, the estimator, the paper's controller and the
 //! abstract-to-real input conversion in one state machine that is handed navdata datagrams and the time, and
 //! hands back AT datagrams, per-tick records and events. UDP sockets ([`super::udp`]) or the in-process
-//! emulator ([`crate::sim::inproc`]) drive it.
+//! emulator (`sim::inproc`, above the link) drive it.
 //!
 //! Phases: connect (wake-up, handshake) -> take off (FTRIM, REF) -> the mission -> land (REF) -> done.
 //! On a drone, a mission's leading `takeoff` and trailing `land` segments are flown by the drone's own

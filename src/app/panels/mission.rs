@@ -20,7 +20,7 @@ pub struct MissionPanel {
     pub message: Option<String>,
     /// A mission waiting for the operator to confirm the switch point, while another runs.
     pub confirm: Option<crate::mission::Mission>,
-    /// Asks before replacing a file not loaded here, or the loaded one when saving would drop parts of it.
+    /// Asks before replacing a file not loaded here.
     pub guard: SaveGuard,
     /// The draft validated by the foundation's rules: the mission, or the field an error concerns and the
     /// error (refreshed by [`Self::validate`]).
