@@ -176,8 +176,8 @@ fn check_rejects_files_that_are_not_recordings() {
 }
 
 /// Flies `laps` two-minute laps of the ellipse on the in-process emulated AR.Drone, recorded to an `.rrd`
-/// whose trail segments are `segment_ticks` long; returns the file's size in bytes.
-fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> u64 {
+/// whose trail segments are `segment_ticks` long; returns the file's size in bytes and the trail points sent.
+fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> (u64, u64) {
     use pvtol_station::control::default_gains;
     use pvtol_station::link::flight::{DroneFlight, FlightConfig};
     use pvtol_station::mission::Mission;
@@ -222,34 +222,45 @@ fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> u64 {
     )
     .unwrap();
     rec.finish();
+    let points = rec.telemetry.as_ref().unwrap().trail_points_sent();
     let back = readback::read(&rrd).unwrap();
     assert_eq!(
         back.temporal["pose/x"].values.len() as u64,
         u64::from(laps) * 24_000 + 1,
         "every tick recorded"
     );
-    std::fs::metadata(&rrd).unwrap().len()
+    (std::fs::metadata(&rrd).unwrap().len(), points)
 }
 
 #[test]
 fn a_recording_grows_linearly_with_the_flight() {
     let dir = scratch("linear");
-    let segmented = |laps: u32| {
-        recording_bytes(
-            &dir,
-            laps,
-            pvtol_station::telemetry::Telemetry::TRAIL_SEGMENT_TICKS,
-        ) as f64
-            / (2.0 * f64::from(laps))
+    let per_min = |laps: u32, segment_ticks: u64| {
+        let (bytes, points) = recording_bytes(&dir, laps, segment_ticks);
+        let minutes = 2.0 * f64::from(laps);
+        (bytes as f64 / minutes, points as f64 / minutes)
     };
-    // 2 and 10 minutes. With the whole trail re-logged every second (as before the segments), a minute cost
-    // 9.09 MB over 2 minutes and 13.74 MB over 30 (measured with `with_trail_segment_ticks(u64::MAX / 2)`).
-    let (short, long) = (segmented(1), segmented(5));
+    let minute = pvtol_station::telemetry::Telemetry::TRAIL_SEGMENT_TICKS;
+    let (short, short_points) = per_min(1, minute);
+    let (long, long_points) = per_min(5, minute);
     eprintln!(
-        "recording of the emulated drone: {short:.0} bytes per minute over 2 minutes, {long:.0} over 10 minutes"
+        "recording of the emulated drone: {short:.0} bytes per minute over 2 minutes, {long:.0} over 10 minutes; \
+         trail points sent per minute {short_points:.0} and {long_points:.0}"
     );
-    // Linear: a minute of a long flight costs no more than a minute of a short one (whose fixed part, the
-    // blueprint and the static entities, is spread over fewer minutes).
+    // The trail's cost per minute does not grow with the flight (a segment per minute; with the whole trail
+    // re-logged every second, as before the segments, it grows with the flight's length).
+    assert!(
+        long_points <= short_points * 1.02,
+        "{long_points} vs {short_points} trail points per minute"
+    );
+    let (_, old_points) = per_min(5, u64::MAX / 2);
+    assert!(
+        old_points > long_points * 4.0,
+        "{old_points} trail points per minute unsegmented"
+    );
+    // And the file: a minute of a long flight costs no more than a minute of a short one. (File sizes vary by a
+    // few per cent from run to run with the SDK's batching. Unsegmented, a minute cost 9.09 MB over 2 minutes
+    // and 13.74 MB over 30, but only 4 % more at 10 minutes than at 2: the trail points tell the two apart.)
     assert!(long <= short * 1.05, "{long} vs {short} bytes per minute");
     let _ = std::fs::remove_dir_all(&dir);
 }

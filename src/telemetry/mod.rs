@@ -234,6 +234,7 @@ pub struct Telemetry {
     trail_minute: u64,
     trail_segment_ticks: u64,
     last_event_ns: Option<i64>,
+    trail_points: u64,
     trail_rows: Vec<(i64, u64, Vec<[f32; 3]>)>,
     extra: ScalarColumns,
     flush_ticks: usize,
@@ -317,6 +318,7 @@ impl Telemetry {
             trail_minute: 0,
             trail_segment_ticks: Self::TRAIL_SEGMENT_TICKS,
             last_event_ns: None,
+            trail_points: 0,
             trail_rows: Vec::new(),
             extra: ScalarColumns::default(),
             flush_ticks: Self::FLUSH_TICKS,
@@ -336,6 +338,11 @@ impl Telemetry {
     pub fn with_flush_ticks(mut self, ticks: usize) -> Self {
         self.flush_ticks = ticks.max(1);
         self
+    }
+
+    /// Trail points sent so far, over all rows (each row repeats its segment so far).
+    pub fn trail_points_sent(&self) -> u64 {
+        self.trail_points
     }
 
     /// The underlying stream.
@@ -377,6 +384,7 @@ impl Telemetry {
         self.note(r);
         // The trail: one row per second, each the current minute's segment so far, on that minute's entity.
         for (t_ns, minute, strip) in std::mem::take(&mut self.trail_rows) {
+            self.trail_points += strip.len() as u64;
             self.rec
                 .set_time(TIMELINE, rerun::TimeCell::from_duration_nanos(t_ns));
             let r = self.rec.log(
@@ -467,11 +475,8 @@ impl FlightObserver for Telemetry {
             self.note(r);
             text.push_str(&format!(" K{l}{i}={v:.6}"));
         }
-        let r = self.rec.log(
-            schema::EVENTS,
-            &rerun::TextLog::new(text).with_level(Level::Info.as_str()),
-        );
-        self.note(r);
+        // Through `event`, so that it cannot hide another event at the same instant.
+        self.event(t_ns, Level::Info, &text);
     }
 
     fn finish(&mut self) {
