@@ -32,7 +32,6 @@ struct Proxy {
     seen: Arc<Mutex<Seen>>,
     stop: Arc<AtomicBool>,
     threads: Vec<std::thread::JoinHandle<()>>,
-    t0: Instant,
 }
 
 fn socket() -> UdpSocket {
@@ -48,7 +47,6 @@ impl Proxy {
         let sim_nav: SocketAddr = ([127, 0, 0, 1], sim.navdata_port).into();
         let seen = Arc::new(Mutex::new(Seen::default()));
         let stop = Arc::new(AtomicBool::new(false));
-        let t0 = Instant::now();
         let first: Arc<Mutex<Option<Instant>>> = Arc::default();
         let since_first = {
             let first = first.clone();
@@ -125,7 +123,6 @@ impl Proxy {
             seen,
             stop,
             threads,
-            t0,
         }
     }
 
@@ -141,7 +138,6 @@ impl Drop for Proxy {
         for t in self.threads.drain(..) {
             let _ = t.join();
         }
-        let _ = self.t0;
     }
 }
 

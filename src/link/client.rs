@@ -200,18 +200,6 @@ pub enum Timer {
     Report,
 }
 
-impl Timer {
-    /// Every timer.
-    pub const ALL: [Timer; 6] = [
-        Timer::Send,
-        Timer::Pcmd,
-        Timer::Retry,
-        Timer::StaleHover,
-        Timer::StaleLand,
-        Timer::Report,
-    ];
-}
-
 /// One deadline per [`Timer`]; `None` where it is not armed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Timers([Option<Duration>; 6]);
@@ -598,11 +586,6 @@ impl LinkClient {
         }
         self.closed = true;
         self.pcmd_now = false;
-    }
-
-    /// Whether [`Self::close`] was called.
-    pub fn is_closed(&self) -> bool {
-        self.closed
     }
 
     /// Drives timers: wake-ups and handshake retries, failsafes, and the periodic REF + PCMD.

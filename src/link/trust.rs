@@ -193,17 +193,6 @@ impl Dropped {
             Dropped::Implausible(_) => 4,
         }
     }
-
-    /// Short name of the kind.
-    pub fn kind_name(&self) -> &'static str {
-        [
-            "foreign",
-            "malformed",
-            "stale",
-            "unconfirmed",
-            "implausible",
-        ][self.kind()]
-    }
 }
 
 impl std::fmt::Display for Dropped {
