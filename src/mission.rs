@@ -299,6 +299,111 @@ fn min_jerk(t: f64) -> (f64, f64, f64) {
     )
 }
 
+/// A smooth bridge between two reference states: per axis the quintic that matches position, velocity and
+/// acceleration at both ends (the minimum-jerk move of [`Piece::Move`], generalised to ends in motion). The
+/// flight flies one into a mission from where the drone is, out of it at a pause or at its end, and back in
+/// at a resume, so that the reference never jumps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bridge {
+    /// The reference at the start.
+    pub from: Reference,
+    /// The reference at the end.
+    pub to: Reference,
+    /// Duration, s.
+    pub duration_s: f64,
+}
+
+impl Bridge {
+    /// Shortest bridge, s.
+    pub const MIN_DURATION_S: f64 = 2.0;
+    /// Longest bridge, s.
+    pub const MAX_DURATION_S: f64 = 30.0;
+    /// Mean speed over the distance bridged, m/s (a minimum-jerk move peaks at 1.875 times its mean speed, and
+    /// its acceleration at 5.77 d / T^2: 0.52 m/s^2, about 3 degrees of pitch, for a metre at this speed).
+    pub const MEAN_SPEED_MPS: f64 = 0.3;
+
+    /// A bridge from `from` to `to`, as long as the distance and the speeds at both ends ask: at least
+    /// [`Self::MIN_DURATION_S`], the distance at [`Self::MEAN_SPEED_MPS`], and 4 s per m/s of speed to shed or
+    /// gain; at most [`Self::MAX_DURATION_S`].
+    pub fn between(from: Reference, to: Reference) -> Self {
+        let d = (to.x - from.x).hypot(to.z - from.z);
+        let speeds = from.xdot.hypot(from.zdot) + to.xdot.hypot(to.zdot);
+        let t = (d / Self::MEAN_SPEED_MPS)
+            .max(4.0 * speeds)
+            .max(Self::MIN_DURATION_S);
+        Self {
+            from,
+            to,
+            duration_s: if t.is_finite() {
+                t.min(Self::MAX_DURATION_S)
+            } else {
+                Self::MIN_DURATION_S
+            },
+        }
+    }
+
+    /// A bridge from `from` to rest: the drone stops where it would at an even deceleration, half the speed
+    /// times the duration further on.
+    pub fn to_rest(from: Reference) -> Self {
+        let mut b = Self::between(from, Reference::hold(from.x, from.z));
+        let half = b.duration_s / 2.0;
+        b.to = Reference::hold(from.x + from.xdot * half, from.z + from.zdot * half);
+        b
+    }
+
+    /// Whether `from` and `to` are so close (1 cm, 2 cm/s, 2 cm/s^2) that no bridge is needed.
+    pub fn needless(from: &Reference, to: &Reference) -> bool {
+        (to.x - from.x).hypot(to.z - from.z) < 0.01
+            && (to.xdot - from.xdot).hypot(to.zdot - from.zdot) < 0.02
+            && (to.xddot - from.xddot).hypot(to.zddot - from.zddot) < 0.02
+    }
+
+    /// The reference `tau_s` into the bridge (the end state after it).
+    pub fn reference(&self, tau_s: f64) -> Reference {
+        if tau_s >= self.duration_s {
+            return self.to;
+        }
+        let t = tau_s.max(0.0);
+        let x = quintic(
+            (self.from.x, self.from.xdot, self.from.xddot),
+            (self.to.x, self.to.xdot, self.to.xddot),
+            self.duration_s,
+            t,
+        );
+        let z = quintic(
+            (self.from.z, self.from.zdot, self.from.zddot),
+            (self.to.z, self.to.zdot, self.to.zddot),
+            self.duration_s,
+            t,
+        );
+        Reference {
+            x: x.0,
+            z: z.0,
+            xdot: x.1,
+            zdot: z.1,
+            xddot: x.2,
+            zddot: z.2,
+        }
+    }
+}
+
+/// The quintic through (position, velocity, acceleration) `a` at 0 and `b` at `t1`, evaluated at `t`:
+/// (position, velocity, acceleration).
+fn quintic(a: (f64, f64, f64), b: (f64, f64, f64), t1: f64, t: f64) -> (f64, f64, f64) {
+    let (p0, v0, a0) = a;
+    let (p1, v1, a1) = b;
+    let (t2, t3) = (t1 * t1, t1 * t1 * t1);
+    let c3 = (20.0 * (p1 - p0) - (8.0 * v1 + 12.0 * v0) * t1 - (3.0 * a0 - a1) * t2) / (2.0 * t3);
+    let c4 = (30.0 * (p0 - p1) + (14.0 * v1 + 16.0 * v0) * t1 + (3.0 * a0 - 2.0 * a1) * t2)
+        / (2.0 * t3 * t1);
+    let c5 = (12.0 * (p1 - p0) - 6.0 * (v1 + v0) * t1 - (a0 - a1) * t2) / (2.0 * t3 * t2);
+    let c2 = a0 / 2.0;
+    let p = p0 + t * (v0 + t * (c2 + t * (c3 + t * (c4 + t * c5))));
+    let v = v0 + t * (2.0 * c2 + t * (3.0 * c3 + t * (4.0 * c4 + t * 5.0 * c5)));
+    let acc = 2.0 * c2 + t * (6.0 * c3 + t * (12.0 * c4 + t * 20.0 * c5));
+    (p, v, acc)
+}
+
 /// A validated mission, ready to fly.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mission {
@@ -365,6 +470,16 @@ impl Mission {
                 }
                 None => Reference::hold(self.start.0, self.start.1),
             },
+        }
+    }
+
+    /// The reference as the piece ending at `t_s` leaves it (the left limit: at the end of a lap, the drone is
+    /// still in motion, where [`Self::reference`] holds it still after the mission's end).
+    pub fn reference_ending_at(&self, t_s: f64) -> Reference {
+        let idx = self.pieces.partition_point(|p| p.t1_s() < t_s);
+        match self.pieces.get(idx) {
+            Some(p) => p.reference((t_s - p.t0_s).clamp(0.0, p.duration_s)),
+            None => self.reference(t_s),
         }
     }
 
@@ -737,6 +852,69 @@ mod tests {
             assert!(((a.x - b.x) / span - r.xdot).abs() < 1e-6);
             assert!(((a.zdot - b.zdot) / span - r.zddot).abs() < 1e-6);
         }
+    }
+
+    #[test]
+    fn bridges_match_both_ends_and_stay_smooth() {
+        let from = Reference {
+            x: 0.3,
+            z: 1.45,
+            xdot: 0.15,
+            zdot: -0.05,
+            xddot: 0.01,
+            zddot: 0.0,
+        };
+        let to = Reference {
+            x: 0.0,
+            z: 0.5,
+            xdot: 0.157,
+            zdot: 0.0,
+            xddot: 0.0,
+            zddot: 0.0082,
+        };
+        let b = Bridge::between(from, to);
+        assert!(
+            b.duration_s >= 0.95 / Bridge::MEAN_SPEED_MPS,
+            "{}",
+            b.duration_s
+        );
+        let close = |a: Reference, b: Reference| {
+            [
+                a.x - b.x,
+                a.z - b.z,
+                a.xdot - b.xdot,
+                a.zdot - b.zdot,
+                a.xddot - b.xddot,
+                a.zddot - b.zddot,
+            ]
+            .iter()
+            .all(|d| d.abs() < 1e-9)
+        };
+        assert!(close(b.reference(0.0), from), "{:?}", b.reference(0.0));
+        assert!(
+            close(b.reference(b.duration_s), to),
+            "{:?}",
+            b.reference(b.duration_s)
+        );
+        // Velocity is the derivative of position: finite differences agree, and no step is large.
+        let dt = 0.02;
+        let mut last = b.reference(0.0);
+        for i in 1..=(b.duration_s / dt) as usize {
+            let r = b.reference(i as f64 * dt);
+            let step = (r.x - last.x).hypot(r.z - last.z);
+            assert!(step < 0.02, "step {step} at {}", i as f64 * dt);
+            assert!(((r.z - last.z) / dt - (r.zdot + last.zdot) / 2.0).abs() < 1e-3);
+            assert!(r.xddot.hypot(r.zddot) < 1.0, "{r:?}");
+            last = r;
+        }
+        let stop = Bridge::to_rest(to);
+        let end = stop.reference(stop.duration_s);
+        assert_eq!(
+            (end.xdot, end.zdot, end.xddot, end.zddot),
+            (0.0, 0.0, 0.0, 0.0)
+        );
+        assert!((end.x - (to.x + to.xdot * stop.duration_s / 2.0)).abs() < 1e-9);
+        assert!(Bridge::needless(&to, &to) && !Bridge::needless(&from, &to));
     }
 
     #[test]

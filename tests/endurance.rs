@@ -51,7 +51,7 @@ fn a_30_minute_flight_keeps_the_window_s_memory_bounded() {
         std::thread::sleep(Duration::from_millis(5));
         let a = h.state();
         max_rows = max_rows.max(a.history.rows.len());
-        max_events = max_events.max(a.events.len());
+        max_events = max_events.max(a.log.lines.len());
         let t = mission_time(a);
         if t >= 600.0 {
             let rss = rss_bytes();
@@ -60,14 +60,20 @@ fn a_30_minute_flight_keeps_the_window_s_memory_bounded() {
             }
             peak_after_600 = peak_after_600.max(rss);
         }
-        if a.events.iter().any(|e| e.contains("mission complete")) {
+        if a.log.contains("mission complete") {
             break;
         }
         assert!(
             started.elapsed() < Duration::from_secs(300),
             "the 30-minute mission did not complete: mission time {t:.0} s, phase {:?}, last events {:?}",
             a.snapshot.as_ref().map(|s| s.phase),
-            a.events.iter().rev().take(5).collect::<Vec<_>>()
+            a.log
+                .lines
+                .iter()
+                .rev()
+                .take(5)
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
         );
     }
     let growth = peak_after_600.saturating_sub(rss_600);
@@ -89,7 +95,7 @@ fn a_30_minute_flight_keeps_the_window_s_memory_bounded() {
         History::CAPACITY,
         "the history filled up and stayed at its cap"
     );
-    assert!(max_events <= App::EVENT_LINES);
+    assert!(max_events <= pvtol_station::app::panels::LogPanel::LINES);
     assert!(
         growth < 16 * 1024 * 1024,
         "memory grew {growth} bytes between minute 10 and the end of the flight"

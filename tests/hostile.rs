@@ -260,7 +260,7 @@ fn assert_flew_the_hold(o: &Outcome) {
     assert_eq!(o.exit, Some(0), "{}", o.describe());
     let ticks = o.report["ticks"].as_u64().unwrap_or(0);
     assert!(
-        (1990..=2010).contains(&ticks),
+        common::ticks_match_json(ticks, 10.0, &o.report),
         "{ticks} ticks\n{}",
         o.describe()
     );

@@ -12,7 +12,7 @@ use pvtol_station::link::client::{
     Dest, LinkClient, LinkConfig, LinkEvent, Timer, Transmit, WAKE_UP,
 };
 use pvtol_station::link::events::{FlightError, FlightEvent};
-use pvtol_station::link::flight::{DroneFlight, FlightConfig};
+use pvtol_station::link::flight::{DroneFlight, DroneTick, FlightConfig};
 use pvtol_station::link::navdata::{
     self, ControlState, DroneState, Navdata, NavdataDemo, StateBit,
 };
@@ -202,7 +202,7 @@ fn in_process_ellipse_through_the_link_tracks_the_truth_within_10_cm() {
     let mut rec = DroneRecorder::new(m.settle_time_s, None);
     r.run(&mut rec, Duration::from_secs(300)).unwrap();
     let truth = rec.truth_metrics.summary();
-    assert_eq!(truth.ticks, 24_001);
+    common::assert_ticks(truth.ticks, 120.0, &rec);
     assert!(
         truth.rms_position_error_m < 0.10,
         "true RMS {} m",
@@ -253,7 +253,7 @@ fn ten_percent_loss_and_50_ms_latency_complete_the_ellipse_without_failsafe() {
     // Under loss the stream goes quiet now and then, never for 300 ms: the same story as without faults.
     assert_eq!(kinds(&rec), UNATTENDED_FLIGHT, "{:?}", rec.events);
     let truth = rec.truth_metrics.summary();
-    assert_eq!(truth.ticks, 24_001, "the whole lap");
+    common::assert_ticks(truth.ticks, 120.0, &rec);
     assert!(
         truth.rms_position_error_m < 0.20,
         "true RMS {} m",
@@ -484,8 +484,18 @@ fn an_operator_takes_off_starts_pauses_resumes_aborts_and_lands() {
     assert_eq!(r.drone.control_state(), ControlState::Hovering);
     r.flight.act(r.now, Action::Start).unwrap();
     run_for(&mut r, &mut rec, 10.0);
-    let t_before = r.flight.mission_time_s(r.now);
     r.flight.act(r.now, Action::Pause).unwrap();
+    // The reference comes to a stop over the bridge, then the drone's own hover holds it.
+    assert_eq!(
+        r.flight.can(Action::Pause),
+        Err("the drone is already coming to a stop")
+    );
+    let stop_s = *common::bridges_s(&rec).last().unwrap();
+    run_for(&mut r, &mut rec, stop_s + 0.05);
+    let Phase::Paused(t0, since) = r.flight.phase() else {
+        panic!("paused once stopped: {:?}", r.flight.phase())
+    };
+    let t_before = (since - t0).as_secs_f64();
     run_for(&mut r, &mut rec, 2.0);
     assert_eq!(
         r.drone.control_state(),
@@ -528,15 +538,18 @@ fn a_mission_queued_in_flight_takes_over_at_the_end_of_the_current_piece_and_not
     );
     r.flight.act(r.now, Action::Start).unwrap();
     run_for(&mut r, &mut rec, 5.0);
-    // Five seconds into the first 20 s set-point: the switch point is that set-point's end.
+    // Into the first 20 s set-point (after the smooth move from where the take-off left the drone): the
+    // switch point is that set-point's end.
+    let entry_s = common::bridges_s(&rec).first().copied().unwrap_or(0.0);
     let at_s = r.flight.queue_mission(r.now, &next).unwrap();
-    assert!((at_s - 20.0).abs() < 1e-9, "switch at {at_s} s");
+    assert!((at_s - 20.0 - entry_s).abs() < 1e-9, "switch at {at_s} s");
     assert_eq!(r.flight.queued(), Some((next.name.as_str(), at_s)));
     // A cancelled queue changes nothing; queue again.
     assert!(r.flight.cancel_queued(r.now));
     assert_eq!(r.flight.queued(), None);
     r.flight.queue_mission(r.now, &next).unwrap();
-    run_for(&mut r, &mut rec, 14.8);
+    let to_switch = at_s - r.flight.mission_time_s(r.now);
+    run_for(&mut r, &mut rec, to_switch - 0.2);
     assert!(matches!(r.flight.phase(), Phase::Mission(_)));
     assert_eq!(
         r.flight.mission().name,
@@ -555,16 +568,25 @@ fn a_mission_queued_in_flight_takes_over_at_the_end_of_the_current_piece_and_not
         "the last tick at {} s",
         last.t_ns as f64 * 1e-9
     );
-    for t in ticks {
-        let expected = m.reference(t.record.t_ns as f64 * 1e-9);
+    for t in ticks.iter().filter(|t| t.record.t_s() >= entry_s) {
+        let expected = m.reference(t.record.t_s() - entry_s);
         assert_eq!(t.record.reference.x, expected.x);
         assert_eq!(t.record.reference.z, expected.z);
     }
-    // The new mission flies from its start when the operator says so.
+    // The new mission flies from its start when the operator says so, through a smooth move from where the
+    // drone hovers to the lap's first point.
+    let n = ticks.len();
     r.flight.act(r.now, Action::Start).unwrap();
-    run_for(&mut r, &mut rec, 2.0);
-    let t = rec.ticks.as_ref().unwrap().last().unwrap().record;
-    let expected = next.reference(t.t_ns as f64 * 1e-9);
+    let entry_s = *common::bridges_s(&rec).last().unwrap();
+    run_for(&mut r, &mut rec, entry_s + 2.0);
+    let ticks = rec.ticks.as_ref().unwrap();
+    let first = ticks[n];
+    assert!(
+        (first.record.reference.z - first.record.state[1]).abs() < 0.05,
+        "the move starts where the drone is: {first:?}"
+    );
+    let t = ticks.last().unwrap().record;
+    let expected = next.reference(t.t_s() - entry_s);
     assert_eq!((t.reference.x, t.reference.z), (expected.x, expected.z));
     assert!(
         rec.events.iter().any(|(_, e)| *e
@@ -791,4 +813,133 @@ proptest::proptest! {
         proptest::prop_assert_eq!(flight.ticks_without_estimate(), 0);
         proptest::prop_assert!(first_emergency || ticks > 0, "the mission was flown");
     }
+}
+
+/// Flies the ellipse as an operator does from a hover at `takeoff_altitude_m`: take off, start, pause at
+/// 30 s (smoothly, or at once with "Hover now" when `at_once`), resume 3 s after the drone stopped, fly to the
+/// end. Returns the ticks and the truth's largest |pitch| over the 3 s after the pause began, deg.
+fn fly_with_a_pause(
+    takeoff_altitude_m: f64,
+    at_once: bool,
+) -> (Vec<DroneTick>, f64, DroneRecorder) {
+    use pvtol_station::link::flight::{Action, Phase};
+    let m = mission("ellipse.toml");
+    let cfg = FlightConfig {
+        auto: false,
+        ..Default::default()
+    };
+    let flight = DroneFlight::new(&m, default_gains(), cfg, InProcess::drone_navdata_addr());
+    let emu = EmulatorConfig {
+        takeoff_altitude_m,
+        ..Default::default()
+    };
+    let mut r = InProcess::new(flight, emu, Faults::default(), 7);
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    rec.ticks = Some(Vec::new());
+    run_for(&mut r, &mut rec, 1.0);
+    r.flight.act(r.now, Action::TakeOff).unwrap();
+    while r.flight.phase() != Phase::Holding {
+        run_for(&mut r, &mut rec, 0.1);
+        assert!(r.now < Duration::from_secs(15), "{:?}", r.flight.phase());
+    }
+    run_for(&mut r, &mut rec, 2.0);
+    r.flight.act(r.now, Action::Start).unwrap();
+    run_for(&mut r, &mut rec, 30.0);
+    r.flight
+        .act(
+            r.now,
+            if at_once {
+                Action::Hover
+            } else {
+                Action::Pause
+            },
+        )
+        .unwrap();
+    let mut peak: f64 = 0.0;
+    let until = r.now + Duration::from_secs(3);
+    while r.now < until {
+        r.advance(&mut rec);
+        peak = peak.max(r.drone.truth().theta.abs().to_degrees());
+    }
+    while !matches!(r.flight.phase(), Phase::Paused(..)) {
+        run_for(&mut r, &mut rec, 0.1);
+    }
+    run_for(&mut r, &mut rec, 3.0);
+    r.flight.act(r.now, Action::Resume).unwrap();
+    let until = r.now + Duration::from_secs(200);
+    while r.flight.phase() != Phase::Holding {
+        run_for(&mut r, &mut rec, 0.1);
+        assert!(
+            r.now < until,
+            "the mission did not end: {:?}",
+            r.flight.phase()
+        );
+    }
+    (rec.ticks.take().unwrap(), peak, rec)
+}
+
+#[test]
+fn the_reference_never_jumps_into_out_of_or_at_a_pause_of_a_mission() {
+    let (ticks, peak_deg, rec) = fly_with_a_pause(1.45, false);
+    // The first tick's reference is where the drone hovers (1.45 m), not the lap's first point (0.5 m).
+    let first = ticks[0].record;
+    assert!(
+        (first.reference.z - first.state[1]).abs() < 0.05 && first.reference.z > 1.2,
+        "the move starts where the drone is: {first:?}"
+    );
+    // Between control ticks (5 ms) the reference moves by millimetres; across the pause (where the drone's
+    // own hover held it) by what the drone drifted, a few centimetres.
+    let mut worst_step: f64 = 0.0;
+    let mut worst_gap: f64 = 0.0;
+    for w in ticks.windows(2) {
+        let (a, b) = (w[0].record, w[1].record);
+        assert!(b.t_ns > a.t_ns, "the mission clock only goes forward");
+        let step = (b.reference.x - a.reference.x).hypot(b.reference.z - a.reference.z);
+        if w[1].at - w[0].at <= Duration::from_micros(5001) {
+            worst_step = worst_step.max(step);
+        } else {
+            worst_gap = worst_gap.max(step);
+        }
+    }
+    assert!(
+        worst_step < 0.005,
+        "the reference stepped {worst_step} m in a tick"
+    );
+    assert!(
+        worst_gap < 0.05,
+        "the reference jumped {worst_gap} m across the pause"
+    );
+    // The pitch reference stays small throughout: into the lap, at the pause, back, and at the lap's end.
+    let theta_d_max = ticks
+        .iter()
+        .map(|t| t.record.control.theta_d.abs().to_degrees())
+        .fold(0.0, f64::max);
+    assert!(theta_d_max < 2.0, "theta_d reached {theta_d_max} deg");
+    // The story: into the lap, to a stop for the pause, back, to a stop at the end.
+    let whys: Vec<&str> = rec
+        .events
+        .iter()
+        .filter_map(|(_, e)| match e {
+            FlightEvent::SmoothMove { why, .. } => Some(*why),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        whys,
+        [
+            "into the mission",
+            "to a stop for the pause",
+            "back to the mission",
+            "to a stop at the end"
+        ]
+    );
+    // A smooth pause pitches the drone less than braking at once with the drone's own hover.
+    let (_, at_once_deg, _) = fly_with_a_pause(1.45, true);
+    println!(
+        "peak |pitch| after the pause: smooth {peak_deg:.3} deg, at once {at_once_deg:.3} deg; theta_d max {theta_d_max:.3} deg; steps {worst_step:.4} m, across the pause {worst_gap:.4} m"
+    );
+    assert!(
+        peak_deg < at_once_deg,
+        "smooth {peak_deg} deg, at once {at_once_deg} deg"
+    );
 }

@@ -151,7 +151,7 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // The hover mission's take-off and landing are the drone's own; the 10 s hold is the mission.
     let ticks = report["ticks"].as_u64().unwrap();
-    assert!((1990..=2010).contains(&ticks), "{ticks}");
+    assert!(common::ticks_match_json(ticks, 10.0, &report), "{ticks}");
     let events = report["events"].as_array().unwrap();
     let last = events.last().unwrap();
     assert_eq!(

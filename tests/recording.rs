@@ -224,10 +224,11 @@ fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> (u64, u64) {
     rec.finish();
     let points = rec.telemetry.as_ref().unwrap().trail_points_sent();
     let back = readback::read(&rrd).unwrap();
-    assert_eq!(
+    // Every tick recorded: the laps and the smooth moves into and out of them.
+    common::assert_ticks(
         back.temporal["pose/x"].values.len() as u64,
-        u64::from(laps) * 24_000 + 1,
-        "every tick recorded"
+        f64::from(laps) * 120.0,
+        &rec,
     );
     (std::fs::metadata(&rrd).unwrap().len(), points)
 }

@@ -63,7 +63,7 @@ fn a_gain_changed_in_the_window_is_used_by_the_controller_at_the_next_tick() {
     );
     // The section-3.4 conditions beside the gains follow the edit: Kz3 = Kz1^2/4 no longer holds.
     assert!(
-        h.query_by_label_contains("Kz3 = Kz1^2 / 4: 8.3127 vs 4.5156")
+        h.query_by_label("Kz3 = Kz1^2 / 4: 8.3127 vs 4.5156")
             .is_some()
     );
 }
@@ -166,7 +166,7 @@ fn emergency_from_the_keyboard_even_while_typing_in_a_field() {
     h.key_press_modifiers(egui::Modifiers::CTRL, egui::Key::E);
     h.step();
     wait_for(&mut h, "the emergency event", Duration::from_secs(5), |a| {
-        a.events.iter().any(|e| e.contains("EMERGENCY commanded"))
+        a.log.contains("EMERGENCY commanded")
     });
     wait_for(&mut h, "motors off", Duration::from_secs(5), |a| {
         a.snapshot
@@ -261,6 +261,17 @@ fn fly_a_drone_over_udp_from_the_window_connect_take_off_land_disconnect() {
         h.query_by_label_contains("Connected: AR.Drone at 127.0.0.1")
             .is_some()
     );
+    // The emulator's fault knobs do not apply to a drone over UDP: disabled, with the reason.
+    let sliders: Vec<_> = h
+        .get_all_by_label("loss")
+        .filter(|n| n.accesskit_node().role() == egui::accesskit::Role::Slider)
+        .collect();
+    assert_eq!(sliders.len(), 1);
+    assert!(sliders[0].accesskit_node().is_disabled());
+    assert!(
+        h.query_by_label_contains("for the emulated drone only")
+            .is_some()
+    );
     // The plots start afresh with the new connection's clock: no row goes back in time.
     let rows = &h.state().history.rows;
     assert!(!rows.is_empty());
@@ -311,11 +322,10 @@ fn fly_a_drone_over_udp_from_the_window_connect_take_off_land_disconnect() {
     });
     assert!(
         h.state()
-            .events
-            .iter()
-            .any(|e| e.contains("disconnected from AR.Drone at 127.0.0.1")),
+            .log
+            .contains("disconnected from AR.Drone at 127.0.0.1"),
         "{:?}",
-        h.state().events
+        h.state().log.lines
     );
 }
 
@@ -337,7 +347,7 @@ fn a_drone_that_does_not_answer_is_reported_and_the_link_can_be_dropped() {
     h.get_by_label("Connect").click();
     h.step();
     wait_for(&mut h, "the answer timeout", Duration::from_secs(15), |a| {
-        a.events.iter().any(|e| e.contains("did not answer"))
+        a.log.contains("did not answer")
     });
     assert_eq!(phase(h.state()), Some(Phase::Done));
     assert!(h.get_by_label("Take off").accesskit_node().is_disabled());
@@ -388,9 +398,22 @@ fn an_edit_during_a_mission_takes_over_only_where_the_operator_confirms() {
     let s = h.state().snapshot.as_ref().unwrap();
     let (name, at_s) = s.queued.clone().unwrap();
     assert_eq!(name, "two set-points");
+    // After the smooth move into the mission (the log says how long it took), the first 20 s set-point.
+    let entry_s: f64 = h
+        .state()
+        .log
+        .lines
+        .iter()
+        .find_map(|l| {
+            l.text
+                .strip_prefix("smooth move into the mission: ")
+                .and_then(|t| t.split(" over ").nth(1))
+                .and_then(|t| t.trim_end_matches(" s").parse().ok())
+        })
+        .expect("the smooth move into the mission is in the log");
     assert!(
-        (at_s - 20.0).abs() < 1e-9,
-        "at the end of the first set-point: {at_s}"
+        (at_s - 20.0 - entry_s).abs() < 0.06,
+        "at the end of the first set-point: {at_s} (entry {entry_s} s)"
     );
     assert!(
         s.mission_time_s < at_s,
@@ -399,8 +422,10 @@ fn an_edit_during_a_mission_takes_over_only_where_the_operator_confirms() {
     );
     assert_eq!(s.mission_name, "positioning (paper Fig. 4)");
     assert!(
-        h.query_by_label_contains("queued: \"two set-points\" takes over at t = 20.0 s")
-            .is_some()
+        h.query_by_label_contains(&format!(
+            "queued: \"two set-points\" takes over at t = {at_s:.1} s"
+        ))
+        .is_some()
     );
     wait_for(&mut h, "the switch", Duration::from_secs(10), |a| {
         a.snapshot
@@ -411,11 +436,10 @@ fn an_edit_during_a_mission_takes_over_only_where_the_operator_confirms() {
     assert_eq!(s.phase, Phase::Holding, "hovering at the switch point");
     assert!(
         h.state()
-            .events
-            .iter()
-            .any(|e| e.contains("end of the piece at t = 20.0 s")),
+            .log
+            .contains(&format!("end of the piece at t = {at_s:.1} s")),
         "{:?}",
-        h.state().events
+        h.state().log.lines
     );
 }
 
@@ -814,6 +838,7 @@ fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
     let app = App::new(AppConfig {
         mission_path: path,
         gains: pvtol_station::control::default_gains(),
+        gains_path: None,
         live: Some(live),
         viewer: "a file".into(),
         web_url: None,
@@ -843,27 +868,28 @@ fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
     drop(h);
     let rec = pvtol_station::readback::read(&rrd).unwrap();
     let t = &rec.temporal["pose/x"].t_ns;
-    // (Read back in time order.) The second mission's first tick comes a second after the first mission's
-    // last: one jump, with a mission's worth of ticks on either side (each ran about 6 s of mission time).
-    let jumps: Vec<usize> = t
-        .windows(2)
-        .enumerate()
-        .filter(|(_, w)| w[1] - w[0] > 500_000_000)
-        .map(|(i, _)| i + 1)
-        .collect();
-    assert_eq!(jumps.len(), 1, "one jump between the two missions");
-    assert!(
-        jumps[0] > 400 && t.len() - jumps[0] > 400,
-        "{} ticks before the jump, {} after",
-        jumps[0],
-        t.len() - jumps[0]
-    );
-    let mission_starts = rec.temporal["events"]
+    // One session clock: the second mission follows the first (after the hover between them), never
+    // overlaying it, with a mission's worth of ticks on either side (each ran about 6 s of mission time).
+    let events = &rec.temporal["events"];
+    let starts: Vec<i64> = events
         .texts
         .iter()
-        .filter(|e| e.contains("mission started"))
-        .count();
-    assert_eq!(mission_starts, 2);
+        .zip(&events.t_ns)
+        .filter(|(e, _)| e.contains("mission started"))
+        .map(|(_, t)| *t)
+        .collect();
+    assert_eq!(starts.len(), 2);
+    assert!(
+        t.windows(2).all(|w| w[1] > w[0]),
+        "the session clock only goes forward"
+    );
+    let before = t.iter().filter(|x| **x < starts[1]).count();
+    assert!(
+        before > 400 && t.len() - before > 400,
+        "{before} ticks before the second start, {} after",
+        t.len() - before
+    );
+    assert!(starts[1] > starts[0] + 1_000_000_000);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -918,4 +944,362 @@ fn the_gains_are_checked_for_the_vehicle_of_the_mission_flown() {
             .is_some()
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Types `text` into the field labelled `label` and presses Enter.
+fn type_into(h: &mut Harness<'_, App>, label: &str, text: &str) {
+    h.get_by_label(label).click();
+    h.step();
+    h.get_by_label(label).type_text(text);
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.step();
+    h.step();
+}
+
+/// Drags the pointer from the centre of the node labelled `label` by `dx` pixels.
+fn drag_by(h: &mut Harness<'_, App>, label: &str, dx: f32) {
+    let c = h.get_by_label(label).rect().center();
+    let input = &mut h.input_mut().events;
+    input.push(egui::Event::PointerMoved(c));
+    input.push(egui::Event::PointerButton {
+        pos: c,
+        button: egui::PointerButton::Primary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    for k in 1..=10 {
+        let p = c + egui::vec2(dx * k as f32 / 10.0, 0.0);
+        h.input_mut().events.push(egui::Event::PointerMoved(p));
+        h.step();
+    }
+    let end = c + egui::vec2(dx, 0.0);
+    h.input_mut().events.push(egui::Event::PointerButton {
+        pos: end,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    h.step();
+}
+
+#[test]
+fn gain_fields_take_what_is_typed_or_refuse_it_and_sliders_keep_to_their_range() {
+    let mut h = harness(app());
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    let designed = pvtol_station::control::default_gains().z.k1;
+    let (lo, hi) = h.state().gains.range(0, 1);
+    assert!(
+        (lo * 10.0 - designed).abs() < 1e-9 && (hi / 10.0 - designed).abs() < 1e-9,
+        "a decade either side: {lo} to {hi}"
+    );
+    // Typed: exactly that, not half or double the value before.
+    type_into(&mut h, "Kz1", "20");
+    assert_eq!(h.state().gains.gains.z.k1, 20.0);
+    // On the ground a set that breaks a bound is applied and flagged: a WARN line naming both sides.
+    wait_for(&mut h, "the log line", Duration::from_secs(5), |a| {
+        a.log.lines.iter().any(|l| {
+            l.level == pvtol_station::record::Level::Warn
+                && l.text
+                    .contains(&format!("gains: Kz1 {designed} -> 20 (window)"))
+                && l.text.contains("Kz1 + Kz3 <= B_z: 28.3127 vs 14.0791")
+        })
+    });
+    // Outside the range: refused with the range, the gain unchanged.
+    type_into(&mut h, "Kz1", "600");
+    assert_eq!(h.state().gains.gains.z.k1, 20.0, "refused, not clamped");
+    assert!(
+        h.query_by_label_contains("Kz1 = 600 refused: its range is 0.5766 to 57.6636")
+            .is_some()
+    );
+    // A drag far past the slider's end stops at the range's end; a second one does not go further (the
+    // slider never re-centres).
+    drag_by(&mut h, "Kz1 slider", 3000.0);
+    assert_eq!(h.state().gains.gains.z.k1, hi);
+    drag_by(&mut h, "Kz1 slider", 3000.0);
+    assert_eq!(h.state().gains.gains.z.k1, hi);
+    drag_by(&mut h, "Kz1 slider", -6000.0);
+    assert_eq!(h.state().gains.gains.z.k1, lo);
+    wait_for(&mut h, "the loop's gains", Duration::from_secs(5), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.gains.z.k1 == lo)
+    });
+    // The file field names what is in use: the built-in defaults here.
+    assert!(
+        h.query_by_label_contains("in use: built-in defaults (assets/gains.toml")
+            .is_some()
+    );
+}
+
+#[test]
+fn a_gain_edit_that_breaks_a_bound_in_the_air_waits_for_confirmation() {
+    let mut h = harness(app());
+    take_off(&mut h);
+    let designed = pvtol_station::control::default_gains().z.k1;
+    type_into(&mut h, "Kz1", "50");
+    assert!(h.state().gains.pending.is_some(), "held back");
+    assert!(
+        h.query_by_label_contains("Kz1 + Kz3 <= B_z: 58.3127 vs 14.0791")
+            .is_some(),
+        "the dialog names the condition and both sides"
+    );
+    for _ in 0..20 {
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let flown = |a: &App| a.snapshot.as_ref().map(|s| s.gains.z.k1);
+    assert_eq!(
+        flown(h.state()),
+        Some(designed),
+        "not applied before confirmation"
+    );
+    // Declined: nothing changes.
+    h.get_by_label("Keep the current gains").click();
+    h.step();
+    h.step();
+    assert!(h.state().gains.pending.is_none());
+    assert_eq!(h.state().gains.gains.z.k1, designed);
+    // Asked again and confirmed: applied, with a WARN line in the log.
+    type_into(&mut h, "Kz1", "50");
+    h.get_by_label("Apply in flight").click();
+    h.step();
+    wait_for(&mut h, "the confirmed gains", Duration::from_secs(5), |a| {
+        flown(a) == Some(50.0)
+    });
+    wait_for(&mut h, "the log line", Duration::from_secs(5), |a| {
+        a.log.lines.iter().any(|l| {
+            l.level == pvtol_station::record::Level::Warn
+                && l.text
+                    .contains(&format!("gains: Kz1 {designed} -> 50 (window)"))
+                && l.text.contains("confirmed in flight")
+        })
+    });
+    // A change that keeps every condition needs no question, even in the air.
+    h.get_by_label("Design").click();
+    h.step();
+    wait_for(&mut h, "the designed set", Duration::from_secs(5), |a| {
+        flown(a) == Some(designed)
+    });
+    assert!(h.state().gains.pending.is_none());
+}
+
+#[test]
+fn emergency_and_failsafe_banners_latch_and_take_off_says_why_it_cannot() {
+    use pvtol_station::app::flight_loop::{Command, FaultKnobs};
+    use pvtol_station::app::panels::Alarm;
+    let mut h = harness(app());
+    take_off(&mut h);
+    // Every navdata packet lost: the stale-navdata hover comes within 300 ms; the banner with it.
+    h.state().flight.send(Command::Faults(FaultKnobs {
+        loss: 1.0,
+        ..Default::default()
+    }));
+    wait_for(&mut h, "the failsafe hover", Duration::from_secs(3), |a| {
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| s.failsafe == Some("hover"))
+    });
+    assert!(
+        h.query_by_label_contains("FAILSAFE HOVER  (since")
+            .is_some()
+    );
+    h.state()
+        .flight
+        .send(Command::Faults(FaultKnobs::default()));
+    wait_for(&mut h, "the recovery", Duration::from_secs(3), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.failsafe.is_none())
+    });
+    h.step();
+    // Latched: still shown, now as over, until cleared.
+    assert!(h.query_by_label_contains("FAILSAFE HOVER  (").is_some());
+    assert!(h.query_by_label_contains(", over)").is_some());
+    h.get_by_label("Clear FAILSAFE HOVER").click();
+    h.step();
+    h.step();
+    assert!(
+        h.state()
+            .controls
+            .banners
+            .iter()
+            .all(|b| b.alarm != Alarm::FailsafeHover)
+    );
+    // Emergency: the banner in the very frame that brings the drone's report.
+    h.get_by_label("EMERGENCY").click();
+    h.step();
+    let start = Instant::now();
+    loop {
+        h.step();
+        if h.state()
+            .snapshot
+            .as_ref()
+            .is_some_and(|s| s.drone_emergency)
+        {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(3),
+            "no emergency reported"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(h.query_by_label_contains("EMERGENCY  (since").is_some());
+    assert!(
+        h.get_by_label("Clear EMERGENCY")
+            .accesskit_node()
+            .is_disabled()
+    );
+    wait_for(&mut h, "landed", Duration::from_secs(5), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    assert!(h.get_by_label("Take off").accesskit_node().is_disabled());
+    let why = h.state().snapshot.as_ref().unwrap().can[0];
+    assert!(
+        why.is_err_and(|w| w.contains("reports emergency (state bit 31)")),
+        "{why:?}"
+    );
+}
+
+#[test]
+fn a_mission_started_from_a_high_hover_moves_there_smoothly_and_the_clock_says_so() {
+    let emu = pvtol_station::sim::ardrone::EmulatorConfig {
+        takeoff_altitude_m: 1.45,
+        ..Default::default()
+    };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml");
+    let mut h = harness(common::ui::app_on(&path, 1.0, emu));
+    take_off(&mut h);
+    wait_for(
+        &mut h,
+        "the hover at 1.45 m",
+        Duration::from_secs(10),
+        |a| {
+            a.snapshot
+                .as_ref()
+                .is_some_and(|s| s.estimate[1] > 1.35 && s.estimate[4].abs() < 0.05)
+        },
+    );
+    h.get_by_label("Start mission").click();
+    h.step();
+    wait_for(&mut h, "a control tick", Duration::from_secs(5), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.tick.is_some())
+    });
+    let s = h.state().snapshot.as_ref().unwrap();
+    let r = s.tick.unwrap().record;
+    assert!(
+        (r.reference.z - s.estimate[1]).abs() < 0.05 && r.reference.z > 1.2,
+        "the reference starts where the drone hovers, not at the lap's z = 0.5: {:?} vs {}",
+        r.reference,
+        s.estimate[1]
+    );
+    h.step();
+    assert!(
+        h.query_by_label_contains("smooth move into the mission · then lap 1 of 1")
+            .is_some()
+    );
+    assert!(h.state().log.contains("smooth move into the mission: 0.9"));
+}
+
+#[test]
+fn the_editor_refuses_what_the_rules_refuse_and_marks_a_draft_that_differs() {
+    let mut h = harness(app_with("positioning.toml", 1.0));
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    h.step();
+    assert!(h.query_by_label("the draft is the mission flown").is_some());
+    let z = h.get_all_by_label("z").next().unwrap();
+    z.click();
+    h.step();
+    h.get_all_by_label("z").next().unwrap().type_text("-1");
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.step();
+    h.step();
+    assert_eq!(
+        h.state().mission.editor.draft.waypoints[0].z,
+        -1.0,
+        "taken as typed, not clamped to the ground"
+    );
+    assert!(
+        h.query_by_label_contains("points[0].z: expected a finite z >= 0")
+            .is_some()
+    );
+    h.get_by_label("Undo").click();
+    h.step();
+    h.step();
+    // Another edit, valid: marked as differing from the mission flown until it is sent.
+    let hold = h.get_all_by_label("hold s").next().unwrap();
+    hold.click();
+    h.step();
+    h.get_all_by_label("hold s").next().unwrap().type_text("12");
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.step();
+    h.step();
+    assert!(
+        h.query_by_label_contains("draft differs from the mission flown")
+            .is_some()
+    );
+    h.get_by_label("Use this mission").click();
+    h.step();
+    wait_for(&mut h, "the mission flown", Duration::from_secs(5), |a| {
+        a.mission
+            .draft_differs(&a.snapshot.as_ref().unwrap().mission)
+            == Some(false)
+    });
+}
+
+#[test]
+fn the_close_prompt_follows_the_drone_down() {
+    use pvtol_station::app::Closing;
+    let mut h = harness(app());
+    take_off(&mut h);
+    request_close(&mut h);
+    assert!(h.query_by_label("The drone is in the air").is_some());
+    h.key_press_modifiers(egui::Modifiers::CTRL, egui::Key::E);
+    h.step();
+    wait_for(&mut h, "the drone down", Duration::from_secs(5), |a| {
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| s.can_disconnect.is_ok())
+    });
+    h.step();
+    assert!(h.query_by_label("The drone is in the air").is_none());
+    assert!(h.query_by_label("The drone is on the ground now").is_some());
+    h.get_by_label("Close the window").click();
+    h.step();
+    assert_eq!(h.state().closing, Closing::Now);
+}
+
+#[test]
+fn nothing_overlaps_at_1400x900_or_1280x800() {
+    for (w, hgt) in [(1400.0, 900.0), (1280.0, 800.0)] {
+        let mut h = Harness::builder()
+            .with_size(egui::Vec2::new(w, hgt))
+            .build_ui_state(|ui, app: &mut App| app.show(ui), app());
+        for _ in 0..5 {
+            h.step();
+        }
+        // The plots' column starts where its legend does; the mission column's fields end before it.
+        let plots_left = h.get_by_label("— estimate").rect().left();
+        for label in [
+            "semi-axis x",
+            "semi-axis z",
+            "laps",
+            "phase deg",
+            "Use this mission",
+        ] {
+            let right = h
+                .get_all_by_label(label)
+                .map(|n| n.rect().right())
+                .fold(0.0, f32::max);
+            assert!(
+                right <= plots_left,
+                "{w}x{hgt}: \"{label}\" ends at {right}, the plots start at {plots_left}"
+            );
+        }
+    }
 }

@@ -75,8 +75,15 @@ pub enum Command {
     Disconnect,
     /// An operator action.
     Act(Action),
-    /// New gains, from the next control tick on; the text says what changed.
-    SetGains(Gains, String),
+    /// New gains, from the next control tick on.
+    SetGains {
+        /// The gains.
+        gains: Gains,
+        /// What changed, for the log and the recording ("Kz1 5.77 -> 20 (window)").
+        why: String,
+        /// The log line's level: WARN for a set that breaks a section-3.4 condition.
+        level: Level,
+    },
     /// A new mission (refused while one runs).
     SetMission(Box<Mission>),
     /// A mission to replace the running one at the end of its current piece (confirmed by the operator).
@@ -149,6 +156,15 @@ pub struct Snapshot {
     pub can_disconnect: Result<(), &'static str>,
     /// Time since the connection, s.
     pub time_s: f64,
+    /// The session clock, s: one timeline for the plots, the log and the recordings, through every
+    /// connection of this window (each starts a second after the last one's latest time).
+    pub session_s: f64,
+    /// Where the running or paused mission is (the mission clock), if one is.
+    pub progress: Option<crate::link::flight::Progress>,
+    /// The drone reports emergency (state bit 31) in its latest navdata.
+    pub drone_emergency: bool,
+    /// The link's failsafe in force, if any: "hover" (stale navdata) or "landing" (stale or battery).
+    pub failsafe: Option<&'static str>,
     /// Flight phase.
     pub phase: Phase,
     /// Mission time, s.
@@ -167,7 +183,7 @@ pub struct Snapshot {
     pub gains: Gains,
     /// Whether each of [`ACTIONS`] can act now, or why not.
     pub can: [Result<(), &'static str>; 8],
-    /// Events since the last snapshot: (mission time, level, text).
+    /// Events since the last snapshot: (session time s, level, text).
     pub events: Vec<(f64, Level, String)>,
     /// The recording in progress.
     pub recording: Option<std::path::PathBuf>,
@@ -175,6 +191,8 @@ pub struct Snapshot {
     pub error: Option<String>,
     /// The mission flown (its name).
     pub mission_name: String,
+    /// The mission flown (the next connection's while disconnected).
+    pub mission: std::sync::Arc<Mission>,
     /// The vehicle of the mission flown (its `[params]`): what the gains are checked and designed for.
     pub vehicle: PhysicalParams,
     /// The queued mission's name and when it takes over (mission clock, s).
@@ -228,32 +246,39 @@ pub struct LoopConfig {
     pub emulator: EmulatorConfig,
 }
 
-/// The recordings' `time` through a session of several connections and missions. Each one's mission clock
-/// starts again at zero; shifted here, each continues a second after the last, so that flights do not overlay
-/// one another in the viewer.
+/// The window's session clock: one timeline for the plots, the log and the recordings through several
+/// connections. Each connection's link clock starts at zero; it is placed a second after the latest time of
+/// the session so far, so that flights follow one another in the viewer and in the log.
 #[derive(Debug, Clone, Copy, Default)]
 struct SessionClock {
-    offset_ns: i64,
-    last_ns: Option<i64>,
+    offset: Duration,
+    last: Duration,
 }
 
 impl SessionClock {
-    /// Session time of a mission-clock time, ns.
-    fn session_ns(&mut self, mission_ns: i64) -> i64 {
-        if let Some(last) = self.last_ns
-            && mission_ns + self.offset_ns < last - 500_000_000
-        {
-            // The mission clock went back: a new mission or connection.
-            self.offset_ns = last + 1_000_000_000 - mission_ns;
+    /// A new connection: its link time zero comes a second after the latest time seen (zero for the first).
+    fn connect(&mut self) {
+        if self.last > Duration::ZERO {
+            self.offset = self.last + Duration::from_secs(1);
+            self.last = self.offset;
         }
-        let t = mission_ns + self.offset_ns;
-        self.last_ns = Some(self.last_ns.map_or(t, |l| l.max(t)));
+    }
+
+    /// Session time of the connection's link time `now`.
+    fn at(&mut self, now: Duration) -> Duration {
+        let t = self.offset + now;
+        self.last = self.last.max(t);
         t
+    }
+
+    /// Session time of link time `now`, without moving the clock.
+    fn peek(&self, now: Duration) -> Duration {
+        self.offset + now
     }
 
     /// The latest session time, ns.
     fn now_ns(&self) -> i64 {
-        self.last_ns.unwrap_or(0)
+        self.last.as_nanos() as i64
     }
 }
 
@@ -266,13 +291,13 @@ struct Observer {
 }
 
 impl Observer {
-    /// An event of the window's own (connect, disconnect) or of the flight, at mission time `t_s`.
-    fn note(&mut self, t_s: f64, level: Level, text: String) {
-        let t_ns = self.clock.session_ns((t_s * 1e9) as i64);
+    /// An event of the window's own (connect, gains, disconnect) or of the flight, at link time `now`.
+    fn note(&mut self, now: Duration, level: Level, text: String) {
+        let t = self.clock.at(now);
         for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.event(t_ns, level, &text);
+            tel.event(t.as_nanos() as i64, level, &text);
         }
-        self.events.push((t_s, level, text));
+        self.events.push((t.as_secs_f64(), level, text));
     }
 }
 
@@ -280,15 +305,15 @@ impl DroneObserver for Observer {
     fn tick(&mut self, t: &DroneTick) {
         let extra = telemetry::drone_extras(t);
         let mut record = t.record;
-        record.t_ns = self.clock.session_ns(record.t_ns);
+        record.t_ns = self.clock.at(t.at).as_nanos() as i64;
         for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
             tel.tick_with(&record, &extra);
         }
         self.last_tick = Some(*t);
     }
 
-    fn event(&mut self, t_s: f64, event: &FlightEvent) {
-        self.note(t_s, event.level(), event.to_string());
+    fn event(&mut self, now: Duration, _t_s: f64, event: &FlightEvent) {
+        self.note(now, event.level(), event.to_string());
     }
 }
 
@@ -377,6 +402,8 @@ struct Loop {
     error: Option<String>,
     last: Option<Snapshot>,
     rt: Option<tokio::runtime::Runtime>,
+    /// The mission flown, shared with the snapshots.
+    flown: std::sync::Arc<Mission>,
 }
 
 impl Loop {
@@ -447,8 +474,9 @@ impl Loop {
             }
         }
         self.obs.last_tick = None;
+        self.obs.clock.connect();
         self.obs
-            .note(0.0, Level::Info, format!("connected to {to}"));
+            .note(Duration::ZERO, Level::Info, format!("connected to {to}"));
     }
 
     fn disconnect(&mut self) {
@@ -460,7 +488,7 @@ impl Loop {
             self.error = Some(format!("disconnect: {why}"));
             return;
         }
-        let t = d.flight().mission_time_s(d.now());
+        let t = d.now();
         let text = format!("disconnected from {}", d.connection());
         self.last = Some(self.connected_snapshot(d));
         // The flight's mission (a queued one may have taken over) is the one the next connection flies.
@@ -479,8 +507,11 @@ impl Loop {
             return;
         }
         let now = link.now();
-        self.obs
-            .event(flight.mission_time_s(now), &FlightEvent::StationClosing);
+        self.obs.event(
+            now,
+            flight.mission_time_s(now),
+            &FlightEvent::StationClosing,
+        );
         flight.land(now);
         let until = now + Duration::from_secs(20);
         while !flight.on_ground() && link.now() < until {
@@ -550,23 +581,23 @@ impl Loop {
                 }
                 None => self.error = Some(format!("{a:?}: not connected")),
             },
-            Command::SetGains(g, why) => {
-                self.gains = g;
-                let mut t_ns = self.obs.clock.now_ns();
+            Command::SetGains { gains, why, level } => {
+                self.gains = gains;
+                let mut now = self.obs.clock.last.saturating_sub(self.obs.clock.offset);
                 if let Some(d) = &mut self.drone {
-                    let now = d.now();
-                    d.flight_mut().controller_mut().set_gains(g);
-                    t_ns = self
-                        .obs
-                        .clock
-                        .session_ns((d.flight().mission_time_s(now) * 1e9) as i64);
+                    now = d.now();
+                    d.flight_mut().controller_mut().set_gains(gains);
                 }
+                let t_ns = self.obs.clock.at(now).as_nanos() as i64;
                 for t in [&mut self.obs.telemetry, &mut self.obs.live]
                     .into_iter()
                     .flatten()
                 {
-                    crate::record::FlightObserver::gains_changed(t, t_ns, &g, &why);
+                    crate::record::FlightObserver::gains_changed(t, t_ns, &gains, &why);
                 }
+                // The same line in the window's log (the recording has it as a gains change, above).
+                let t = self.obs.clock.peek(now).as_secs_f64();
+                self.obs.events.push((t, level, format!("gains: {why}")));
             }
             Command::SetMission(m) => match &mut self.drone {
                 Some(d) => match d.flight_mut().set_mission(&m) {
@@ -634,6 +665,16 @@ impl Loop {
             connection: Some(d.connection()),
             can_disconnect: d.can_disconnect(),
             time_s: now.as_secs_f64(),
+            session_s: self.obs.clock.peek(now).as_secs_f64(),
+            progress: flight.progress(now),
+            drone_emergency: flight.drone_reports_emergency(),
+            failsafe: if link.failsafe_landing() {
+                Some("landing")
+            } else if link.failsafe_active() {
+                Some("hover")
+            } else {
+                None
+            },
             phase: flight.phase(),
             mission_time_s: flight.mission_time_s(now),
             estimate: flight.estimate(now),
@@ -650,12 +691,16 @@ impl Loop {
             recording: self.recording.clone(),
             error: None,
             mission_name: flight.mission().name.clone(),
+            mission: self.flown.clone(),
             vehicle: flight.mission().params,
             queued: flight.queued().map(|(n, t)| (n.to_owned(), t)),
         }
     }
 
     fn snapshot(&mut self) -> Snapshot {
+        if *self.flown != *self.mission() {
+            self.flown = std::sync::Arc::new(self.mission().clone());
+        }
         let mut s = match &self.drone {
             Some(d) => self.connected_snapshot(d),
             // Disconnected: the last connection's figures (kept when it ended), and nothing can act.
@@ -664,6 +709,10 @@ impl Loop {
                     connection: None,
                     can_disconnect: Err(""),
                     time_s: 0.0,
+                    session_s: 0.0,
+                    progress: None,
+                    drone_emergency: false,
+                    failsafe: None,
                     phase: Phase::Done,
                     mission_time_s: 0.0,
                     estimate: State::zeros(),
@@ -677,6 +726,7 @@ impl Loop {
                     recording: None,
                     error: None,
                     mission_name: String::new(),
+                    mission: self.flown.clone(),
                     vehicle: self.mission.params,
                     queued: None,
                 });
@@ -686,8 +736,12 @@ impl Loop {
                 s.can = ACTIONS.map(|_| Err("not connected: connect to a drone first"));
                 s.gains = self.gains;
                 s.mission_name = self.mission.name.clone();
+                s.mission = self.flown.clone();
                 s.vehicle = self.mission.params;
                 s.queued = None;
+                s.progress = None;
+                s.failsafe = None;
+                s.session_s = self.obs.clock.now_ns() as f64 * 1e-9;
                 s.recording = self.recording.clone();
                 s
             }
@@ -709,6 +763,7 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
     if let Some(l) = &mut obs.live {
         crate::record::FlightObserver::gains_changed(l, 0, &cfg.gains, "initial gains");
     }
+    let lp_mission = cfg.mission.clone();
     let mut lp = Loop {
         mission: cfg.mission.clone(),
         gains: cfg.gains,
@@ -721,6 +776,7 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         error: None,
         last: None,
         rt: None,
+        flown: std::sync::Arc::new(lp_mission),
     };
     let first = lp.cfg.connect;
     lp.connect(first, false);
@@ -749,18 +805,26 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
 #[cfg(test)]
 mod tests {
     use super::SessionClock;
+    use std::time::Duration;
 
     #[test]
-    fn the_session_clock_continues_where_the_last_mission_left_off() {
+    fn the_session_clock_places_each_connection_after_the_last() {
         let mut c = SessionClock::default();
-        let s = 1_000_000_000;
-        assert_eq!(c.session_ns(0), 0);
-        assert_eq!(c.session_ns(120 * s), 120 * s);
-        // Small reorderings (an event a little before the last tick) pass through.
-        assert_eq!(c.session_ns(120 * s - s / 10), 120 * s - s / 10);
-        // A new mission: its zero is a second after the last time seen.
-        assert_eq!(c.session_ns(0), 121 * s);
-        assert_eq!(c.session_ns(5 * s), 126 * s);
-        assert_eq!(c.now_ns(), 126 * s);
+        let s = Duration::from_secs;
+        c.connect();
+        assert_eq!(c.at(s(0)), s(0));
+        assert_eq!(c.at(s(120)), s(120));
+        // An event a little before the latest tick keeps its own time.
+        assert_eq!(
+            c.at(Duration::from_millis(119_900)),
+            Duration::from_millis(119_900)
+        );
+        assert_eq!(c.now_ns(), 120_000_000_000);
+        // A new connection: its zero is a second after the latest time seen.
+        c.connect();
+        assert_eq!(c.at(s(0)), s(121));
+        assert_eq!(c.peek(s(5)), s(126));
+        assert_eq!(c.at(s(5)), s(126));
+        assert_eq!(c.now_ns(), 126_000_000_000);
     }
 }

@@ -18,8 +18,8 @@ use self::canvas::XzCanvas;
 use self::flight_loop::{Command, FlightHandle, LoopConfig, Snapshot};
 use self::mission_editor::MissionDraft;
 use self::panels::{
-    ControlsPanel, GainsPanel, History, LinkPanel, MissionPanel, PlotsPanel, RecordingPanel,
-    SHORTCUTS, Shared,
+    ControlsPanel, GainsPanel, History, LinkPanel, LogPanel, MissionPanel, PlotsPanel,
+    RecordingPanel, SHORTCUTS, Shared,
 };
 use crate::control::Gains;
 use crate::link::flight::Action;
@@ -70,14 +70,6 @@ impl FrameStats {
     }
 }
 
-/// One line of the event log: mission time, the level unless it is plain information, the text.
-pub fn event_line(t_s: f64, level: crate::record::Level, text: &str) -> String {
-    match level {
-        crate::record::Level::Info => format!("{t_s:8.2} s  {text}"),
-        l => format!("{t_s:8.2} s  {l} {text}"),
-    }
-}
-
 /// Closing the window while the drone is in the air.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Closing {
@@ -100,8 +92,8 @@ pub struct App {
     pub snapshot: Option<Snapshot>,
     /// Bounded plot history.
     pub history: History,
-    /// Recent events (bounded).
-    pub events: VecDeque<String>,
+    /// The event log.
+    pub log: LogPanel,
     /// Link panel.
     pub link: LinkPanel,
     /// Flight controls.
@@ -135,6 +127,8 @@ pub struct AppConfig {
     pub mission_path: PathBuf,
     /// The gains at start.
     pub gains: Gains,
+    /// The file they were loaded from (None: the built-in defaults).
+    pub gains_path: Option<PathBuf>,
     /// Where telemetry streams live (see [`viewer::start`]).
     pub live: Option<rerun::RecordingStream>,
     /// What the viewer line says.
@@ -173,10 +167,10 @@ impl App {
             flight,
             snapshot: None,
             history: History::default(),
-            events: VecDeque::new(),
+            log: LogPanel::default(),
             link,
-            controls: ControlsPanel,
-            gains: GainsPanel::new(cfg.gains),
+            controls: ControlsPanel::default(),
+            gains: GainsPanel::new(cfg.gains, cfg.gains_path.as_deref()),
             mission: MissionPanel::new(draft, cfg.mission_path.display().to_string()),
             canvas: XzCanvas::default(),
             plots: PlotsPanel,
@@ -189,32 +183,21 @@ impl App {
         })
     }
 
-    /// Lines kept in the event log.
-    pub const EVENT_LINES: usize = 200;
-
-    fn log(&mut self, line: String) {
-        if self.events.len() == Self::EVENT_LINES {
-            self.events.pop_front();
-        }
-        self.events.push_back(line);
-    }
-
     /// Takes every snapshot the loop has sent.
     pub fn poll(&mut self) {
         while let Ok(s) = self.flight.snapshots.try_recv() {
-            let previous = self.snapshot.as_ref().and_then(|p| p.connection);
-            if s.connection.is_some() && s.connection != previous {
-                // A new connection starts its own clock: the plots start afresh.
-                self.history.rows.clear();
-            }
             if s.connection.is_some() {
                 self.history.push(&s);
             }
             for (t, level, e) in &s.events {
-                self.log(event_line(*t, *level, e));
+                self.log.push(*t, *level, e.as_str());
             }
             if let Some(e) = &s.error {
-                self.log(format!("refused: {e}"));
+                self.log.push(
+                    s.session_s,
+                    crate::record::Level::Warn,
+                    format!("refused: {e}"),
+                );
             }
             self.snapshot = Some(s);
         }
@@ -265,7 +248,7 @@ impl App {
             }
         }
         match self.closing {
-            Closing::Asking => {
+            Closing::Asking if airborne => {
                 egui::Modal::new(egui::Id::new("close-while-flying")).show(ctx, |ui| {
                     ui.heading("The drone is in the air");
                     ui.label("Closing now would leave it without a ground station.");
@@ -275,6 +258,22 @@ impl App {
                             self.closing = Closing::WhenLanded;
                         }
                         if ui.button("Keep flying").clicked() {
+                            self.closing = Closing::No;
+                        }
+                    });
+                });
+            }
+            Closing::Asking => {
+                // The drone came down while the question was open (an emergency, a failsafe landing).
+                egui::Modal::new(egui::Id::new("close-while-flying")).show(ctx, |ui| {
+                    ui.heading("The drone is on the ground now");
+                    ui.label("It landed (or stopped) while this question was open.");
+                    ui.horizontal(|ui| {
+                        if ui.button("Close the window").clicked() {
+                            self.closing = Closing::Now;
+                            ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+                        }
+                        if ui.button("Keep the window open").clicked() {
                             self.closing = Closing::No;
                         }
                     });
@@ -350,16 +349,10 @@ impl App {
                 egui::ScrollArea::vertical().show(ui, |ui| self.gains.ui(ui, &sh));
             });
         egui::Panel::bottom("events")
-            .default_size(110.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical()
-                    .stick_to_bottom(true)
-                    .show(ui, |ui| {
-                        for e in &self.events {
-                            ui.label(RichText::new(e).monospace().small());
-                        }
-                    });
-            });
+            .resizable(true)
+            .default_size(140.0)
+            .min_size(70.0)
+            .show(ui, |ui| self.log.ui(ui));
         egui::CentralPanel::default().show(ui, |ui| {
             self.mission.validate();
             let drone = snap
@@ -494,6 +487,47 @@ fn watch_interrupts(flag: std::sync::Arc<std::sync::atomic::AtomicBool>, ctx: eg
     }
 }
 
+/// Whether a panic message is winit's on an X11 window that no longer exists (destroyed by the window manager
+/// or `xdotool windowclose`: X11 BadDrawable or BadWindow).
+fn is_destroyed_window(msg: &str) -> bool {
+    msg.contains("X11Error") && (msg.contains("Drawable") || msg.contains("Window"))
+}
+
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| payload.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+        .unwrap_or_default()
+}
+
+/// Runs the event loop; a window destroyed under it (winit 0.30 unwraps the X11 error of the next geometry
+/// request and panics) ends it as a close does: the app is dropped on the way out, so the flight loop lands a
+/// drone over UDP first and finishes its recordings. Any other panic goes on as before.
+fn survive_destroyed_window<T>(run: impl FnOnce() -> T) -> Result<T, WindowError> {
+    let previous: std::sync::Arc<dyn Fn(&std::panic::PanicHookInfo<'_>) + Send + Sync> =
+        std::sync::Arc::from(std::panic::take_hook());
+    let chained = previous.clone();
+    std::panic::set_hook(Box::new(move |info| {
+        let text = panic_text(info.payload());
+        if is_destroyed_window(&text) {
+            eprintln!("window: destroyed by the display server ({text}); closing as if closed");
+        } else {
+            chained(info);
+        }
+    }));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run));
+    let _ = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| previous(info)));
+    match result {
+        Ok(v) => Ok(v),
+        Err(payload) if is_destroyed_window(&panic_text(payload.as_ref())) => {
+            Err(WindowError::Destroyed)
+        }
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
 /// Options of the window.
 #[derive(Debug, Clone)]
 pub struct WindowOptions {
@@ -520,6 +554,11 @@ pub enum WindowError {
     /// The screenshot could not be saved.
     #[error("{0}")]
     Screenshot(String),
+    /// The window was destroyed under the program (not closed): it ended as a close does.
+    #[error(
+        "the window was destroyed by the display server; the station closed as if it had been closed"
+    )]
+    Destroyed,
 }
 
 /// Opens the window and runs until it is closed.
@@ -544,16 +583,18 @@ pub fn run_window(opts: WindowOptions) -> Result<(), WindowError> {
         ..Default::default()
     };
     let mut window = Some(window);
-    eframe::run_native(
-        "pvtol-station",
-        native,
-        Box::new(move |cc| {
-            let w = window.take().ok_or("the window was created twice")?;
-            watch_interrupts(w.app.interrupted.clone(), cc.egui_ctx.clone());
-            Ok(Box::new(w))
-        }),
-    )
-    .map_err(|e| WindowError::NoDisplay(e.to_string()))?;
+    let run = || {
+        eframe::run_native(
+            "pvtol-station",
+            native,
+            Box::new(move |cc| {
+                let w = window.take().ok_or("the window was created twice")?;
+                watch_interrupts(w.app.interrupted.clone(), cc.egui_ctx.clone());
+                Ok(Box::new(w))
+            }),
+        )
+    };
+    survive_destroyed_window(run)?.map_err(|e| WindowError::NoDisplay(e.to_string()))?;
     match (
         opts.screenshot,
         result.lock().unwrap_or_else(|p| p.into_inner()).take(),

@@ -91,6 +91,7 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
         app: crate::app::AppConfig {
             mission_path: w.mission.clone(),
             gains,
+            gains_path: m.gains_path.clone(),
             live: live.stream.clone(),
             viewer: live.description.clone(),
             web_url: live.web.as_ref().map(|web| web.url.clone()),
@@ -115,6 +116,10 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
             fly_default()
         }
         Err(e @ WindowError::Mission(_)) => Err(bad_input(e.to_string())),
+        Err(e @ WindowError::Destroyed) => {
+            eprintln!("{e}");
+            Ok(())
+        }
         Err(e) => Err(Failure::new(ExitCode::System, e.to_string())),
     }
 }

@@ -166,6 +166,15 @@ pub enum FlightEvent {
     MissionStarted,
     /// The mission clock stopped; the drone hovers.
     MissionPaused,
+    /// The reference bridges smoothly into or out of the mission (see `mission::Bridge`).
+    SmoothMove {
+        /// Why: "into the mission", "to a stop for the pause", "back to the mission", "to a stop at the end".
+        why: &'static str,
+        /// Distance bridged, m.
+        distance_m: f64,
+        /// Duration, s.
+        duration_s: f64,
+    },
     /// The mission clock runs again.
     MissionResumed,
     /// The mission was ended by the operator; the drone hovers.
@@ -271,6 +280,7 @@ impl FlightEvent {
             Airborne => "airborne",
             MissionStarted => "mission_started",
             MissionPaused => "mission_paused",
+            SmoothMove { .. } => "smooth_move",
             MissionResumed => "mission_resumed",
             MissionAborted => "mission_aborted",
             MissionComplete => "mission_complete",
@@ -314,6 +324,14 @@ impl fmt::Display for FlightEvent {
             Airborne => f.write_str("airborne: hovering"),
             MissionStarted => f.write_str("mission started"),
             MissionPaused => f.write_str("mission paused: hovering"),
+            SmoothMove {
+                why,
+                distance_m,
+                duration_s,
+            } => write!(
+                f,
+                "smooth move {why}: {distance_m:.2} m over {duration_s:.1} s"
+            ),
             MissionResumed => f.write_str("mission resumed"),
             MissionAborted => f.write_str("mission aborted: hovering"),
             MissionComplete => f.write_str("mission complete"),

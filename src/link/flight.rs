@@ -18,7 +18,7 @@ use super::events::{FlightError, FlightEvent};
 use super::navdata::{ControlState, StateBit};
 use crate::control::inputs::{self, InnerLoopModel, RealInputs};
 use crate::control::{Controller, Gains};
-use crate::mission::{Mission, Piece, TimedPiece};
+use crate::mission::{Bridge, Mission, Piece, Reference, TimedPiece};
 use crate::record::TickRecord;
 
 /// Settings of a flight through the link.
@@ -115,14 +115,16 @@ pub struct DroneTick {
     pub uncontrolled: Uncontrolled,
     /// True pose (x, z, theta), where the emulator runs in the same process.
     pub truth: Option<(f64, f64, f64)>,
+    /// The link's time of the tick (since the flight began).
+    pub at: Duration,
 }
 
 /// Receives what a flight through the link produces (the recorder, the window's loop, tests).
 pub trait DroneObserver {
     /// One control tick.
     fn tick(&mut self, t: &DroneTick);
-    /// An event at mission time `t_s`.
-    fn event(&mut self, t_s: f64, event: &FlightEvent);
+    /// An event at the link's time `now` (since the flight began), mission time `t_s`.
+    fn event(&mut self, now: Duration, t_s: f64, event: &FlightEvent);
 }
 
 /// The flight state machine.
@@ -147,6 +149,70 @@ pub struct DroneFlight {
     queued: Option<Queued>,
     ticks_without_estimate: u64,
     last_no_estimate_event: Option<Duration>,
+    /// The mission clock runs ahead of the mission's timeline by the bridges flown: timeline =
+    /// `mission_begin_s + t - offset_s`.
+    offset_s: f64,
+    /// The bridge flown now, if any.
+    bridge: Option<ActiveBridge>,
+    /// Where on the mission's timeline the last pause began, s.
+    paused_at_s: f64,
+}
+
+/// Why a bridge is flown, and what follows it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum BridgeKind {
+    /// From where the drone is into the mission's first reference: the mission follows.
+    Entry,
+    /// To a stop at a pause: the drone's hover follows.
+    Pause,
+    /// From the paused drone back to the reference where the mission paused: the mission follows.
+    Resume,
+    /// To a stop after the mission's last piece: the mission is complete.
+    End,
+}
+
+impl BridgeKind {
+    fn why(self) -> &'static str {
+        match self {
+            BridgeKind::Entry => "into the mission",
+            BridgeKind::Pause => "to a stop for the pause",
+            BridgeKind::Resume => "back to the mission",
+            BridgeKind::End => "to a stop at the end",
+        }
+    }
+}
+
+/// A bridge and where it starts on the mission clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ActiveBridge {
+    kind: BridgeKind,
+    start_s: f64,
+    bridge: Bridge,
+}
+
+impl ActiveBridge {
+    fn end_s(&self) -> f64 {
+        self.start_s + self.bridge.duration_s
+    }
+}
+
+/// Where a running mission is, for the operator's mission clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Seconds flown of the mission's own timeline (without the drone's take-off), s.
+    pub done_s: f64,
+    /// Its length, s.
+    pub span_s: f64,
+    /// The piece flown: its index, and how many there are.
+    pub piece: (usize, usize),
+    /// Seconds into that piece, and its duration.
+    pub in_piece_s: (f64, f64),
+    /// What it is: "lap", "move", "set-point" or "hold".
+    pub what: &'static str,
+    /// Its number among the pieces of its kind (from 1), and how many there are: "set-point 3 of 6".
+    pub of_kind: (usize, usize),
+    /// The bridge flown now, if any: why.
+    pub bridge: Option<&'static str>,
 }
 
 /// A mission the operator confirmed for the end of the current piece of the running one.
@@ -186,6 +252,9 @@ impl DroneFlight {
             queued: None,
             ticks_without_estimate: 0,
             last_no_estimate_event: None,
+            offset_s: 0.0,
+            bridge: None,
+            paused_at_s: 0.0,
         }
     }
 
@@ -212,6 +281,17 @@ impl DroneFlight {
     /// Whether `action` can act now, or why not.
     pub fn can(&self, action: Action) -> Result<(), &'static str> {
         let p = self.phase;
+        if action == Action::TakeOff && matches!(p, Phase::Idle) && self.drone_reports_emergency() {
+            return Err(
+                "the drone reports emergency (state bit 31) and ignores take-off until its emergency is reset",
+            );
+        }
+        let stopping = self
+            .bridge
+            .is_some_and(|b| matches!(b.kind, BridgeKind::Pause | BridgeKind::End));
+        if action == Action::Pause && matches!(p, Phase::Mission(_)) && stopping {
+            return Err("the drone is already coming to a stop");
+        }
         let ok = match action {
             Action::TakeOff => matches!(p, Phase::Idle),
             Action::Start => matches!(p, Phase::Holding),
@@ -241,6 +321,13 @@ impl DroneFlight {
         })
     }
 
+    /// Whether the latest navdata has the emergency bit (31) set.
+    pub fn drone_reports_emergency(&self) -> bool {
+        self.link
+            .latest()
+            .is_some_and(|n| n.state.get(StateBit::Emergency))
+    }
+
     /// Carries out an operator's action at `now`; an action that cannot act is refused with the reason.
     pub fn act(&mut self, now: Duration, action: Action) -> Result<(), &'static str> {
         self.can(action)?;
@@ -251,8 +338,26 @@ impl DroneFlight {
                 self.event(now, FlightEvent::TakeoffCommanded);
             }
             Action::Start => self.start_mission(now),
-            Action::Pause | Action::Hover if matches!(self.phase, Phase::Mission(_)) => {
+            Action::Pause if matches!(self.phase, Phase::Mission(_)) => {
+                // The reference comes to a stop smoothly from where the mission is; the drone's own hover
+                // takes over once it has stopped (see `flying_mission`).
+                let t_s = self.mission_time_s(now);
+                let from = self.reference_at(t_s);
+                if self.bridge.is_none() {
+                    self.paused_at_s = self.timeline_s(t_s);
+                }
+                self.bridge = None;
+                self.begin_bridge(now, BridgeKind::Pause, t_s, Bridge::to_rest(from));
+            }
+            Action::Hover if matches!(self.phase, Phase::Mission(_)) => {
                 if let Phase::Mission(t0) = self.phase {
+                    // At once, as the operator asked: the drone's own hover brakes.
+                    match self.bridge.map(|b| b.kind) {
+                        None => self.paused_at_s = self.timeline_s(self.mission_time_s(now)),
+                        Some(BridgeKind::End) => self.paused_at_s = self.mission_end_s,
+                        Some(_) => {}
+                    }
+                    self.bridge = None;
                     self.link.hover();
                     self.phase = Phase::Paused(t0, now);
                     self.event(now, FlightEvent::MissionPaused);
@@ -269,9 +374,22 @@ impl DroneFlight {
                     self.mission_t0 = Some(t0);
                     self.next_tick = now;
                     self.event(now, FlightEvent::MissionResumed);
+                    // Back from where the drone hovers to the reference where the mission paused.
+                    let t_s = self.mission_time_s(now);
+                    let to = self.mission.reference(self.paused_at_s);
+                    let from = self.estimate_as_reference(now);
+                    if !Bridge::needless(&from, &to) {
+                        let b = Bridge::between(from, to);
+                        self.offset_s =
+                            self.mission_begin_s + t_s + b.duration_s - self.paused_at_s;
+                        self.begin_bridge(now, BridgeKind::Resume, t_s, b);
+                    } else {
+                        self.offset_s = self.mission_begin_s + t_s - self.paused_at_s;
+                    }
                 }
             }
             Action::Abort => {
+                self.bridge = None;
                 self.cancel_queued(now);
                 self.link.hover();
                 self.phase = Phase::Holding;
@@ -313,8 +431,8 @@ impl DroneFlight {
             return Err("no mission is running: use the mission directly");
         }
         let t_s = self.mission_time_s(now);
-        let end = self.mission.piece_end_after(self.mission_begin_s + t_s);
-        let at_s = (end.min(self.mission_end_s) - self.mission_begin_s).max(t_s);
+        let end = self.mission.piece_end_after(self.timeline_s(t_s));
+        let at_s = (end.min(self.mission_end_s) - self.mission_begin_s + self.offset_s).max(t_s);
         self.queued = Some(Queued {
             mission: mission.clone(),
             at_s,
@@ -376,9 +494,101 @@ impl DroneFlight {
             .map_or(0.0, |t0| now.saturating_sub(t0).as_secs_f64())
     }
 
-    /// The duration the mission clock runs on the drone (without its take-off and landing segments), s.
+    /// The duration of the mission's timeline flown on the drone (without its take-off and landing segments,
+    /// and without the bridges into and out of it), s.
     pub fn mission_span_s(&self) -> f64 {
         self.mission_end_s - self.mission_begin_s
+    }
+
+    /// Where the mission's timeline is at mission time `t_s`, s.
+    fn timeline_s(&self, t_s: f64) -> f64 {
+        self.mission_begin_s + t_s - self.offset_s
+    }
+
+    /// The reference at mission time `t_s`: the bridge's while one is flown, else the mission's.
+    fn reference_at(&self, t_s: f64) -> Reference {
+        match self.bridge {
+            Some(b) => b.bridge.reference(t_s - b.start_s),
+            None => self.mission.reference(self.timeline_s(t_s)),
+        }
+    }
+
+    /// The drone's position and velocity, estimated at `now`, as a reference at rest in acceleration.
+    fn estimate_as_reference(&self, now: Duration) -> Reference {
+        let s = self.est.state(now);
+        Reference {
+            x: s[0],
+            z: s[1],
+            xdot: s[3],
+            zdot: s[4],
+            xddot: 0.0,
+            zddot: 0.0,
+        }
+    }
+
+    fn begin_bridge(&mut self, now: Duration, kind: BridgeKind, start_s: f64, bridge: Bridge) {
+        let distance_m = (bridge.to.x - bridge.from.x).hypot(bridge.to.z - bridge.from.z);
+        self.event(
+            now,
+            FlightEvent::SmoothMove {
+                why: kind.why(),
+                distance_m,
+                duration_s: bridge.duration_s,
+            },
+        );
+        self.bridge = Some(ActiveBridge {
+            kind,
+            start_s,
+            bridge,
+        });
+    }
+
+    /// Where the running (or paused) mission is at `now`, for the operator's mission clock.
+    pub fn progress(&self, now: Duration) -> Option<Progress> {
+        if !matches!(self.phase, Phase::Mission(_) | Phase::Paused(..)) {
+            return None;
+        }
+        let tau = match self.phase {
+            Phase::Paused(..) => self.paused_at_s,
+            _ => self.timeline_s(self.mission_time_s(now)),
+        }
+        .clamp(self.mission_begin_s, self.mission_end_s);
+        let flown: Vec<&TimedPiece> = self
+            .mission
+            .pieces
+            .iter()
+            .filter(|p| {
+                p.t1_s() > self.mission_begin_s + 1e-9 && p.t0_s < self.mission_end_s - 1e-9
+            })
+            .collect();
+        let idx = flown
+            .iter()
+            .position(|p| tau < p.t1_s())
+            .unwrap_or(flown.len().saturating_sub(1));
+        let piece = flown.get(idx)?;
+        let kind = |p: &TimedPiece| match p.piece {
+            Piece::Ellipse { .. } => "lap",
+            Piece::Move { .. } => "move",
+            Piece::Hold { .. } if p.is_setpoint => "set-point",
+            Piece::Hold { .. } => "hold",
+        };
+        let what = kind(piece);
+        let same: Vec<usize> = (0..flown.len())
+            .filter(|i| kind(flown[*i]) == what)
+            .collect();
+        let of_kind = (
+            same.iter().position(|i| *i == idx).unwrap_or(0) + 1,
+            same.len(),
+        );
+        Some(Progress {
+            done_s: tau - self.mission_begin_s,
+            span_s: self.mission_span_s(),
+            piece: (idx + 1, flown.len()),
+            in_piece_s: ((tau - piece.t0_s).max(0.0), piece.duration_s),
+            what,
+            of_kind,
+            bridge: self.bridge.map(|b| b.kind.why()),
+        })
     }
 
     fn event(&mut self, now: Duration, event: FlightEvent) {
@@ -399,6 +609,7 @@ impl DroneFlight {
     /// Commands a landing now (operator, Ctrl-C, end of mission or failure).
     pub fn land(&mut self, now: Duration) {
         self.cancel_queued(now);
+        self.bridge = None;
         self.link.land();
         if !matches!(self.phase, Phase::Landing(_) | Phase::Done) {
             let airborne = matches!(
@@ -423,6 +634,7 @@ impl DroneFlight {
     /// Emergency: motors off now.
     pub fn emergency(&mut self, now: Duration) {
         self.link.emergency();
+        self.bridge = None;
         self.event(now, FlightEvent::EmergencyCommanded);
         self.queued = None;
         self.phase = Phase::Landing(now);
@@ -619,26 +831,55 @@ impl DroneFlight {
             return;
         }
         let period = Duration::from_nanos(self.mission.control.control_period_ns() as u64);
-        let span_s = self.mission_span_s();
-        let past_end = |tick: Duration| tick.saturating_sub(t0).as_secs_f64() > span_s + 1e-9;
-        while now >= self.next_tick && !past_end(self.next_tick) {
+        while now >= self.next_tick {
             let tick_s = self.next_tick.saturating_sub(t0).as_secs_f64();
             if self.queued.as_ref().is_some_and(|q| tick_s >= q.at_s) {
                 self.take_queued(now);
                 return;
             }
+            if let Some(b) = self.bridge
+                && tick_s > b.end_s() + 1e-9
+            {
+                self.bridge = None;
+                match b.kind {
+                    BridgeKind::Entry | BridgeKind::Resume => {}
+                    BridgeKind::Pause => {
+                        // Stopped: the drone's own hover holds it there.
+                        self.link.hover();
+                        self.phase = Phase::Paused(t0, self.next_tick);
+                        self.event(now, FlightEvent::MissionPaused);
+                        return;
+                    }
+                    BridgeKind::End => {
+                        self.complete(now);
+                        return;
+                    }
+                }
+            }
+            if self.bridge.is_none() && self.timeline_s(tick_s) > self.mission_end_s + 1e-9 {
+                // Past the last piece: to a stop first if the mission ends in motion.
+                let end_s = self.mission_end_s - self.mission_begin_s + self.offset_s;
+                let from = self.mission.reference_ending_at(self.mission_end_s);
+                let rest = Reference::hold(from.x, from.z);
+                if Bridge::needless(&from, &rest) {
+                    self.complete(now);
+                    return;
+                }
+                self.begin_bridge(now, BridgeKind::End, end_s, Bridge::to_rest(from));
+            }
             self.control_tick(self.next_tick, t0);
             self.next_tick += period;
         }
-        // Complete once the last tick within the mission's span (its end included) is flown.
-        if past_end(self.next_tick) {
-            self.event(now, FlightEvent::MissionComplete);
-            if self.cfg.auto {
-                self.land(now);
-            } else {
-                self.link.hover();
-                self.phase = Phase::Holding;
-            }
+    }
+
+    /// The mission's last piece (and the stop after it) is flown: land (unattended) or hover.
+    fn complete(&mut self, now: Duration) {
+        self.event(now, FlightEvent::MissionComplete);
+        if self.cfg.auto {
+            self.land(now);
+        } else {
+            self.link.hover();
+            self.phase = Phase::Holding;
         }
     }
 
@@ -696,13 +937,24 @@ impl DroneFlight {
         self.phase = Phase::Mission(now);
         self.mission_t0 = Some(now);
         self.next_tick = now;
+        self.bridge = None;
+        self.offset_s = 0.0;
+        self.paused_at_s = self.mission_begin_s;
         self.event(now, FlightEvent::MissionStarted);
+        // From where the drone is (its horizontal origin, its altitude) into the mission's first reference.
+        let from = self.estimate_as_reference(now);
+        let to = self.mission.reference(self.mission_begin_s);
+        if !Bridge::needless(&from, &to) {
+            let b = Bridge::between(from, to);
+            self.offset_s = b.duration_s;
+            self.begin_bridge(now, BridgeKind::Entry, 0.0, b);
+        }
     }
 
     fn control_tick(&mut self, now: Duration, t0: Duration) {
         let t_ns = now.saturating_sub(t0).as_nanos() as i64;
         let t_s = t_ns as f64 * 1e-9;
-        let reference = self.mission.reference(self.mission_begin_s + t_s);
+        let reference = self.reference_at(t_s);
         let estimate = self.est.state(now);
         if !estimate.iter().all(|v| v.is_finite()) {
             // Never reached through the plausibility checks; if it is, the tick hovers and says so.
@@ -751,6 +1003,7 @@ impl DroneFlight {
             health: self.link.health(now),
             uncontrolled: self.est.uncontrolled(),
             truth: None,
+            at: now,
         });
     }
 

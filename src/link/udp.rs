@@ -101,7 +101,7 @@ impl UdpLink {
             observer.tick(&tick);
         }
         while let Some((_, event)) = flight.poll_event() {
-            observer.event(flight.mission_time_s(now), &event);
+            observer.event(now, flight.mission_time_s(now), &event);
         }
     }
 
@@ -169,7 +169,7 @@ pub async fn fly(
             _ = &mut stop, if !stopped => {
                 stopped = true;
                 let now = link.now();
-                observer.event(flight.mission_time_s(now), &FlightEvent::Interrupted);
+                observer.event(now, flight.mission_time_s(now), &FlightEvent::Interrupted);
                 flight.land(now);
             }
         }

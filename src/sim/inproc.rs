@@ -115,7 +115,7 @@ impl InProcess {
             observer.tick(&tick);
         }
         while let Some((_, event)) = self.flight.poll_event() {
-            observer.event(self.flight.mission_time_s(now), &event);
+            observer.event(now, self.flight.mission_time_s(now), &event);
         }
     }
 

@@ -580,7 +580,7 @@ impl DroneObserver for DroneRecorder {
         }
     }
 
-    fn event(&mut self, t_s: f64, event: &FlightEvent) {
+    fn event(&mut self, _now: std::time::Duration, t_s: f64, event: &FlightEvent) {
         if let Some(tel) = &mut self.telemetry {
             tel.event((t_s * 1e9) as i64, event.level(), &event.to_string());
         }

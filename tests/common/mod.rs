@@ -62,13 +62,61 @@ pub fn kinds(rec: &pvtol_station::telemetry::DroneRecorder) -> Vec<&'static str>
         .collect()
 }
 
-/// What an unattended flight without trouble reports, in order.
-pub const UNATTENDED_FLIGHT: [&str; 7] = [
+/// What an unattended ellipse without trouble reports, in order: the smooth move into the lap (from where the
+/// drone's take-off left it) and the one out of it (the lap ends in motion) included.
+pub const UNATTENDED_FLIGHT: [&str; 9] = [
     "navdata_flowing",
     "link_ready",
     "takeoff_commanded",
     "mission_started",
+    "smooth_move",
+    "smooth_move",
     "mission_complete",
     "landing_commanded",
     "landed",
 ];
+
+/// The durations of the smooth moves (bridges into and out of the mission) a flight reported, s.
+pub fn bridges_s(rec: &pvtol_station::telemetry::DroneRecorder) -> Vec<f64> {
+    rec.events
+        .iter()
+        .filter_map(|(_, e)| match e {
+            pvtol_station::link::events::FlightEvent::SmoothMove { duration_s, .. } => {
+                Some(*duration_s)
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// The control ticks at 200 Hz of a mission of `span_s` flown with the bridges `rec` reports, both ends
+/// included, give or take the one a bridge's end may add.
+pub fn assert_ticks(ticks: u64, span_s: f64, rec: &pvtol_station::telemetry::DroneRecorder) {
+    let total = span_s + bridges_s(rec).iter().sum::<f64>();
+    let expected = (total * 200.0).floor() as i64 + 1;
+    assert!(
+        (ticks as i64 - expected).abs() <= 1,
+        "{ticks} ticks, expected {expected} for {total} s of mission and bridges"
+    );
+}
+
+/// Whether `ticks` at 200 Hz match a mission of `span_s` plus the smooth moves a `fly --json` report's events
+/// name (their durations are in the text, to 0.1 s: within 20 ticks).
+pub fn ticks_match_json(ticks: u64, span_s: f64, report: &serde_json::Value) -> bool {
+    let bridges_s: f64 = report["events"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter(|e| e["event"] == "smooth_move")
+        .filter_map(|e| {
+            e["text"]
+                .as_str()?
+                .rsplit(" over ")
+                .next()?
+                .trim_end_matches(" s")
+                .parse::<f64>()
+                .ok()
+        })
+        .sum();
+    (ticks as f64 - (span_s + bridges_s) * 200.0).abs() <= 20.0
+}

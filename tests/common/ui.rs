@@ -30,6 +30,7 @@ pub fn app_on(path: &Path, speed: f64, emulator: EmulatorConfig) -> App {
     App::new(AppConfig {
         mission_path: path.to_owned(),
         gains: default_gains(),
+        gains_path: None,
         live: None,
         viewer: "none".into(),
         web_url: None,

@@ -1,19 +1,150 @@
-//! The flight controls: take off, land, hover, the mission's start, pause, resume and abort, emergency.
+//! The flight controls: take off, land, hover, the mission's start, pause, resume and abort, emergency; the
+//! latched alarm banners and the mission clock.
 
 use egui::{Color32, RichText};
 
-use super::{RED, SHORTCUTS, Shared, gated_button};
-use crate::app::flight_loop::Command;
-use crate::link::flight::Action;
+use super::{AMBER, RED, SHORTCUTS, Shared, gated_button};
+use crate::app::flight_loop::{Command, Snapshot};
+use crate::link::flight::{Action, Progress};
 
-/// Flight controls: take off, start / pause / resume / abort, hover, land, emergency.
+/// What a banner reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Alarm {
+    /// The drone reports emergency (state bit 31).
+    Emergency,
+    /// The link's stale-navdata hover failsafe.
+    FailsafeHover,
+    /// A failsafe landing (stale navdata or a low battery).
+    FailsafeLanding,
+}
+
+impl Alarm {
+    /// The banner's headline.
+    pub fn title(self) -> &'static str {
+        match self {
+            Alarm::Emergency => "EMERGENCY",
+            Alarm::FailsafeHover => "FAILSAFE HOVER",
+            Alarm::FailsafeLanding => "FAILSAFE LANDING",
+        }
+    }
+
+    /// What it means for the operator.
+    pub fn meaning(self) -> &'static str {
+        match self {
+            Alarm::Emergency => {
+                "the drone reports emergency (state bit 31): motors off; it ignores take-off until its emergency is reset"
+            }
+            Alarm::FailsafeHover => {
+                "navdata went stale: the station sends hover and the drone holds on its own"
+            }
+            Alarm::FailsafeLanding => {
+                "stale navdata or a low battery: the station commanded a landing"
+            }
+        }
+    }
+
+    fn active(self, s: &Snapshot) -> bool {
+        match self {
+            Alarm::Emergency => s.drone_emergency,
+            Alarm::FailsafeHover => s.failsafe == Some("hover"),
+            Alarm::FailsafeLanding => s.failsafe == Some("landing"),
+        }
+    }
+}
+
+/// A latched banner: shown from the first frame its condition is reported until the operator clears it, which
+/// they can only once the condition is over.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Banner {
+    /// What it reports.
+    pub alarm: Alarm,
+    /// Session time it began, s.
+    pub since_s: f64,
+    /// Session time it ended, s, if it has.
+    pub ended_s: Option<f64>,
+}
+
+/// Flight controls: take off, start / pause / resume / abort, hover, land, emergency; the latched banners and
+/// the mission clock.
 #[derive(Debug, Clone, Default)]
-pub struct ControlsPanel;
+pub struct ControlsPanel {
+    /// The latched banners, oldest first.
+    pub banners: Vec<Banner>,
+}
 
 impl ControlsPanel {
+    /// Latches the banners of `s`: a condition reported opens one (if none of its kind is open), one whose
+    /// condition is over is marked ended (and stays until cleared).
+    pub fn follow(&mut self, s: &Snapshot) {
+        if s.connection.is_none() {
+            for b in &mut self.banners {
+                b.ended_s.get_or_insert(s.session_s);
+            }
+            return;
+        }
+        for alarm in [
+            Alarm::Emergency,
+            Alarm::FailsafeHover,
+            Alarm::FailsafeLanding,
+        ] {
+            let open = self
+                .banners
+                .iter_mut()
+                .find(|b| b.alarm == alarm && b.ended_s.is_none());
+            match (alarm.active(s), open) {
+                (true, None) => self.banners.push(Banner {
+                    alarm,
+                    since_s: s.session_s,
+                    ended_s: None,
+                }),
+                (false, Some(b)) => b.ended_s = Some(s.session_s),
+                _ => {}
+            }
+        }
+    }
+
+    fn banners_ui(&mut self, ui: &mut egui::Ui) {
+        let mut clear = None;
+        for (i, b) in self.banners.iter().enumerate() {
+            let (fill, state) = match b.ended_s {
+                None => (RED, format!("since {:.1} s", b.since_s)),
+                Some(t) => (AMBER, format!("{:.1} s to {t:.1} s, over", b.since_s)),
+            };
+            egui::Frame::new()
+                .fill(fill)
+                .inner_margin(6.0)
+                .corner_radius(4.0)
+                .show(ui, |ui| {
+                    ui.set_width(ui.available_width());
+                    ui.label(
+                        RichText::new(format!("{}  ({state})", b.alarm.title()))
+                            .strong()
+                            .size(16.0)
+                            .color(Color32::BLACK),
+                    );
+                    ui.label(RichText::new(b.alarm.meaning()).color(Color32::BLACK));
+                    let can = if b.ended_s.is_some() {
+                        Ok(())
+                    } else {
+                        Err("the condition is still reported")
+                    };
+                    if gated_button(ui, &format!("Clear {}", b.alarm.title()), can).clicked() {
+                        clear = Some(i);
+                    }
+                });
+        }
+        if let Some(i) = clear {
+            self.banners.remove(i);
+        }
+    }
+
     /// Draws the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
         ui.heading("Flight");
+        if let Some(s) = sh.snap {
+            self.follow(s);
+        }
+        self.banners_ui(ui);
         let button = |ui: &mut egui::Ui, label: &str, a: Action| {
             let r = gated_button(ui, label, sh.can(a));
             if r.clicked() {
@@ -31,6 +162,15 @@ impl ControlsPanel {
             button(ui, "Resume", Action::Resume);
             button(ui, "Abort mission", Action::Abort);
         });
+        if let Some(p) = sh.snap.and_then(|s| s.progress) {
+            ui.label(RichText::new(mission_clock(&p)).strong());
+            ui.add(
+                egui::ProgressBar::new((p.done_s / p.span_s.max(1e-9)).clamp(0.0, 1.0) as f32)
+                    .text(format!("{:.0} / {:.0} s", p.done_s, p.span_s)),
+            );
+        } else if let Some(s) = sh.snap.filter(|s| s.connection.is_some()) {
+            ui.label(format!("mission clock: stopped ({})", s.mission_name));
+        }
         let e = ui.add_sized(
             [ui.available_width(), 44.0],
             egui::Button::new(
@@ -54,5 +194,17 @@ impl ControlsPanel {
             )
             .small(),
         );
+    }
+}
+
+/// The mission clock in words: "lap 1 of 1: 40.0 / 120.0 s", "set-point 3 of 6: 4.0 / 20.0 s", with the
+/// bridge flown, if any.
+pub fn mission_clock(p: &Progress) -> String {
+    let (done, total) = p.in_piece_s;
+    let what = format!("{} {} of {}", p.what, p.of_kind.0, p.of_kind.1);
+    let lead = format!("{what}: {done:.1} / {total:.1} s");
+    match p.bridge {
+        Some(why) => format!("smooth move {why} · then {lead}"),
+        None => lead,
     }
 }

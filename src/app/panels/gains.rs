@@ -4,24 +4,45 @@ use std::path::PathBuf;
 
 use egui::RichText;
 
-use super::{GREEN, RED, SaveGuard, Shared};
+use super::{AMBER, GREEN, RED, SaveGuard, Shared};
 use crate::app::flight_loop::Command;
 use crate::control::Gains;
 use crate::control::design::{self, DesignInputs};
 use crate::params::PhysicalParams;
+use crate::record::Level;
+
+/// A gain edit held back for the operator's confirmation: it breaks a section-3.4 condition that held, and
+/// the drone is in the air.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PendingEdit {
+    /// The gains it would apply.
+    pub gains: Gains,
+    /// What changed.
+    pub why: String,
+    /// The conditions it breaks, each with both sides: "Kz1 + Kz3 <= B_z: 344.3 vs 14.08".
+    pub broken: Vec<String>,
+}
 
 /// Live gain tuning: the twelve K gains, the section-3.4 conditions beside them, design, save and load.
+///
+/// Each gain has a fixed range: a decade either side of the section-3.4 design for the vehicle flown (with
+/// the default design inputs). Its slider spans that range on a logarithmic scale and never re-centres; its
+/// field takes exactly what is typed, and refuses (with the reason) a value outside the range. An edit that
+/// breaks a condition which held is applied at once on the ground (and flagged: a WARN line in the log), but
+/// in the air only after the operator confirms it in a dialog naming each condition and both of its sides.
 #[derive(Debug, Clone)]
 pub struct GainsPanel {
-    /// The gains being edited (sent to the loop on every change).
+    /// The gains in force (sent to the loop on every applied change).
     pub gains: Gains,
     /// The last saved or loaded set.
     pub saved: Gains,
     /// Inputs of the section-3.4 design.
     pub inputs: DesignInputs,
-    /// Gains file path.
+    /// Gains file path (the file field: where Save writes and Load reads).
     pub path: String,
-    /// The last message (saved, loaded, error).
+    /// Where the gains in force came from: a file, the built-in defaults, the design.
+    pub source: String,
+    /// The last message (saved, loaded, refused, error).
     pub message: Option<(bool, String)>,
     /// Asks before replacing a file not loaded here.
     pub guard: SaveGuard,
@@ -30,40 +51,163 @@ pub struct GainsPanel {
     pub vehicle: (String, PhysicalParams),
     /// The conditions as last shown (for the vehicle above).
     pub conditions: Vec<design::Condition>,
+    /// Each gain's range, `[loop][i - 1]` in the order z, theta, x: (lowest, highest).
+    pub ranges: [[(f64, f64); 4]; 3],
+    /// An edit waiting for the operator's confirmation.
+    pub pending: Option<PendingEdit>,
 }
 
+/// The loops as the panel shows them: (file name, the letter in the gains' names).
+const LOOP_NAMES: [(&str, &str); 3] = [("z", "z"), ("theta", "t"), ("x", "x")];
+
 impl GainsPanel {
-    /// A panel for `gains`, checked against the Table 1 vehicle until the flight loop names the mission's.
-    pub fn new(gains: Gains) -> Self {
+    /// How far each gain's range reaches either side of the designed value (a factor).
+    pub const RANGE_FACTOR: f64 = 10.0;
+
+    /// What the file field names when the gains are the built-in defaults.
+    pub const BUILT_IN: &str = "built-in defaults (assets/gains.toml, compiled in)";
+
+    /// A panel for `gains`, checked against the Table 1 vehicle until the flight loop names the mission's;
+    /// `path` is the gains file they were loaded from (None: the built-in defaults).
+    pub fn new(gains: Gains, path: Option<&std::path::Path>) -> Self {
+        let vehicle = PhysicalParams::default();
+        let shown = path.map(|p| p.display().to_string());
+        let guard = SaveGuard {
+            own: path.map(ToOwned::to_owned),
+            ..Default::default()
+        };
         Self {
             gains,
             saved: gains,
             inputs: DesignInputs::default(),
-            path: "gains.toml".into(),
+            source: shown.clone().unwrap_or_else(|| Self::BUILT_IN.into()),
+            path: shown.unwrap_or_default(),
             message: None,
-            guard: SaveGuard::default(),
-            vehicle: (String::new(), PhysicalParams::default()),
+            guard,
+            vehicle: (String::new(), vehicle),
             conditions: Vec::new(),
+            ranges: ranges_for(&vehicle, &gains),
+            pending: None,
         }
     }
 
-    /// Follows the vehicle of the mission flown: a new one also sets the design's thrust-to-weight ratio a.
+    /// Follows the vehicle of the mission flown: a new one also sets the design's thrust-to-weight ratio a
+    /// and the gains' ranges.
     fn follow_vehicle(&mut self, sh: &Shared<'_>) {
         let Some(s) = sh.snap else { return };
         if self.vehicle.0 != s.mission_name || self.vehicle.1 != s.vehicle {
             self.vehicle = (s.mission_name.clone(), s.vehicle);
             self.inputs.a = s.vehicle.thrust_to_weight;
+            self.ranges = ranges_for(&s.vehicle, &self.gains);
         }
     }
 
-    fn apply(&mut self, sh: &Shared<'_>, why: String) {
-        sh.send(Command::SetGains(self.gains, why));
+    /// The range of gain `i` (1-based) of loop `l` (0 z, 1 theta, 2 x).
+    pub fn range(&self, l: usize, i: usize) -> (f64, f64) {
+        self.ranges[l][i - 1]
+    }
+
+    /// Whether the drone is in the air (an edit that breaks a condition then needs confirmation).
+    fn airborne(sh: &Shared<'_>) -> bool {
+        sh.snap
+            .is_some_and(|s| s.connection.is_some() && s.can_disconnect.is_err())
+    }
+
+    /// An edit from `self.gains` to `candidate`: applied, flagged, or held for confirmation (see the type).
+    pub(crate) fn propose(&mut self, sh: &Shared<'_>, candidate: Gains, why: String) {
+        let p = self.vehicle.1;
+        let before = design::check(&self.gains, &p, &self.inputs);
+        let after = design::check(&candidate, &p, &self.inputs);
+        let newly: Vec<String> = after
+            .iter()
+            .zip(&before)
+            .filter(|(a, b)| !a.holds() && b.holds())
+            .map(|(a, _)| condition_line(a))
+            .collect();
+        if Self::airborne(sh) && !newly.is_empty() {
+            self.pending = Some(PendingEdit {
+                gains: candidate,
+                why,
+                broken: newly,
+            });
+            return;
+        }
+        self.apply(sh, candidate, why, &after, false);
+    }
+
+    fn apply(
+        &mut self,
+        sh: &Shared<'_>,
+        gains: Gains,
+        why: String,
+        conditions: &[design::Condition],
+        confirmed: bool,
+    ) {
+        let broken: Vec<String> = conditions
+            .iter()
+            .filter(|c| !c.holds())
+            .map(condition_line)
+            .collect();
+        let (why, level) = if broken.is_empty() {
+            (why, Level::Info)
+        } else {
+            let how = if confirmed {
+                "confirmed in flight"
+            } else {
+                "applied"
+            };
+            (
+                format!("{why}; {how}, breaking {}", broken.join("; ")),
+                Level::Warn,
+            )
+        };
+        self.gains = gains;
+        sh.send(Command::SetGains { gains, why, level });
+    }
+
+    /// The confirmation dialog of a held-back edit.
+    fn confirm_ui(&mut self, ctx: &egui::Context, sh: &Shared<'_>) {
+        let Some(edit) = self.pending.clone() else {
+            return;
+        };
+        let mut decided = None;
+        egui::Modal::new(egui::Id::new("confirm-gains")).show(ctx, |ui| {
+            ui.heading("This gain change breaks the section-3.4 design");
+            ui.label(format!("{} while the drone is in the air:", edit.why));
+            for b in &edit.broken {
+                ui.colored_label(RED, b);
+            }
+            ui.label(
+                "The saturation-free Lyapunov argument no longer holds for the new set. Apply it in flight?",
+            );
+            ui.horizontal(|ui| {
+                if ui.button("Apply in flight").clicked() {
+                    decided = Some(true);
+                }
+                if ui.button("Keep the current gains").clicked() {
+                    decided = Some(false);
+                }
+            });
+        });
+        match decided {
+            Some(true) => {
+                self.pending = None;
+                let after = design::check(&edit.gains, &self.vehicle.1, &self.inputs);
+                self.apply(sh, edit.gains, edit.why, &after, true);
+            }
+            Some(false) => {
+                self.pending = None;
+                self.message = Some((true, format!("not applied: {}", edit.why)));
+            }
+            None => {}
+        }
     }
 
     /// Draws the panel.
     pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
         ui.heading("Gains");
         self.follow_vehicle(sh);
+        self.confirm_ui(ui.ctx(), sh);
         let p = self.vehicle.1;
         let table1 = p == PhysicalParams::default();
         ui.label(format!(
@@ -77,39 +221,65 @@ impl GainsPanel {
         ));
         let conditions = design::check(&self.gains, &p, &self.inputs);
         self.conditions.clone_from(&conditions);
-        for (loop_name, short) in [("z", "z"), ("theta", "t"), ("x", "x")] {
+        let mut edit: Option<(Gains, String)> = None;
+        for (l, (loop_name, short)) in LOOP_NAMES.into_iter().enumerate() {
             ui.label(RichText::new(format!("[{loop_name}]")).strong());
             for i in 1..=4 {
+                let Some(before) = self
+                    .gains
+                    .loop_gains(loop_name)
+                    .map(|g| g.as_array()[i - 1])
+                else {
+                    continue;
+                };
+                let (lo, hi) = self.range(l, i);
+                let name = format!("K{short}{i}");
                 ui.horizontal(|ui| {
-                    let label = ui.label(format!("K{short}{i}"));
-                    let Some(v) = self
-                        .gains
-                        .loop_gains_mut(loop_name)
-                        .and_then(|g| g.get_mut(i))
-                    else {
-                        return;
-                    };
-                    let before = *v;
+                    let label = ui.label(&name);
+                    let mut typed = before;
                     let r = ui
                         .add(
-                            egui::DragValue::new(v)
+                            egui::DragValue::new(&mut typed)
                                 .speed(before.abs() * 0.005 + 1e-3)
-                                .range(1e-6..=1e6)
                                 .max_decimals(6),
                         )
-                        .labelled_by(label.id);
-                    ui.add(
-                        egui::Slider::new(v, (before * 0.5).max(1e-6)..=(before * 2.0).max(1e-3))
+                        .labelled_by(label.id)
+                        .on_hover_text(format!("{name}: from {lo:.4} to {hi:.4}"));
+                    let mut slid = before;
+                    let s = ui.add(
+                        egui::Slider::new(&mut slid, lo..=hi)
                             .show_value(false)
-                            .logarithmic(true),
+                            .logarithmic(true)
+                            .clamping(egui::SliderClamping::Edits),
                     );
-                    let after = *v;
-                    if r.changed() || after != before {
-                        self.apply(
-                            sh,
-                            format!("K{short}{i} {before:.6} -> {after:.6} (window)"),
-                        );
+                    s.widget_info(|| {
+                        egui::WidgetInfo::slider(true, slid, format!("{name} slider"))
+                    });
+                    if !(lo..=hi).contains(&before) {
+                        ui.colored_label(AMBER, "outside its range")
+                            .on_hover_text(format!("{name}: from {lo:.4} to {hi:.4}"));
                     }
+                    let after = if r.changed() && typed != before {
+                        if !(typed.is_finite() && (lo..=hi).contains(&typed)) {
+                            self.message = Some((
+                                false,
+                                format!(
+                                    "{name} = {typed} refused: its range is {lo:.4} to {hi:.4} (a decade either side of the section-3.4 design for this vehicle)"
+                                ),
+                            ));
+                            return;
+                        }
+                        typed
+                    } else if s.changed() && slid != before {
+                        slid
+                    } else {
+                        return;
+                    };
+                    let mut g = self.gains;
+                    if let Some(v) = g.loop_gains_mut(loop_name).and_then(|x| x.get_mut(i)) {
+                        *v = after;
+                    }
+                    edit = Some((g, format!("{name} {before} -> {after} (window)")));
                 });
             }
             for c in conditions.iter().filter(|c| c.loop_name == loop_name) {
@@ -117,6 +287,11 @@ impl GainsPanel {
                 ui.colored_label(color, format!("{}: {:.4} vs {:.4}", c.text, c.lhs, c.rhs))
                     .on_hover_text(c.meaning);
             }
+        }
+        if let Some((g, why)) = edit
+            && self.pending.is_none()
+        {
+            self.propose(sh, g, why);
         }
         ui.separator();
         ui.label(RichText::new("Design (section 3.4)").strong());
@@ -131,36 +306,42 @@ impl GainsPanel {
             if ui.button("Design").clicked() {
                 match design::design(&p, &self.inputs) {
                     Ok(g) => {
-                        self.gains = g;
-                        self.apply(sh, "section-3.4 design (window)".into());
+                        self.propose(sh, g, "section-3.4 design (window)".into());
                         self.message = Some((true, "designed".into()));
                     }
                     Err(e) => self.message = Some((false, e)),
                 }
             }
             if ui.button("Reset to last saved").clicked() {
-                self.gains = self.saved;
-                self.apply(sh, "reset to the last saved set (window)".into());
+                self.propose(
+                    sh,
+                    self.saved,
+                    "reset to the last saved set (window)".into(),
+                );
             }
         });
+        ui.label(format!("in use: {}", self.source));
         ui.horizontal(|ui| {
             let l = ui.label("Gains file");
-            ui.text_edit_singleline(&mut self.path).labelled_by(l.id);
+            ui.add(egui::TextEdit::singleline(&mut self.path).hint_text("a .toml file to save to"))
+                .labelled_by(l.id);
         });
         ui.horizontal(|ui| {
             if ui.button("Save gains").clicked() {
                 let p = PathBuf::from(&self.path);
-                if self.guard.may_save(&p) {
+                if self.path.trim().is_empty() {
+                    self.message = Some((false, "type the gains file to save to first".into()));
+                } else if self.guard.may_save(&p) {
                     self.save(&p);
                 }
             }
             if ui.button("Load gains").clicked() {
                 match crate::control::Gains::load(&PathBuf::from(&self.path)) {
                     Ok(g) => {
-                        self.gains = g;
                         self.saved = g;
+                        self.source.clone_from(&self.path);
                         self.guard.own = Some(PathBuf::from(&self.path));
-                        self.apply(sh, format!("loaded {} (window)", self.path));
+                        self.propose(sh, g, format!("loaded {} (window)", self.path));
                         self.message = Some((true, format!("loaded {}", self.path)));
                     }
                     Err(e) => self.message = Some((false, e.to_string())),
@@ -179,6 +360,7 @@ impl GainsPanel {
         self.message = Some(match crate::files::replace(p, &self.gains.to_toml()) {
             Ok(()) => {
                 self.saved = self.gains;
+                self.source = p.display().to_string();
                 self.guard.own = Some(p.to_owned());
                 (true, format!("saved {}", p.display()))
             }
@@ -191,4 +373,26 @@ impl GainsPanel {
             ),
         });
     }
+}
+
+/// A condition with both sides, as the log and the confirmation dialog show it: "Kz1 + Kz3 <= B_z: 344.3 vs 14.08".
+fn condition_line(c: &design::Condition) -> String {
+    format!("{}: {:.4} vs {:.4}", c.text, c.lhs, c.rhs)
+}
+
+/// The gains' ranges for vehicle `p`: a decade either side of its section-3.4 design with the default inputs
+/// (its own thrust-to-weight ratio), or of `fallback` where the design fails for it.
+fn ranges_for(p: &PhysicalParams, fallback: &Gains) -> [[(f64, f64); 4]; 3] {
+    let inputs = DesignInputs {
+        a: p.thrust_to_weight,
+        ..DesignInputs::default()
+    };
+    let centre = design::design(p, &inputs).unwrap_or(*fallback);
+    let k = GainsPanel::RANGE_FACTOR;
+    crate::control::gains::LOOPS.map(|l| {
+        centre
+            .loop_gains(l)
+            .map_or([1.0; 4], |g| g.as_array())
+            .map(|v| (v / k, v * k))
+    })
 }

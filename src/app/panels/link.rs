@@ -147,23 +147,28 @@ impl LinkPanel {
         }
         ui.separator();
         ui.label(RichText::new("Emulator faults").strong());
-        if connection.is_some_and(|c| c != Connection::Emulated) {
-            ui.label("(they apply to the emulated drone only)");
+        // Only for the emulated drone: enabled while it is flown, or chosen for the next connection.
+        let udp_flown = connection.is_some_and(|c| c != Connection::Emulated);
+        let emulator = !udp_flown && (connection.is_some() || !self.use_udp);
+        if !emulator {
+            ui.label("(for the emulated drone only: a drone over UDP is flown)");
         }
         let k = &mut self.knobs;
         let mut changed = false;
-        changed |= ui
-            .add(egui::Slider::new(&mut k.loss, 0.0..=0.5).text("loss"))
-            .changed();
-        changed |= ui
-            .add(egui::Slider::new(&mut k.latency_ms, 0.0..=300.0).text("latency (ms)"))
-            .changed();
-        changed |= ui
-            .add(egui::Slider::new(&mut k.gust_mps2, 0.0..=2.0).text("wind gust (m/s²)"))
-            .changed();
-        changed |= ui
-            .add(egui::Slider::new(&mut k.noise, 0.0..=10.0).text("sensor noise (x)"))
-            .changed();
+        ui.add_enabled_ui(emulator, |ui| {
+            changed |= ui
+                .add(egui::Slider::new(&mut k.loss, 0.0..=0.5).text("loss"))
+                .changed();
+            changed |= ui
+                .add(egui::Slider::new(&mut k.latency_ms, 0.0..=300.0).text("latency (ms)"))
+                .changed();
+            changed |= ui
+                .add(egui::Slider::new(&mut k.gust_mps2, 0.0..=2.0).text("wind gust (m/s²)"))
+                .changed();
+            changed |= ui
+                .add(egui::Slider::new(&mut k.noise, 0.0..=10.0).text("sensor noise (x)"))
+                .changed();
+        });
         if changed {
             sh.send(Command::Faults(*k));
         }

@@ -107,6 +107,7 @@ impl MissionPanel {
             .snap
             .is_some_and(|s| matches!(s.phase, Phase::Mission(_) | Phase::Paused(..)));
         self.file_ui(ui);
+        self.flown_ui(ui, sh);
         self.apply_ui(ui, sh, running);
         if let Some(e) = &self.error {
             ui.colored_label(RED, e);
@@ -119,6 +120,44 @@ impl MissionPanel {
         self.waypoints_ui(ui);
         ui.separator();
         self.ellipse_ui(ui);
+    }
+
+    /// Whether the draft is the mission the flight flies: a marker when it differs.
+    pub fn draft_differs(&self, flown: &crate::mission::Mission) -> Option<bool> {
+        let m = self.check.as_ref().ok()?;
+        Some(
+            m.pieces != flown.pieces
+                || m.params != flown.params
+                || m.control != flown.control
+                || m.start != flown.start,
+        )
+    }
+
+    /// One line (truncated, never wrapped: the rows below must not move when it changes), details on hover.
+    fn flown_ui(&self, ui: &mut egui::Ui, sh: &Shared<'_>) {
+        let Some(s) = sh.snap else { return };
+        let (color, text, hover) = match self.draft_differs(&s.mission) {
+            Some(true) => (
+                AMBER,
+                "● draft differs from the mission flown",
+                format!(
+                    "\"{}\" is flown; \"Use this mission\" sends the draft to the flight",
+                    s.mission.name
+                ),
+            ),
+            Some(false) => (
+                GREEN,
+                "the draft is the mission flown",
+                format!("\"{}\"", s.mission.name),
+            ),
+            None => (
+                RED,
+                "the draft is not a valid mission",
+                "see the errors under its fields".to_owned(),
+            ),
+        };
+        ui.add(egui::Label::new(egui::RichText::new(text).color(color)).truncate())
+            .on_hover_text(hover);
     }
 
     /// The mission file: its path, load and save.
@@ -243,19 +282,11 @@ impl MissionPanel {
                 .labelled_by(lx.id);
             let lz = ui.label("z");
             let c2 = ui
-                .add(
-                    egui::DragValue::new(&mut w.z)
-                        .speed(0.05)
-                        .range(0.0..=100.0),
-                )
+                .add(egui::DragValue::new(&mut w.z).speed(0.05))
                 .labelled_by(lz.id);
             let lh = ui.label("hold s");
             let c3 = ui
-                .add(
-                    egui::DragValue::new(&mut w.hold_s)
-                        .speed(0.5)
-                        .range(0.1..=3600.0),
-                )
+                .add(egui::DragValue::new(&mut w.hold_s).speed(0.5))
                 .labelled_by(lh.id);
             let fields = [&c1, &c2, &c3];
             if fields
@@ -332,37 +363,26 @@ impl MissionPanel {
             return;
         };
         let mut responses = Vec::new();
-        let mut field =
-            |ui: &mut egui::Ui, label: &str, v: &mut f64, speed: f64, range: Option<(f64, f64)>| {
-                let l = ui.label(label);
-                let mut d = egui::DragValue::new(v).speed(speed);
-                if let Some((lo, hi)) = range {
-                    d = d.range(lo..=hi);
-                }
-                responses.push(ui.add(d).labelled_by(l.id));
-            };
+        // No clamps: a value the mission rules refuse is shown with the rule, under the fields.
+        let mut field = |ui: &mut egui::Ui, label: &str, v: &mut f64, speed: f64| {
+            let l = ui.label(label);
+            responses.push(
+                ui.add(egui::DragValue::new(v).speed(speed))
+                    .labelled_by(l.id),
+            );
+        };
         ui.horizontal(|ui| {
-            field(ui, "centre x", &mut e.center.0, 0.05, None);
-            field(ui, "centre z", &mut e.center.1, 0.05, None);
-            field(
-                ui,
-                "semi-axis x",
-                &mut e.semi_axes.0,
-                0.05,
-                Some((0.01, 50.0)),
-            );
-            field(
-                ui,
-                "semi-axis z",
-                &mut e.semi_axes.1,
-                0.05,
-                Some((0.01, 50.0)),
-            );
+            field(ui, "centre x", &mut e.center.0, 0.05);
+            field(ui, "centre z", &mut e.center.1, 0.05);
         });
         ui.horizontal(|ui| {
-            field(ui, "period s", &mut e.period_s, 1.0, Some((1.0, 3600.0)));
-            field(ui, "phase deg", &mut e.phase_deg, 1.0, None);
-            field(ui, "laps", &mut e.laps, 0.1, Some((0.1, 100.0)));
+            field(ui, "semi-axis x", &mut e.semi_axes.0, 0.05);
+            field(ui, "semi-axis z", &mut e.semi_axes.1, 0.05);
+        });
+        ui.horizontal(|ui| {
+            field(ui, "period s", &mut e.period_s, 1.0);
+            field(ui, "phase deg", &mut e.phase_deg, 1.0);
+            field(ui, "laps", &mut e.laps, 0.1);
         });
         // One undo step per edit, as for the waypoints.
         if responses

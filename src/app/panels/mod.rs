@@ -5,6 +5,7 @@
 mod controls;
 mod gains;
 mod link;
+mod log;
 mod mission;
 mod plots;
 mod recording;
@@ -14,9 +15,10 @@ use std::sync::mpsc::Sender;
 
 use egui::Color32;
 
-pub use self::controls::ControlsPanel;
+pub use self::controls::{Alarm, Banner, ControlsPanel, mission_clock};
 pub use self::gains::GainsPanel;
 pub use self::link::LinkPanel;
+pub use self::log::{Filter, LogLine, LogPanel};
 pub use self::mission::{MissionPanel, RowAction};
 pub use self::plots::{History, PlotsPanel};
 pub use self::recording::RecordingPanel;
