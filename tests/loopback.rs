@@ -96,6 +96,8 @@ fn positioning_over_udp_reaches_every_setpoint_within_15_cm_of_the_truth() {
 
 #[test]
 fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
+    let dir = scratch("loopback-hover");
+    let truth_rrd = dir.join("truth.rrd");
     let mut sim = bin()
         .args([
             "sim-drone",
@@ -105,7 +107,9 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
             "0",
             "--seed",
             "3",
+            "--save",
         ])
+        .arg(&truth_rrd)
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
@@ -122,7 +126,6 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
         .collect();
     assert_eq!(ports.len(), 2, "{line}");
     let port = |i: usize| ports[i].rsplit(':').next().unwrap().to_owned();
-    let dir = scratch("loopback-hover");
     let rrd = dir.join("hover.rrd");
     let out = bin()
         .args([
@@ -140,8 +143,28 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
         .arg(&rrd)
         .output()
         .unwrap();
-    let _ = sim.kill();
-    let _ = sim.wait();
+    // Ctrl-C ends sim-drone and finishes its own recording of the truth.
+    let interrupted = std::process::Command::new("kill")
+        .args(["-INT", &sim.id().to_string()])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !interrupted {
+        let _ = sim.kill();
+    }
+    let sim_status = sim.wait().unwrap();
+    assert!(
+        interrupted && sim_status.success(),
+        "sim-drone: {sim_status:?}"
+    );
+    let truth = pvtol_station::readback::read(&truth_rrd).unwrap();
+    let z = &truth.temporal["truth/z"].values;
+    let peak = z.iter().copied().fold(0.0, f64::max);
+    assert!(z.len() > 2000, "{} truth samples", z.len());
+    assert!(
+        peak > 0.8 && z.last().is_some_and(|z| *z < 0.05),
+        "climbed to {peak} m, ended at {:?}",
+        z.last()
+    );
     assert!(
         out.status.success(),
         "{}\n{}",

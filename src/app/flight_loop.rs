@@ -513,6 +513,12 @@ impl Loop {
             &FlightEvent::StationClosing,
         );
         flight.land(now);
+        // The window may be gone already: the terminal hears what happens.
+        eprintln!(
+            "{}: {}",
+            Connection::Drone(link.drone()),
+            FlightEvent::StationClosing
+        );
         let until = now + Duration::from_secs(20);
         while !flight.on_ground() && link.now() < until {
             if let Some(rt) = &self.rt {
@@ -520,6 +526,14 @@ impl Loop {
             } else {
                 break;
             }
+        }
+        if flight.on_ground() {
+            eprintln!("{}: landed", Connection::Drone(link.drone()));
+        } else {
+            eprintln!(
+                "{}: still airborne 20 s after the landing command: land it by hand",
+                Connection::Drone(link.drone())
+            );
         }
     }
 

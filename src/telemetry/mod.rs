@@ -619,7 +619,7 @@ impl TruthRecorder {
     /// After a physics step at `t`.
     pub fn step(&mut self, t: std::time::Duration, d: &crate::sim::ardrone::EmulatedDrone) {
         let t_ns = t.as_nanos() as i64;
-        if self.rec.is_none() || t_ns - self.last_ns < 5_000_000 {
+        if self.rec.is_none() || t_ns.saturating_sub(self.last_ns) < 5_000_000 {
             return;
         }
         self.last_ns = t_ns;
