@@ -1098,9 +1098,9 @@ fn emergency_and_failsafe_banners_latch_and_take_off_says_why_it_cannot() {
         ..Default::default()
     }));
     wait_for(&mut h, "the failsafe hover", Duration::from_secs(3), |a| {
-        a.snapshot
-            .as_ref()
-            .is_some_and(|s| s.failsafe == Some("hover"))
+        a.snapshot.as_ref().is_some_and(|s| {
+            s.failsafe == Some(pvtol_station::app::flight_loop::FailsafeInForce::Hover)
+        })
     });
     assert!(
         h.query_by_label_contains("FAILSAFE HOVER  (since")

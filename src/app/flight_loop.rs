@@ -147,6 +147,15 @@ fn finite_or(v: f64, default: f64) -> f64 {
     if v.is_finite() { v } else { default }
 }
 
+/// A failsafe of the link that has taken the drone out of the flight loop's hands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FailsafeInForce {
+    /// Stale navdata: the hover command is sent.
+    Hover,
+    /// Stale navdata for longer, or a low battery: the landing command is sent.
+    Landing,
+}
+
 /// What the loop tells the window, about 50 times a second.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
@@ -163,8 +172,8 @@ pub struct Snapshot {
     pub progress: Option<crate::link::flight::Progress>,
     /// The drone reports emergency (state bit 31) in its latest navdata.
     pub drone_emergency: bool,
-    /// The link's failsafe in force, if any: "hover" (stale navdata) or "landing" (stale or battery).
-    pub failsafe: Option<&'static str>,
+    /// The link's failsafe in force, if any.
+    pub failsafe: Option<FailsafeInForce>,
     /// Flight phase.
     pub phase: Phase,
     /// Mission time, s.
@@ -683,9 +692,9 @@ impl Loop {
             progress: flight.progress(now),
             drone_emergency: flight.drone_reports_emergency(),
             failsafe: if link.failsafe_landing() {
-                Some("landing")
+                Some(FailsafeInForce::Landing)
             } else if link.failsafe_active() {
-                Some("hover")
+                Some(FailsafeInForce::Hover)
             } else {
                 None
             },

@@ -4,7 +4,7 @@
 use egui::{Color32, RichText};
 
 use super::{AMBER, RED, SHORTCUTS, Shared, gated_button};
-use crate::app::flight_loop::{Command, Snapshot};
+use crate::app::flight_loop::{Command, FailsafeInForce, Snapshot};
 use crate::link::flight::{Action, Progress};
 
 /// What a banner reports.
@@ -46,8 +46,8 @@ impl Alarm {
     fn active(self, s: &Snapshot) -> bool {
         match self {
             Alarm::Emergency => s.drone_emergency,
-            Alarm::FailsafeHover => s.failsafe == Some("hover"),
-            Alarm::FailsafeLanding => s.failsafe == Some("landing"),
+            Alarm::FailsafeHover => s.failsafe == Some(FailsafeInForce::Hover),
+            Alarm::FailsafeLanding => s.failsafe == Some(FailsafeInForce::Landing),
         }
     }
 }
