@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::files::{FileError, Source, relative_to};
-use crate::params::{ControlSettings, PhysicalParams};
+use crate::params::{ControlSettings, DroneConfig, PhysicalParams};
 
 /// The reference at one instant: position, velocity and acceleration in the XZ plane.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -193,6 +193,8 @@ pub struct MissionSpec {
     pub params: Option<PhysicalParams>,
     /// Overrides of the control and simulation settings.
     pub control: Option<ControlSettings>,
+    /// What the station sets on the drone before flight (defaults: the AR.Drone's own).
+    pub drone: Option<DroneConfig>,
     /// The segments, flown in order.
     #[serde(default)]
     pub segment: Vec<SegmentSpec>,
@@ -419,6 +421,8 @@ pub struct Mission {
     pub params: PhysicalParams,
     /// Control settings (defaults with the file's overrides).
     pub control: ControlSettings,
+    /// What the station sets on the drone (the `[drone]` table; the AR.Drone's defaults without one).
+    pub drone: DroneConfig,
     /// Gains file named by the mission, resolved against the mission's directory.
     pub gains_path: Option<PathBuf>,
     /// The timeline.
@@ -614,6 +618,13 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
         return Err(src.error(
             src.locate_key(Some("control"), key),
             format!("[control] {key}: {msg}"),
+        ));
+    }
+    let drone = spec.drone.unwrap_or_default();
+    if let Err((key, msg)) = drone.validate() {
+        return Err(src.error(
+            src.locate_key(Some("drone"), key),
+            format!("[drone] {key}: {msg}"),
         ));
     }
     let start = match spec.start {
@@ -822,10 +833,31 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
         start,
         params,
         control,
+        drone,
         gains_path,
         pieces,
         waypoints,
     })
+}
+
+/// A drone profile (`--drone-config FILE`): a `[drone]` table as in a mission file, and nothing else.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DroneProfile {
+    drone: DroneConfig,
+}
+
+/// Loads and validates a drone profile file.
+pub fn load_drone_profile(path: &Path) -> Result<DroneConfig, FileError> {
+    let src = Source::read(path)?;
+    let p: DroneProfile = src.parse()?;
+    p.drone.validate().map_err(|(key, msg)| {
+        src.error(
+            src.locate_key(Some("drone"), key),
+            format!("[drone] {key}: {msg}"),
+        )
+    })?;
+    Ok(p.drone)
 }
 
 #[cfg(test)]

@@ -180,3 +180,70 @@ impl ControlSettings {
         Ok(())
     }
 }
+
+/// What the station sets on the drone before flight (the mission's `[drone]` table, or a drone profile given
+/// with `--drone-config`), in the drone's own units and under its own key names (`control:<key>`). Defaults
+/// and ranges are the AR.Drone's (`ardrone-protocol.md`); the input conversion divides by the values the drone
+/// confirms.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DroneConfig {
+    /// `control:euler_angle_max`, rad: the tilt of a full pitch or roll command (default 0.2094, 12 deg;
+    /// the drone takes 0 to 0.52).
+    pub euler_angle_max: f64,
+    /// `control:control_vz_max`, mm/s: the climb rate of a full gaz command (default 700; 200 to 2000).
+    pub control_vz_max: f64,
+    /// `control:control_yaw`, rad/s: the yaw rate of a full yaw command (default 1.745; 0.7 to 6.11).
+    pub control_yaw: f64,
+    /// `control:altitude_max`, mm: the drone's ceiling (default 3000; 500 to 100000, which means none).
+    pub altitude_max: f64,
+    /// `control:outdoor`: the drone's own loops tuned for wind (default false).
+    pub outdoor: bool,
+    /// `control:flight_without_shell`: the hull is off (default false).
+    pub flight_without_shell: bool,
+}
+
+impl Default for DroneConfig {
+    fn default() -> Self {
+        Self {
+            euler_angle_max: 0.2094,
+            control_vz_max: 700.0,
+            control_yaw: 1.745,
+            altitude_max: 3000.0,
+            outdoor: false,
+            flight_without_shell: false,
+        }
+    }
+}
+
+impl DroneConfig {
+    /// The numeric settings with the ranges the drone accepts: (key, value, lowest, highest).
+    pub fn ranges(&self) -> [(&'static str, f64, f64, f64); 4] {
+        [
+            ("euler_angle_max", self.euler_angle_max, 0.0, 0.52),
+            ("control_vz_max", self.control_vz_max, 200.0, 2000.0),
+            ("control_yaw", self.control_yaw, 0.7, 6.11),
+            ("altitude_max", self.altitude_max, 500.0, 100_000.0),
+        ]
+    }
+
+    /// Checks every value is finite and within what the drone accepts (a drone clamps what it does not
+    /// accept, which the station would then find only at the read-back).
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        for (key, v, lo, hi) in self.ranges() {
+            if !v.is_finite() || v < lo || v > hi {
+                return Err((key, format!("expected a number from {lo} to {hi}, got {v}")));
+            }
+        }
+        if self.euler_angle_max <= 0.0 {
+            return Err((
+                "euler_angle_max",
+                format!(
+                    "expected a tilt limit above 0 rad (the input conversion divides by it), got {}",
+                    self.euler_angle_max
+                ),
+            ));
+        }
+        Ok(())
+    }
+}

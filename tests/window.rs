@@ -1303,3 +1303,27 @@ fn nothing_overlaps_at_1400x900_or_1280x800() {
         }
     }
 }
+
+#[test]
+fn a_draft_sent_to_the_flight_keeps_what_the_editor_does_not_edit() {
+    use pvtol_station::app::mission_editor::MissionDraft;
+    let dir = common::scratch("window-draft-keeps");
+    let path = dir.join("light.toml");
+    std::fs::write(
+        &path,
+        "name = \"light\"\n[params]\nmass_kg = 0.25\n[drone]\neuler_angle_max = 0.3\n\
+         [[segment]]\nkind = \"waypoints\"\npoints = [{ x = 0.0, z = 1.0, hold_s = 5.0 }]\n",
+    )
+    .unwrap();
+    let mut draft = MissionDraft::load(&path).unwrap();
+    draft.waypoints[0].z = 1.5;
+    for m in [
+        draft.compile(&path).unwrap(),
+        draft.validate(&path).unwrap(),
+    ] {
+        assert_eq!(m.params.mass_kg, 0.25, "[params] kept");
+        assert_eq!(m.drone.euler_angle_max, 0.3, "[drone] kept");
+        assert_eq!(m.waypoints, [(0.0, 1.5)], "the edit applied");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

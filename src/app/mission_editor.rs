@@ -163,12 +163,20 @@ impl MissionDraft {
                 .and_then(|(line, _)| fields.get(line.wrapping_sub(1)).copied())
                 .unwrap_or(DraftField::Mission);
             (field, e)
-        })
+        })?;
+        // The draft's own fields hold; the mission is the loaded file as edited, with everything the editor
+        // does not edit (`[params]`, `[control]`, `[drone]`, take-off and landing).
+        self.compile(path).map_err(|e| (DraftField::Mission, e))
     }
 
-    /// Compiles the draft with the foundation's validation; `path` names it in errors.
+    /// Compiles the draft with the foundation's validation (the loaded file as edited, where there is one);
+    /// `path` names it in errors.
     pub fn compile(&self, path: &Path) -> Result<Mission, FileError> {
-        Mission::from_source(&Source::from_text(path, self.to_toml()))
+        let text = match &self.source {
+            Some(_) => self.to_file_text().map_err(|e| FileError::whole(path, e))?,
+            None => self.to_toml(),
+        };
+        Mission::from_source(&Source::from_text(path, text))
     }
 
     /// A draft from a mission file: its waypoints (and hover points) and its first ellipse. Take-off and

@@ -4,6 +4,7 @@
 
 pub mod at;
 pub mod client;
+pub mod config;
 pub mod estimate;
 pub mod events;
 pub mod flight;

@@ -1,0 +1,222 @@
+//! The drone's configuration in the protocol's forms: the CONFIG settings the station sends (one at a time,
+//! each acknowledged), and the configuration dump the drone writes on TCP 5559 after `AT*CTRL=4`, read back
+//! and compared with what was sent.
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+use crate::params::DroneConfig;
+
+/// One of the settings the station makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ConfigKey {
+    /// `control:euler_angle_max`.
+    EulerAngleMax,
+    /// `control:control_vz_max`.
+    ControlVzMax,
+    /// `control:control_yaw`.
+    ControlYaw,
+    /// `control:altitude_max`.
+    AltitudeMax,
+    /// `control:outdoor`.
+    Outdoor,
+    /// `control:flight_without_shell`.
+    FlightWithoutShell,
+}
+
+impl ConfigKey {
+    /// Every key, in the order they are sent.
+    pub const ALL: [ConfigKey; 6] = [
+        ConfigKey::EulerAngleMax,
+        ConfigKey::ControlVzMax,
+        ConfigKey::ControlYaw,
+        ConfigKey::AltitudeMax,
+        ConfigKey::Outdoor,
+        ConfigKey::FlightWithoutShell,
+    ];
+
+    /// The drone's name of the key: `control:euler_angle_max`, ...
+    pub fn drone_key(self) -> &'static str {
+        match self {
+            ConfigKey::EulerAngleMax => "control:euler_angle_max",
+            ConfigKey::ControlVzMax => "control:control_vz_max",
+            ConfigKey::ControlYaw => "control:control_yaw",
+            ConfigKey::AltitudeMax => "control:altitude_max",
+            ConfigKey::Outdoor => "control:outdoor",
+            ConfigKey::FlightWithoutShell => "control:flight_without_shell",
+        }
+    }
+
+    /// The key as the `[drone]` table names it: `euler_angle_max`, ...
+    pub fn name(self) -> &'static str {
+        &self.drone_key()["control:".len()..]
+    }
+
+    /// The value of this key in `c`, as the SDK prints it: floats `%f`, integers `%d`, `TRUE`/`FALSE`.
+    pub fn value(self, c: &DroneConfig) -> String {
+        let b = |v: bool| if v { "TRUE" } else { "FALSE" }.to_owned();
+        match self {
+            ConfigKey::EulerAngleMax => format!("{:.6}", c.euler_angle_max),
+            ConfigKey::ControlVzMax => format!("{}", c.control_vz_max.round() as i64),
+            ConfigKey::ControlYaw => format!("{:.6}", c.control_yaw),
+            ConfigKey::AltitudeMax => format!("{}", c.altitude_max.round() as i64),
+            ConfigKey::Outdoor => b(c.outdoor),
+            ConfigKey::FlightWithoutShell => b(c.flight_without_shell),
+        }
+    }
+
+    /// Whether the value the drone reports means the value sent: numbers equal to the drone's float
+    /// precision (a relative 1e-5), booleans exactly.
+    pub fn agrees(self, sent: &str, reported: &str) -> bool {
+        match self {
+            ConfigKey::Outdoor | ConfigKey::FlightWithoutShell => {
+                sent.eq_ignore_ascii_case(reported.trim())
+            }
+            _ => match (sent.parse::<f64>(), reported.trim().parse::<f64>()) {
+                (Ok(a), Ok(b)) if a.is_finite() && b.is_finite() => {
+                    (a - b).abs() <= 1e-5 * a.abs().max(b.abs()).max(1e-3)
+                }
+                _ => false,
+            },
+        }
+    }
+}
+
+impl fmt::Display for ConfigKey {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.drone_key())
+    }
+}
+
+impl std::str::FromStr for ConfigKey {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let s = s.trim().trim_start_matches("control:");
+        ConfigKey::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "expected one of {}, got {s:?}",
+                    ConfigKey::ALL.map(ConfigKey::name).join(", ")
+                )
+            })
+    }
+}
+
+/// The settings of `c` in the order they are sent: (key, value).
+pub fn settings(c: &DroneConfig) -> Vec<(ConfigKey, String)> {
+    ConfigKey::ALL.iter().map(|k| (*k, k.value(c))).collect()
+}
+
+/// The drone's configuration dump: lines `section:key = value`; anything else is skipped.
+pub fn parse_dump(text: &str) -> BTreeMap<String, String> {
+    text.lines()
+        .filter_map(|l| {
+            let (k, v) = l.split_once('=')?;
+            let k = k.trim();
+            (k.contains(':') && !k.contains(char::is_whitespace))
+                .then(|| (k.to_owned(), v.trim().to_owned()))
+        })
+        .collect()
+}
+
+/// Why the drone's configuration is not the one the station asked for.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// The drone did not acknowledge a CONFIG (state bit 6) in time.
+    #[error(
+        "the drone did not acknowledge {key} = {value} (command ACK, state bit 6) within {within_s} s"
+    )]
+    NoAck {
+        /// The key.
+        key: ConfigKey,
+        /// The value sent.
+        value: String,
+        /// How long the station waited, s.
+        within_s: f64,
+    },
+    /// The configuration port could not be reached or read.
+    #[error("cannot read the drone's configuration on TCP port {port}: {reason}")]
+    Unreadable {
+        /// The port (5559 on a drone).
+        port: u16,
+        /// What failed.
+        reason: String,
+    },
+    /// A value the drone did not take.
+    #[error("the drone did not take {key}: sent {sent}, the drone reports {reported}")]
+    Refused {
+        /// The key.
+        key: ConfigKey,
+        /// What was sent.
+        sent: String,
+        /// What the drone reports ("nothing" when the key is missing from its dump).
+        reported: String,
+    },
+}
+
+/// Compares the dump with what was sent: the configuration the drone confirmed, or the first key it did not
+/// take.
+pub fn verify(
+    sent: &DroneConfig,
+    dump: &BTreeMap<String, String>,
+) -> Result<DroneConfig, ConfigError> {
+    for (key, value) in settings(sent) {
+        match dump.get(key.drone_key()) {
+            Some(r) if key.agrees(&value, r) => {}
+            r => {
+                return Err(ConfigError::Refused {
+                    key,
+                    sent: value,
+                    reported: r.cloned().unwrap_or_else(|| "nothing".into()),
+                });
+            }
+        }
+    }
+    Ok(*sent)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_dump_in_the_drones_format_confirms_what_was_sent_or_names_the_key_it_did_not_take() {
+        let c = DroneConfig::default();
+        let dump = "general:num_version_soft = 2.4.8\n\
+                    control:euler_angle_max = 2.0940000e-01\n\
+                    control:control_vz_max = 700\n\
+                    control:control_yaw = 1.7450000e+00\n\
+                    control:altitude_max = 3000\n\
+                    control:outdoor = FALSE\n\
+                    control:flight_without_shell = FALSE\n\
+                    garbage line\n";
+        assert_eq!(verify(&c, &parse_dump(dump)), Ok(c));
+        let kept = dump.replace("2.0940000e-01", "5.2000000e-01");
+        assert_eq!(
+            verify(&c, &parse_dump(&kept)),
+            Err(ConfigError::Refused {
+                key: ConfigKey::EulerAngleMax,
+                sent: "0.209400".into(),
+                reported: "5.2000000e-01".into(),
+            })
+        );
+        let missing = dump.replace("control:outdoor = FALSE\n", "");
+        assert!(matches!(
+            verify(&c, &parse_dump(&missing)),
+            Err(ConfigError::Refused { key: ConfigKey::Outdoor, ref reported, .. }) if reported == "nothing"
+        ));
+        assert_eq!("outdoor".parse::<ConfigKey>(), Ok(ConfigKey::Outdoor));
+        assert_eq!(
+            "control:euler_angle_max".parse::<ConfigKey>(),
+            Ok(ConfigKey::EulerAngleMax)
+        );
+        assert!(
+            "speed"
+                .parse::<ConfigKey>()
+                .unwrap_err()
+                .contains("expected one of")
+        );
+    }
+}
