@@ -89,7 +89,7 @@ fn loopback_latency() -> Vec<Duration> {
     rt.block_on(async {
         let at = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
         let nav = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
-        let drone = DroneAddress { ip: [127, 0, 0, 1].into(), at_port: at.local_addr().unwrap().port(), navdata_port: nav.local_addr().unwrap().port() };
+        let drone = DroneAddress { ip: [127, 0, 0, 1].into(), at_port: at.local_addr().unwrap().port(), navdata_port: nav.local_addr().unwrap().port(), config_port: 0 };
         let m = mission("hover.toml");
         let dir = std::env::temp_dir().join(format!("pvtol-station-latency-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -98,7 +98,9 @@ fn loopback_latency() -> Vec<Duration> {
         let stream = telemetry::open_stream(&Targets { save: Some(rrd), connect: None }, "latency").unwrap();
         let tel = Telemetry::new(stream, &m).unwrap().with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS);
         let flying = tokio::spawn(async move {
-            let mut flight = DroneFlight::new(&m, default_gains(), FlightConfig::default(), drone.navdata());
+            // The harness serves no configuration port: the drone's configuration is not set here.
+            let cfg = FlightConfig { configure: false, ..Default::default() };
+            let mut flight = DroneFlight::new(&m, default_gains(), cfg, drone.navdata());
             let mut rec = DroneRecorder::new(m.settle_time_s, Some(tel));
             udp::fly(&mut flight, drone, &mut rec, None, std::future::pending()).await.unwrap();
             rec.finish();

@@ -33,6 +33,8 @@ pub fn resolve_gains(m: &Mission, gains: Option<&Path>) -> Result<Gains, FileErr
 pub struct EventRecord {
     /// Mission time, s (negative before the mission clock starts: 0 there).
     pub t_s: f64,
+    /// The link's time, s since the flight began (its first wake-up).
+    pub link_s: f64,
     /// `INFO`, `WARN` or `ERROR`.
     pub level: Level,
     /// The kind of event ([`FlightEvent::kind`]): `landed`, `stale_hover`, ...
@@ -42,10 +44,11 @@ pub struct EventRecord {
 }
 
 impl EventRecord {
-    /// The record of `event` at `t_s`.
-    pub fn new(t_s: f64, event: &FlightEvent) -> Self {
+    /// The record of `event` at mission time `t_s` and link time `link_s`.
+    pub fn new(t_s: f64, link_s: f64, event: &FlightEvent) -> Self {
         Self {
             t_s,
+            link_s,
             level: event.level(),
             event: event.kind(),
             text: event.to_string(),
@@ -239,7 +242,8 @@ pub fn fly_link(
         events: recorder
             .events
             .iter()
-            .map(|(t, e)| EventRecord::new(*t, e))
+            .zip(&recorder.event_link_times)
+            .map(|((t, e), at)| EventRecord::new(*t, at.as_secs_f64(), e))
             .collect(),
         ticks_without_estimate,
     };

@@ -211,6 +211,9 @@ fn fly(mutate: Mutator, also: impl FnOnce(&Proxy) + Send) -> Outcome {
             &proxy.at_port.to_string(),
             "--navdata-port",
             &proxy.navdata_port.to_string(),
+            // The configuration channel (TCP) goes to the drone directly: the proxy handles datagrams.
+            "--config-port",
+            &sim.config_port.to_string(),
         ])
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())

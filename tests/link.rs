@@ -743,7 +743,9 @@ proptest::proptest! {
         )
     ) {
         let m = mission("hover.toml");
-        let mut flight = DroneFlight::new(&m, default_gains(), FlightConfig::default(), drone());
+        // This drone answers no CONFIG: the station sets nothing here.
+        let cfg = FlightConfig { configure: false, ..Default::default() };
+        let mut flight = DroneFlight::new(&m, default_gains(), cfg, drone());
         let ms = Duration::from_millis;
         // A drone already flying: the unattended flight starts its mission at once.
         let hovering = |seq: u32, demo: NavdataDemo, state: DroneState| {

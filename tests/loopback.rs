@@ -6,7 +6,6 @@ use common::*;
 
 use common::sim_drone::SimDrone;
 
-use std::process::Stdio;
 use std::time::Duration;
 
 use pvtol_station::control::default_gains;
@@ -98,60 +97,19 @@ fn positioning_over_udp_reaches_every_setpoint_within_15_cm_of_the_truth() {
 fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
     let dir = scratch("loopback-hover");
     let truth_rrd = dir.join("truth.rrd");
-    let mut sim = bin()
-        .args([
-            "sim-drone",
-            "--at-port",
-            "0",
-            "--navdata-port",
-            "0",
-            "--seed",
-            "3",
-            "--save",
-        ])
-        .arg(&truth_rrd)
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    std::io::BufRead::read_line(
-        &mut std::io::BufReader::new(sim.stdout.take().unwrap()),
-        &mut line,
-    )
-    .unwrap();
-    let ports: Vec<&str> = line
-        .split_whitespace()
-        .filter(|w| w.starts_with("127.0.0.1:"))
-        .map(|w| w.trim_end_matches(','))
-        .collect();
-    assert_eq!(ports.len(), 2, "{line}");
-    let port = |i: usize| ports[i].rsplit(':').next().unwrap().to_owned();
+    let truth_arg = truth_rrd.display().to_string();
+    let sim = common::sim_drone::SimDroneProcess::start(&["--seed", "3", "--save", &truth_arg]);
     let rrd = dir.join("hover.rrd");
     let out = bin()
-        .args([
-            "fly",
-            "missions/hover.toml",
-            "--drone",
-            "127.0.0.1",
-            "--at-port",
-            &port(0),
-            "--navdata-port",
-            &port(1),
-            "--json",
-            "--save",
-        ])
+        .args(["fly", "missions/hover.toml"])
+        .args(sim.drone_args())
+        .args(["--json", "--save"])
         .arg(&rrd)
         .output()
         .unwrap();
     // Ctrl-C ends sim-drone and finishes its own recording of the truth.
-    let interrupted = std::process::Command::new("kill")
-        .args(["-INT", &sim.id().to_string()])
-        .status()
-        .is_ok_and(|s| s.success());
-    if !interrupted {
-        let _ = sim.kill();
-    }
-    let sim_status = sim.wait().unwrap();
+    let sim_status = sim.interrupt();
+    let interrupted = sim_status.success();
     assert!(
         interrupted && sim_status.success(),
         "sim-drone: {sim_status:?}"

@@ -183,6 +183,7 @@ fn point_at(h: &mut Harness<'_, App>, sim: &SimDrone) {
     link.address = "127.0.0.1".into();
     link.at_port = sim.at_port;
     link.navdata_port = sim.navdata_port;
+    link.config_port = sim.config_port;
     h.step();
 }
 

@@ -24,7 +24,7 @@ use crate::sim::network::Faults;
 use crate::telemetry::{self, Targets, Telemetry};
 
 /// Every action, for availability reports.
-pub const ACTIONS: [Action; 8] = [
+pub const ACTIONS: [Action; 9] = [
     Action::TakeOff,
     Action::Start,
     Action::Pause,
@@ -33,6 +33,7 @@ pub const ACTIONS: [Action; 8] = [
     Action::Hover,
     Action::Land,
     Action::Emergency,
+    Action::ResetEmergency,
 ];
 
 /// Which drone the loop flies.
@@ -191,7 +192,9 @@ pub struct Snapshot {
     /// Gains in use.
     pub gains: Gains,
     /// Whether each of [`ACTIONS`] can act now, or why not.
-    pub can: [Result<(), &'static str>; 8],
+    pub can: [Result<(), &'static str>; 9],
+    /// The pre-flight checklist (see [`DroneFlight::preflight`]).
+    pub preflight: Vec<crate::link::flight::PreflightItem>,
     /// Events since the last snapshot: (session time s, level, text).
     pub events: Vec<(f64, Level, String)>,
     /// The recording in progress.
@@ -710,6 +713,7 @@ impl Loop {
             health: link.health(now),
             gains: *flight.controller().gains(),
             can: ACTIONS.map(|a| flight.can(a)),
+            preflight: flight.preflight(),
             events: Vec::new(),
             recording: self.recording.clone(),
             error: None,
@@ -745,6 +749,7 @@ impl Loop {
                     health: LinkHealth::default(),
                     gains: self.gains,
                     can: ACTIONS.map(|_| Err("")),
+                    preflight: Vec::new(),
                     events: Vec::new(),
                     recording: None,
                     error: None,
@@ -757,6 +762,7 @@ impl Loop {
                 s.can_disconnect = Err("not connected");
                 s.health = LinkHealth::default();
                 s.can = ACTIONS.map(|_| Err("not connected: connect to a drone first"));
+                s.preflight.clear();
                 s.gains = self.gains;
                 s.mission_name = self.mission.name.clone();
                 s.mission = self.flown.clone();

@@ -162,6 +162,7 @@ impl App {
             link.address = d.ip.to_string();
             link.at_port = d.at_port;
             link.navdata_port = d.navdata_port;
+            link.config_port = d.config_port;
         }
         Ok(Self {
             flight,

@@ -50,6 +50,13 @@ pub struct FlyArgs {
     /// Seconds the drone has to reach flight after the take-off command.
     #[arg(long, default_value_t = 10.0, value_parser = positive_seconds)]
     pub takeoff_timeout_s: f64,
+    /// A drone profile: a `[drone]` table to set on the drone instead of the mission's.
+    #[arg(long)]
+    pub drone_config: Option<PathBuf>,
+    /// A drone found in emergency on the ground is reset first (REF bit 8 until state bit 31 clears), then
+    /// the pre-flight checks run again.
+    #[arg(long)]
+    pub reset_emergency: bool,
 }
 
 impl FlyArgs {
@@ -65,6 +72,8 @@ impl FlyArgs {
             link: DroneArgs::default(),
             full_navdata: false,
             takeoff_timeout_s: 10.0,
+            drone_config: None,
+            reset_emergency: false,
         }
     }
 }
@@ -99,6 +108,10 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
         };
         opts.flight.link.full_navdata = a.full_navdata;
         opts.flight.takeoff_timeout = Duration::from_secs_f64(a.takeoff_timeout_s);
+        opts.flight.reset_emergency = a.reset_emergency;
+        if let Some(p) = &a.drone_config {
+            opts.flight.drone = Some(crate::mission::load_drone_profile(p)?);
+        }
         runner::fly_link(&m, gains, &opts, targets).map_err(|f| (f.error, f.report))
     } else {
         runner::fly_ideal(&m, gains, targets).map_err(|e| (e, None))

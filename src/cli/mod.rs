@@ -47,6 +47,9 @@ pub struct DroneArgs {
     /// The drone's navdata port (with --drone).
     #[arg(long, default_value_t = 5554)]
     pub navdata_port: u16,
+    /// The drone's configuration port, TCP (with --drone).
+    #[arg(long, default_value_t = 5559)]
+    pub config_port: u16,
 }
 
 impl Default for DroneArgs {
@@ -55,6 +58,7 @@ impl Default for DroneArgs {
             drone: None,
             at_port: 5556,
             navdata_port: 5554,
+            config_port: 5559,
         }
     }
 }
@@ -66,6 +70,7 @@ impl DroneArgs {
             ip,
             at_port: self.at_port,
             navdata_port: self.navdata_port,
+            config_port: self.config_port,
         })
     }
 }

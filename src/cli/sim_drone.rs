@@ -7,7 +7,8 @@ use std::time::Duration;
 use clap::Args;
 
 use super::{ExitCode, Failure};
-use crate::sim::ardrone::{EmulatedDrone, EmulatorConfig};
+use crate::link::config::ConfigKey;
+use crate::sim::ardrone::{EmergencyCause, EmulatedDrone, EmulatorConfig};
 use crate::sim::network::Faults;
 use crate::sim::udp::{SimDroneOptions, SimDroneServer};
 use crate::telemetry::{self, Targets, TelemetryError};
@@ -24,6 +25,9 @@ pub struct SimDroneArgs {
     /// Navdata port (0: any free port).
     #[arg(long, default_value_t = 5554)]
     pub navdata_port: u16,
+    /// Configuration port, TCP (0: any free port).
+    #[arg(long, default_value_t = 5559)]
+    pub config_port: u16,
     /// Fraction of datagrams lost, each direction.
     #[arg(long, default_value_t = 0.0, value_parser = fraction)]
     pub loss: f64,
@@ -45,6 +49,57 @@ pub struct SimDroneArgs {
     /// Record the emulator's own true state to this .rrd (never overwritten).
     #[arg(long)]
     pub save: Option<PathBuf>,
+    /// Boot in emergency with this cause: user, cutout, motors, angles, wind, ultrasound.
+    #[arg(long)]
+    pub boot_emergency: Option<EmergencyCause>,
+    /// Battery charge at start, percent (the drone refuses take-off under 20 %).
+    #[arg(long, default_value_t = 100.0, value_parser = percent)]
+    pub battery: f64,
+    /// A motor cuts out this long after take-off: the drone falls, emergency with state bit 22.
+    #[arg(long, value_parser = seconds)]
+    pub cutout_at_s: Option<f64>,
+    /// The sonar goes deaf this long after start: altitude frozen, state bit 21.
+    #[arg(long, value_parser = seconds)]
+    pub sonar_deaf_at_s: Option<f64>,
+    /// Emergency (state bit 19) when |pitch| or |roll| exceeds this, degrees.
+    #[arg(long, default_value_t = 60.0, value_parser = degrees)]
+    pub angle_limit_deg: f64,
+    /// Acknowledge this key's CONFIG but keep the drone's own value: euler_angle_max, control_vz_max,
+    /// control_yaw, altitude_max, outdoor, flight_without_shell.
+    #[arg(long)]
+    pub refuse_config: Option<ConfigKey>,
+    /// The drone's own `control:euler_angle_max` at boot, rad (a real drone keeps what its owner set; the
+    /// phone app allows up to 0.52).
+    #[arg(long, default_value_t = 0.2094, value_parser = tilt)]
+    pub euler_angle_max: f64,
+}
+
+fn percent(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=100.0).contains(&v) => Ok(v),
+        _ => Err(format!("expected a percentage in [0, 100], got `{s}`")),
+    }
+}
+
+fn seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("expected seconds >= 0, got `{s}`")),
+    }
+}
+
+fn degrees(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 180.0 => Ok(v),
+        _ => Err(format!("expected degrees in (0, 180], got `{s}`")),
+    }
+}
+
+fn tilt(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 0.52 => Ok(v),
+        _ => Err(format!("expected a tilt limit in (0, 0.52] rad, got `{s}`")),
+    }
 }
 
 fn fraction(s: &str) -> Result<f64, String> {
@@ -78,6 +133,7 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
         bind: a.bind,
         at_port: a.at_port,
         navdata_port: a.navdata_port,
+        config_port: a.config_port,
         faults,
         seed: a.seed,
     };
@@ -104,6 +160,13 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
     rt.block_on(async {
         let drone = EmulatedDrone::new(EmulatorConfig {
             seed: a.seed,
+            battery_start_percent: a.battery,
+            boot_emergency: a.boot_emergency,
+            cutout_after_takeoff_s: a.cutout_at_s,
+            sonar_deaf_at_s: a.sonar_deaf_at_s,
+            angle_limit_rad: a.angle_limit_deg.to_radians(),
+            refuse_config: a.refuse_config,
+            euler_angle_max_rad: a.euler_angle_max,
             ..Default::default()
         });
         let server = SimDroneServer::bind(opts, drone).await.map_err(|e| {
@@ -113,7 +176,8 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
             ))
         })?;
         let (at, nav) = server.local_addrs().map_err(|e| system(e.to_string()))?;
-        println!("sim-drone: AT commands on {at}, navdata on {nav}");
+        let config = server.config_addr().map_err(|e| system(e.to_string()))?;
+        println!("sim-drone: AT commands on {at}, navdata on {nav}, configuration on {config}");
         use std::io::Write as _;
         let _ = std::io::stdout().flush();
         let mut truth = telemetry::TruthRecorder::new(rec);

@@ -13,8 +13,10 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 use super::at::{AtCommand, AtEncoder, Pcmd};
+use super::config::{self, ConfigError, ConfigKey};
 use super::navdata::{self, ControlState, Navdata, StateBit};
 use super::trust::{self, DropReport, DropReports, Dropped, SequenceVerdict, SequenceWindow};
+use crate::params::DroneConfig;
 
 /// The wake-up the SDK sends to the navdata port: the int32 1.
 pub const WAKE_UP: [u8; 4] = [1, 0, 0, 0];
@@ -40,6 +42,11 @@ pub struct LinkConfig {
     /// Also send REF + PCMD right after each fresh navdata packet (the command computed at the last control
     /// tick), so that the drone hears an answer to what it reported without waiting for the period.
     pub pcmd_on_navdata: bool,
+    /// The configuration to set on the drone once navdata flows in the right mode, each key with the
+    /// CONFIG + ACK handshake, then read back (`AT*CTRL=4`, TCP 5559) and compared; `None`: set nothing.
+    pub drone: Option<DroneConfig>,
+    /// How long one CONFIG may wait for its acknowledgement, and the dump for its first bytes (default 3 s).
+    pub setup_timeout: Duration,
 }
 
 impl Default for LinkConfig {
@@ -53,6 +60,8 @@ impl Default for LinkConfig {
             battery_land_percent: 15,
             full_navdata: false,
             pcmd_on_navdata: true,
+            drone: None,
+            setup_timeout: Duration::from_secs(3),
         }
     }
 }
@@ -121,6 +130,50 @@ pub enum LinkEvent {
         /// The new origin.
         to: u32,
     },
+    /// The drone took every setting of [`LinkConfig::drone`], as its configuration dump confirms.
+    Configured(DroneConfig),
+    /// The drone's configuration is not the one asked for, or could not be read.
+    ConfigFailed(ConfigError),
+    /// The drone's emergency state was reset (state bit 31 cleared after REF bit 8).
+    EmergencyCleared,
+}
+
+/// Where the setting of the drone's configuration is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Setup {
+    /// Nothing to set ([`LinkConfig::drone`] is `None`).
+    Off,
+    /// Waiting for navdata in the right mode.
+    Waiting,
+    /// Sending one setting: its key and value, whether the drone has acknowledged it (then the CTRL 5 that
+    /// clears the acknowledgement is sent), and when it was first sent.
+    Sending {
+        /// The key.
+        key: ConfigKey,
+        /// The value.
+        value: String,
+        /// Acknowledged (state bit 6 seen).
+        acked: bool,
+        /// First sent.
+        since: Duration,
+    },
+    /// Every setting acknowledged: the configuration channel (TCP 5559) is wanted; `asked` once the driver
+    /// was told.
+    WantDump {
+        /// The driver was told.
+        asked: bool,
+        /// Since.
+        since: Duration,
+    },
+    /// The channel is open: `AT*CTRL=4` sent (and repeated), the dump awaited.
+    Reading {
+        /// Since the channel opened.
+        since: Duration,
+    },
+    /// Confirmed by the drone's dump.
+    Done(DroneConfig),
+    /// Failed.
+    Failed(ConfigError),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -181,6 +234,10 @@ pub struct LinkClient {
     events: VecDeque<LinkEvent>,
     now_seen: Duration,
     closed: bool,
+    setup: Setup,
+    setup_queue: VecDeque<(ConfigKey, String)>,
+    last_setup_send: Option<Duration>,
+    reset_pending: bool,
 }
 
 /// The link's timers.
@@ -198,11 +255,13 @@ pub enum Timer {
     StaleLand,
     /// A report of dropped datagrams that has come due.
     Report,
+    /// The drone's configuration: the next CONFIG, CTRL 5 or CTRL 4 repeat, or its time-out.
+    Setup,
 }
 
 /// One deadline per [`Timer`]; `None` where it is not armed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct Timers([Option<Duration>; 6]);
+pub struct Timers([Option<Duration>; 7]);
 
 impl Timers {
     /// The deadline of `t`.
@@ -250,12 +309,210 @@ impl LinkClient {
             events: VecDeque::new(),
             now_seen: Duration::ZERO,
             closed: false,
+            setup: if cfg.drone.is_some() {
+                Setup::Waiting
+            } else {
+                Setup::Off
+            },
+            setup_queue: cfg
+                .drone
+                .as_ref()
+                .map(config::settings)
+                .unwrap_or_default()
+                .into(),
+            last_setup_send: None,
+            reset_pending: false,
         }
     }
 
     /// The configuration.
     pub fn config(&self) -> &LinkConfig {
         &self.cfg
+    }
+
+    /// Where the setting of the drone's configuration is.
+    pub fn setup(&self) -> &Setup {
+        &self.setup
+    }
+
+    /// Whether the driver should open the configuration channel (TCP 5559) now: true once, when every
+    /// setting has been acknowledged. The driver then calls [`Self::config_channel_open`] (or
+    /// [`Self::config_channel_failed`]), and hands what the drone writes to [`Self::handle_config_dump`].
+    pub fn wants_config_channel(&mut self) -> bool {
+        match &mut self.setup {
+            Setup::WantDump { asked, .. } if !*asked => {
+                *asked = true;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The configuration channel is open: `AT*CTRL=4` asks the drone for its dump.
+    pub fn config_channel_open(&mut self, now: Duration) {
+        self.now_seen = self.now_seen.max(now);
+        if matches!(self.setup, Setup::WantDump { .. }) {
+            self.setup = Setup::Reading { since: now };
+            self.queued.push(AtCommand::Ctrl { mode: 4, arg: 0 });
+            self.last_setup_send = Some(now);
+        }
+    }
+
+    /// The configuration channel could not be opened or read.
+    pub fn config_channel_failed(&mut self, now: Duration, port: u16, reason: String) {
+        self.now_seen = self.now_seen.max(now);
+        if matches!(self.setup, Setup::WantDump { .. } | Setup::Reading { .. }) {
+            self.setup_failed(ConfigError::Unreadable { port, reason });
+        }
+    }
+
+    /// The drone's configuration dump (the text it wrote on the channel): compared with what was sent.
+    pub fn handle_config_dump(&mut self, now: Duration, text: &str) {
+        self.now_seen = self.now_seen.max(now);
+        let (Setup::Reading { .. } | Setup::WantDump { .. }, Some(sent)) =
+            (&self.setup, self.cfg.drone)
+        else {
+            return;
+        };
+        match config::verify(&sent, &config::parse_dump(text)) {
+            Ok(c) => {
+                self.setup = Setup::Done(c);
+                self.events.push_back(LinkEvent::Configured(c));
+            }
+            Err(e) => self.setup_failed(e),
+        }
+    }
+
+    fn setup_failed(&mut self, e: ConfigError) {
+        self.setup = Setup::Failed(e.clone());
+        self.events.push_back(LinkEvent::ConfigFailed(e));
+    }
+
+    /// The next setting, or the read-back once every one is acknowledged.
+    fn next_setting(&mut self, now: Duration) {
+        match self.setup_queue.pop_front() {
+            Some((key, value)) => {
+                self.queued.push(AtCommand::Config {
+                    key: key.drone_key().into(),
+                    value: value.clone(),
+                });
+                self.setup = Setup::Sending {
+                    key,
+                    value,
+                    acked: false,
+                    since: now,
+                };
+                self.last_setup_send = Some(now);
+            }
+            None => {
+                self.setup = Setup::WantDump {
+                    asked: false,
+                    since: now,
+                }
+            }
+        }
+    }
+
+    /// The handshake of the setting in flight: ACK seen -> CTRL 5; ACK cleared -> the next setting.
+    fn advance_setup(&mut self, now: Duration, nd: &Navdata) {
+        let ack = nd.state.get(StateBit::CommandAck);
+        match &mut self.setup {
+            Setup::Sending { acked, .. } if !*acked && ack => {
+                *acked = true;
+                self.queued.push(AtCommand::Ctrl { mode: 5, arg: 0 });
+                self.last_setup_send = Some(now);
+            }
+            Setup::Sending { acked: true, .. } if !ack => self.next_setting(now),
+            _ => {}
+        }
+    }
+
+    /// Repeats what the drone has not answered yet, and gives up after [`LinkConfig::setup_timeout`].
+    fn setup_timeout(&mut self, now: Duration) {
+        let due = self
+            .last_setup_send
+            .is_none_or(|t| now.saturating_sub(t) >= self.cfg.retry_period);
+        let limit = self.cfg.setup_timeout;
+        match self.setup.clone() {
+            Setup::Sending {
+                key, value, since, ..
+            } if now.saturating_sub(since) > limit => self.setup_failed(ConfigError::NoAck {
+                key,
+                value,
+                within_s: limit.as_secs_f64(),
+            }),
+            Setup::Sending {
+                key, value, acked, ..
+            } if due => {
+                self.queued.push(if acked {
+                    AtCommand::Ctrl { mode: 5, arg: 0 }
+                } else {
+                    AtCommand::Config {
+                        key: key.drone_key().into(),
+                        value,
+                    }
+                });
+                self.last_setup_send = Some(now);
+            }
+            Setup::WantDump { since, .. } | Setup::Reading { since }
+                if now.saturating_sub(since) > limit =>
+            {
+                self.setup_failed(ConfigError::Unreadable {
+                    port: 5559,
+                    reason: format!(
+                        "no configuration arrived within {} s of AT*CTRL=4",
+                        limit.as_secs_f64()
+                    ),
+                })
+            }
+            Setup::Reading { .. }
+                if due
+                    && now.saturating_sub(self.last_setup_send.unwrap_or(now))
+                        >= Duration::from_millis(500) =>
+            {
+                self.queued.push(AtCommand::Ctrl { mode: 4, arg: 0 });
+                self.last_setup_send = Some(now);
+            }
+            _ => {}
+        }
+    }
+
+    /// The setup's next deadline.
+    fn setup_deadline(&self) -> Option<Duration> {
+        let last = self.last_setup_send.unwrap_or(self.now_seen);
+        let limit = self.cfg.setup_timeout;
+        match &self.setup {
+            Setup::Sending { since, .. } => {
+                Some((last + self.cfg.retry_period).min(*since + limit))
+            }
+            Setup::WantDump { since, .. } => Some(*since + limit),
+            Setup::Reading { since } => {
+                Some((last + Duration::from_millis(500)).min(*since + limit))
+            }
+            _ => None,
+        }
+    }
+
+    /// Sends FTRIM (flat trim) with the next commands, if the drone reports landed.
+    pub fn flat_trim(&mut self) {
+        if matches!(self.control_state(), Some(ControlState::Landed)) {
+            self.queued.push(AtCommand::Ftrim);
+        }
+    }
+
+    /// Resets the drone's emergency state: REF with bit 8 set until the drone reports bit 31 clear (the
+    /// drone toggles emergency on the bit's rising edge). Only for a drone on the ground in emergency; the
+    /// caller checks.
+    pub fn reset_emergency(&mut self) {
+        self.reset_pending = true;
+        self.emergency_pending = false;
+        self.wish = Wish::Landed;
+        self.command = Pcmd::HOVER;
+    }
+
+    /// Whether a reset of the emergency state is being sent.
+    pub fn resetting_emergency(&self) -> bool {
+        self.reset_pending
     }
 
     /// Whether the handshake is done and navdata flows in the requested mode.
@@ -431,6 +688,10 @@ impl LinkClient {
         if state.get(StateBit::Emergency) && self.emergency_pending && self.wish == Wish::Landed {
             self.emergency_pending = false;
         }
+        if self.reset_pending && !state.get(StateBit::Emergency) {
+            self.reset_pending = false;
+            self.events.push_back(LinkEvent::EmergencyCleared);
+        }
         if let Some(d) = nd.demo
             && d.battery_percent <= self.cfg.battery_land_percent
             && !self.battery_land
@@ -442,6 +703,13 @@ impl LinkClient {
                 .push_back(LinkEvent::Failsafe(Failsafe::BatteryLand));
         }
         self.advance_handshake(now, &nd);
+        if self.phase == Phase::Ready {
+            if self.setup == Setup::Waiting {
+                self.next_setting(now);
+            } else {
+                self.advance_setup(now, &nd);
+            }
+        }
         self.pcmd_now |= self.cfg.pcmd_on_navdata && self.phase == Phase::Ready;
         self.events.push_back(LinkEvent::Navdata(Box::new(nd)));
     }
@@ -524,6 +792,7 @@ impl LinkClient {
             t.set(Timer::Send, send);
         }
         t.set(Timer::Report, self.drops.next_due());
+        t.set(Timer::Setup, self.setup_deadline());
         if self.last_fresh.is_some() {
             t.set(
                 Timer::Pcmd,
@@ -636,6 +905,7 @@ impl LinkClient {
         for r in self.drops.poll(now) {
             self.events.push_back(LinkEvent::Dropped(r));
         }
+        self.setup_timeout(now);
         let since_pcmd = self.last_pcmd.map(|t| now.saturating_sub(t));
         let spaced = since_pcmd.is_none_or(|d| d >= self.cfg.pcmd_min_spacing);
         let pcmd_due =
@@ -650,7 +920,7 @@ impl LinkClient {
                 self.queued.push(AtCommand::Ftrim);
             }
             self.ftrim_pending = false;
-            let r = match (self.emergency_pending, self.wish) {
+            let r = match (self.emergency_pending || self.reset_pending, self.wish) {
                 (true, _) => AtCommand::emergency(),
                 (false, Wish::Flying) => AtCommand::takeoff(),
                 (false, Wish::Landed) => AtCommand::land(),

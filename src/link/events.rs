@@ -59,6 +59,20 @@ pub enum FlightError {
         /// The configured threshold, percent.
         threshold: u32,
     },
+    /// The drone's configuration could not be set or confirmed: no take-off.
+    Config(super::config::ConfigError),
+    /// A pre-flight check failed: no take-off.
+    Preflight {
+        /// The check and why.
+        reason: String,
+    },
+    /// The drone's emergency state did not clear after the reset.
+    ResetFailed {
+        /// How long the station sent the reset.
+        within: Duration,
+        /// The state bits it still reports.
+        state: DroneState,
+    },
 }
 
 impl fmt::Display for FlightError {
@@ -111,6 +125,21 @@ impl fmt::Display for FlightError {
                 write!(
                     f,
                     "mission aborted by the failsafe: battery {at} (the station lands at or under {threshold} %)"
+                )
+            }
+            Self::Config(e) => write!(f, "configuration: {e}; no take-off"),
+            Self::Preflight { reason } => write!(f, "take-off refused: {reason}"),
+            Self::ResetFailed { within, state } => {
+                let causes = emergency_causes(*state);
+                write!(
+                    f,
+                    "the drone still reports emergency {:.1} s after the reset (REF bit 8){}",
+                    within.as_secs_f64(),
+                    if causes.is_empty() {
+                        String::new()
+                    } else {
+                        format!("; its state bits say: {}", causes.join(", "))
+                    }
                 )
             }
         }
@@ -241,6 +270,14 @@ pub enum FlightEvent {
         /// Such ticks so far.
         ticks: u64,
     },
+    /// The drone took the station's configuration, as its read-back confirms.
+    DroneConfigured(crate::params::DroneConfig),
+    /// Resetting the drone's emergency state (REF bit 8 until bit 31 clears).
+    ResettingEmergency,
+    /// The drone's emergency state is clear.
+    EmergencyCleared,
+    /// Flat trim (FTRIM) sent with the drone landed.
+    FlatTrim,
     /// Ctrl-C: landing first.
     Interrupted,
     /// The ground station is closing with the drone in the air: landing first.
@@ -299,6 +336,10 @@ impl FlightEvent {
             Dropped(_) => "dropped",
             SequenceRestart { .. } => "sequence_restart",
             NoEstimate { .. } => "no_estimate",
+            DroneConfigured(_) => "drone_configured",
+            ResettingEmergency => "resetting_emergency",
+            EmergencyCleared => "emergency_cleared",
+            FlatTrim => "flat_trim",
             Interrupted => "interrupted",
             StationClosing => "station_closing",
             Failed(_) => "failed",
@@ -378,6 +419,21 @@ impl fmt::Display for FlightEvent {
                 f,
                 "no finite estimate at {ticks} control tick(s): hover command sent instead"
             ),
+            DroneConfigured(c) => write!(
+                f,
+                "drone configured and read back: euler_angle_max {} rad, control_vz_max {} mm/s, control_yaw {} rad/s, altitude_max {} mm, outdoor {}, flight_without_shell {}",
+                c.euler_angle_max,
+                c.control_vz_max,
+                c.control_yaw,
+                c.altitude_max,
+                c.outdoor,
+                c.flight_without_shell
+            ),
+            ResettingEmergency => {
+                f.write_str("resetting the drone's emergency (REF bit 8 until state bit 31 clears)")
+            }
+            EmergencyCleared => f.write_str("the drone's emergency is clear (state bit 31)"),
+            FlatTrim => f.write_str("flat trim sent (the drone must stand on level ground)"),
             Interrupted => f.write_str("interrupted: landing first"),
             StationClosing => f.write_str("the ground station is closing: landing first"),
             Failed(e) => write!(f, "flight failed: {e}"),

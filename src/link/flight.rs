@@ -12,7 +12,7 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 use super::at::Pcmd;
-use super::client::{Failsafe, LinkClient, LinkConfig, LinkEvent, LinkHealth, Transmit};
+use super::client::{Failsafe, LinkClient, LinkConfig, LinkEvent, LinkHealth, Setup, Transmit};
 use super::estimate::{Estimator, Uncontrolled};
 use super::events::{FlightError, FlightEvent};
 use super::navdata::{ControlState, StateBit};
@@ -37,6 +37,17 @@ pub struct FlightConfig {
     /// Fly unattended: take off when connected, start the mission when airborne, land at its end and finish
     /// (the command line). Without it the operator takes off, starts, pauses and lands (the window).
     pub auto: bool,
+    /// Set the drone's configuration on connect and confirm it (the mission's `[drone]` table, or this one).
+    pub configure: bool,
+    /// The configuration to set instead of the mission's (a drone profile, `--drone-config`).
+    pub drone: Option<crate::params::DroneConfig>,
+    /// Unattended: reset a drone found in emergency on the ground before the pre-flight checks
+    /// (`fly --reset-emergency`).
+    pub reset_emergency: bool,
+    /// Take-off is refused under this battery charge, percent (default 30).
+    pub battery_takeoff_min_percent: u32,
+    /// How long a reset of the emergency state may take (default 5 s).
+    pub reset_timeout: Duration,
 }
 
 impl Default for FlightConfig {
@@ -48,6 +59,11 @@ impl Default for FlightConfig {
             landing_timeout: Duration::from_secs(20),
             inner: InnerLoopModel::default(),
             auto: true,
+            configure: true,
+            drone: None,
+            reset_emergency: false,
+            battery_takeoff_min_percent: 30,
+            reset_timeout: Duration::from_secs(5),
         }
     }
 }
@@ -92,6 +108,30 @@ pub enum Action {
     Land,
     /// Motors off.
     Emergency,
+    /// Reset the drone's emergency state (on the ground only).
+    ResetEmergency,
+}
+
+/// How a pre-flight item stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Check {
+    /// Fine.
+    Pass,
+    /// Not yet, or worth a look; take-off is allowed.
+    Wait,
+    /// Take-off is refused.
+    Fail,
+}
+
+/// One item of the pre-flight checklist.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PreflightItem {
+    /// What is checked: "navdata", "configuration", "emergency", "battery", "flat trim".
+    pub name: &'static str,
+    /// How it stands.
+    pub check: Check,
+    /// Why, and what to do about it.
+    pub text: String,
 }
 
 /// One control tick of a flight through the link.
@@ -149,6 +189,10 @@ pub struct DroneFlight {
     queued: Option<Queued>,
     ticks_without_estimate: u64,
     last_no_estimate_event: Option<Duration>,
+    /// When the reset of the drone's emergency began, while it runs.
+    resetting_since: Option<Duration>,
+    /// Flat trim sent on the ground since connecting.
+    trimmed: bool,
     /// The mission clock runs ahead of the mission's timeline by the bridges flown: timeline =
     /// `mission_begin_s + t - offset_s`.
     offset_s: f64,
@@ -232,9 +276,13 @@ impl DroneFlight {
         navdata_addr: SocketAddr,
     ) -> Self {
         let (lead, end) = drone_window(mission);
+        let mut link_cfg = cfg.link;
+        if cfg.configure {
+            link_cfg.drone = Some(cfg.drone.unwrap_or(mission.drone));
+        }
         Self {
             cfg,
-            link: LinkClient::new(cfg.link, navdata_addr),
+            link: LinkClient::new(link_cfg, navdata_addr),
             est: Estimator::default(),
             controller: Controller::new(gains, mission.params, mission.control),
             mission: mission.clone(),
@@ -252,6 +300,8 @@ impl DroneFlight {
             queued: None,
             ticks_without_estimate: 0,
             last_no_estimate_event: None,
+            resetting_since: None,
+            trimmed: false,
             offset_s: 0.0,
             bridge: None,
             paused_at_s: 0.0,
@@ -286,6 +336,27 @@ impl DroneFlight {
                 "the drone reports emergency (state bit 31) and ignores take-off until its emergency is reset",
             );
         }
+        if action == Action::TakeOff
+            && matches!(p, Phase::Idle)
+            && self.preflight().iter().any(|i| i.check == Check::Fail)
+        {
+            return Err("a pre-flight check failed (see the pre-flight checklist)");
+        }
+        if action == Action::ResetEmergency {
+            return if !self.on_ground() {
+                Err(
+                    "the drone is in the air: a reset is only for a drone on the ground (EMERGENCY cuts the motors)",
+                )
+            } else if self.phase == Phase::Connecting {
+                Err("not connected: waiting for navdata and the mode handshake")
+            } else if !self.drone_reports_emergency() {
+                Err("the drone reports no emergency")
+            } else if self.resetting_since.is_some() {
+                Err("the reset is being sent")
+            } else {
+                Ok(())
+            };
+        }
         let stopping = self
             .bridge
             .is_some_and(|b| matches!(b.kind, BridgeKind::Pause | BridgeKind::End));
@@ -304,6 +375,7 @@ impl DroneFlight {
                 Phase::Mission(_) | Phase::Paused(..) | Phase::Holding | Phase::TakingOff(_)
             ),
             Action::Emergency => true,
+            Action::ResetEmergency => false,
         };
         if ok {
             return Ok(());
@@ -317,7 +389,7 @@ impl DroneFlight {
             (Action::Pause, _) | (Action::Abort, _) => "no mission is running",
             (Action::Resume, _) => "the mission is not paused",
             (Action::Hover, _) | (Action::Land, _) => "not airborne",
-            (Action::Emergency, _) => "",
+            (Action::Emergency, _) | (Action::ResetEmergency, _) => "",
         })
     }
 
@@ -397,8 +469,126 @@ impl DroneFlight {
             }
             Action::Land => self.land(now),
             Action::Emergency => self.emergency(now),
+            Action::ResetEmergency => self.reset_emergency(now),
         }
         Ok(())
+    }
+
+    /// Sends the reset of the drone's emergency state (REF bit 8 until bit 31 clears).
+    fn reset_emergency(&mut self, now: Duration) {
+        self.link.reset_emergency();
+        self.resetting_since = Some(now);
+        self.event(now, FlightEvent::ResettingEmergency);
+    }
+
+    /// The pre-flight checklist from the latest navdata and the link's setup: a take-off is refused while an
+    /// item fails.
+    pub fn preflight(&self) -> Vec<PreflightItem> {
+        let nd = self.link.latest();
+        let item = |name, check, text: String| PreflightItem { name, check, text };
+        let mode = if self.cfg.link.full_navdata {
+            "full (~200 Hz)"
+        } else {
+            "demo (15 Hz)"
+        };
+        let mut items = vec![match (nd, self.link.is_ready()) {
+            (None, _) => item(
+                "navdata",
+                Check::Fail,
+                "no navdata yet: is the drone on and this computer on its Wi-Fi?".into(),
+            ),
+            (Some(_), false) => item(
+                "navdata",
+                Check::Wait,
+                format!("flowing; switching to the {mode} mode"),
+            ),
+            (Some(_), true) => item(
+                "navdata",
+                Check::Pass,
+                format!("flowing in the {mode} mode"),
+            ),
+        }];
+        items.push(match self.link.setup() {
+            Setup::Off => item(
+                "configuration",
+                Check::Wait,
+                "not set by the station (skipped): the input conversion assumes the defaults"
+                    .into(),
+            ),
+            Setup::Done(c) => item(
+                "configuration",
+                Check::Pass,
+                format!(
+                    "set and read back: tilt {:.1} deg, climb {} mm/s, ceiling {} mm",
+                    c.euler_angle_max.to_degrees(),
+                    c.control_vz_max,
+                    c.altitude_max
+                ),
+            ),
+            Setup::Failed(e) => item("configuration", Check::Fail, e.to_string()),
+            Setup::Sending { key, .. } => {
+                item("configuration", Check::Wait, format!("setting {key}"))
+            }
+            _ => item(
+                "configuration",
+                Check::Wait,
+                "reading back the drone's configuration (TCP 5559)".into(),
+            ),
+        });
+        items.push(match nd {
+            Some(n) if n.state.get(StateBit::Emergency) => {
+                let causes = super::events::emergency_causes(n.state);
+                item(
+                    "emergency",
+                    Check::Fail,
+                    format!(
+                        "the drone reports emergency (bit 31){}: reset it on the ground (Reset emergency, fly --reset-emergency)",
+                        if causes.is_empty() {
+                            String::new()
+                        } else {
+                            format!(": {}", causes.join(", "))
+                        }
+                    ),
+                )
+            }
+            Some(_) => item("emergency", Check::Pass, "clear (bit 31)".into()),
+            None => item("emergency", Check::Wait, "no navdata yet".into()),
+        });
+        let min = self.cfg.battery_takeoff_min_percent;
+        items.push(match nd.and_then(|n| n.demo) {
+            Some(d) if d.battery_percent < min => item(
+                "battery",
+                Check::Fail,
+                format!(
+                    "{} % is under the take-off minimum of {min} %: charge or change it",
+                    d.battery_percent
+                ),
+            ),
+            Some(d) if d.battery_percent < min + 15 => item(
+                "battery",
+                Check::Wait,
+                format!(
+                    "{} %: a short flight only (the station lands at {} %)",
+                    d.battery_percent, self.cfg.link.battery_land_percent
+                ),
+            ),
+            Some(d) => item("battery", Check::Pass, format!("{} %", d.battery_percent)),
+            None => item("battery", Check::Wait, "no demo navdata yet".into()),
+        });
+        items.push(if self.trimmed {
+            item(
+                "flat trim",
+                Check::Pass,
+                "sent on the ground: keep the drone on level ground until take-off".into(),
+            )
+        } else {
+            item(
+                "flat trim",
+                Check::Wait,
+                "sent once landed and configured (and again at take-off)".into(),
+            )
+        });
+        items
     }
 
     /// Replaces the mission (when no mission is running).
@@ -640,6 +830,35 @@ impl DroneFlight {
         self.phase = Phase::Landing(now);
     }
 
+    /// Whether the driver should open the drone's configuration channel (TCP 5559) now (see
+    /// [`LinkClient::wants_config_channel`]).
+    pub fn wants_config_channel(&mut self) -> bool {
+        self.link.wants_config_channel()
+    }
+
+    /// The configuration channel is open.
+    pub fn config_channel_open(&mut self, now: Duration) {
+        self.link.config_channel_open(now);
+        self.drain_link(now);
+    }
+
+    /// The configuration channel could not be opened or read.
+    pub fn config_channel_failed(&mut self, now: Duration, port: u16, reason: String) {
+        self.link.config_channel_failed(now, port, reason);
+        self.drain_link(now);
+    }
+
+    /// What the drone wrote on the configuration channel.
+    pub fn handle_config_dump(&mut self, now: Duration, text: &str) {
+        self.link.handle_config_dump(now, text);
+        self.drain_link(now);
+    }
+
+    /// The input conversion's model of the onboard loops (with the limits the drone confirmed).
+    pub fn inner_loop_model(&self) -> &InnerLoopModel {
+        &self.cfg.inner
+    }
+
     /// A datagram arrived on the navdata socket.
     pub fn handle_datagram(&mut self, now: Duration, from: SocketAddr, bytes: &[u8]) {
         self.link.handle_datagram(now, from, bytes);
@@ -672,6 +891,23 @@ impl DroneFlight {
                 LinkEvent::Dropped(r) => FlightEvent::Dropped(r),
                 LinkEvent::SequenceRestart { from, to } => {
                     FlightEvent::SequenceRestart { from, to }
+                }
+                LinkEvent::Configured(c) => {
+                    // The input conversion divides by what the drone confirmed.
+                    self.cfg.inner.euler_angle_max_rad = c.euler_angle_max;
+                    self.cfg.inner.control_vz_max_mps = c.control_vz_max * 1e-3;
+                    FlightEvent::DroneConfigured(c)
+                }
+                LinkEvent::ConfigFailed(e) => {
+                    if self.cfg.auto {
+                        // Reported with the failure of the flight (see `connecting`).
+                        continue;
+                    }
+                    FlightEvent::Failed(FlightError::Config(e))
+                }
+                LinkEvent::EmergencyCleared => {
+                    self.resetting_since = None;
+                    FlightEvent::EmergencyCleared
                 }
             };
             self.event(now, event);
@@ -775,7 +1011,87 @@ impl DroneFlight {
 
     /// Waiting for navdata and the mode handshake; then take off (unattended), hover or wait.
     fn connecting(&mut self, now: Duration, started: Duration) {
-        if self.link.is_ready() && self.est.has_data() {
+        let settled = matches!(
+            self.link.setup(),
+            Setup::Off | Setup::Done(_) | Setup::Failed(_)
+        );
+        // Unattended, a drone on the ground that cannot fly is refused at once, from its first navdata,
+        // without waiting for the configuration: an emergency (unless it is to be reset) or a flat battery.
+        let landed = matches!(self.link.control_state(), Some(ControlState::Landed));
+        if self.cfg.auto
+            && landed
+            && self.link.is_ready()
+            && let Some(failed) = self.preflight().into_iter().find(|i| {
+                i.check == Check::Fail
+                    && (i.name == "battery" || (i.name == "emergency" && !self.cfg.reset_emergency))
+            })
+        {
+            self.fail(
+                now,
+                FlightError::Preflight {
+                    reason: format!("{}: {}", failed.name, failed.text),
+                },
+            );
+            self.finish();
+            return;
+        }
+        if self.link.is_ready() && self.est.has_data() && settled {
+            if let Setup::Failed(e) = self.link.setup().clone()
+                && self.cfg.auto
+            {
+                self.fail(now, FlightError::Config(e));
+                self.finish();
+                return;
+            }
+            let landed = matches!(self.link.control_state(), Some(ControlState::Landed));
+            if self.cfg.auto && self.cfg.reset_emergency && landed {
+                match self.resetting_since {
+                    None if self.drone_reports_emergency() => {
+                        self.reset_emergency(now);
+                        return;
+                    }
+                    Some(since) if self.drone_reports_emergency() => {
+                        if now.saturating_sub(since) > self.cfg.reset_timeout {
+                            let state = self.link.latest().map(|n| n.state).unwrap_or_default();
+                            self.fail(
+                                now,
+                                FlightError::ResetFailed {
+                                    within: self.cfg.reset_timeout,
+                                    state,
+                                },
+                            );
+                            self.finish();
+                        }
+                        return;
+                    }
+                    _ => {}
+                }
+            }
+            if landed && !self.trimmed {
+                self.link.flat_trim();
+                self.trimmed = true;
+                self.event(now, FlightEvent::FlatTrim);
+            }
+            let airborne_now = matches!(
+                self.link.control_state(),
+                Some(ControlState::Flying | ControlState::Hovering)
+            );
+            if self.cfg.auto
+                && !airborne_now
+                && let Some(failed) = self
+                    .preflight()
+                    .into_iter()
+                    .find(|i| i.check == Check::Fail)
+            {
+                self.fail(
+                    now,
+                    FlightError::Preflight {
+                        reason: format!("{}: {}", failed.name, failed.text),
+                    },
+                );
+                self.finish();
+                return;
+            }
             let airborne = matches!(
                 self.link.control_state(),
                 Some(ControlState::Flying | ControlState::Hovering)

@@ -21,6 +21,8 @@ pub struct DroneAddress {
     pub at_port: u16,
     /// Navdata port (5554).
     pub navdata_port: u16,
+    /// Configuration port (TCP 5559): where the drone writes its configuration after `AT*CTRL=4`.
+    pub config_port: u16,
 }
 
 impl DroneAddress {
@@ -33,6 +35,80 @@ impl DroneAddress {
     pub fn at(&self) -> SocketAddr {
         SocketAddr::new(self.ip, self.at_port)
     }
+
+    /// The drone's configuration address (TCP).
+    pub fn config(&self) -> SocketAddr {
+        SocketAddr::new(self.ip, self.config_port)
+    }
+
+    /// The AR.Drone on its own Wi-Fi: 192.168.1.1, AT 5556, navdata 5554, configuration 5559.
+    pub const AR_DRONE: DroneAddress = DroneAddress {
+        ip: IpAddr::V4(std::net::Ipv4Addr::new(192, 168, 1, 1)),
+        at_port: 5556,
+        navdata_port: 5554,
+        config_port: 5559,
+    };
+}
+
+/// What the configuration channel's task reports.
+#[derive(Debug)]
+enum ConfigChannel {
+    /// Connected.
+    Open,
+    /// What the drone wrote, once it went quiet.
+    Dump(String),
+    /// It could not connect or read.
+    Failed(String),
+}
+
+/// Connects to the drone's configuration port and reads what it writes until it goes quiet (300 ms after
+/// the last bytes, or the end of the stream; at most 4 s for the first), as the protocol notes advise.
+async fn read_config(addr: SocketAddr, tx: tokio::sync::mpsc::UnboundedSender<ConfigChannel>) {
+    use tokio::io::AsyncReadExt;
+    let mut stream =
+        match tokio::time::timeout(Duration::from_secs(2), tokio::net::TcpStream::connect(addr))
+            .await
+        {
+            Ok(Ok(s)) => s,
+            Ok(Err(e)) => {
+                let _ = tx.send(ConfigChannel::Failed(format!(
+                    "cannot connect to {addr}: {e}"
+                )));
+                return;
+            }
+            Err(_) => {
+                let _ = tx.send(ConfigChannel::Failed(format!(
+                    "{addr} did not accept within 2 s"
+                )));
+                return;
+            }
+        };
+    let _ = tx.send(ConfigChannel::Open);
+    let mut text = Vec::new();
+    let mut buf = [0u8; 4096];
+    loop {
+        let wait = if text.is_empty() {
+            Duration::from_secs(4)
+        } else {
+            Duration::from_millis(300)
+        };
+        match tokio::time::timeout(wait, stream.read(&mut buf)).await {
+            Ok(Ok(0)) | Err(_) => break,
+            Ok(Ok(n)) => text.extend_from_slice(&buf[..n]),
+            Ok(Err(e)) => {
+                let _ = tx.send(ConfigChannel::Failed(format!("reading {addr}: {e}")));
+                return;
+            }
+        }
+        if text.len() > 1 << 20 {
+            break;
+        }
+    }
+    let _ = tx.send(if text.is_empty() {
+        ConfigChannel::Failed(format!("{addr} wrote nothing"))
+    } else {
+        ConfigChannel::Dump(String::from_utf8_lossy(&text).into_owned())
+    });
 }
 
 /// A source of the true pose (x, z, theta), where the emulator runs in this process.
@@ -46,6 +122,7 @@ pub struct UdpLink {
     drone: DroneAddress,
     t0: Instant,
     buf: Vec<u8>,
+    config: Option<tokio::sync::mpsc::UnboundedReceiver<ConfigChannel>>,
 }
 
 impl UdpLink {
@@ -63,6 +140,7 @@ impl UdpLink {
             drone,
             t0: Instant::now(),
             buf: vec![0u8; 8192],
+            config: None,
         })
     }
 
@@ -85,6 +163,20 @@ impl UdpLink {
         truth: Option<TruthFn<'_>>,
     ) {
         let now = self.now();
+        if flight.wants_config_channel() {
+            let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
+            tokio::spawn(read_config(self.drone.config(), tx));
+            self.config = Some(rx);
+        }
+        while let Some(msg) = self.config.as_mut().and_then(|rx| rx.try_recv().ok()) {
+            match msg {
+                ConfigChannel::Open => flight.config_channel_open(now),
+                ConfigChannel::Dump(text) => flight.handle_config_dump(now, &text),
+                ConfigChannel::Failed(reason) => {
+                    flight.config_channel_failed(now, self.drone.config_port, reason)
+                }
+            }
+        }
         if flight.poll_timeout().is_some_and(|t| now >= t) {
             flight.handle_timeout(now);
         }

@@ -17,6 +17,7 @@ use std::time::Duration;
 
 use super::rng::Rng;
 use crate::link::at::{self, AtCommand, Pcmd, RefRequest};
+use crate::link::config::ConfigKey;
 use crate::link::navdata::{
     self, ControlState, DroneState, Navdata, NavdataDemo, NavdataTime, StateBit,
 };
@@ -59,6 +60,20 @@ pub struct EmulatorConfig {
     pub gust_mps2: f64,
     /// Fault: the motors do not start (state bit 12), so the drone never takes off.
     pub motor_fault: bool,
+    /// `control:outdoor`.
+    pub outdoor: bool,
+    /// `control:flight_without_shell`.
+    pub flight_without_shell: bool,
+    /// Fault: the drone boots in emergency with this cause.
+    pub boot_emergency: Option<EmergencyCause>,
+    /// Fault: a motor cuts out this long after take-off (emergency, state bit 22; the drone falls).
+    pub cutout_after_takeoff_s: Option<f64>,
+    /// Fault: the sonar goes deaf this long after boot (altitude frozen, state bit 21).
+    pub sonar_deaf_at_s: Option<f64>,
+    /// Emergency (state bit 19) when |pitch| or |roll| exceeds this, rad (a gust, a crash).
+    pub angle_limit_rad: f64,
+    /// Fault: the drone acknowledges this key's CONFIG but keeps its own value.
+    pub refuse_config: Option<ConfigKey>,
     /// Where navdata goes when a second host writes to the navdata port.
     pub navdata_client: NavdataClient,
     /// Seed of all noise.
@@ -85,9 +100,73 @@ impl Default for EmulatorConfig {
             attitude_noise_rad: 0.001,
             gust_mps2: 0.0,
             motor_fault: false,
+            outdoor: false,
+            flight_without_shell: false,
+            boot_emergency: None,
+            cutout_after_takeoff_s: None,
+            sonar_deaf_at_s: None,
+            angle_limit_rad: 60f64.to_radians(),
+            refuse_config: None,
             navdata_client: NavdataClient::Latest,
             seed: 1,
         }
+    }
+}
+
+/// Why the emulated drone is in emergency: the state bit it raises with bit 31.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EmergencyCause {
+    /// User emergency landing (bit 16).
+    User,
+    /// Motor cutout detected (bit 22).
+    Cutout,
+    /// Motors problem (bit 12).
+    Motors,
+    /// Angles out of range (bit 19).
+    Angles,
+    /// Too much wind (bit 20).
+    Wind,
+    /// Ultrasound deaf (bit 21).
+    Ultrasound,
+}
+
+impl EmergencyCause {
+    /// Every cause, as `sim-drone --boot-emergency` names them.
+    pub const ALL: [(&'static str, EmergencyCause); 6] = [
+        ("user", EmergencyCause::User),
+        ("cutout", EmergencyCause::Cutout),
+        ("motors", EmergencyCause::Motors),
+        ("angles", EmergencyCause::Angles),
+        ("wind", EmergencyCause::Wind),
+        ("ultrasound", EmergencyCause::Ultrasound),
+    ];
+
+    /// Its state bit.
+    pub fn bit(self) -> StateBit {
+        match self {
+            EmergencyCause::User => StateBit::UserEmergencyLanding,
+            EmergencyCause::Cutout => StateBit::CutoutDetected,
+            EmergencyCause::Motors => StateBit::MotorsProblem,
+            EmergencyCause::Angles => StateBit::AnglesOutOfRange,
+            EmergencyCause::Wind => StateBit::TooMuchWind,
+            EmergencyCause::Ultrasound => StateBit::UltrasoundDeaf,
+        }
+    }
+}
+
+impl std::str::FromStr for EmergencyCause {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        EmergencyCause::ALL
+            .iter()
+            .find(|(n, _)| *n == s.trim())
+            .map(|(_, c)| *c)
+            .ok_or_else(|| {
+                format!(
+                    "expected one of {}, got {s:?}",
+                    EmergencyCause::ALL.map(|(n, _)| n).join(", ")
+                )
+            })
     }
 }
 
@@ -150,6 +229,14 @@ pub struct EmulatedDrone {
     pub answering: bool,
     trimmed: bool,
     time: Duration,
+    /// Why it is in emergency (the bit raised with 31).
+    cause: Option<EmergencyCause>,
+    /// `AT*CTRL=4` arrived: the configuration dump is due on the configuration channel.
+    dump_requested: bool,
+    /// When the take-off began.
+    took_off_at: Option<Duration>,
+    /// The sonar's frozen reading, once deaf.
+    deaf_altitude_m: Option<f64>,
 }
 
 impl EmulatedDrone {
@@ -177,7 +264,58 @@ impl EmulatedDrone {
             answering: true,
             trimmed: false,
             time: Duration::ZERO,
+            cause: cfg.boot_emergency,
+            dump_requested: false,
+            took_off_at: None,
+            deaf_altitude_m: None,
         }
+        .booted()
+    }
+
+    fn booted(mut self) -> Self {
+        self.emergency = self.cause.is_some();
+        self
+    }
+
+    /// Emergency now with `cause`: motors off (the drone falls if it was flying).
+    fn cut(&mut self, cause: EmergencyCause) {
+        self.emergency = true;
+        self.cause = Some(cause);
+        self.control = ControlState::Landed;
+    }
+
+    /// The configuration dump the drone writes on TCP 5559 after `AT*CTRL=4`: `section:key = value` lines,
+    /// floats in `%e` form, integers as `%d`, booleans `TRUE`/`FALSE`.
+    pub fn config_dump(&self) -> String {
+        let b = |v: bool| if v { "TRUE" } else { "FALSE" };
+        let c = &self.cfg;
+        format!(
+            "general:num_version_config = 1
+general:num_version_soft = 2.4.8
+general:navdata_demo = {}
+             control:altitude_max = {}
+control:altitude_min = 50
+control:control_level = 0
+             control:euler_angle_max = {:.7e}
+control:control_vz_max = {}
+control:control_yaw = {:.7e}
+             control:outdoor = {}
+control:flight_without_shell = {}
+control:flying_mode = 0
+",
+            b(self.demo),
+            c.altitude_max_mm.round() as i64,
+            c.euler_angle_max_rad,
+            c.control_vz_max_mmps.round() as i64,
+            c.control_yaw_rad_s,
+            b(c.outdoor),
+            b(c.flight_without_shell),
+        )
+    }
+
+    /// The configuration dump, once `AT*CTRL=4` has asked for it.
+    pub fn take_config_dump(&mut self) -> Option<String> {
+        std::mem::take(&mut self.dump_requested).then(|| self.config_dump())
     }
 
     /// The true state.
@@ -248,11 +386,13 @@ impl EmulatedDrone {
                 if emergency_bit && !self.last_ref_emergency {
                     // The emergency bit toggles: cut the motors, or clear a past emergency.
                     if self.emergency {
-                        self.emergency = false;
+                        // A reset clears the emergency and its cause, on the ground only.
+                        if self.truth.pos[2] <= 0.0 {
+                            self.emergency = false;
+                            self.cause = None;
+                        }
                     } else {
-                        self.emergency = true;
-                        self.control = ControlState::Landed;
-                        self.truth.vel = [0.0; 3];
+                        self.cut(EmergencyCause::User);
                     }
                 }
                 self.last_ref_emergency = emergency_bit;
@@ -261,9 +401,10 @@ impl EmulatedDrone {
                 }
                 match (req, self.control) {
                     (RefRequest::TakeOff, ControlState::Landed)
-                        if self.battery > 0.0 && !self.cfg.motor_fault =>
+                        if self.battery >= Self::BATTERY_LOW_PERCENT && !self.cfg.motor_fault =>
                     {
-                        self.control = ControlState::TakingOff
+                        self.control = ControlState::TakingOff;
+                        self.took_off_at = Some(self.time);
                     }
                     (
                         RefRequest::Land,
@@ -281,7 +422,14 @@ impl EmulatedDrone {
             AtCommand::Config { key, value } => {
                 let v = value.trim();
                 let num = v.parse::<f64>().ok().filter(|x| x.is_finite());
+                let flag = v.eq_ignore_ascii_case("TRUE");
+                let refused = self
+                    .cfg
+                    .refuse_config
+                    .is_some_and(|k| k.drone_key() == key.as_str());
                 match (key.as_str(), num) {
+                    // Acknowledged, but the drone keeps its own value (fault injection).
+                    _ if refused => {}
                     ("general:navdata_demo", _) => {
                         self.demo = v.eq_ignore_ascii_case("TRUE");
                         self.bootstrap = false;
@@ -298,11 +446,14 @@ impl EmulatedDrone {
                     ("control:altitude_max", Some(x)) => {
                         self.cfg.altitude_max_mm = x.clamp(500.0, 100_000.0)
                     }
+                    ("control:outdoor", _) => self.cfg.outdoor = flag,
+                    ("control:flight_without_shell", _) => self.cfg.flight_without_shell = flag,
                     _ => {}
                 }
                 self.ack = true;
             }
             AtCommand::Ctrl { mode: 5, .. } => self.ack = false,
+            AtCommand::Ctrl { mode: 4, .. } => self.dump_requested = true,
             AtCommand::Ctrl { .. }
             | AtCommand::ConfigIds { .. }
             | AtCommand::Calib { .. }
@@ -325,7 +476,16 @@ impl EmulatedDrone {
         s.set(StateBit::CommandAck, self.ack);
         s.set(StateBit::NavdataDemo, self.demo);
         s.set(StateBit::NavdataBootstrap, self.bootstrap);
-        s.set(StateBit::BatteryLow, self.battery < 20.0);
+        s.set(
+            StateBit::BatteryLow,
+            self.battery < Self::BATTERY_LOW_PERCENT,
+        );
+        if let Some(c) = self.cause {
+            s.set(c.bit(), true);
+        }
+        if self.deaf_altitude_m.is_some() {
+            s.set(StateBit::UltrasoundDeaf, true);
+        }
         s.set(StateBit::MotorsProblem, self.cfg.motor_fault);
         s.set(StateBit::CommunicationLost, self.com_lost);
         s.set(StateBit::PicVersionOk, true);
@@ -340,11 +500,32 @@ impl EmulatedDrone {
         s
     }
 
+    /// Under this charge the drone raises state bit 15 and refuses to take off, percent.
+    pub const BATTERY_LOW_PERCENT: f64 = 20.0;
+
     /// Advances the body and the onboard state machine by `dt` (call at 1 ms or finer).
     pub fn step(&mut self, now: Duration, dt: Duration) {
         self.time = now;
         let h = dt.as_secs_f64();
         let g = self.cfg.params.gravity_mps2;
+        // Injected faults: a motor cutout after take-off, a deaf sonar, angles out of range.
+        if let (Some(after), Some(t0)) = (self.cfg.cutout_after_takeoff_s, self.took_off_at)
+            && now.saturating_sub(t0).as_secs_f64() >= after
+            && !self.emergency
+        {
+            self.took_off_at = None;
+            self.cut(EmergencyCause::Cutout);
+        }
+        if let Some(at) = self.cfg.sonar_deaf_at_s
+            && now.as_secs_f64() >= at
+            && self.deaf_altitude_m.is_none()
+        {
+            self.deaf_altitude_m = Some(self.truth.pos[2]);
+        }
+        let limit = self.cfg.angle_limit_rad;
+        if (self.truth.theta.abs() > limit || self.truth.phi.abs() > limit) && !self.emergency {
+            self.cut(EmergencyCause::Angles);
+        }
         // The 2 s watchdog: no command for 2 s while airborne -> communication lost, land.
         if let Some(t) = self.last_at
             && now.saturating_sub(t) > Duration::from_secs(2)
@@ -418,10 +599,19 @@ impl EmulatedDrone {
         }
         let t = &mut self.truth;
         if !motors {
-            t.vel = [0.0; 3];
-            t.theta += (0.0 - t.theta) * (h / 0.05).min(1.0);
-            t.phi += (0.0 - t.phi) * (h / 0.05).min(1.0);
-            t.pos[2] = 0.0;
+            // Motors off: in the air the drone falls (drag-free), on the ground it rests.
+            if t.pos[2] > 0.0 {
+                t.vel[2] -= g * h;
+                for i in 0..3 {
+                    t.pos[i] += t.vel[i] * h;
+                }
+            }
+            if t.pos[2] <= 0.0 {
+                t.pos[2] = 0.0;
+                t.vel = [0.0; 3];
+                t.theta += (0.0 - t.theta) * (h / 0.05).min(1.0);
+                t.phi += (0.0 - t.phi) * (h / 0.05).min(1.0);
+            }
             return;
         }
         // Onboard loops, first order.
@@ -495,7 +685,9 @@ impl EmulatedDrone {
             + n(&mut self.rng, self.cfg.velocity_noise_mps);
         let theta_drone = -(t.theta + n(&mut self.rng, self.cfg.attitude_noise_rad));
         let phi = t.phi + n(&mut self.rng, self.cfg.attitude_noise_rad);
-        let sonar = if t.pos[2] > 0.0 {
+        let sonar = if let Some(frozen) = self.deaf_altitude_m {
+            frozen
+        } else if t.pos[2] > 0.0 {
             (t.pos[2] + n(&mut self.rng, self.cfg.sonar_noise_m)).max(0.0)
         } else {
             0.0

@@ -53,6 +53,10 @@ pub struct InProcess {
     pub sent: Option<Vec<(Duration, Transmit)>>,
     drone_addr: SocketAddr,
     client_addr: SocketAddr,
+    /// The configuration channel (TCP 5559 on a drone) is open.
+    config_channel: bool,
+    /// A configuration dump on its way to the station: when it arrives, and its text.
+    dump: Option<(Duration, String)>,
 }
 
 impl InProcess {
@@ -72,8 +76,13 @@ impl InProcess {
             client_addr: CLIENT_NAVDATA
                 .parse()
                 .unwrap_or_else(|_| SocketAddr::from(([192, 168, 1, 2], 5554))),
+            config_channel: false,
+            dump: None,
         }
     }
+
+    /// Delay of the configuration channel (a TCP stream on the drone's Wi-Fi).
+    pub const CONFIG_CHANNEL_DELAY: Duration = Duration::from_millis(20);
 
     /// The address the flight must be told the drone's navdata comes from.
     pub fn drone_navdata_addr() -> SocketAddr {
@@ -99,6 +108,22 @@ impl InProcess {
         );
         for bytes in self.downlink.deliver(now) {
             self.flight.handle_datagram(now, self.drone_addr, &bytes);
+        }
+        // The configuration channel, as a TCP stream would carry it (reliable, a little late).
+        if self.flight.wants_config_channel() {
+            self.config_channel = true;
+            self.flight.config_channel_open(now);
+        }
+        if let Some(text) = self.drone.take_config_dump()
+            && self.config_channel
+        {
+            self.dump = Some((now + Self::CONFIG_CHANNEL_DELAY, text));
+        }
+        if let Some((at, _)) = &self.dump
+            && now >= *at
+            && let Some((_, text)) = self.dump.take()
+        {
+            self.flight.handle_config_dump(now, &text);
         }
         if self.flight.poll_timeout().is_some_and(|t| now >= t) {
             self.flight.handle_timeout(now);

@@ -22,6 +22,8 @@ pub struct SimDroneOptions {
     pub at_port: u16,
     /// Navdata port (0: ephemeral).
     pub navdata_port: u16,
+    /// Configuration port, TCP (0: ephemeral; 5559 on a drone).
+    pub config_port: u16,
     /// Faults applied to datagrams in both directions.
     pub faults: Faults,
     /// Seed of the faults.
@@ -34,6 +36,7 @@ impl Default for SimDroneOptions {
             bind: [127, 0, 0, 1].into(),
             at_port: 5556,
             navdata_port: 5554,
+            config_port: 5559,
             faults: Faults::default(),
             seed: 1,
         }
@@ -44,6 +47,7 @@ impl Default for SimDroneOptions {
 pub struct SimDroneServer {
     at: UdpSocket,
     nav: UdpSocket,
+    config: tokio::net::TcpListener,
     opts: SimDroneOptions,
     /// The drone (shared: tests read its truth and can make it stop answering).
     pub drone: Arc<Mutex<EmulatedDrone>>,
@@ -54,9 +58,11 @@ impl SimDroneServer {
     pub async fn bind(opts: SimDroneOptions, drone: EmulatedDrone) -> std::io::Result<Self> {
         let at = UdpSocket::bind((opts.bind, opts.at_port)).await?;
         let nav = UdpSocket::bind((opts.bind, opts.navdata_port)).await?;
+        let config = tokio::net::TcpListener::bind((opts.bind, opts.config_port)).await?;
         Ok(Self {
             at,
             nav,
+            config,
             opts,
             drone: Arc::new(Mutex::new(drone)),
         })
@@ -65,6 +71,11 @@ impl SimDroneServer {
     /// The bound AT and navdata addresses.
     pub fn local_addrs(&self) -> std::io::Result<(SocketAddr, SocketAddr)> {
         Ok((self.at.local_addr()?, self.nav.local_addr()?))
+    }
+
+    /// The bound configuration address (TCP).
+    pub fn config_addr(&self) -> std::io::Result<SocketAddr> {
+        self.config.local_addr()
     }
 
     /// Serves until `stop` completes; `on_step` sees the drone after every physics step (for recording).
@@ -87,8 +98,25 @@ impl SimDroneServer {
         ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         let mut stop = std::pin::pin!(stop);
         let (mut b1, mut b2) = (vec![0u8; 8192], vec![0u8; 8192]);
+        // The configuration channel: clients connected, and a dump asked for before any was.
+        let mut clients: Vec<tokio::net::TcpStream> = Vec::new();
+        let mut pending: Option<String> = None;
         loop {
+            if !clients.is_empty()
+                && let Some(text) = pending.take()
+            {
+                use tokio::io::AsyncWriteExt;
+                for mut c in clients.drain(..) {
+                    let _ = c.write_all(text.as_bytes()).await;
+                    let _ = c.shutdown().await;
+                }
+            }
             tokio::select! {
+                r = self.config.accept() => {
+                    if let Ok((c, _)) = r {
+                        clients.push(c);
+                    }
+                }
                 r = self.at.recv_from(&mut b1) => {
                     if let Ok((n, _)) = r {
                         up.send(t0.elapsed(), ToDrone::At(b1[..n].to_vec()));
@@ -107,6 +135,9 @@ impl SimDroneServer {
                         drive.round(&mut d, now, arrived, &mut on_step, &mut |to, bytes| {
                             down.send(now, (to, bytes))
                         });
+                        if let Some(text) = d.take_config_dump() {
+                            pending = Some(text);
+                        }
                         down.deliver(now)
                     };
                     for (to, bytes) in out {

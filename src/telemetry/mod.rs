@@ -538,6 +538,8 @@ pub struct DroneRecorder {
     pub telemetry: Option<Telemetry>,
     /// Every event, with its mission time, s.
     pub events: Vec<(f64, FlightEvent)>,
+    /// The link's time of each of [`Self::events`] (since the flight began).
+    pub event_link_times: Vec<std::time::Duration>,
     /// Every tick, if kept (tests).
     pub ticks: Option<Vec<DroneTick>>,
 }
@@ -550,6 +552,7 @@ impl DroneRecorder {
             truth_metrics: MetricsAccumulator::new(settle_time_s),
             telemetry,
             events: Vec::new(),
+            event_link_times: Vec::new(),
             ticks: None,
         }
     }
@@ -580,11 +583,12 @@ impl DroneObserver for DroneRecorder {
         }
     }
 
-    fn event(&mut self, _now: std::time::Duration, t_s: f64, event: &FlightEvent) {
+    fn event(&mut self, now: std::time::Duration, t_s: f64, event: &FlightEvent) {
         if let Some(tel) = &mut self.telemetry {
             tel.event((t_s * 1e9) as i64, event.level(), &event.to_string());
         }
         self.events.push((t_s, event.clone()));
+        self.event_link_times.push(now);
     }
 }
 

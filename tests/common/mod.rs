@@ -62,11 +62,14 @@ pub fn kinds(rec: &pvtol_station::telemetry::DroneRecorder) -> Vec<&'static str>
         .collect()
 }
 
-/// What an unattended ellipse without trouble reports, in order: the smooth move into the lap (from where the
-/// drone's take-off left it) and the one out of it (the lap ends in motion) included.
-pub const UNATTENDED_FLIGHT: [&str; 9] = [
+/// What an unattended ellipse without trouble reports, in order: the drone's configuration set and read back,
+/// the flat trim, the smooth move into the lap (from where the drone's take-off left it) and the one out of it
+/// (the lap ends in motion) included.
+pub const UNATTENDED_FLIGHT: [&str; 11] = [
     "navdata_flowing",
     "link_ready",
+    "drone_configured",
+    "flat_trim",
     "takeoff_commanded",
     "mission_started",
     "smooth_move",

@@ -10,6 +10,8 @@ pub struct SimDrone {
     pub at_port: u16,
     /// Its navdata port.
     pub navdata_port: u16,
+    /// Its configuration port (TCP).
+    pub config_port: u16,
     /// The emulated drone (tests read its truth).
     pub drone: std::sync::Arc<std::sync::Mutex<pvtol_station::sim::ardrone::EmulatedDrone>>,
     stop: Option<tokio::sync::oneshot::Sender<()>>,
@@ -19,7 +21,12 @@ pub struct SimDrone {
 impl SimDrone {
     /// Binds and starts serving.
     pub fn start() -> Self {
-        use pvtol_station::sim::ardrone::{EmulatedDrone, EmulatorConfig};
+        Self::start_with(pvtol_station::sim::ardrone::EmulatorConfig::default())
+    }
+
+    /// Binds and starts serving this emulated drone.
+    pub fn start_with(emulator: pvtol_station::sim::ardrone::EmulatorConfig) -> Self {
+        use pvtol_station::sim::ardrone::EmulatedDrone;
         use pvtol_station::sim::udp::{SimDroneOptions, SimDroneServer};
         let (tx, rx) = std::sync::mpsc::channel();
         let (stop, stop_rx) = tokio::sync::oneshot::channel::<()>();
@@ -32,14 +39,15 @@ impl SimDrone {
                 let opts = SimDroneOptions {
                     at_port: 0,
                     navdata_port: 0,
+                    config_port: 0,
                     ..Default::default()
                 };
-                let server =
-                    SimDroneServer::bind(opts, EmulatedDrone::new(EmulatorConfig::default()))
-                        .await
-                        .unwrap();
+                let server = SimDroneServer::bind(opts, EmulatedDrone::new(emulator))
+                    .await
+                    .unwrap();
                 let (at, nav) = server.local_addrs().unwrap();
-                tx.send((at.port(), nav.port(), server.drone.clone()))
+                let config = server.config_addr().unwrap();
+                tx.send((at.port(), nav.port(), config.port(), server.drone.clone()))
                     .unwrap();
                 server
                     .run(
@@ -52,10 +60,11 @@ impl SimDrone {
                     .unwrap();
             });
         });
-        let (at_port, navdata_port, drone) = rx.recv().unwrap();
+        let (at_port, navdata_port, config_port, drone) = rx.recv().unwrap();
         Self {
             at_port,
             navdata_port,
+            config_port,
             drone,
             stop: Some(stop),
             thread: Some(thread),
@@ -68,6 +77,7 @@ impl SimDrone {
             ip: [127, 0, 0, 1].into(),
             at_port: self.at_port,
             navdata_port: self.navdata_port,
+            config_port: self.config_port,
         }
     }
 
@@ -84,6 +94,93 @@ impl Drop for SimDrone {
         }
         if let Some(t) = self.thread.take() {
             let _ = t.join();
+        }
+    }
+}
+
+/// `sim-drone` as a process of its own on ephemeral loopback ports (AT, navdata and configuration), with
+/// `extra` arguments (faults). Interrupted (Ctrl-C) by [`Self::interrupt`], killed when dropped.
+pub struct SimDroneProcess {
+    child: Option<std::process::Child>,
+    /// Its AT port.
+    pub at_port: u16,
+    /// Its navdata port.
+    pub navdata_port: u16,
+    /// Its configuration port (TCP).
+    pub config_port: u16,
+}
+
+impl SimDroneProcess {
+    /// Starts it and reads the ports from its first line.
+    pub fn start(extra: &[&str]) -> Self {
+        let mut child = super::bin()
+            .args([
+                "sim-drone",
+                "--at-port",
+                "0",
+                "--navdata-port",
+                "0",
+                "--config-port",
+                "0",
+            ])
+            .args(extra)
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        std::io::BufRead::read_line(
+            &mut std::io::BufReader::new(child.stdout.take().unwrap()),
+            &mut line,
+        )
+        .unwrap();
+        let ports: Vec<u16> = line
+            .split_whitespace()
+            .filter_map(|w| w.trim_end_matches(',').strip_prefix("127.0.0.1:"))
+            .map(|p| p.parse().unwrap())
+            .collect();
+        assert_eq!(ports.len(), 3, "{line}");
+        Self {
+            child: Some(child),
+            at_port: ports[0],
+            navdata_port: ports[1],
+            config_port: ports[2],
+        }
+    }
+
+    /// The arguments that point `fly` (or the window) at it.
+    pub fn drone_args(&self) -> Vec<String> {
+        [
+            "--drone".to_owned(),
+            "127.0.0.1".into(),
+            "--at-port".into(),
+            self.at_port.to_string(),
+            "--navdata-port".into(),
+            self.navdata_port.to_string(),
+            "--config-port".into(),
+            self.config_port.to_string(),
+        ]
+        .into()
+    }
+
+    /// Ctrl-C: it finishes its recording and exits; its status.
+    pub fn interrupt(mut self) -> std::process::ExitStatus {
+        let mut child = self.child.take().unwrap();
+        let sent = std::process::Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .is_ok_and(|s| s.success());
+        if !sent {
+            let _ = child.kill();
+        }
+        child.wait().unwrap()
+    }
+}
+
+impl Drop for SimDroneProcess {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
         }
     }
 }

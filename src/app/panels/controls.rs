@@ -5,7 +5,7 @@ use egui::{Color32, RichText};
 
 use super::{AMBER, RED, SHORTCUTS, Shared, gated_button};
 use crate::app::flight_loop::{Command, FailsafeInForce, Snapshot};
-use crate::link::flight::{Action, Progress};
+use crate::link::flight::{Action, Check, Progress};
 
 /// What a banner reports.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -152,9 +152,23 @@ impl ControlsPanel {
             }
         };
         ui.horizontal(|ui| {
-            button(ui, "Take off", Action::TakeOff);
+            // Take off says which pre-flight check fails, if one does.
+            let failed = sh.snap.and_then(|s| {
+                s.preflight
+                    .iter()
+                    .find(|i| i.check == Check::Fail)
+                    .map(|i| format!("pre-flight: {}: {}", i.name, i.text))
+            });
+            let can = match (&failed, sh.can(Action::TakeOff)) {
+                (Some(why), Err(_)) => Err(why.as_str()),
+                (_, c) => c,
+            };
+            if gated_button(ui, "Take off", can).clicked() {
+                sh.send(Command::Act(Action::TakeOff));
+            }
             button(ui, "Land", Action::Land);
             button(ui, "Hover now", Action::Hover);
+            button(ui, "Reset emergency", Action::ResetEmergency);
         });
         ui.horizontal(|ui| {
             button(ui, "Start mission", Action::Start);

@@ -2,8 +2,9 @@
 
 use egui::RichText;
 
-use super::{AMBER, RED, Shared, gated_button, level, phase_name};
+use super::{AMBER, GREEN, RED, Shared, gated_button, level, phase_name};
 use crate::app::flight_loop::{Command, Connection, FaultKnobs};
+use crate::link::flight::Check;
 use crate::link::udp::DroneAddress;
 
 /// The link: which drone (the emulator or an address), connect and disconnect, its state and link health at
@@ -18,6 +19,8 @@ pub struct LinkPanel {
     pub at_port: u16,
     /// The drone's navdata port.
     pub navdata_port: u16,
+    /// The drone's configuration port (TCP).
+    pub config_port: u16,
     /// Ask for the full ~200 Hz navdata stream at the next connect (the demo stream is 15 Hz).
     pub full_navdata: bool,
     /// Fault knobs of the emulator.
@@ -33,6 +36,7 @@ impl Default for LinkPanel {
             address: "192.168.1.1".into(),
             at_port: 5556,
             navdata_port: 5554,
+            config_port: 5559,
             full_navdata: false,
             knobs: FaultKnobs::default(),
             address_error: None,
@@ -52,15 +56,17 @@ impl LinkPanel {
                 "drone address: expected an IP address such as 192.168.1.1 (the AR.Drone's own), got {text:?}"
             )
         })?;
-        if self.at_port == 0 || self.navdata_port == 0 {
+        if self.at_port == 0 || self.navdata_port == 0 || self.config_port == 0 {
             return Err(
-                "drone ports: expected 1-65535 (the AR.Drone uses AT 5556, navdata 5554)".into(),
+                "drone ports: expected 1-65535 (the AR.Drone uses AT 5556, navdata 5554, configuration 5559)"
+                    .into(),
             );
         }
         Ok(Connection::Drone(DroneAddress {
             ip,
             at_port: self.at_port,
             navdata_port: self.navdata_port,
+            config_port: self.config_port,
         }))
     }
 
@@ -89,6 +95,11 @@ impl LinkPanel {
                     .labelled_by(l.id);
                 let l = ui.label("Navdata port");
                 ui.add(egui::DragValue::new(&mut self.navdata_port).range(1..=65535))
+                    .labelled_by(l.id);
+            });
+            ui.horizontal(|ui| {
+                let l = ui.label("Configuration port (TCP)");
+                ui.add(egui::DragValue::new(&mut self.config_port).range(1..=65535))
                     .labelled_by(l.id);
             });
         }
@@ -144,6 +155,15 @@ impl LinkPanel {
                 level(h.age_ms, 150.0, 300.0, true),
                 format!("Last packet: {:.0} ms ago", h.age_ms),
             );
+            ui.label(RichText::new("Pre-flight checklist").strong());
+            for i in &s.preflight {
+                let (color, mark) = match i.check {
+                    Check::Pass => (GREEN, "ok"),
+                    Check::Wait => (AMBER, "wait"),
+                    Check::Fail => (RED, "FAIL"),
+                };
+                ui.colored_label(color, format!("[{mark}] {}: {}", i.name, i.text));
+            }
         }
         ui.separator();
         ui.label(RichText::new("Emulator faults").strong());
