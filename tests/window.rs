@@ -1328,3 +1328,81 @@ fn a_draft_sent_to_the_flight_keeps_what_the_editor_does_not_edit() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_checklist_names_an_emergency_take_off_says_why_and_a_reset_on_the_ground_clears_it() {
+    use pvtol_station::link::flight::Check;
+    let emu = pvtol_station::sim::ardrone::EmulatorConfig {
+        boot_emergency: Some(pvtol_station::sim::ardrone::EmergencyCause::Cutout),
+        ..Default::default()
+    };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml");
+    let mut h = harness(common::ui::app_on(&path, 1.0, emu));
+    wait_for(
+        &mut h,
+        "the configured link",
+        Duration::from_secs(10),
+        |a| {
+            a.snapshot.as_ref().is_some_and(|s| {
+                s.phase == Phase::Idle
+                    && s.preflight
+                        .iter()
+                        .any(|i| i.name == "configuration" && i.check == Check::Pass)
+            })
+        },
+    );
+    h.step();
+    assert!(
+        h.query_by_label_contains(
+            "[FAIL] emergency: the drone reports emergency (bit 31): motor cutout (22)"
+        )
+        .is_some()
+    );
+    assert!(
+        h.query_by_label_contains("[ok] configuration: set and read back")
+            .is_some()
+    );
+    assert!(h.get_by_label("Take off").accesskit_node().is_disabled());
+    let take_off = h.get_by_label("Take off");
+    take_off.hover();
+    // Past the tooltip's delay.
+    for _ in 0..60 {
+        h.step();
+    }
+    assert!(
+        h.query_by_label_contains("pre-flight: emergency: the drone reports emergency")
+            .is_some(),
+        "Take off says why on hover"
+    );
+    // The reset is for the ground, where the drone is: REF bit 8 until bit 31 clears.
+    h.get_by_label("Reset emergency").click();
+    h.step();
+    wait_for(
+        &mut h,
+        "the cleared emergency",
+        Duration::from_secs(5),
+        |a| {
+            a.log.contains("the drone's emergency is clear")
+                && a.snapshot
+                    .as_ref()
+                    .is_some_and(|s| s.can[0].is_ok() && !s.drone_emergency)
+        },
+    );
+    assert!(
+        h.get_by_label("Reset emergency")
+            .accesskit_node()
+            .is_disabled(),
+        "nothing left to reset"
+    );
+    h.get_by_label("Take off").click();
+    h.step();
+    wait_for(&mut h, "hovering", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Holding)
+    });
+    // In the air a reset is refused, with the reason; EMERGENCY stays the cut-off.
+    let why = h.state().snapshot.as_ref().unwrap().can[8];
+    assert!(
+        why.is_err_and(|w| w.contains("the drone is in the air")),
+        "{why:?}"
+    );
+}

@@ -110,6 +110,14 @@ pub struct FaultKnobs {
     pub gust_mps2: f64,
     /// Sensor-noise multiplier (1 = the emulator's defaults).
     pub noise: f64,
+    /// At the next emulated connection: the drone boots in emergency with this cause.
+    pub boot_emergency: Option<crate::sim::ardrone::EmergencyCause>,
+    /// At the next emulated connection: the battery at start, percent (None: the emulator's own).
+    pub battery_percent: Option<f64>,
+    /// At the next emulated connection: a motor cuts out this long after take-off, s.
+    pub cutout_after_s: Option<f64>,
+    /// At the next emulated connection: the drone keeps its own value of this key.
+    pub refuse_config: Option<crate::link::config::ConfigKey>,
 }
 
 impl Default for FaultKnobs {
@@ -119,12 +127,34 @@ impl Default for FaultKnobs {
             latency_ms: 0.0,
             gust_mps2: 0.0,
             noise: 1.0,
+            boot_emergency: None,
+            battery_percent: None,
+            cutout_after_s: None,
+            refuse_config: None,
         }
     }
 }
 
 impl FaultKnobs {
     /// Sets the rig's channels and emulator from the knobs (clamped to what the emulator accepts).
+    /// The emulated drone of the next connection: `base` with the knobs that act at boot.
+    fn boot(&self, base: &EmulatorConfig) -> EmulatorConfig {
+        EmulatorConfig {
+            boot_emergency: self.boot_emergency.or(base.boot_emergency),
+            battery_start_percent: self
+                .battery_percent
+                .map_or(base.battery_start_percent, |b| {
+                    finite_or(b, 100.0).clamp(0.0, 100.0)
+                }),
+            cutout_after_takeoff_s: self
+                .cutout_after_s
+                .filter(|s| s.is_finite() && *s >= 0.0)
+                .or(base.cutout_after_takeoff_s),
+            refuse_config: self.refuse_config.or(base.refuse_config),
+            ..*base
+        }
+    }
+
     fn apply(&self, rig: &mut InProcess, base: &EmulatorConfig) {
         let f = Faults {
             loss: finite_or(self.loss, 0.0).clamp(0.0, 1.0),
@@ -447,7 +477,8 @@ impl Loop {
                     flight_cfg,
                     InProcess::drone_navdata_addr(),
                 );
-                let mut rig = Box::new(InProcess::new(flight, self.base, Faults::default(), 11));
+                let boot = self.knobs.boot(&self.base);
+                let mut rig = Box::new(InProcess::new(flight, boot, Faults::default(), 11));
                 self.knobs.apply(&mut rig, &self.base);
                 self.drone = Some(Drone::Emulated {
                     rig,

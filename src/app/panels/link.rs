@@ -4,8 +4,10 @@ use egui::RichText;
 
 use super::{AMBER, GREEN, RED, Shared, gated_button, level, phase_name};
 use crate::app::flight_loop::{Command, Connection, FaultKnobs};
+use crate::link::config::ConfigKey;
 use crate::link::flight::Check;
 use crate::link::udp::DroneAddress;
+use crate::sim::ardrone::EmergencyCause;
 
 /// The link: which drone (the emulator or an address), connect and disconnect, its state and link health at
 /// a glance, and the emulator's fault knobs.
@@ -176,6 +178,55 @@ impl LinkPanel {
         let k = &mut self.knobs;
         let mut changed = false;
         ui.add_enabled_ui(emulator, |ui| {
+            ui.label("at the next connection:");
+            let name = |c: Option<EmergencyCause>| {
+                c.and_then(|c| EmergencyCause::ALL.iter().find(|(_, x)| *x == c))
+                    .map_or("none", |(n, _)| n)
+            };
+            egui::ComboBox::from_label("boot in emergency")
+                .selected_text(name(k.boot_emergency))
+                .show_ui(ui, |ui| {
+                    changed |= ui
+                        .selectable_value(&mut k.boot_emergency, None, "none")
+                        .changed();
+                    for (n, c) in EmergencyCause::ALL {
+                        changed |= ui
+                            .selectable_value(&mut k.boot_emergency, Some(c), n)
+                            .changed();
+                    }
+                });
+            let mut battery = k.battery_percent.unwrap_or(100.0);
+            if ui
+                .add(egui::Slider::new(&mut battery, 0.0..=100.0).text("battery at start (%)"))
+                .changed()
+            {
+                k.battery_percent = Some(battery);
+                changed = true;
+            }
+            let mut cutout = k.cutout_after_s.is_some();
+            ui.horizontal(|ui| {
+                changed |= ui
+                    .checkbox(&mut cutout, "motor cutout after take-off (s)")
+                    .changed();
+                let mut s = k.cutout_after_s.unwrap_or(5.0);
+                changed |= ui
+                    .add_enabled(cutout, egui::DragValue::new(&mut s).range(0.0..=600.0))
+                    .changed();
+                k.cutout_after_s = cutout.then_some(s);
+            });
+            egui::ComboBox::from_label("keeps its own value of")
+                .selected_text(k.refuse_config.map_or("none", ConfigKey::name))
+                .show_ui(ui, |ui| {
+                    changed |= ui
+                        .selectable_value(&mut k.refuse_config, None, "none")
+                        .changed();
+                    for c in ConfigKey::ALL {
+                        changed |= ui
+                            .selectable_value(&mut k.refuse_config, Some(c), c.name())
+                            .changed();
+                    }
+                });
+            ui.label("now:");
             changed |= ui
                 .add(egui::Slider::new(&mut k.loss, 0.0..=0.5).text("loss"))
                 .changed();
