@@ -1406,3 +1406,59 @@ fn the_checklist_names_an_emergency_take_off_says_why_and_a_reset_on_the_ground_
         "{why:?}"
     );
 }
+
+#[test]
+fn a_held_manual_key_takes_the_drone_release_hovers_resume_returns_and_emergency_still_works() {
+    use pvtol_station::link::at::Pcmd;
+    let mut h = harness(app());
+    take_off_and_start(&mut h);
+    for _ in 0..20 {
+        h.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let pcmd = |a: &App| a.snapshot.as_ref().map(|s| s.pcmd);
+    // W held: pitch forward at 30 % of the limit, at once; the mission pauses.
+    h.key_down(egui::Key::W);
+    let held = Instant::now();
+    wait_for(&mut h, "the manual command", Duration::from_secs(2), |a| {
+        pcmd(a).is_some_and(|p| p.flag != 0 && (f64::from(p.pitch) + 0.3).abs() < 1e-6)
+    });
+    assert!(
+        held.elapsed() < Duration::from_millis(200),
+        "the PCMD changed {:?} after the key",
+        held.elapsed()
+    );
+    let s = h.state().snapshot.as_ref().unwrap();
+    assert!(
+        s.manual && matches!(s.phase, Phase::Paused(..)),
+        "{:?}",
+        s.phase
+    );
+    assert!(h.query_by_label("MANUAL").is_some());
+    // Released: hover (PCMD flag 0).
+    h.key_up(egui::Key::W);
+    wait_for(&mut h, "hover", Duration::from_secs(2), |a| {
+        pcmd(a) == Some(Pcmd::HOVER)
+    });
+    assert!(h.state().log.contains("manual: every key released, hover"));
+    // Back to the mission, through a smooth move to where it paused.
+    h.get_by_label("Resume autopilot").click();
+    h.step();
+    wait_for(&mut h, "the mission", Duration::from_secs(2), |a| {
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| !s.manual && matches!(s.phase, Phase::Mission(_)))
+    });
+    assert!(h.state().log.contains("smooth move back to the mission"));
+    // Manual again, then the emergency shortcut: it still cuts the motors.
+    h.key_down(egui::Key::ArrowUp);
+    wait_for(&mut h, "manual climb", Duration::from_secs(2), |a| {
+        pcmd(a).is_some_and(|p| (f64::from(p.gaz) - 0.3).abs() < 1e-6)
+    });
+    h.key_up(egui::Key::ArrowUp);
+    h.key_press_modifiers(egui::Modifiers::CTRL, egui::Key::E);
+    h.step();
+    wait_for(&mut h, "the emergency", Duration::from_secs(3), |a| {
+        a.log.contains("EMERGENCY commanded") && a.snapshot.as_ref().is_some_and(|s| !s.manual)
+    });
+}

@@ -24,7 +24,7 @@ use crate::sim::network::Faults;
 use crate::telemetry::{self, Targets, Telemetry};
 
 /// Every action, for availability reports.
-pub const ACTIONS: [Action; 9] = [
+pub const ACTIONS: [Action; 10] = [
     Action::TakeOff,
     Action::Start,
     Action::Pause,
@@ -34,6 +34,7 @@ pub const ACTIONS: [Action; 9] = [
     Action::Land,
     Action::Emergency,
     Action::ResetEmergency,
+    Action::ResumeAutopilot,
 ];
 
 /// Which drone the loop flies.
@@ -76,6 +77,8 @@ pub enum Command {
     Disconnect,
     /// An operator action.
     Act(Action),
+    /// The operator's manual command (None: every key released); the first takes the drone by hand.
+    Manual(Option<crate::link::flight::ManualInput>),
     /// New gains, from the next control tick on.
     SetGains {
         /// The gains.
@@ -222,7 +225,11 @@ pub struct Snapshot {
     /// Gains in use.
     pub gains: Gains,
     /// Whether each of [`ACTIONS`] can act now, or why not.
-    pub can: [Result<(), &'static str>; 9],
+    pub can: [Result<(), &'static str>; 10],
+    /// The operator flies the drone by hand.
+    pub manual: bool,
+    /// The PCMD the link sends next.
+    pub pcmd: crate::link::at::Pcmd,
     /// The pre-flight checklist (see [`DroneFlight::preflight`]).
     pub preflight: Vec<crate::link::flight::PreflightItem>,
     /// Events since the last snapshot: (session time s, level, text).
@@ -355,6 +362,24 @@ impl DroneObserver for Observer {
     }
 
     fn event(&mut self, now: Duration, _t_s: f64, event: &FlightEvent) {
+        // Manual control goes to the recording as it changes: the mode and the operator's command.
+        let manual = match *event {
+            FlightEvent::ManualMode { on } => Some((on, [0.0; 4])),
+            FlightEvent::ManualInput {
+                roll,
+                pitch,
+                gaz,
+                yaw,
+                ..
+            } => Some((true, [roll, pitch, gaz, yaw])),
+            _ => None,
+        };
+        if let Some((on, input)) = manual {
+            let t_ns = self.clock.at(now).as_nanos() as i64;
+            for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
+                tel.manual(t_ns, on, input);
+            }
+        }
         self.note(now, event.level(), event.to_string());
     }
 }
@@ -629,6 +654,15 @@ impl Loop {
             }
             Command::Connect { to, full_navdata } => self.connect(to, full_navdata),
             Command::Disconnect => self.disconnect(),
+            Command::Manual(input) => match &mut self.drone {
+                Some(d) => {
+                    let now = d.now();
+                    if let Err(why) = d.flight_mut().manual(now, input) {
+                        self.error = Some(format!("manual: {why}"));
+                    }
+                }
+                None => self.error = Some("manual: not connected".into()),
+            },
             Command::Act(a) => match &mut self.drone {
                 Some(d) => {
                     let now = d.now();
@@ -745,6 +779,8 @@ impl Loop {
             gains: *flight.controller().gains(),
             can: ACTIONS.map(|a| flight.can(a)),
             preflight: flight.preflight(),
+            manual: flight.is_manual(),
+            pcmd: flight.outgoing_pcmd(),
             events: Vec::new(),
             recording: self.recording.clone(),
             error: None,
@@ -781,6 +817,8 @@ impl Loop {
                     gains: self.gains,
                     can: ACTIONS.map(|_| Err("")),
                     preflight: Vec::new(),
+                    manual: false,
+                    pcmd: crate::link::at::Pcmd::HOVER,
                     events: Vec::new(),
                     recording: None,
                     error: None,
@@ -794,6 +832,7 @@ impl Loop {
                 s.health = LinkHealth::default();
                 s.can = ACTIONS.map(|_| Err("not connected: connect to a drone first"));
                 s.preflight.clear();
+                s.manual = false;
                 s.gains = self.gains;
                 s.mission_name = self.mission.name.clone();
                 s.mission = self.flown.clone();

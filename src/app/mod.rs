@@ -118,6 +118,8 @@ pub struct App {
     pub closing: Closing,
     /// Set when the process is interrupted (Ctrl-C): land if airborne, then close.
     pub interrupted: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    /// The manual command last sent (None: no key held).
+    pub manual_sent: Option<crate::link::flight::ManualInput>,
 }
 
 /// How the window starts.
@@ -181,6 +183,7 @@ impl App {
             web_url: cfg.web_url,
             closing: Closing::No,
             interrupted: Default::default(),
+            manual_sent: None,
         })
     }
 
@@ -216,6 +219,41 @@ impl App {
             if ctx.input_mut(|i| i.consume_key(Modifiers::CTRL, k)) {
                 self.flight.send(Command::Act(a));
             }
+        }
+    }
+
+    /// The manual keys (held to act, released to stop: see [`panels::MANUAL_KEYS`]), read when no text field
+    /// has the keyboard and Ctrl is not held (Ctrl+key are the shortcuts), and only with the drone in the air.
+    /// A change of the keys held sends the new command; releasing every key sends hover.
+    fn manual_keys(&mut self, ctx: &egui::Context) {
+        let airborne = self
+            .snapshot
+            .as_ref()
+            .is_some_and(|s| s.connection.is_some() && s.can_disconnect.is_err());
+        let typing = ctx.egui_wants_keyboard_input() || ctx.input(|i| i.modifiers.command);
+        let held = |k: Key| !typing && ctx.input(|i| i.key_down(k));
+        let f = self.controls.manual_fraction.clamp(0.0, 1.0);
+        let axis = |pos: Key, neg: Key| {
+            (f64::from(u8::from(held(pos))) - f64::from(u8::from(held(neg)))) * f
+        };
+        let input = crate::link::flight::ManualInput {
+            // The drone's convention: pitch - flies forward.
+            pitch: axis(Key::S, Key::W),
+            roll: axis(Key::D, Key::A),
+            gaz: axis(Key::ArrowUp, Key::ArrowDown),
+            yaw: axis(Key::ArrowRight, Key::ArrowLeft),
+        };
+        let any = input != crate::link::flight::ManualInput::default();
+        match self.manual_sent {
+            Some(_) if !any => {
+                self.manual_sent = None;
+                self.flight.send(Command::Manual(None));
+            }
+            last if any && airborne && last != Some(input) => {
+                self.manual_sent = Some(input);
+                self.flight.send(Command::Manual(Some(input)));
+            }
+            _ => {}
         }
     }
 
@@ -292,6 +330,7 @@ impl App {
     pub fn show(&mut self, ui: &mut egui::Ui) {
         let started = Instant::now();
         self.shortcuts(ui.ctx());
+        self.manual_keys(ui.ctx());
         self.poll();
         self.closing(ui.ctx());
         let snap = self.snapshot.as_ref();

@@ -278,6 +278,24 @@ pub enum FlightEvent {
     EmergencyCleared,
     /// Flat trim (FTRIM) sent with the drone landed.
     FlatTrim,
+    /// The operator took the drone by hand (`on`), or gave it back to the autopilot.
+    ManualMode {
+        /// Manual now.
+        on: bool,
+    },
+    /// The operator's manual command changed (normalized PCMD values; `hover` when every key is released).
+    ManualInput {
+        /// Roll.
+        roll: f64,
+        /// Pitch.
+        pitch: f64,
+        /// Vertical speed.
+        gaz: f64,
+        /// Yaw rate.
+        yaw: f64,
+        /// Every key released: PCMD flag 0.
+        hover: bool,
+    },
     /// Ctrl-C: landing first.
     Interrupted,
     /// The ground station is closing with the drone in the air: landing first.
@@ -301,7 +319,8 @@ impl FlightEvent {
             | SequenceRestart { .. }
             | NoEstimate { .. }
             | Interrupted
-            | StationClosing => Level::Warn,
+            | StationClosing
+            | ManualMode { on: true } => Level::Warn,
             _ => Level::Info,
         }
     }
@@ -340,6 +359,8 @@ impl FlightEvent {
             ResettingEmergency => "resetting_emergency",
             EmergencyCleared => "emergency_cleared",
             FlatTrim => "flat_trim",
+            ManualMode { .. } => "manual_mode",
+            ManualInput { .. } => "manual_input",
             Interrupted => "interrupted",
             StationClosing => "station_closing",
             Failed(_) => "failed",
@@ -434,6 +455,21 @@ impl fmt::Display for FlightEvent {
             }
             EmergencyCleared => f.write_str("the drone's emergency is clear (state bit 31)"),
             FlatTrim => f.write_str("flat trim sent (the drone must stand on level ground)"),
+            ManualMode { on: true } => {
+                f.write_str("MANUAL: the operator flies the drone, the autopilot is paused")
+            }
+            ManualMode { on: false } => f.write_str("autopilot resumed"),
+            ManualInput { hover: true, .. } => f.write_str("manual: every key released, hover"),
+            ManualInput {
+                roll,
+                pitch,
+                gaz,
+                yaw,
+                ..
+            } => write!(
+                f,
+                "manual: roll {roll:+.2}, pitch {pitch:+.2}, gaz {gaz:+.2}, yaw {yaw:+.2}"
+            ),
             Interrupted => f.write_str("interrupted: landing first"),
             StationClosing => f.write_str("the ground station is closing: landing first"),
             Failed(e) => write!(f, "flight failed: {e}"),

@@ -110,6 +110,23 @@ pub enum Action {
     Emergency,
     /// Reset the drone's emergency state (on the ground only).
     ResetEmergency,
+    /// Hand the drone back from manual control: to the paused mission (a smooth move back to where it
+    /// paused) or to hover.
+    ResumeAutopilot,
+}
+
+/// The operator's manual command, normalized as PCMD's values (the drone's convention: pitch - flies
+/// forward, roll + right, gaz + climbs, yaw + turns clockwise seen from above), each in [-1, 1].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ManualInput {
+    /// Roll.
+    pub roll: f64,
+    /// Pitch.
+    pub pitch: f64,
+    /// Vertical speed.
+    pub gaz: f64,
+    /// Yaw rate.
+    pub yaw: f64,
 }
 
 /// How a pre-flight item stands.
@@ -193,6 +210,8 @@ pub struct DroneFlight {
     resetting_since: Option<Duration>,
     /// Flat trim sent on the ground since connecting.
     trimmed: bool,
+    /// The operator flies the drone by hand (the autopilot is paused).
+    manual: bool,
     /// The mission clock runs ahead of the mission's timeline by the bridges flown: timeline =
     /// `mission_begin_s + t - offset_s`.
     offset_s: f64,
@@ -302,6 +321,7 @@ impl DroneFlight {
             last_no_estimate_event: None,
             resetting_since: None,
             trimmed: false,
+            manual: false,
             offset_s: 0.0,
             bridge: None,
             paused_at_s: 0.0,
@@ -342,6 +362,16 @@ impl DroneFlight {
         {
             return Err("a pre-flight check failed (see the pre-flight checklist)");
         }
+        if action == Action::ResumeAutopilot {
+            return if self.manual {
+                Ok(())
+            } else {
+                Err("not in manual control")
+            };
+        }
+        if self.manual && matches!(action, Action::Resume | Action::Start | Action::Pause) {
+            return Err("in manual control: Resume autopilot first");
+        }
         if action == Action::ResetEmergency {
             return if !self.on_ground() {
                 Err(
@@ -375,7 +405,7 @@ impl DroneFlight {
                 Phase::Mission(_) | Phase::Paused(..) | Phase::Holding | Phase::TakingOff(_)
             ),
             Action::Emergency => true,
-            Action::ResetEmergency => false,
+            Action::ResetEmergency | Action::ResumeAutopilot => false,
         };
         if ok {
             return Ok(());
@@ -389,7 +419,9 @@ impl DroneFlight {
             (Action::Pause, _) | (Action::Abort, _) => "no mission is running",
             (Action::Resume, _) => "the mission is not paused",
             (Action::Hover, _) | (Action::Land, _) => "not airborne",
-            (Action::Emergency, _) | (Action::ResetEmergency, _) => "",
+            (Action::Emergency, _) | (Action::ResetEmergency, _) | (Action::ResumeAutopilot, _) => {
+                ""
+            }
         })
     }
 
@@ -470,8 +502,71 @@ impl DroneFlight {
             Action::Land => self.land(now),
             Action::Emergency => self.emergency(now),
             Action::ResetEmergency => self.reset_emergency(now),
+            Action::ResumeAutopilot => {
+                self.manual = false;
+                self.link.hover();
+                self.event(now, FlightEvent::ManualMode { on: false });
+                if matches!(self.phase, Phase::Paused(..)) {
+                    // Back to the mission where it paused, through the resume bridge.
+                    return self.act(now, Action::Resume);
+                }
+            }
         }
         Ok(())
+    }
+
+    /// Whether the operator flies the drone by hand.
+    pub fn is_manual(&self) -> bool {
+        self.manual
+    }
+
+    /// The operator's manual command (None: every key released, hover in place). The first one takes the
+    /// drone from the autopilot at once: a running mission pauses where it is (no smooth stop: the operator
+    /// has the drone) and its control ticks stop. Only in the air.
+    pub fn manual(
+        &mut self,
+        now: Duration,
+        input: Option<ManualInput>,
+    ) -> Result<(), &'static str> {
+        if !matches!(
+            self.phase,
+            Phase::Mission(_) | Phase::Paused(..) | Phase::Holding
+        ) {
+            return Err("manual control is for a drone in the air");
+        }
+        if !self.manual {
+            self.manual = true;
+            if let Phase::Mission(t0) = self.phase {
+                if self.bridge.is_none() {
+                    self.paused_at_s = self.timeline_s(self.mission_time_s(now));
+                }
+                self.bridge = None;
+                self.phase = Phase::Paused(t0, now);
+                self.event(now, FlightEvent::MissionPaused);
+            }
+            self.event(now, FlightEvent::ManualMode { on: true });
+        }
+        let i = input.unwrap_or_default();
+        match input {
+            Some(i) => self.link.set_command(i.roll, i.pitch, i.gaz, i.yaw),
+            None => self.link.hover(),
+        }
+        self.event(
+            now,
+            FlightEvent::ManualInput {
+                roll: i.roll,
+                pitch: i.pitch,
+                gaz: i.gaz,
+                yaw: i.yaw,
+                hover: input.is_none(),
+            },
+        );
+        Ok(())
+    }
+
+    /// The PCMD the link sends next (after failsafes).
+    pub fn outgoing_pcmd(&self) -> super::at::Pcmd {
+        self.link.outgoing_pcmd()
     }
 
     /// Sends the reset of the drone's emergency state (REF bit 8 until bit 31 clears).
@@ -800,6 +895,7 @@ impl DroneFlight {
     pub fn land(&mut self, now: Duration) {
         self.cancel_queued(now);
         self.bridge = None;
+        self.manual = false;
         self.link.land();
         if !matches!(self.phase, Phase::Landing(_) | Phase::Done) {
             let airborne = matches!(
@@ -825,6 +921,7 @@ impl DroneFlight {
     pub fn emergency(&mut self, now: Duration) {
         self.link.emergency();
         self.bridge = None;
+        self.manual = false;
         self.event(now, FlightEvent::EmergencyCommanded);
         self.queued = None;
         self.phase = Phase::Landing(now);

@@ -423,6 +423,31 @@ impl Telemetry {
         self.note(r);
     }
 
+    /// Manual control at `t_ns`: the mode (`control/mode`) and the operator's command as the PCMD values
+    /// sent (`inputs/*`), recorded as they change.
+    pub fn manual(&mut self, t_ns: i64, manual: bool, input: [f64; 4]) {
+        self.flush_columns();
+        self.rec
+            .set_time(TIMELINE, rerun::TimeCell::from_duration_nanos(t_ns));
+        let r = self.rec.log(
+            schema::CONTROL_MODE.path,
+            &rerun::Scalars::single(if manual { 1.0 } else { 0.0 }),
+        );
+        self.note(r);
+        for (entity, v) in [
+            schema::INPUTS_ROLL,
+            schema::INPUTS_PITCH,
+            schema::INPUTS_VZ,
+            schema::INPUTS_YAW_RATE,
+        ]
+        .iter()
+        .zip(input)
+        {
+            let r = self.rec.log(entity.path, &rerun::Scalars::single(v));
+            self.note(r);
+        }
+    }
+
     fn push_tick(&mut self, r: &TickRecord) {
         self.times_ns.push(r.t_ns);
         self.scalars.push(r.t_ns, SCALARS.iter().map(|(_, f)| f(r)));

@@ -70,6 +70,8 @@ pub const INPUTS_PITCH: Entity = e("inputs/pitch", "1");
 pub const INPUTS_YAW_RATE: Entity = e("inputs/yaw_rate", "1");
 /// Normalized PCMD vertical speed (gaz) sent.
 pub const INPUTS_VZ: Entity = e("inputs/vz", "1");
+/// Who flies: 0 the autopilot (the paper's controller), 1 the operator by hand.
+pub const CONTROL_MODE: Entity = e("control/mode", "0 autopilot, 1 manual");
 /// Battery from navdata.
 pub const NAVDATA_BATTERY: Entity = e("navdata/battery", "%");
 /// Sonar altitude from navdata.

@@ -66,13 +66,41 @@ pub struct Banner {
 
 /// Flight controls: take off, start / pause / resume / abort, hover, land, emergency; the latched banners and
 /// the mission clock.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct ControlsPanel {
     /// The latched banners, oldest first.
     pub banners: Vec<Banner>,
+    /// The manual keys' authority: the fraction of the drone's limits (tilt, climb rate, yaw rate) a held
+    /// key commands.
+    pub manual_fraction: f64,
 }
 
+impl Default for ControlsPanel {
+    fn default() -> Self {
+        Self {
+            banners: Vec::new(),
+            manual_fraction: Self::MANUAL_FRACTION,
+        }
+    }
+}
+
+/// The manual keys: (key, what it does), held to act, released to stop.
+pub const MANUAL_KEYS: [(&str, &str); 8] = [
+    ("W", "pitch forward"),
+    ("S", "pitch back"),
+    ("A", "roll left"),
+    ("D", "roll right"),
+    ("Up", "climb"),
+    ("Down", "descend"),
+    ("Left", "yaw left"),
+    ("Right", "yaw right"),
+];
+
 impl ControlsPanel {
+    /// The default authority of the manual keys (30 % of the drone's limits: 3.6 deg of tilt at the
+    /// default 12 deg, 0.21 m/s of climb).
+    pub const MANUAL_FRACTION: f64 = 0.3;
+
     /// Latches the banners of `s`: a condition reported opens one (if none of its kind is open), one whose
     /// condition is over is marked ended (and stays until cleared).
     pub fn follow(&mut self, s: &Snapshot) {
@@ -185,6 +213,31 @@ impl ControlsPanel {
         } else if let Some(s) = sh.snap.filter(|s| s.connection.is_some()) {
             ui.label(format!("mission clock: stopped ({})", s.mission_name));
         }
+        let manual = sh.snap.is_some_and(|s| s.manual);
+        if manual {
+            ui.label(RichText::new("MANUAL").size(30.0).strong().color(AMBER));
+            ui.label("the operator flies; release every key to hover");
+        }
+        ui.horizontal(|ui| {
+            button(ui, "Resume autopilot", Action::ResumeAutopilot);
+            ui.add(
+                egui::Slider::new(&mut self.manual_fraction, 0.05..=1.0)
+                    .text("manual authority")
+                    .fixed_decimals(2),
+            )
+            .on_hover_text("the fraction of the drone's limits (tilt, climb rate, yaw rate) a held key commands");
+        });
+        ui.label(
+            RichText::new(format!(
+                "manual keys (held; the first pauses the mission): {}",
+                MANUAL_KEYS
+                    .iter()
+                    .map(|(k, w)| format!("{k} {w}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+            .small(),
+        );
         let e = ui.add_sized(
             [ui.available_width(), 44.0],
             egui::Button::new(

@@ -15,7 +15,7 @@ use std::sync::mpsc::Sender;
 
 use egui::Color32;
 
-pub use self::controls::{Alarm, Banner, ControlsPanel, mission_clock};
+pub use self::controls::{Alarm, Banner, ControlsPanel, MANUAL_KEYS, mission_clock};
 pub use self::gains::GainsPanel;
 pub use self::link::LinkPanel;
 pub use self::log::{Filter, LogLine, LogPanel};
