@@ -84,6 +84,9 @@ fn a_drone_whose_owner_raised_its_tilt_limit_takes_the_stations_and_pitches_as_t
         worst = worst.max((commanded - asked).abs());
         largest = largest.max(asked.abs());
     }
+    eprintln!(
+        "commanded vs asked pitch: worst {worst:.2e} deg over pitches up to {largest:.2} deg"
+    );
     assert!(
         worst < 0.1,
         "commanded and asked pitch differ by {worst} deg"
