@@ -39,7 +39,12 @@ fn fly(
 }
 
 fn airborne() -> (EmulatedDrone, Drive, AtEncoder) {
-    let mut d = EmulatedDrone::new(EmulatorConfig::default());
+    airborne_with(EmulatorConfig::default())
+}
+
+/// The emulator `cfg`, taken off and hovering after 8 s.
+fn airborne_with(cfg: EmulatorConfig) -> (EmulatedDrone, Drive, AtEncoder) {
+    let mut d = EmulatedDrone::new(cfg);
     let mut drive = Drive::new(Duration::from_millis(1));
     let station: SocketAddr = STATION.parse().unwrap();
     drive.round(
@@ -142,4 +147,64 @@ fn navdata_follows_the_latest_request_by_default_or_the_first_when_configured() 
         d.handle_navdata_request(Duration::from_millis(1), b, &[1]);
         assert_eq!(d.client(), Some(expected), "{policy:?}");
     }
+}
+
+#[test]
+fn a_deaf_sonar_freezes_the_altitude_and_raises_bit_21() {
+    use pvtol_station::link::navdata::StateBit;
+    let (mut d, mut drive, mut enc) = airborne_with(EmulatorConfig {
+        sonar_deaf_at_s: Some(8.5),
+        ..Default::default()
+    });
+    let climb = Pcmd::progressive(0.0, 0.0, 0.5, 0.0);
+    let mut seen = Vec::new();
+    fly(
+        &mut d,
+        &mut drive,
+        &mut enc,
+        &[AtCommand::takeoff(), AtCommand::Pcmd(climb)],
+        3.0,
+        |_, b| seen.push(navdata::parse(b).unwrap()),
+    );
+    let last = seen.last().unwrap();
+    assert!(last.state.get(StateBit::UltrasoundDeaf));
+    assert!(
+        !last.state.get(StateBit::Emergency),
+        "deaf, not in emergency"
+    );
+    let reported = last.demo.unwrap().altitude_mm as f64 * 1e-3;
+    let truth = d.truth().pos[2];
+    assert!(
+        truth > reported + 0.5,
+        "the drone climbed to {truth} m; the sonar says {reported} m"
+    );
+}
+
+#[test]
+fn angles_out_of_range_cut_the_motors_with_bit_19_and_the_drone_falls() {
+    use pvtol_station::link::navdata::StateBit;
+    let (mut d, mut drive, mut enc) = airborne_with(EmulatorConfig {
+        angle_limit_rad: 5f64.to_radians(),
+        ..Default::default()
+    });
+    let z0 = d.truth().pos[2];
+    // Full forward pitch: 12 degrees of tilt, past the 5 degree limit.
+    let forward = Pcmd::progressive(0.0, -1.0, 0.0, 0.0);
+    let mut seen = Vec::new();
+    fly(
+        &mut d,
+        &mut drive,
+        &mut enc,
+        &[AtCommand::takeoff(), AtCommand::Pcmd(forward)],
+        2.0,
+        |_, b| seen.push(navdata::parse(b).unwrap()),
+    );
+    assert!(d.in_emergency());
+    let last = seen.last().unwrap();
+    assert!(last.state.get(StateBit::Emergency) && last.state.get(StateBit::AnglesOutOfRange));
+    assert_eq!(d.control_state(), ControlState::Landed);
+    assert!(
+        z0 > 0.9 && d.truth().pos[2] == 0.0,
+        "fell from {z0} m to the ground"
+    );
 }

@@ -840,6 +840,7 @@ fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
         mission_path: path,
         gains: pvtol_station::control::default_gains(),
         gains_path: None,
+        drone: None,
         live: Some(live),
         viewer: "a file".into(),
         web_url: None,

@@ -293,6 +293,8 @@ pub struct LoopConfig {
     pub connect: Connection,
     /// The emulated drone (before the fault knobs).
     pub emulator: EmulatorConfig,
+    /// The drone's configuration to set instead of the mission's `[drone]` (a drone profile).
+    pub drone: Option<crate::params::DroneConfig>,
 }
 
 /// The window's session clock: one timeline for the plots, the log and the recordings through several
@@ -494,6 +496,7 @@ impl Loop {
             ..Default::default()
         };
         flight_cfg.link.full_navdata = full_navdata;
+        flight_cfg.drone = self.cfg.drone;
         match to {
             Connection::Emulated => {
                 let flight = DroneFlight::new(

@@ -131,6 +131,8 @@ pub struct AppConfig {
     pub gains: Gains,
     /// The file they were loaded from (None: the built-in defaults).
     pub gains_path: Option<PathBuf>,
+    /// The drone's configuration to set instead of the mission's `[drone]` (a drone profile).
+    pub drone: Option<crate::params::DroneConfig>,
     /// Where telemetry streams live (see [`viewer::start`]).
     pub live: Option<rerun::RecordingStream>,
     /// What the viewer line says.
@@ -157,6 +159,7 @@ impl App {
             speed: cfg.speed,
             connect: cfg.connect,
             emulator: cfg.emulator,
+            drone: cfg.drone,
         });
         let mut link = LinkPanel::default();
         if let flight_loop::Connection::Drone(d) = cfg.connect {
@@ -376,9 +379,10 @@ impl App {
             .default_size(300.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.link.ui(ui, &sh);
-                    ui.separator();
+                    // The flight controls first: the EMERGENCY button stays in view at any height.
                     self.controls.ui(ui, &sh);
+                    ui.separator();
+                    self.link.ui(ui, &sh);
                     ui.separator();
                     self.recording.ui(ui, &sh);
                 });

@@ -60,6 +60,9 @@ pub struct WindowArgs {
     /// The drone the window connects to instead of the emulator.
     #[command(flatten)]
     pub link: DroneArgs,
+    /// A drone profile: a `[drone]` table to set on the drone instead of the mission's.
+    #[arg(long)]
+    pub drone_config: Option<PathBuf>,
 }
 
 /// Opens the window; without a display (and without a screenshot or a drone to fly) it flies headless.
@@ -92,6 +95,10 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
             mission_path: w.mission.clone(),
             gains,
             gains_path: m.gains_path.clone(),
+            drone: match &w.drone_config {
+                Some(p) => Some(crate::mission::load_drone_profile(p)?),
+                None => None,
+            },
             live: live.stream.clone(),
             viewer: live.description.clone(),
             web_url: live.web.as_ref().map(|web| web.url.clone()),

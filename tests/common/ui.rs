@@ -31,6 +31,7 @@ pub fn app_on(path: &Path, speed: f64, emulator: EmulatorConfig) -> App {
         mission_path: path.to_owned(),
         gains: default_gains(),
         gains_path: None,
+        drone: None,
         live: None,
         viewer: "none".into(),
         web_url: None,

@@ -196,7 +196,6 @@ impl ControlsPanel {
             }
             button(ui, "Land", Action::Land);
             button(ui, "Hover now", Action::Hover);
-            button(ui, "Reset emergency", Action::ResetEmergency);
         });
         ui.horizontal(|ui| {
             button(ui, "Start mission", Action::Start);
@@ -220,13 +219,16 @@ impl ControlsPanel {
         }
         ui.horizontal(|ui| {
             button(ui, "Resume autopilot", Action::ResumeAutopilot);
-            ui.add(
-                egui::Slider::new(&mut self.manual_fraction, 0.05..=1.0)
-                    .text("manual authority")
-                    .fixed_decimals(2),
-            )
-            .on_hover_text("the fraction of the drone's limits (tilt, climb rate, yaw rate) a held key commands");
+            button(ui, "Reset emergency", Action::ResetEmergency);
         });
+        ui.add(
+            egui::Slider::new(&mut self.manual_fraction, 0.05..=1.0)
+                .text("manual authority")
+                .fixed_decimals(2),
+        )
+        .on_hover_text(
+            "the fraction of the drone's limits (tilt, climb rate, yaw rate) a held key commands",
+        );
         ui.label(
             RichText::new(format!(
                 "manual keys (held; the first pauses the mission): {}",

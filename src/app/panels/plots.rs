@@ -84,7 +84,7 @@ impl PlotsPanel {
                 .y_axis_label(name)
                 .y_axis_min_width(44.0)
                 .x_grid_spacer(egui_plot::uniform_grid_spacer(|g| steps(g, 70.0)))
-                .y_grid_spacer(egui_plot::uniform_grid_spacer(|g| steps(g, 24.0)))
+                .y_grid_spacer(egui_plot::uniform_grid_spacer(|g| steps(g, 21.0)))
                 .x_axis_formatter(|m, _| trim(m.value))
                 .y_axis_formatter(|m, _| trim(m.value))
                 .include_x(earliest)
