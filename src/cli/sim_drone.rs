@@ -74,46 +74,39 @@ pub struct SimDroneArgs {
     pub euler_angle_max: f64,
 }
 
-fn percent(s: &str) -> Result<f64, String> {
+/// A number in `lo..=hi` (above `lo` when `open_lo`), or an error naming what was expected.
+fn number_in(s: &str, lo: f64, hi: f64, open_lo: bool, what: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(v) if (0.0..=100.0).contains(&v) => Ok(v),
-        _ => Err(format!("expected a percentage in [0, 100], got `{s}`")),
+        Ok(v) if v.is_finite() && (v > lo || (!open_lo && v == lo)) && v <= hi => Ok(v),
+        _ => {
+            let open = if open_lo { '(' } else { '[' };
+            Err(format!("expected {what} in {open}{lo}, {hi}], got `{s}`"))
+        }
     }
+}
+
+fn percent(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, 100.0, false, "a percentage")
 }
 
 fn seconds(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        _ => Err(format!("expected seconds >= 0, got `{s}`")),
-    }
+    number_in(s, 0.0, f64::INFINITY, false, "seconds")
 }
 
 fn degrees(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 && v <= 180.0 => Ok(v),
-        _ => Err(format!("expected degrees in (0, 180], got `{s}`")),
-    }
+    number_in(s, 0.0, 180.0, true, "degrees")
 }
 
 fn tilt(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 && v <= 0.52 => Ok(v),
-        _ => Err(format!("expected a tilt limit in (0, 0.52] rad, got `{s}`")),
-    }
+    number_in(s, 0.0, 0.52, true, "a tilt limit (rad)")
 }
 
 fn fraction(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
-        _ => Err(format!("expected a fraction in [0, 1], got `{s}`")),
-    }
+    number_in(s, 0.0, 1.0, false, "a fraction")
 }
 
 fn milliseconds(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && (0.0..=10_000.0).contains(&v) => Ok(v),
-        _ => Err(format!("expected milliseconds in [0, 10000], got `{s}`")),
-    }
+    number_in(s, 0.0, 10_000.0, false, "milliseconds")
 }
 
 fn system(message: String) -> Failure {

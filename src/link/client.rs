@@ -466,9 +466,7 @@ impl LinkClient {
                 })
             }
             Setup::Reading { .. }
-                if due
-                    && now.saturating_sub(self.last_setup_send.unwrap_or(now))
-                        >= Duration::from_millis(500) =>
+                if now.saturating_sub(self.last_setup_send.unwrap_or(now)) >= Self::DUMP_REPEAT =>
             {
                 self.queued.push(AtCommand::Ctrl { mode: 4, arg: 0 });
                 self.last_setup_send = Some(now);
@@ -476,6 +474,9 @@ impl LinkClient {
             _ => {}
         }
     }
+
+    /// How often `AT*CTRL=4` is repeated while the configuration dump is awaited.
+    const DUMP_REPEAT: Duration = Duration::from_millis(500);
 
     /// The setup's next deadline.
     fn setup_deadline(&self) -> Option<Duration> {
@@ -486,9 +487,7 @@ impl LinkClient {
                 Some((last + self.cfg.retry_period).min(*since + limit))
             }
             Setup::WantDump { since, .. } => Some(*since + limit),
-            Setup::Reading { since } => {
-                Some((last + Duration::from_millis(500)).min(*since + limit))
-            }
+            Setup::Reading { since } => Some((last + Self::DUMP_REPEAT).min(*since + limit)),
             _ => None,
         }
     }

@@ -1106,6 +1106,13 @@ impl DroneFlight {
         self.drain_link(now);
     }
 
+    /// Unattended: a failed pre-flight item ends the flight before any take-off REF.
+    fn refuse_takeoff(&mut self, now: Duration, failed: &PreflightItem) {
+        let reason = format!("{}: {}", failed.name, failed.text);
+        self.fail(now, FlightError::Preflight { reason });
+        self.finish();
+    }
+
     /// Waiting for navdata and the mode handshake; then take off (unattended), hover or wait.
     fn connecting(&mut self, now: Duration, started: Duration) {
         let settled = matches!(
@@ -1123,14 +1130,7 @@ impl DroneFlight {
                     && (i.name == "battery" || (i.name == "emergency" && !self.cfg.reset_emergency))
             })
         {
-            self.fail(
-                now,
-                FlightError::Preflight {
-                    reason: format!("{}: {}", failed.name, failed.text),
-                },
-            );
-            self.finish();
-            return;
+            return self.refuse_takeoff(now, &failed);
         }
         if self.link.is_ready() && self.est.has_data() && settled {
             if let Setup::Failed(e) = self.link.setup().clone()
@@ -1140,7 +1140,6 @@ impl DroneFlight {
                 self.finish();
                 return;
             }
-            let landed = matches!(self.link.control_state(), Some(ControlState::Landed));
             if self.cfg.auto && self.cfg.reset_emergency && landed {
                 match self.resetting_since {
                     None if self.drone_reports_emergency() => {
@@ -1169,30 +1168,19 @@ impl DroneFlight {
                 self.trimmed = true;
                 self.event(now, FlightEvent::FlatTrim);
             }
-            let airborne_now = matches!(
+            let airborne = matches!(
                 self.link.control_state(),
                 Some(ControlState::Flying | ControlState::Hovering)
             );
             if self.cfg.auto
-                && !airborne_now
+                && !airborne
                 && let Some(failed) = self
                     .preflight()
                     .into_iter()
                     .find(|i| i.check == Check::Fail)
             {
-                self.fail(
-                    now,
-                    FlightError::Preflight {
-                        reason: format!("{}: {}", failed.name, failed.text),
-                    },
-                );
-                self.finish();
-                return;
+                return self.refuse_takeoff(now, &failed);
             }
-            let airborne = matches!(
-                self.link.control_state(),
-                Some(ControlState::Flying | ControlState::Hovering)
-            );
             match (airborne, self.cfg.auto) {
                 (true, true) => self.start_mission(now),
                 (true, false) => self.phase = Phase::Holding,
