@@ -682,16 +682,22 @@ impl Loop {
                     now = d.now();
                     d.flight_mut().controller_mut().set_gains(gains);
                 }
-                let t_ns = self.obs.clock.at(now).as_nanos() as i64;
+                let at = self.obs.clock.at(now);
                 for t in [&mut self.obs.telemetry, &mut self.obs.live]
                     .into_iter()
                     .flatten()
                 {
-                    crate::record::FlightObserver::gains_changed(t, t_ns, &gains, &why);
+                    crate::record::FlightObserver::gains_changed(
+                        t,
+                        at.as_nanos() as i64,
+                        &gains,
+                        &why,
+                    );
                 }
                 // The same line in the window's log (the recording has it as a gains change, above).
-                let t = self.obs.clock.peek(now).as_secs_f64();
-                self.obs.events.push((t, level, format!("gains: {why}")));
+                self.obs
+                    .events
+                    .push((at.as_secs_f64(), level, format!("gains: {why}")));
             }
             Command::SetMission(m) => match &mut self.drone {
                 Some(d) => match d.flight_mut().set_mission(&m) {
