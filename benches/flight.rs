@@ -1,5 +1,6 @@
-//! Speed of the controller tick, the physics step, and whole 120 s ellipse missions (1 ms physics,
-//! 200 Hz control) with and without recording to an `.rrd`.
+//! Speed of the controller tick, the physics step, whole 120 s ellipse missions (1 ms physics, 200 Hz
+//! control) with and without recording to an `.rrd`, and `check --refly` of such a recording (read back,
+//! re-flown, compared signal by signal).
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -13,9 +14,10 @@ use pvtol_station::metrics::MetricsAccumulator;
 use pvtol_station::mission::Mission;
 use pvtol_station::model::{self, Plant};
 use pvtol_station::params::{ControlSettings, PhysicalParams};
-use pvtol_station::runner::fly_ideal;
+use pvtol_station::runner::{LinkOptions, fly_ideal, fly_link};
 use pvtol_station::sim::ideal::IdealFlight;
 use pvtol_station::telemetry::Targets;
+use pvtol_station::{readback, refly};
 
 fn ellipse() -> Mission {
     common::mission("ellipse.toml")
@@ -62,6 +64,43 @@ fn benches(c: &mut Criterion) {
             black_box(fly_ideal(&m, default_gains(), Some(&targets)).unwrap())
         })
     });
+    g.finish();
+
+    let mut g = c.benchmark_group("check --refly of the 120 s ellipse");
+    g.sample_size(10);
+    for (name, model) in [
+        ("ideal model", None),
+        ("emulated AR.Drone, 10 % loss", Some(0.1)),
+    ] {
+        let rrd = dir.join(format!("refly-{}.rrd", model.is_some()));
+        let _ = std::fs::remove_file(&rrd);
+        let targets = Targets {
+            save: Some(rrd.clone()),
+            connect: None,
+        };
+        match model {
+            None => {
+                fly_ideal(&m, default_gains(), Some(&targets)).unwrap();
+            }
+            Some(loss) => {
+                let mut opts = LinkOptions {
+                    link_seed: 3,
+                    ..Default::default()
+                };
+                opts.faults.loss = loss;
+                fly_link(&m, default_gains(), &opts, Some(&targets)).unwrap();
+            }
+        }
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let rec = readback::read(&rrd).unwrap();
+                let r = refly::refly(&rec, &rrd, None).unwrap();
+                let devs = refly::compare(&refly::Signals::of_recording(&rec), &r.signals, 0.0);
+                assert!(refly::first_departure(&devs).is_none());
+                black_box(devs)
+            })
+        });
+    }
     g.finish();
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -96,7 +96,7 @@ fn loopback_latency() -> Vec<Duration> {
         let rrd = dir.join("latency.rrd");
         let _ = std::fs::remove_file(&rrd);
         let stream = telemetry::open_stream(&Targets { save: Some(rrd), connect: None }, "latency").unwrap();
-        let tel = Telemetry::new(stream, &m).unwrap().with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS);
+        let tel = Telemetry::new(stream, &m, &pvtol_station::telemetry::info::FlightInfo::new(&m, &pvtol_station::control::default_gains(), "bench", pvtol_station::telemetry::info::ModelInfo::Window { vehicle: "bench rig".into() })).unwrap().with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS);
         let flying = tokio::spawn(async move {
             // The harness serves no configuration port: the drone's configuration is not set here.
             let cfg = FlightConfig { configure: false, ..Default::default() };

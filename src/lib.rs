@@ -7,7 +7,8 @@
 //! -> [`model`] (the plant) -> [`control`] (the paper's laws, gains and design) -> [`record`] (a flight's
 //! record and observers) -> [`link`] (the AR.Drone protocol, sans-IO, and its UDP edge) -> [`sim`] (the ideal
 //! model and the emulated AR.Drone, in process or on UDP) -> [`metrics`] -> [`telemetry`] (Rerun) ->
-//! [`readback`] (recordings as regression tests) -> [`runner`] (whole flights) -> [`app`] (the window) ->
+//! [`readback`] (recordings read back) -> [`runner`] (whole flights) -> [`refly`] (saved flights as regression
+//! tests) -> [`app`] (the window) ->
 //! [`cli`].
 
 pub mod app;
@@ -21,6 +22,7 @@ pub mod model;
 pub mod params;
 pub mod readback;
 pub mod record;
+pub mod refly;
 pub mod runner;
 pub mod sim;
 pub mod telemetry;

@@ -135,10 +135,13 @@ impl MetricsAccumulator {
 
     /// The summary so far.
     pub fn summary(&self) -> Summary {
-        let n = self.ticks.max(1) as f64;
+        // A metric that has no tick to be computed from is NaN (`null` in JSON), never a perfect 0.
+        let none = self.ticks == 0;
+        let n = self.ticks as f64;
+        let or_nan = |v: f64| if none { f64::NAN } else { v };
         let rms = |sum: f64, count: u64| {
             if count == 0 {
-                0.0
+                f64::NAN
             } else {
                 (sum / count as f64).sqrt()
             }
@@ -151,17 +154,21 @@ impl MetricsAccumulator {
             ticks: self.ticks,
             settle_time_s: self.settle_time_ns as f64 / 1e9,
             rms_position_error_m: rms(self.sum_sq_settled, self.settled),
-            max_position_error_m: self.max_settled,
+            max_position_error_m: if self.settled == 0 {
+                f64::NAN
+            } else {
+                self.max_settled
+            },
             rms_position_error_all_m: rms(self.sum_sq_all, self.ticks),
-            max_position_error_all_m: self.max_all,
-            final_position_error_m: self.last_error,
-            max_abs_theta_deg: self.max_theta.to_degrees(),
-            max_u_n: self.max_u,
+            max_position_error_all_m: or_nan(self.max_all),
+            final_position_error_m: or_nan(self.last_error),
+            max_abs_theta_deg: or_nan(self.max_theta.to_degrees()),
+            max_u_n: or_nan(self.max_u),
             saturation_fraction: self.any_bound as f64 / n,
             thrust_saturation_fraction: self.thrust_bound as f64 / n,
             pitch_saturation_fraction: self.pitch_bound as f64 / n,
-            thrust_impulse_ns: self.impulse,
-            sim_time_s: span_ns as f64 / 1e9,
+            thrust_impulse_ns: or_nan(self.impulse),
+            sim_time_s: or_nan(span_ns as f64 / 1e9),
         }
     }
 }

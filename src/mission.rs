@@ -406,6 +406,24 @@ fn quintic(a: (f64, f64, f64), b: (f64, f64, f64), t1: f64, t: f64) -> (f64, f64
     (p, v, acc)
 }
 
+/// The missions shipped with the program, built into it: (name, TOML text). `Mission::load` finds them by
+/// name (`ellipse`) or by their path in the repository (`missions/ellipse.toml`) where no such file exists.
+pub const BUILTIN: [(&str, &str); 3] = [
+    ("ellipse", include_str!("../missions/ellipse.toml")),
+    ("hover", include_str!("../missions/hover.toml")),
+    ("positioning", include_str!("../missions/positioning.toml")),
+];
+
+/// The built-in mission `path` names: its bare name, or `missions/NAME.toml`.
+pub fn builtin(path: &Path) -> Option<&'static (&'static str, &'static str)> {
+    let s = path.to_str()?;
+    let name = s
+        .strip_prefix("missions/")
+        .and_then(|r| r.strip_suffix(".toml"))
+        .unwrap_or(s);
+    BUILTIN.iter().find(|(n, _)| *n == name)
+}
+
 /// A validated mission, ready to fly.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mission {
@@ -425,6 +443,8 @@ pub struct Mission {
     pub drone: DroneConfig,
     /// Gains file named by the mission, resolved against the mission's directory.
     pub gains_path: Option<PathBuf>,
+    /// The TOML text the mission was compiled from (recorded with every flight, so that it can be re-flown).
+    pub source: String,
     /// The timeline.
     pub pieces: Vec<TimedPiece>,
     /// The set-points a user placed (hover points, waypoints, take-off and landing points), for display.
@@ -432,8 +452,23 @@ pub struct Mission {
 }
 
 impl Mission {
-    /// Loads and validates a mission file.
+    /// Loads and validates a mission file; a path that is not a file but names a built-in mission
+    /// (`ellipse`, or `missions/ellipse.toml` outside the repository) loads the copy built into the program.
     pub fn load(path: &Path) -> Result<Self, FileError> {
+        if !path.exists()
+            && let Some((_, text)) = builtin(path)
+        {
+            return Self::from_source(&Source::from_text(path, *text));
+        }
+        if !path.exists() {
+            return Err(FileError::whole(
+                path,
+                format!(
+                    "cannot read: no such file, and not a built-in mission (built in: {})",
+                    BUILTIN.map(|(n, _)| n).join(", ")
+                ),
+            ));
+        }
         Self::from_source(&Source::read(path)?)
     }
 
@@ -835,6 +870,7 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
         control,
         drone,
         gains_path,
+        source: src.text.clone(),
         pieces,
         waypoints,
     })

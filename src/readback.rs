@@ -2,7 +2,7 @@
 //! the recorded pose and reference: saved flights as headless regression tests.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use rerun::dataframe::external::re_chunk_store::ColumnDescriptor;
 use rerun::dataframe::{QueryEngine, QueryExpression, SparseFillStrategy};
@@ -10,8 +10,11 @@ use rerun::external::arrow::array::{Array, AsArray};
 use rerun::external::arrow::compute::cast;
 use rerun::external::arrow::datatypes::{DataType, Float64Type, Int64Type};
 
-use crate::files::FileError;
+use crate::control::Gains;
+use crate::files::{FileError, Source};
 use crate::metrics::{MetricSample, MetricsAccumulator, Summary};
+use crate::mission::Mission;
+use crate::telemetry::info::{self, FlightInfo};
 use crate::telemetry::schema::{self, TIMELINE};
 
 /// One recorded temporal entity: its times and, for scalars, its values.
@@ -23,6 +26,8 @@ pub struct Series {
     pub values: Vec<f64>,
     /// The text of each sample for text-log entities (empty for others).
     pub texts: Vec<String>,
+    /// The level of each text-log sample (`INFO`, `WARN`, `ERROR`, ...), where it has one.
+    pub levels: Vec<String>,
 }
 
 /// What a recording holds.
@@ -30,8 +35,12 @@ pub struct Series {
 pub struct Recording {
     /// Every entity with data on the `time` timeline.
     pub temporal: BTreeMap<String, Series>,
+    /// Every entity with data on the link's timeline (`link_time`: flights through the link).
+    pub link: BTreeMap<String, Series>,
     /// Static scalars (e.g. `mission/settle_time_s`).
     pub static_scalars: BTreeMap<String, f64>,
+    /// Static texts (`mission/text`, `recording/info`, `mission/file`).
+    pub static_texts: BTreeMap<String, String>,
     /// Entities with static data only.
     pub static_entities: Vec<String>,
 }
@@ -62,17 +71,26 @@ pub fn read(path: &Path) -> Result<Recording, FileError> {
     let mut out = Recording::default();
     for entity in engine.iter_entity_paths_sorted(&all) {
         let name = entity.to_string().trim_start_matches('/').to_owned();
-        let contents = std::iter::once((entity.clone(), None)).collect();
-        let temporal = QueryExpression {
-            view_contents: Some(contents),
-            filtered_index: Some(TIMELINE.into()),
-            sparse_fill_strategy: SparseFillStrategy::None,
-            ..Default::default()
-        };
-        let series =
-            read_series(&engine, temporal).map_err(|m| err(path, format!("{name}: {m}")))?;
-        if !series.t_ns.is_empty() {
-            out.temporal.insert(name, series);
+        let mut timed = false;
+        for (timeline, into) in [
+            (TIMELINE, &mut out.temporal),
+            (schema::LINK_TIMELINE, &mut out.link),
+        ] {
+            let contents = std::iter::once((entity.clone(), None)).collect();
+            let temporal = QueryExpression {
+                view_contents: Some(contents),
+                filtered_index: Some(timeline.into()),
+                sparse_fill_strategy: SparseFillStrategy::None,
+                ..Default::default()
+            };
+            let series = read_series(&engine, temporal, timeline)
+                .map_err(|m| err(path, format!("{name}: {m}")))?;
+            if !series.t_ns.is_empty() {
+                into.insert(name.clone(), series);
+                timed = true;
+            }
+        }
+        if timed {
             continue;
         }
         let contents = std::iter::once((entity, None)).collect();
@@ -80,9 +98,13 @@ pub fn read(path: &Path) -> Result<Recording, FileError> {
             view_contents: Some(contents),
             ..Default::default()
         };
-        let s = read_series(&engine, stat).map_err(|m| err(path, format!("{name}: {m}")))?;
+        let s =
+            read_series(&engine, stat, TIMELINE).map_err(|m| err(path, format!("{name}: {m}")))?;
         if let Some(&v) = s.values.first() {
             out.static_scalars.insert(name.clone(), v);
+        }
+        if let Some(t) = s.texts.first() {
+            out.static_texts.insert(name.clone(), t.clone());
         }
         out.static_entities.push(name);
     }
@@ -92,20 +114,27 @@ pub fn read(path: &Path) -> Result<Recording, FileError> {
 fn read_series(
     engine: &QueryEngine<rerun::dataframe::StorageEngine>,
     query: QueryExpression,
+    timeline: &str,
 ) -> Result<Series, String> {
     let mut handle = engine.query(query);
     let selected = handle.selected_contents().to_vec();
     // Columns are found by name: the timeline, the scalar and the text-log components.
     let scalars = rerun::Scalars::descriptor_scalars().component;
     let texts = rerun::TextLog::descriptor_text().component;
+    let documents = rerun::TextDocument::descriptor_text().component;
+    let levels = rerun::TextLog::descriptor_level().component;
     let column =
         |want: &dyn Fn(&ColumnDescriptor) -> bool| selected.iter().position(|(_, d)| want(d));
     let time_idx = column(
-        &|d| matches!(d, ColumnDescriptor::Time(t) if t.timeline_name().as_str() == TIMELINE),
+        &|d| matches!(d, ColumnDescriptor::Time(t) if t.timeline_name().as_str() == timeline),
     );
     let scalar_idx =
         column(&|d| matches!(d, ColumnDescriptor::Component(c) if c.component == scalars));
-    let text_idx = column(&|d| matches!(d, ColumnDescriptor::Component(c) if c.component == texts));
+    let text_idx = column(
+        &|d| matches!(d, ColumnDescriptor::Component(c) if c.component == texts || c.component == documents),
+    );
+    let level_idx =
+        column(&|d| matches!(d, ColumnDescriptor::Component(c) if c.component == levels));
     let mut series = Series::default();
     while let Some(row) = handle.next_row() {
         if let Some(i) = time_idx {
@@ -117,18 +146,11 @@ fn read_series(
                 }
             }
         }
-        if let Some(i) = text_idx
-            && let Some(list) = row[i].as_list_opt::<i32>()
-        {
-            for k in 0..list.len() {
-                if list.is_valid(k) {
-                    let v = cast(&list.value(k), &DataType::Utf8).map_err(|e| e.to_string())?;
-                    let v = v.as_string::<i32>();
-                    if !v.is_empty() {
-                        series.texts.push(v.value(0).to_owned());
-                    }
-                }
-            }
+        if let Some(i) = text_idx {
+            push_strings(&row[i], &mut series.texts)?;
+        }
+        if let Some(i) = level_idx {
+            push_strings(&row[i], &mut series.levels)?;
         }
         if let Some(i) = scalar_idx {
             let Some(list) = row[i].as_list_opt::<i32>() else {
@@ -149,6 +171,26 @@ fn read_series(
         }
     }
     Ok(series)
+}
+
+/// The first string of each valid entry of a list column of strings.
+fn push_strings(
+    column: &rerun::external::arrow::array::ArrayRef,
+    out: &mut Vec<String>,
+) -> Result<(), String> {
+    let Some(list) = column.as_list_opt::<i32>() else {
+        return Ok(());
+    };
+    for k in 0..list.len() {
+        if list.is_valid(k) {
+            let v = cast(&list.value(k), &DataType::Utf8).map_err(|e| e.to_string())?;
+            let v = v.as_string::<i32>();
+            if !v.is_empty() {
+                out.push(v.value(0).to_owned());
+            }
+        }
+    }
+    Ok(())
 }
 
 impl Recording {
@@ -202,5 +244,139 @@ impl Recording {
             });
         }
         Ok(acc.summary())
+    }
+}
+
+/// A recorded event: when (the mission's time if it had started, else none), the link's time where
+/// recorded, its level and text.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordedEvent {
+    /// Mission time, s, if the mission clock ran.
+    pub t_s: Option<f64>,
+    /// The link's time, s, for flights through the link.
+    pub link_s: Option<f64>,
+    /// `INFO`, `WARN`, `ERROR`.
+    pub level: String,
+    /// What happened.
+    pub text: String,
+}
+
+impl Recording {
+    /// What the recording says about its flight (`recording/info`); a recording without it, or of another
+    /// layout, is an error that says so.
+    pub fn info(&self, path: &Path) -> Result<FlightInfo, FileError> {
+        let text = self.static_texts.get(schema::RECORDING_INFO).ok_or_else(|| {
+            err(
+                path,
+                format!(
+                    "the recording has no `{}`: it was written by a pvtol-station older than recording layout {} \
+                     (or by another program), so it does not say how it was flown",
+                    schema::RECORDING_INFO,
+                    info::LAYOUT
+                ),
+            )
+        })?;
+        FlightInfo::from_toml(text).map_err(|m| err(path, m))
+    }
+
+    /// The mission the recording carries (`mission/text`), compiled as when it was flown. A gains file the
+    /// mission names is not needed: the recording carries the gains.
+    pub fn mission(&self, path: &Path) -> Result<Mission, FileError> {
+        let info = self.info(path)?;
+        let text = self.static_texts.get(schema::MISSION_TEXT).ok_or_else(|| {
+            err(
+                path,
+                format!(
+                    "the recording has no `{}`: it does not carry its mission",
+                    schema::MISSION_TEXT
+                ),
+            )
+        })?;
+        let mut doc: toml_edit::DocumentMut = text
+            .parse()
+            .map_err(|e| err(path, format!("{}: {e}", schema::MISSION_TEXT)))?;
+        doc.remove("gains");
+        let name = format!("{} ({}, as recorded)", info.mission_path, path.display());
+        let mut m = Mission::from_source(&Source::from_text(name, doc.to_string()))?;
+        m.path = PathBuf::from(&info.mission_path);
+        m.source = text.clone();
+        Ok(m)
+    }
+
+    /// The gain changes after the start, from `gains/*` on the mission's timeline: (time, s; gains).
+    pub fn gain_changes(&self, start: &Gains) -> Vec<(f64, Gains)> {
+        let key = schema::gain("z", 1);
+        let Some(times) = self.temporal.get(&key).map(|s| s.t_ns.clone()) else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        for (k, &t_ns) in times.iter().enumerate() {
+            if t_ns <= 0 {
+                continue;
+            }
+            let mut g = *start;
+            for (l, i, _) in start.iter() {
+                if let Some(v) = self
+                    .temporal
+                    .get(&schema::gain(l, i))
+                    .and_then(|s| s.values.get(k))
+                    && let Some(slot) = g.loop_gains_mut(l).and_then(|lg| lg.get_mut(i))
+                {
+                    *slot = *v;
+                }
+            }
+            out.push((t_ns as f64 * 1e-9, g));
+        }
+        out
+    }
+
+    /// Every event, in the order of the link's time (or of the mission's, for flights without a link).
+    pub fn events(&self) -> Vec<RecordedEvent> {
+        let on = |m: &BTreeMap<String, Series>| m.get(schema::EVENTS).cloned().unwrap_or_default();
+        let (time, link) = (on(&self.temporal), on(&self.link));
+        let level = |s: &Series, k: usize| s.levels.get(k).cloned().unwrap_or_default();
+        if link.texts.is_empty() {
+            return (0..time.texts.len())
+                .map(|k| RecordedEvent {
+                    t_s: time.t_ns.get(k).map(|t| *t as f64 * 1e-9),
+                    link_s: None,
+                    level: level(&time, k),
+                    text: time.texts[k].clone(),
+                })
+                .collect();
+        }
+        // An event on both timelines appears in both series, in the same order.
+        let mut in_time = time.texts.iter().zip(&time.t_ns).peekable();
+        (0..link.texts.len())
+            .map(|k| {
+                let text = link.texts[k].clone();
+                let t_s = in_time
+                    .next_if(|(t, _)| **t == text)
+                    .map(|(_, t)| *t as f64 * 1e-9);
+                RecordedEvent {
+                    t_s,
+                    link_s: link.t_ns.get(k).map(|t| *t as f64 * 1e-9),
+                    level: level(&link, k),
+                    text,
+                }
+            })
+            .collect()
+    }
+
+    /// Whether the mission's clock never ran (no control tick was recorded), and why: the last error-level
+    /// event, or what the recording ends with.
+    pub fn never_started(&self) -> Option<String> {
+        if self.temporal.contains_key(schema::POSE_X.path) {
+            return None;
+        }
+        let events = self.events();
+        let reason = events
+            .iter()
+            .rev()
+            .find(|e| e.level == "ERROR")
+            .or(events.last())
+            .map(|e| e.text.clone())
+            .unwrap_or_else(|| "the recording holds no event".into());
+        Some(reason)
     }
 }

@@ -85,6 +85,18 @@ impl<A: FlightObserver, B: FlightObserver> FlightObserver for (A, B) {
     }
 }
 
+/// Observes nothing.
+impl FlightObserver for () {
+    fn tick(&mut self, _r: &TickRecord) {}
+}
+
+/// Keeps every tick (re-flying a recording, tests).
+impl FlightObserver for Vec<TickRecord> {
+    fn tick(&mut self, r: &TickRecord) {
+        self.push(*r);
+    }
+}
+
 impl<T: FlightObserver> FlightObserver for Option<T> {
     fn tick(&mut self, r: &TickRecord) {
         if let Some(o) = self {

@@ -14,10 +14,13 @@ use crate::link::flight::{DroneFlight, FlightConfig, Phase};
 use crate::link::udp::DroneAddress;
 use crate::metrics::{MetricsAccumulator, Summary};
 use crate::mission::Mission;
+use crate::record::FlightObserver;
 use crate::record::Level;
 use crate::sim::ardrone::EmulatorConfig;
 use crate::sim::ideal::IdealFlight;
 use crate::sim::inproc::{self, InProcess};
+use crate::sim::network::Faults;
+use crate::telemetry::info::{FlightInfo, ModelInfo};
 use crate::telemetry::{self, DroneRecorder, Targets, Telemetry, TelemetryError};
 
 /// Loads the gains for a mission: `gains` (a file), else the one the mission names, else the default set.
@@ -31,7 +34,7 @@ pub fn resolve_gains(m: &Mission, gains: Option<&Path>) -> Result<Gains, FileErr
 /// One event of a flight through the link, as `fly --json` prints it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EventRecord {
-    /// Mission time, s (negative before the mission clock starts: 0 there).
+    /// Mission time, s (NaN, `null` in JSON, before the mission clock starts).
     pub t_s: f64,
     /// The link's time, s since the flight began (its first wake-up).
     pub link_s: f64,
@@ -75,6 +78,11 @@ pub struct FlyReport {
     /// Control ticks of a flight through the link that found no finite estimate and hovered instead (a flight
     /// with any fails, exit 1).
     pub ticks_without_estimate: u64,
+    /// Why the flight failed, if it did (its metrics are then those of the ticks flown, `null` without any).
+    pub error: Option<String>,
+    /// Every control tick of a flight through the link, when asked for ([`LinkOptions::keep_ticks`]).
+    #[serde(skip)]
+    pub drone_ticks: Vec<crate::link::flight::DroneTick>,
 }
 
 /// Why a flight run did not succeed.
@@ -134,10 +142,21 @@ fn open_telemetry(
     m: &Mission,
     targets: Option<&Targets>,
     flush_ticks: usize,
+    info: &FlightInfo,
 ) -> Result<Option<Telemetry>, RunError> {
     let Some(t) = targets else { return Ok(None) };
     let rec = telemetry::open_stream(t, &m.name)?;
-    Ok(Some(Telemetry::new(rec, m)?.with_flush_ticks(flush_ticks)))
+    Ok(Some(
+        Telemetry::new(rec, m, info)?.with_flush_ticks(flush_ticks),
+    ))
+}
+
+/// Where the gains of a flight came from, as its recording says: the file, or the built-in defaults.
+pub fn gains_source(m: &Mission, gains: Option<&Path>) -> String {
+    match gains.or(m.gains_path.as_deref()) {
+        Some(p) => p.display().to_string(),
+        None => "the built-in default gains (assets/gains.toml)".into(),
+    }
 }
 
 /// Flies `m` with `gains` on the ideal model, recording to `targets` if given.
@@ -146,26 +165,85 @@ pub fn fly_ideal(
     gains: Gains,
     targets: Option<&Targets>,
 ) -> Result<FlyReport, RunError> {
+    fly_ideal_with(m, gains, &[], "given by the caller", targets)
+}
+
+/// Flies `m` on the ideal model with `gains` at the start and each of `changes` (mission time, s; gains)
+/// from the first tick at or after its time, recording to `targets` if given.
+pub fn fly_ideal_with(
+    m: &Mission,
+    gains: Gains,
+    changes: &[(f64, Gains)],
+    gains_source: &str,
+    targets: Option<&Targets>,
+) -> Result<FlyReport, RunError> {
+    fly_ideal_observed(m, gains, changes, gains_source, targets, &mut ())
+}
+
+/// [`fly_ideal_with`], every tick also handed to `extra`.
+pub fn fly_ideal_observed(
+    m: &Mission,
+    gains: Gains,
+    changes: &[(f64, Gains)],
+    gains_source: &str,
+    targets: Option<&Targets>,
+    extra: &mut dyn FlightObserver,
+) -> Result<FlyReport, RunError> {
     let start = Instant::now();
-    let telemetry = open_telemetry(m, targets, Telemetry::FLUSH_TICKS)?;
-    let mut observers = (MetricsAccumulator::new(m.settle_time_s), telemetry);
-    IdealFlight::new(m, gains).run(&mut observers);
-    if let Some(e) = observers.1.as_ref().and_then(|t| t.last_error.clone()) {
+    let info = FlightInfo::new(m, &gains, gains_source, ModelInfo::Ideal);
+    let telemetry = open_telemetry(m, targets, Telemetry::FLUSH_TICKS, &info)?;
+    let mut observers = (
+        (MetricsAccumulator::new(m.settle_time_s), telemetry),
+        Dyn(extra),
+    );
+    let mut flight = IdealFlight::new(m, gains);
+    observers.gains_changed(0, &gains, "initial gains");
+    let mut pending = changes.iter().peekable();
+    while let Some(r) = {
+        while let Some((at_s, g)) = pending.next_if(|(at_s, _)| flight.next_tick_s() >= *at_s) {
+            let t_ns = (at_s * 1e9).round() as i64;
+            observers.gains_changed(t_ns, g, "re-flown gain change");
+            flight.set_gains(*g);
+        }
+        flight.step()
+    } {
+        observers.tick(&r);
+    }
+    observers.finish();
+    let ((metrics, telemetry), _) = observers;
+    if let Some(e) = telemetry.as_ref().and_then(|t| t.last_error.clone()) {
         return Err(RunError::Recording(e));
     }
     Ok(FlyReport {
         mission: m.name.clone(),
-        summary: observers.0.summary(),
+        summary: metrics.summary(),
+        drone_ticks: Vec::new(),
         wall_time_s: start.elapsed().as_secs_f64(),
         recording: targets.and_then(|t| t.save.clone()),
         truth: None,
         events: Vec::new(),
         ticks_without_estimate: 0,
+        error: None,
     })
 }
 
+/// A `dyn FlightObserver` as a sized observer.
+struct Dyn<'a>(&'a mut dyn FlightObserver);
+
+impl FlightObserver for Dyn<'_> {
+    fn tick(&mut self, r: &crate::record::TickRecord) {
+        self.0.tick(r);
+    }
+    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
+        self.0.gains_changed(t_ns, g, why);
+    }
+    fn finish(&mut self) {
+        self.0.finish();
+    }
+}
+
 /// How a flight through the link is flown.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct LinkOptions {
     /// The drone over UDP, or None for the emulated AR.Drone in this process.
     pub drone: Option<DroneAddress>,
@@ -173,6 +251,16 @@ pub struct LinkOptions {
     pub flight: FlightConfig,
     /// The in-process emulator.
     pub emulator: EmulatorConfig,
+    /// Faults of each direction of the in-process emulator's simulated Wi-Fi.
+    pub faults: Faults,
+    /// Seed of those faults.
+    pub link_seed: u64,
+    /// Where the gains came from, for the recording.
+    pub gains_source: Option<String>,
+    /// Gain changes at mission times, s (a re-flown recording's).
+    pub gain_changes: Vec<(f64, Gains)>,
+    /// Keep every control tick in the report ([`FlyReport::drone_ticks`]).
+    pub keep_ticks: bool,
 }
 
 /// Flies `m` through the link: over UDP to `opts.drone` (Ctrl-C lands first), or to the in-process emulator.
@@ -189,8 +277,38 @@ pub fn fly_link(
     } else {
         Telemetry::FLUSH_TICKS
     };
-    let telemetry = open_telemetry(m, targets, flush)?;
+    let source = opts
+        .gains_source
+        .as_deref()
+        .unwrap_or("given by the caller");
+    let model = match opts.drone {
+        Some(d) => ModelInfo::Udp {
+            ip: d.ip.to_string(),
+            at_port: d.at_port,
+            navdata_port: d.navdata_port,
+            config_port: d.config_port,
+            flight: opts.flight,
+        },
+        None => ModelInfo::Emulator {
+            link_seed: opts.link_seed,
+            faults: opts.faults,
+            emulator: opts.emulator,
+            flight: opts.flight,
+        },
+    };
+    let info = FlightInfo::new(m, &gains, source, model);
+    let telemetry = open_telemetry(m, targets, flush, &info)?;
     let mut recorder = DroneRecorder::new(m.settle_time_s, telemetry);
+    if opts.keep_ticks {
+        recorder.ticks = Some(Vec::new());
+    }
+    crate::link::flight::DroneObserver::gains_changed(
+        &mut recorder,
+        Duration::ZERO,
+        f64::NAN,
+        &gains,
+        "initial gains",
+    );
     let ticks_without_estimate;
     let result = match opts.drone {
         Some(drone) => {
@@ -217,9 +335,16 @@ pub fn fly_link(
         }
         None => {
             let flight = DroneFlight::new(m, gains, opts.flight, InProcess::drone_navdata_addr());
-            let mut rig = InProcess::new(flight, opts.emulator, Default::default(), 1);
+            let mut rig = InProcess::new(flight, opts.emulator, opts.faults, opts.link_seed);
             let limit = Duration::from_secs_f64(m.duration_s() + 120.0);
-            let r = rig.run(&mut recorder, limit);
+            let mut pending = opts.gain_changes.iter().peekable();
+            let r = rig.run_with(&mut recorder, limit, |flight, now, obs| {
+                let t_s = flight.event_time_s(now);
+                while let Some((at_s, g)) = pending.next_if(|(at_s, _)| t_s >= *at_s) {
+                    obs.gains_changed(now, t_s, g, &format!("re-flown gain change of {at_s:.3} s"));
+                    flight.controller_mut().set_gains(*g);
+                }
+            });
             ticks_without_estimate = rig.flight.ticks_without_estimate();
             r.map_err(|e| match e {
                 inproc::RunError::Flight(e) => RunError::Flight(e),
@@ -246,6 +371,8 @@ pub fn fly_link(
             .map(|((t, e), at)| EventRecord::new(*t, at.as_secs_f64(), e))
             .collect(),
         ticks_without_estimate,
+        error: None,
+        drone_ticks: recorder.ticks.take().unwrap_or_default(),
     };
     let recording_error = recorder
         .telemetry
@@ -259,6 +386,8 @@ pub fn fly_link(
         },
         (None, Ok(())) => return Ok(report),
     };
+    let mut report = report;
+    report.error = Some(error.to_string());
     Err(Box::new(FailedRun {
         error,
         report: Some(report),

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 /// The modules, lowest first.
-const ORDER: [&str; 16] = [
+const ORDER: [&str; 17] = [
     "files",
     "params",
     "mission",
@@ -17,6 +17,7 @@ const ORDER: [&str; 16] = [
     "telemetry",
     "readback",
     "runner",
+    "refly",
     "app",
     "cli",
     "lib",

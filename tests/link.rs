@@ -279,7 +279,10 @@ fn drone_that_stops_answering_gets_hover_within_300_ms_and_land_within_2_5_s() {
         "silent",
     )
     .unwrap();
-    let mut rec = DroneRecorder::new(m.settle_time_s, Some(Telemetry::new(stream, &m).unwrap()));
+    let mut rec = DroneRecorder::new(
+        m.settle_time_s,
+        Some(Telemetry::new(stream, &m, &common::test_info(&m)).unwrap()),
+    );
     let mut r = rig(&m, EmulatorConfig::default(), Faults::default());
     while !(r.in_mission() && r.flight.mission_time_s(r.now) > 20.0) {
         r.advance(&mut rec);

@@ -157,6 +157,48 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
     );
     let battery = &back.temporal["navdata/battery"].values;
     assert!(battery.iter().all(|b| *b > 90.0 && *b <= 100.0));
+    // From the first packet, on the link's timeline: the navdata before the take-off and the commands.
+    let link_pose = &back.link["pose/x"];
+    assert!(
+        link_pose.t_ns[0] < 1_000_000_000 && link_pose.t_ns.len() as u64 > ticks + 30,
+        "{} samples on link_time from {} ns, {ticks} ticks",
+        link_pose.t_ns.len(),
+        link_pose.t_ns[0]
+    );
+    let at = &back.link["commands/at"].texts;
+    assert!(at.iter().any(|t| t.contains("(take off)")), "{at:?}");
+    // A drone over UDP cannot be re-flown exactly, and `check --refly` says so...
+    let out = bin()
+        .args(["check", rrd.to_str().unwrap(), "--refly"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("it was flown on a drone over UDP at 127.0.0.1:")
+            && err.contains("cannot be re-flown exactly; `--refly --on ardrone`"),
+        "{err}"
+    );
+    // ...and offers the same mission and gains on the emulator, the metrics side by side.
+    let out = bin()
+        .args(["check", rrd.to_str().unwrap(), "--refly", "--on", "ardrone"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    let rms = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("RMS error after settle"))
+        .unwrap();
+    let v: Vec<f64> = rms
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let recorded = report["rms_position_error_m"].as_f64().unwrap();
+    assert!(
+        v.len() == 3 && (v[0] - recorded).abs() < 1e-6 && v[1] > 0.0 && v[1] < 0.05,
+        "{rms}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -166,6 +208,8 @@ fn a_drone_that_does_not_answer_is_a_clear_error() {
     let silent = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let port = silent.local_addr().unwrap().port().to_string();
     let started = std::time::Instant::now();
+    let dir = scratch("loopback-silent");
+    let rrd = dir.join("silent.rrd");
     let out = bin()
         .args([
             "fly",
@@ -176,7 +220,9 @@ fn a_drone_that_does_not_answer_is_a_clear_error() {
             &port,
             "--navdata-port",
             &port,
+            "--save",
         ])
+        .arg(&rrd)
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
@@ -185,6 +231,28 @@ fn a_drone_that_does_not_answer_is_a_clear_error() {
         err.contains("the drone did not answer within 5.0 s: no navdata at all"),
         "{err}"
     );
+    // The recording of a flight that never heard the drone: its wake-ups and the error, at their times.
+    let back = pvtol_station::readback::read(&rrd).unwrap();
+    let events = back.events();
+    let last = events.iter().rev().find(|e| e.level == "ERROR").unwrap();
+    assert!(
+        last.text.contains("did not answer within 5.0 s") && last.link_s.is_some_and(|t| t > 5.0),
+        "{events:?}"
+    );
+    let at = &back.link["commands/at"].texts;
+    assert!(at.iter().any(|t| t.contains("(wake-up)")), "{at:?}");
+    let out = bin()
+        .args(["check", rrd.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("the mission never started: flight failed: the drone did not answer"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
     assert!(started.elapsed() < Duration::from_secs(30));
     // It did try: wake-ups arrived on the navdata port.
     silent

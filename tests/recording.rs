@@ -184,7 +184,7 @@ fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> (u64, u64) {
     use pvtol_station::sim::ardrone::EmulatorConfig;
     use pvtol_station::sim::inproc::InProcess;
     use pvtol_station::telemetry::{self, DroneRecorder, Targets, Telemetry};
-    let path = dir.join(format!("laps-{laps}.toml"));
+    let path = dir.join(format!("laps-{laps}-{segment_ticks}.toml"));
     std::fs::write(
         &path,
         format!(
@@ -200,7 +200,7 @@ fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> (u64, u64) {
         connect: None,
     };
     let stream = telemetry::open_stream(&targets, &m.name).unwrap();
-    let tel = Telemetry::new(stream, &m)
+    let tel = Telemetry::new(stream, &m, &common::test_info(&m))
         .unwrap()
         .with_trail_segment_ticks(segment_ticks);
     let mut rec = DroneRecorder::new(m.settle_time_s, Some(tel));
@@ -242,8 +242,13 @@ fn a_recording_grows_linearly_with_the_flight() {
         (bytes as f64 / minutes, points as f64 / minutes)
     };
     let minute = pvtol_station::telemetry::Telemetry::TRAIL_SEGMENT_TICKS;
-    let (short, short_points) = per_min(1, minute);
-    let (long, long_points) = per_min(5, minute);
+    // The three flights at once (one per core; the unsegmented one only counts trail points).
+    let ((short, short_points), (long, long_points), (_, old_points)) = std::thread::scope(|s| {
+        let a = s.spawn(|| per_min(1, minute));
+        let b = s.spawn(|| per_min(5, minute));
+        let c = s.spawn(|| per_min(5, u64::MAX / 2));
+        (a.join().unwrap(), b.join().unwrap(), c.join().unwrap())
+    });
     eprintln!(
         "recording of the emulated drone: {short:.0} bytes per minute over 2 minutes, {long:.0} over 10 minutes; \
          trail points sent per minute {short_points:.0} and {long_points:.0}"
@@ -254,7 +259,6 @@ fn a_recording_grows_linearly_with_the_flight() {
         long_points <= short_points * 1.02,
         "{long_points} vs {short_points} trail points per minute"
     );
-    let (_, old_points) = per_min(5, u64::MAX / 2);
     assert!(
         old_points > long_points * 4.0,
         "{old_points} trail points per minute unsegmented"

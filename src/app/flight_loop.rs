@@ -21,6 +21,7 @@ use crate::record::Level;
 use crate::sim::ardrone::EmulatorConfig;
 use crate::sim::inproc::InProcess;
 use crate::sim::network::Faults;
+use crate::telemetry::info::{FlightInfo, ModelInfo};
 use crate::telemetry::{self, Targets, Telemetry};
 
 /// Every action, for availability reports.
@@ -353,6 +354,20 @@ impl Observer {
 }
 
 impl DroneObserver for Observer {
+    fn sample(&mut self, s: &crate::link::flight::LinkSample) {
+        let t_ns = self.clock.at(s.at).as_nanos() as i64;
+        for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
+            tel.sample(Some(t_ns), s);
+        }
+    }
+
+    fn sent(&mut self, now: Duration, t: &crate::link::client::Transmit) {
+        let t_ns = self.clock.at(now).as_nanos() as i64;
+        for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
+            tel.sent(Some(t_ns), now, t);
+        }
+    }
+
     fn tick(&mut self, t: &DroneTick) {
         let extra = telemetry::drone_extras(t);
         let mut record = t.record;
@@ -403,7 +418,15 @@ pub fn spawn(cfg: LoopConfig) -> FlightHandle {
 
 fn open_live(cfg: &LoopConfig) -> Option<Telemetry> {
     let rec = cfg.live.clone()?;
-    Telemetry::new(rec, &cfg.mission)
+    let info = FlightInfo::new(
+        &cfg.mission,
+        &cfg.gains,
+        "the window",
+        ModelInfo::Window {
+            vehicle: "the window's live stream".into(),
+        },
+    );
+    Telemetry::new(rec, &cfg.mission, &info)
         .ok()
         .map(|t| t.with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS))
 }
@@ -631,8 +654,20 @@ impl Loop {
             },
             &self.mission().name,
         )
-        .and_then(|rec| Telemetry::new(rec, self.mission()))
-        {
+        .and_then(|rec| {
+            let vehicle = match self.drone.as_ref().map(Drone::connection) {
+                Some(Connection::Drone(a)) => format!("a drone over UDP at {}", a.at()),
+                Some(_) => "the emulated AR.Drone in real time".into(),
+                None => "not connected".into(),
+            };
+            let info = FlightInfo::new(
+                self.mission(),
+                &self.gains,
+                "the window",
+                ModelInfo::Window { vehicle },
+            );
+            Telemetry::new(rec, self.mission(), &info)
+        }) {
             Ok(mut t) => {
                 crate::record::FlightObserver::gains_changed(
                     &mut t,

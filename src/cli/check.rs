@@ -1,17 +1,21 @@
-//! `check`: a saved flight's metrics recomputed from its recording, against bounds.
+//! `check`: a saved flight's metrics recomputed from its recording, against bounds; `--refly` flies it again
+//! from what it carries and compares signal by signal; `--against` compares two flights.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 
 use super::fly::print_summary;
-use super::{ExitCode, Failure};
-use crate::readback;
+use super::{ExitCode, Failure, Model};
+use crate::control::Gains;
+use crate::metrics::Summary;
+use crate::readback::{self, Recording};
+use crate::refly::{self, Deviation, ReflyError, Signals};
 
 /// `check` arguments.
 #[derive(Debug, Args)]
 pub struct CheckArgs {
-    /// A recording saved by `fly --save`.
+    /// A recording saved by `fly --save` (or by the window).
     pub file: PathBuf,
     /// Fail if the RMS position error after the settle time exceeds this, m.
     #[arg(long)]
@@ -28,11 +32,55 @@ pub struct CheckArgs {
     /// Print the metrics as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// Fly the recording again from what it carries (mission, gains and their changes, parameters, model
+    /// with its seed and faults) and compare it signal by signal; exit 1 if any departs beyond `--tol-m`.
+    #[arg(long)]
+    pub refly: bool,
+    /// With `--refly`: the largest deviation allowed, in each signal's own unit (m for positions).
+    #[arg(long, default_value_t = 1e-9, value_parser = tolerance)]
+    pub tol_m: f64,
+    /// With `--refly`, for a flight that cannot be re-flown exactly (a drone over UDP, the window): fly the
+    /// same mission with the same gains on this model and compare the metrics side by side.
+    #[arg(long, value_enum, requires = "refly")]
+    pub on: Option<Model>,
+    /// With `--refly`: start with these gains instead of the recorded ones (what would have happened).
+    #[arg(long, requires = "refly")]
+    pub gains: Option<PathBuf>,
+    /// Compare with a second recording: both metric tables with the deltas, the gains that differ and the
+    /// largest signal deviations.
+    #[arg(long, conflicts_with = "refly")]
+    pub against: Option<PathBuf>,
 }
 
-/// Reads the recording, prints its metrics and checks the bounds.
+fn tolerance(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("expected a tolerance, got `{s}`"))?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("expected a finite tolerance >= 0, got {v}"))
+    }
+}
+
+/// Reads the recording, prints its metrics and checks the bounds (or re-flies it, or compares two).
 pub fn run(a: &CheckArgs) -> Result<(), Failure> {
     let rec = readback::read(&a.file)?;
+    if let Some(reason) = never_started(&rec, &a.file) {
+        return Err(Failure::new(
+            ExitCode::Failed,
+            format!("{}: the mission never started: {reason}", a.file.display()),
+        ));
+    }
+    if a.refly {
+        return match a.on {
+            Some(m) => fly_on(a, &rec, m),
+            None => refly(a, &rec),
+        };
+    }
+    if let Some(b) = &a.against {
+        return against(a, &rec, b);
+    }
     let s = rec.summary(&a.file, a.settle_s)?;
     if a.json {
         match serde_json::to_string(&s) {
@@ -45,7 +93,8 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
     }
     let mut failed = Vec::new();
     if let Some(max) = a.max_rms_m
-        && s.rms_position_error_m > max
+        // NaN (no tick to compute it from) fails too.
+        && (s.rms_position_error_m.is_nan() || s.rms_position_error_m > max)
     {
         failed.push(format!(
             "RMS position error {:.6} m > {max} m",
@@ -53,7 +102,8 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
         ));
     }
     if let Some(max) = a.max_theta_deg
-        && s.max_abs_theta_deg > max
+        // NaN (no tick to compute it from) fails too.
+        && (s.max_abs_theta_deg.is_nan() || s.max_abs_theta_deg > max)
     {
         failed.push(format!(
             "max |theta| {:.3} deg > {max} deg",
@@ -61,7 +111,8 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
         ));
     }
     if let Some(max) = a.max_saturation
-        && s.saturation_fraction > max
+        // NaN (no tick to compute it from) fails too.
+        && (s.saturation_fraction.is_nan() || s.saturation_fraction > max)
     {
         failed.push(format!(
             "saturation fraction {:.4} > {max}",
@@ -79,4 +130,218 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
             format!("{}: {}", a.file.display(), failed.join("; ")),
         ))
     }
+}
+
+/// A recording of this layout whose mission never ran: why (its last error). Older recordings, which only
+/// hold missions that ran, are never "never started".
+fn never_started(rec: &Recording, path: &Path) -> Option<String> {
+    rec.info(path).ok()?;
+    rec.never_started()
+}
+
+fn refly_failure(e: ReflyError) -> Failure {
+    let code = match &e {
+        ReflyError::File(_) => ExitCode::BadInput,
+        ReflyError::Run(crate::runner::RunError::Io(_)) => ExitCode::System,
+        ReflyError::NotReproducible { .. }
+        | ReflyError::NeverStarted { .. }
+        | ReflyError::Run(_) => ExitCode::Failed,
+    };
+    Failure::new(code, e.to_string())
+}
+
+fn refly(a: &CheckArgs, rec: &Recording) -> Result<(), Failure> {
+    let gains = a.gains.as_deref().map(Gains::load).transpose()?;
+    let r = refly::refly(rec, &a.file, gains).map_err(refly_failure)?;
+    let recorded = Signals::of_recording(rec);
+    let devs = refly::compare(&recorded, &r.signals, a.tol_m);
+    println!(
+        "re-flew {}: mission `{}` ({}) on {}, {} gains, {} gain change(s)",
+        a.file.display(),
+        r.info.mission_name,
+        r.info.mission_path,
+        r.info.model.describe(),
+        if a.gains.is_some() {
+            "other"
+        } else {
+            "the recorded"
+        },
+        r.changes.len()
+    );
+    println!(
+        "  ticks: {} recorded, {} re-flown",
+        recorded.t_ns.len(),
+        r.signals.t_ns.len()
+    );
+    print_deviations(&devs);
+    match refly::first_departure(&devs) {
+        None => {
+            println!(
+                "all {} signals within {} of the recording",
+                devs.len(),
+                a.tol_m
+            );
+            Ok(())
+        }
+        Some(d) => Err(Failure::new(
+            ExitCode::Failed,
+            format!(
+                "{}: the re-flown flight departs from the recording: first `{}` at {:.3} s (largest {} {} at {:.3} s)",
+                a.file.display(),
+                d.entity.path,
+                d.first_beyond_s.unwrap_or(f64::NAN),
+                fmt_dev(d.max_abs),
+                d.entity.unit,
+                d.at_max_s
+            ),
+        )),
+    }
+}
+
+fn fmt_dev(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.is_infinite() {
+        "missing".into()
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+fn print_deviations(devs: &[Deviation]) {
+    println!(
+        "  {:<22} {:>8} {:>8} {:>12} {:>9} {:>14}",
+        "signal", "unit", "samples", "max |diff|", "at (s)", "beyond tol (s)"
+    );
+    for d in devs {
+        println!(
+            "  {:<22} {:>8} {:>8} {:>12} {:>9} {:>14}",
+            d.entity.path,
+            d.entity.unit,
+            d.samples,
+            fmt_dev(d.max_abs),
+            if d.max_abs > 0.0 {
+                format!("{:.3}", d.at_max_s)
+            } else {
+                "-".into()
+            },
+            d.first_beyond_s
+                .map_or("-".to_owned(), |t| format!("{t:.3}")),
+        );
+    }
+}
+
+fn fly_on(a: &CheckArgs, rec: &Recording, m: Model) -> Result<(), Failure> {
+    let (recorded, report) =
+        refly::fly_on(rec, &a.file, m == Model::Ardrone).map_err(refly_failure)?;
+    let info = rec.info(&a.file)?;
+    println!(
+        "{} was flown on {}; the same mission and gains flown on {}:",
+        a.file.display(),
+        info.model.describe(),
+        match m {
+            Model::Ideal => "the ideal model",
+            Model::Ardrone => "the in-process emulated AR.Drone",
+        }
+    );
+    print_table(("recorded", &recorded), ("re-flown", &report.summary));
+    if let Some(e) = &report.error {
+        println!("  the new flight failed: {e}");
+    }
+    Ok(())
+}
+
+fn metric_rows(s: &Summary) -> [(&'static str, &'static str, f64); 11] {
+    [
+        ("ticks", "", s.ticks as f64),
+        ("flight time", "s", s.sim_time_s),
+        ("RMS error after settle", "m", s.rms_position_error_m),
+        ("max error after settle", "m", s.max_position_error_m),
+        ("RMS error (all)", "m", s.rms_position_error_all_m),
+        ("final error", "m", s.final_position_error_m),
+        ("max |theta|", "deg", s.max_abs_theta_deg),
+        ("max u", "N", s.max_u_n),
+        ("saturation fraction", "", s.saturation_fraction),
+        ("thrust impulse", "N s", s.thrust_impulse_ns),
+        ("pitch saturation", "", s.pitch_saturation_fraction),
+    ]
+}
+
+/// Two metric tables side by side, with B - A.
+fn print_table(a: (&str, &Summary), b: (&str, &Summary)) {
+    println!(
+        "  {:<24} {:>5} {:>14} {:>14} {:>14}",
+        "metric", "unit", a.0, b.0, "delta"
+    );
+    for ((name, unit, x), (_, _, y)) in metric_rows(a.1).into_iter().zip(metric_rows(b.1)) {
+        println!(
+            "  {:<24} {:>5} {:>14.6} {:>14.6} {:>+14.6}",
+            name,
+            unit,
+            x,
+            y,
+            y - x
+        );
+    }
+}
+
+fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {
+    let rb = readback::read(b)?;
+    if let Some(reason) = never_started(&rb, b) {
+        return Err(Failure::new(
+            ExitCode::Failed,
+            format!("{}: the mission never started: {reason}", b.display()),
+        ));
+    }
+    let sa = ra.summary(&a.file, a.settle_s)?;
+    let sb = rb.summary(b, a.settle_s)?;
+    println!("A: {}", a.file.display());
+    println!("B: {}", b.display());
+    print_table(("A", &sa), ("B", &sb));
+    // The gains: from what each recording carries, else from its first `gains/*`.
+    let gains_of = |r: &Recording, p: &Path| -> Option<Gains> { r.info(p).ok().map(|i| i.gains) };
+    match (gains_of(ra, &a.file), gains_of(&rb, b)) {
+        (Some(ga), Some(gb)) => {
+            let differ: Vec<String> = ga
+                .iter()
+                .zip(gb.iter())
+                .filter(|((_, _, x), (_, _, y))| x != y)
+                .map(|((l, i, x), (_, _, y))| format!("K{l}{i} {x} -> {y}"))
+                .collect();
+            if differ.is_empty() {
+                println!("  gains at the start: the same");
+            } else {
+                println!("  gains at the start that differ: {}", differ.join(", "));
+            }
+        }
+        _ => println!("  gains: not carried by both recordings"),
+    }
+    let devs = refly::compare(&Signals::of_recording(ra), &Signals::of_recording(&rb), 0.0);
+    let mut sorted: Vec<&Deviation> = devs.iter().collect();
+    sorted.sort_by(|x, y| {
+        y.max_abs
+            .partial_cmp(&x.max_abs)
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    println!("  largest signal deviations (B against A, on A's ticks):");
+    println!(
+        "  {:<22} {:>8} {:>12} {:>9} {:>16}",
+        "signal", "unit", "max |diff|", "at (s)", "first differs (s)"
+    );
+    for d in sorted.iter().take(8) {
+        println!(
+            "  {:<22} {:>8} {:>12} {:>9.3} {:>16}",
+            d.entity.path,
+            d.entity.unit,
+            fmt_dev(d.max_abs),
+            d.at_max_s,
+            d.first_beyond_s
+                .map_or("-".to_owned(), |t| format!("{t:.3}")),
+        );
+    }
+    if a.json {
+        let json = serde_json::json!({ "a": sa, "b": sb });
+        println!("{json}");
+    }
+    Ok(())
 }

@@ -24,7 +24,7 @@ pub enum Model {
 /// `fly` arguments.
 #[derive(Debug, Args)]
 pub struct FlyArgs {
-    /// Mission TOML file.
+    /// Mission TOML file, or the name of a built-in mission (`pvtol-station missions` lists them).
     pub mission: PathBuf,
     /// Gains TOML file (overrides the mission's).
     #[arg(long)]
@@ -57,6 +57,28 @@ pub struct FlyArgs {
     /// the pre-flight checks run again.
     #[arg(long)]
     pub reset_emergency: bool,
+    /// `--model ardrone`: the seed of the simulated Wi-Fi's faults and of the emulator's noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// `--model ardrone`: the probability that a datagram is lost, each way (0 to 0.9).
+    #[arg(long, default_value_t = 0.0, value_parser = loss_fraction)]
+    pub loss: f64,
+    /// `--model ardrone`: the emulated drone's motors do not start (state bit 12), so it never takes off.
+    #[arg(long)]
+    pub motor_fault: bool,
+}
+
+fn loss_fraction(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("expected a loss probability, got `{s}`"))?;
+    if (0.0..=0.9).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!(
+            "expected a loss probability from 0 to 0.9, got {v}"
+        ))
+    }
 }
 
 impl FlyArgs {
@@ -74,6 +96,9 @@ impl FlyArgs {
             takeoff_timeout_s: 10.0,
             drone_config: None,
             reset_emergency: false,
+            seed: 1,
+            loss: 0.0,
+            motor_fault: false,
         }
     }
 }
@@ -104,8 +129,13 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
     let result = if a.link.drone.is_some() || a.model == Model::Ardrone {
         let mut opts = LinkOptions {
             drone: a.link.address(),
+            link_seed: a.seed,
+            gains_source: Some(runner::gains_source(&m, a.gains.as_deref())),
             ..Default::default()
         };
+        opts.faults.loss = a.loss;
+        opts.emulator.seed = a.seed;
+        opts.emulator.motor_fault = a.motor_fault;
         opts.flight.link.full_navdata = a.full_navdata;
         opts.flight.takeoff_timeout = Duration::from_secs_f64(a.takeoff_timeout_s);
         opts.flight.reset_emergency = a.reset_emergency;
@@ -114,7 +144,8 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
         }
         runner::fly_link(&m, gains, &opts, targets).map_err(|f| (f.error, f.report))
     } else {
-        runner::fly_ideal(&m, gains, targets).map_err(|e| (e, None))
+        let source = runner::gains_source(&m, a.gains.as_deref());
+        runner::fly_ideal_with(&m, gains, &[], &source, targets).map_err(|e| (e, None))
     };
     match result {
         Ok(report) => {
@@ -141,9 +172,13 @@ fn print(json: bool, r: &FlyReport) {
     }
 }
 
-/// Prints a summary as the terminal shows it.
+/// Prints a summary as the terminal shows it (a metric without ticks to compute it from as `n/a`).
 pub fn print_summary(s: &Summary) {
     println!("  ticks                         {}", s.ticks);
+    if s.ticks == 0 {
+        println!("  metrics                       n/a: no control tick was flown");
+        return;
+    }
     println!("  simulated time                {:.3} s", s.sim_time_s);
     println!(
         "  RMS position error (t >= {:.1} s) {:.6} m",
@@ -181,7 +216,12 @@ pub fn print_summary(s: &Summary) {
 fn print_report(r: &FlyReport) {
     println!("mission: {}", r.mission);
     for e in &r.events {
-        println!("  event {:.3} s {} {}", e.t_s, e.level, e.text);
+        if e.t_s.is_finite() {
+            println!("  event {:8.3} s {} {}", e.t_s, e.level, e.text);
+        } else {
+            // Before the mission clock: the link's time.
+            println!("  event  link {:.3} s {} {}", e.link_s, e.level, e.text);
+        }
     }
     print_summary(&r.summary);
     if let Some(t) = &r.truth {
@@ -191,5 +231,8 @@ fn print_report(r: &FlyReport) {
     println!("  wall time                     {:.3} s", r.wall_time_s);
     if let Some(p) = &r.recording {
         println!("  recording                     {}", p.display());
+    }
+    if let Some(e) = &r.error {
+        println!("  failed                        {e}");
     }
 }

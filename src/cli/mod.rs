@@ -9,6 +9,7 @@
 pub mod check;
 pub mod fly;
 pub mod gains;
+pub mod missions;
 pub mod sim_drone;
 pub mod window;
 
@@ -87,6 +88,8 @@ pub enum Command {
     Check(check::CheckArgs),
     /// Run the emulated AR.Drone on UDP (AT commands in, navdata out) until Ctrl-C.
     SimDrone(sim_drone::SimDroneArgs),
+    /// List the missions built into the program.
+    Missions,
 }
 
 /// The process exit codes.
@@ -153,6 +156,7 @@ pub fn main_with(cli: Cli) -> i32 {
         Some(Command::Gains(g)) => gains::run(&g),
         Some(Command::Check(a)) => check::run(&a),
         Some(Command::SimDrone(a)) => sim_drone::run(&a),
+        Some(Command::Missions) => missions::run(),
     };
     match result {
         Ok(()) => 0,

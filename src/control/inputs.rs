@@ -34,7 +34,7 @@ pub fn paper_theta_from_drone_pitch(pitch_rad: f64) -> f64 {
 }
 
 /// The first-order model of the onboard loops and the drone's command scaling.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct InnerLoopModel {
     /// Tilt time constant T_theta, s (TUM's identification: 0.1 s).
     pub tilt_time_constant_s: f64,

@@ -22,7 +22,7 @@ use crate::params::DroneConfig;
 pub const WAKE_UP: [u8; 4] = [1, 0, 0, 0];
 
 /// Thresholds and periods of the link.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinkConfig {
     /// PCMD period (default 30 ms).
     pub pcmd_period: Duration,

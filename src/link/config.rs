@@ -8,7 +8,7 @@ use std::fmt;
 use crate::params::DroneConfig;
 
 /// One of the settings the station makes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum ConfigKey {
     /// `control:euler_angle_max`.
     EulerAngleMax,

@@ -22,7 +22,7 @@ use crate::mission::{Bridge, Mission, Piece, Reference, TimedPiece};
 use crate::record::TickRecord;
 
 /// Settings of a flight through the link.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FlightConfig {
     /// Link thresholds.
     pub link: LinkConfig,
@@ -176,12 +176,40 @@ pub struct DroneTick {
     pub at: Duration,
 }
 
+/// What one fresh navdata packet told outside the mission's control ticks (connecting, on the ground, taking
+/// off, paused, landing): the record of a flight from its first packet.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkSample {
+    /// The link's time of the packet (since the flight began).
+    pub at: Duration,
+    /// The state estimate (x, z, theta) after the packet.
+    pub pose: (f64, f64, f64),
+    /// Battery, percent (NaN without demo data).
+    pub battery_percent: f64,
+    /// Sonar altitude, m (NaN without demo data).
+    pub altitude_m: f64,
+    /// Drone state bits.
+    pub state_bits: u32,
+    /// The control state's number (`ControlState`; NaN without demo data).
+    pub ctrl_state: f64,
+    /// Link health.
+    pub health: LinkHealth,
+    /// y, phi, psi.
+    pub uncontrolled: Uncontrolled,
+}
+
 /// Receives what a flight through the link produces (the recorder, the window's loop, tests).
 pub trait DroneObserver {
     /// One control tick.
     fn tick(&mut self, t: &DroneTick);
     /// An event at the link's time `now` (since the flight began), mission time `t_s`.
     fn event(&mut self, now: Duration, t_s: f64, event: &FlightEvent);
+    /// A fresh navdata packet outside the mission's control ticks.
+    fn sample(&mut self, _s: &LinkSample) {}
+    /// A datagram the station sent at the link's time `now`.
+    fn sent(&mut self, _now: Duration, _t: &Transmit) {}
+    /// The gains in force from the link's time `now` (mission time `t_s`, NaN before the mission) on.
+    fn gains_changed(&mut self, _now: Duration, _t_s: f64, _gains: &Gains, _why: &str) {}
 }
 
 /// The flight state machine.
@@ -199,6 +227,7 @@ pub struct DroneFlight {
     next_tick: Duration,
     tick: u64,
     ticks: VecDeque<DroneTick>,
+    samples: VecDeque<LinkSample>,
     events: VecDeque<(Duration, FlightEvent)>,
     error: Option<FlightError>,
     last_state: Option<ControlState>,
@@ -312,6 +341,7 @@ impl DroneFlight {
             next_tick: Duration::ZERO,
             tick: 0,
             ticks: VecDeque::new(),
+            samples: VecDeque::new(),
             events: VecDeque::new(),
             error: None,
             last_state: None,
@@ -779,6 +809,15 @@ impl DroneFlight {
             .map_or(0.0, |t0| now.saturating_sub(t0).as_secs_f64())
     }
 
+    /// The mission time of an event at `now`, s: NaN before the mission clock starts (such an event has only
+    /// the link's time).
+    pub fn event_time_s(&self, now: Duration) -> f64 {
+        match self.mission_t0 {
+            Some(t0) => now.saturating_sub(t0).as_secs_f64(),
+            None => f64::NAN,
+        }
+    }
+
     /// The duration of the mission's timeline flown on the drone (without its take-off and landing segments,
     /// and without the bridges into and out of it), s.
     pub fn mission_span_s(&self) -> f64 {
@@ -972,6 +1011,9 @@ impl DroneFlight {
                     if nd.state.get(StateBit::Emergency) {
                         self.drone_emergency(now, nd.state);
                     }
+                    if !matches!(self.phase, Phase::Mission(_)) {
+                        self.sample(now, &nd);
+                    }
                     continue;
                 }
                 LinkEvent::Connected => FlightEvent::NavdataFlowing,
@@ -1009,6 +1051,26 @@ impl DroneFlight {
             };
             self.event(now, event);
         }
+    }
+
+    /// The record of a packet outside the control ticks.
+    fn sample(&mut self, now: Duration, nd: &super::navdata::Navdata) {
+        let est = self.est.state(now);
+        let demo = nd.demo;
+        self.samples.push_back(LinkSample {
+            at: now,
+            pose: (
+                est[crate::model::X],
+                est[crate::model::Z],
+                est[crate::model::THETA],
+            ),
+            battery_percent: demo.map_or(f64::NAN, |d| d.battery_percent as f64),
+            altitude_m: demo.map_or(f64::NAN, |d| d.altitude_mm as f64 * 1e-3),
+            state_bits: nd.state.0,
+            ctrl_state: demo.map_or(f64::NAN, |d| (d.ctrl_state >> 16) as f64),
+            health: self.link.health(now),
+            uncontrolled: self.est.uncontrolled(),
+        });
     }
 
     /// The drone reports its emergency state (bit 31): in flight (and not at our own emergency command) the
@@ -1416,6 +1478,11 @@ impl DroneFlight {
     /// The next control tick record.
     pub fn poll_tick(&mut self) -> Option<DroneTick> {
         self.ticks.pop_front()
+    }
+
+    /// The next record of a packet outside the control ticks.
+    pub fn poll_sample(&mut self) -> Option<LinkSample> {
+        self.samples.pop_front()
     }
 
     /// The next event, with the time it happened.

@@ -187,13 +187,17 @@ impl UdpLink {
             };
             // A send error (e.g. no route yet) is a lost datagram; the failsafes handle silence.
             let _ = sock.send_to(&t.payload, dest).await;
+            observer.sent(now, &t);
         }
         while let Some(mut tick) = flight.poll_tick() {
             tick.truth = truth.map(|f| f());
             observer.tick(&tick);
         }
+        while let Some(sample) = flight.poll_sample() {
+            observer.sample(&sample);
+        }
         while let Some((_, event)) = flight.poll_event() {
-            observer.event(now, flight.mission_time_s(now), &event);
+            observer.event(now, flight.event_time_s(now), &event);
         }
     }
 
@@ -261,7 +265,7 @@ pub async fn fly(
             _ = &mut stop, if !stopped => {
                 stopped = true;
                 let now = link.now();
-                observer.event(now, flight.mission_time_s(now), &FlightEvent::Interrupted);
+                observer.event(now, flight.event_time_s(now), &FlightEvent::Interrupted);
                 flight.land(now);
             }
         }

@@ -24,7 +24,7 @@ use crate::link::navdata::{
 use crate::params::PhysicalParams;
 
 /// Settings of the emulated drone.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EmulatorConfig {
     /// Mass and inertia (Table 1).
     pub params: PhysicalParams,
@@ -114,7 +114,7 @@ impl Default for EmulatorConfig {
 }
 
 /// Why the emulated drone is in emergency: the state bit it raises with bit 31.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum EmergencyCause {
     /// User emergency landing (bit 16).
     User,
@@ -177,7 +177,7 @@ impl std::str::FromStr for EmergencyCause {
 /// follows the latest request by default, so that a station that restarts on a new port gets its stream
 /// back; a station never relies on it, since it ignores every datagram that is not from the drone's own
 /// navdata address.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum NavdataClient {
     /// The host that wrote to the navdata port last (the default).
     #[default]

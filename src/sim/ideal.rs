@@ -52,6 +52,11 @@ impl IdealFlight {
         self.last_tick + 1
     }
 
+    /// The time of the next tick [`Self::step`] computes, s.
+    pub fn next_tick_s(&self) -> f64 {
+        (self.tick as i64 * self.mission.control.control_period_ns()) as f64 * 1e-9
+    }
+
     /// Replaces the gains from the next tick on.
     pub fn set_gains(&mut self, gains: Gains) {
         self.controller.set_gains(gains);

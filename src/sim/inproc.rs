@@ -132,6 +132,7 @@ impl InProcess {
             if let Some(log) = &mut self.sent {
                 log.push((now, t.clone()));
             }
+            observer.sent(now, &t);
             self.uplink.send(now, t);
         }
         let truth = *self.drone.truth();
@@ -139,8 +140,11 @@ impl InProcess {
             tick.truth = Some((truth.pos[0], truth.pos[2], truth.theta));
             observer.tick(&tick);
         }
+        while let Some(sample) = self.flight.poll_sample() {
+            observer.sample(&sample);
+        }
         while let Some((_, event)) = self.flight.poll_event() {
-            observer.event(now, self.flight.mission_time_s(now), &event);
+            observer.event(now, self.flight.event_time_s(now), &event);
         }
     }
 
@@ -150,6 +154,17 @@ impl InProcess {
         observer: &mut dyn DroneObserver,
         limit: Duration,
     ) -> Result<(), RunError> {
+        self.run_with(observer, limit, |_, _, _| {})
+    }
+
+    /// [`Self::run`], calling `before` with the flight, the time and the observer before each step (to
+    /// change gains at given times, as a re-flown recording does).
+    pub fn run_with(
+        &mut self,
+        observer: &mut dyn DroneObserver,
+        limit: Duration,
+        mut before: impl FnMut(&mut DroneFlight, Duration, &mut dyn DroneObserver),
+    ) -> Result<(), RunError> {
         while !self.flight.is_done() {
             if self.now > limit {
                 return Err(RunError::TimedOut {
@@ -157,6 +172,7 @@ impl InProcess {
                     phase: self.flight.phase(),
                 });
             }
+            before(&mut self.flight, self.now, observer);
             self.advance(observer);
         }
         // Let the last commands reach the drone.

@@ -6,7 +6,7 @@ use std::time::Duration;
 use super::rng::Rng;
 
 /// Fault settings of one direction of a link.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Faults {
     /// Probability that a datagram is lost.
     pub loss: f64,

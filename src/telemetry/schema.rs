@@ -2,8 +2,13 @@
 //! ([`super::Telemetry`]), the blueprint ([`super::blueprint`]) and the reader (`readback`) all name
 //! entities through these constants, so a rename is one edit and a mismatch cannot compile.
 
-/// The timeline: seconds since mission start (each control tick is one sample).
+/// The mission's timeline: seconds since mission start (each control tick is one sample). The window's
+/// recordings use its session clock here instead.
 pub const TIMELINE: &str = "time";
+
+/// The link's timeline: seconds since the flight's link started (its first wake-up), for flights through
+/// the link. Everything is on it from the first packet; the mission's ticks are on both timelines.
+pub const LINK_TIMELINE: &str = "link_time";
 
 /// One recorded entity: its path and the unit of its values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -92,6 +97,53 @@ pub const UNCONTROLLED_Y: Entity = e("uncontrolled/y", "m");
 pub const UNCONTROLLED_PHI: Entity = e("uncontrolled/phi", "rad");
 /// The paper's uncontrolled psi.
 pub const UNCONTROLLED_PSI: Entity = e("uncontrolled/psi", "rad");
+/// eta_z of eq. 8.
+pub const CONTROL_ETA_Z: Entity = e("control/eta_z", "m/s^2");
+/// eta_x of eq. 18.
+pub const CONTROL_ETA_X: Entity = e("control/eta_x", "m/s^2");
+/// eta_theta of eq. 13.
+pub const CONTROL_ETA_THETA: Entity = e("control/eta_theta", "rad/s^2");
+/// The drone's control state (major number: 2 landed, 3 flying, 4 hovering, 6 taking off, 8 landing).
+pub const NAVDATA_CTRL_STATE: Entity = e("navdata/ctrl_state", "");
+/// PCMD flag of each PCMD sent (0 hover, 1 progressive).
+pub const COMMANDS_FLAG: Entity = e("commands/flag", "1");
+/// PCMD roll of each PCMD sent.
+pub const COMMANDS_ROLL: Entity = e("commands/roll", "1");
+/// PCMD pitch of each PCMD sent.
+pub const COMMANDS_PITCH: Entity = e("commands/pitch", "1");
+/// PCMD gaz of each PCMD sent.
+pub const COMMANDS_GAZ: Entity = e("commands/gaz", "1");
+/// PCMD yaw of each PCMD sent.
+pub const COMMANDS_YAW: Entity = e("commands/yaw", "1");
+/// Every other AT command sent, as text, when it changes (REF, CONFIG, CTRL, FTRIM, the PCMD's mode).
+pub const COMMANDS_AT: &str = "commands/at";
+/// What the recording says about its flight (static TOML text: [`super::info::FlightInfo`]).
+pub const RECORDING_INFO: &str = "recording/info";
+/// The mission file's full text (static).
+pub const MISSION_TEXT: &str = "mission/text";
+/// The XZ plane as a flat 2-D view (x right, z up: points are logged as (x, -z)).
+pub const XZ: &str = "xz";
+/// The planned path on the XZ plane (static).
+pub const XZ_REFERENCE: &str = "xz/reference";
+/// The set-points on the XZ plane (static).
+pub const XZ_WAYPOINTS: &str = "xz/waypoints";
+/// The vehicle on the XZ plane (its transform per tick; a body and a thrust axis, static).
+pub const XZ_DRONE: &str = "xz/drone";
+/// The path flown on the XZ plane, one entity per minute.
+pub const XZ_TRAIL: &str = "xz/trail";
+/// The vehicle drawn every 10 s (Fig. 3(f)).
+pub const XZ_SNAPSHOTS: &str = "xz/vehicle";
+
+/// The entity of the `minute`-th trail segment on the XZ plane.
+pub fn xz_trail_segment(minute: u64) -> String {
+    format!("{XZ_TRAIL}/{minute:04}")
+}
+
+/// The entity of the `k`-th snapshot of the vehicle (at `10 k` s).
+pub fn xz_snapshot(k: u64) -> String {
+    format!("{XZ_SNAPSHOTS}/{k:03}")
+}
+
 /// The emulator's true x.
 pub const TRUTH_X: Entity = e("truth/x", "m");
 /// The emulator's true z.

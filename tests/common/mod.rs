@@ -123,3 +123,15 @@ pub fn ticks_match_json(ticks: u64, span_s: f64, report: &serde_json::Value) -> 
         .sum();
     (ticks as f64 - (span_s + bridges_s) * 200.0).abs() <= 20.0
 }
+
+/// What a test's recording says about its flight (a test rig, not reproducible).
+pub fn test_info(m: &Mission) -> pvtol_station::telemetry::info::FlightInfo {
+    pvtol_station::telemetry::info::FlightInfo::new(
+        m,
+        &pvtol_station::control::default_gains(),
+        "test",
+        pvtol_station::telemetry::info::ModelInfo::Window {
+            vehicle: "test rig".into(),
+        },
+    )
+}
