@@ -17,6 +17,7 @@ use pvtol_station::params::{ControlSettings, PhysicalParams};
 use pvtol_station::runner::{LinkOptions, fly_ideal, fly_link};
 use pvtol_station::sim::ideal::IdealFlight;
 use pvtol_station::telemetry::Targets;
+use pvtol_station::tune::{self, TuneModel, TuneSettings};
 use pvtol_station::{readback, refly};
 
 fn ellipse() -> Mission {
@@ -64,6 +65,25 @@ fn benches(c: &mut Criterion) {
             black_box(fly_ideal(&m, default_gains(), Some(&targets)).unwrap())
         })
     });
+    g.finish();
+
+    // What `gains tune` pays per candidate: one flight of the arrival mission, scored.
+    let arrival = common::mission("positioning-arrival.toml");
+    let mut g = c.benchmark_group("tune: one flight of positioning-arrival");
+    g.sample_size(10);
+    for (name, model) in [
+        ("ideal model", TuneModel::Ideal),
+        ("emulated AR.Drone", TuneModel::Emulator),
+    ] {
+        let s = TuneSettings {
+            model,
+            seeds: 1,
+            ..Default::default()
+        };
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(tune::score(&arrival, default_gains(), &s).unwrap()))
+        });
+    }
     g.finish();
 
     let mut g = c.benchmark_group("check --refly of the 120 s ellipse");

@@ -8,7 +8,7 @@
 //! record and observers) -> [`link`] (the AR.Drone protocol, sans-IO, and its UDP edge) -> [`sim`] (the ideal
 //! model and the emulated AR.Drone, in process or on UDP) -> [`metrics`] -> [`telemetry`] (Rerun) ->
 //! [`readback`] (recordings read back) -> [`runner`] (whole flights) -> [`refly`] (saved flights as regression
-//! tests) -> [`app`] (the window) ->
+//! tests) -> [`tune`] (certified auto-tuning) -> [`app`] (the window) ->
 //! [`cli`].
 
 pub mod app;
@@ -26,3 +26,4 @@ pub mod refly;
 pub mod runner;
 pub mod sim;
 pub mod telemetry;
+pub mod tune;

@@ -26,6 +26,8 @@ pub struct MetricSample {
     pub thrust_bound: bool,
     /// Pitch bound active.
     pub pitch_bound: bool,
+    /// Electrical power drawn, W (NaN where unknown: recordings made before the power model).
+    pub power_w: f64,
 }
 
 impl MetricSample {
@@ -42,6 +44,7 @@ impl MetricSample {
             u_n: r.control.u_n,
             thrust_bound: r.control.thrust_bound_active,
             pitch_bound: r.control.pitch_bound_active,
+            power_w: r.power_w,
         }
     }
 }
@@ -77,6 +80,14 @@ pub struct Summary {
     pub thrust_impulse_ns: f64,
     /// Simulated time, s.
     pub sim_time_s: f64,
+    /// The mission's time from its first tick to its last, s.
+    pub mission_time_s: f64,
+    /// Electrical energy drawn (zero-order hold between ticks), Wh.
+    pub energy_wh: f64,
+    /// Energy over the mission's time, W.
+    pub mean_power_w: f64,
+    /// Largest electrical power at a tick, W.
+    pub peak_power_w: f64,
 }
 
 /// Accumulates [`MetricSample`]s into a [`Summary`].
@@ -96,6 +107,8 @@ pub struct MetricsAccumulator {
     thrust_bound: u64,
     pitch_bound: u64,
     impulse: f64,
+    energy_j: f64,
+    peak_power: f64,
     first_t_ns: Option<i64>,
     prev: Option<MetricSample>,
 }
@@ -127,8 +140,16 @@ impl MetricsAccumulator {
         self.thrust_bound += u64::from(s.thrust_bound);
         self.pitch_bound += u64::from(s.pitch_bound);
         if let Some(p) = self.prev {
-            self.impulse += p.u_n * (s.t_ns - p.t_ns) as f64 * 1e-9;
+            let dt = (s.t_ns - p.t_ns) as f64 * 1e-9;
+            self.impulse += p.u_n * dt;
+            self.energy_j += p.power_w * dt;
         }
+        // NaN (power unknown) propagates to the energy; the peak keeps it too.
+        self.peak_power = if s.power_w.is_nan() || self.peak_power.is_nan() {
+            f64::NAN
+        } else {
+            self.peak_power.max(s.power_w)
+        };
         self.first_t_ns.get_or_insert(s.t_ns);
         self.prev = Some(s);
     }
@@ -169,6 +190,14 @@ impl MetricsAccumulator {
             pitch_saturation_fraction: self.pitch_bound as f64 / n,
             thrust_impulse_ns: or_nan(self.impulse),
             sim_time_s: or_nan(span_ns as f64 / 1e9),
+            mission_time_s: or_nan(span_ns as f64 / 1e9),
+            energy_wh: or_nan(self.energy_j / 3600.0),
+            mean_power_w: if span_ns > 0 {
+                self.energy_j / (span_ns as f64 * 1e-9)
+            } else {
+                f64::NAN
+            },
+            peak_power_w: or_nan(self.peak_power),
         }
     }
 }

@@ -62,8 +62,12 @@ pub struct WaypointSpec {
     pub x: f64,
     /// z, m.
     pub z: f64,
-    /// How long the set-point is held after it is reached by the reference, s.
+    /// How long the set-point is held after it is reached by the reference, s; with `advance =
+    /// "on_arrival"`, how long the drone must stay within the acceptance radius.
     pub hold_s: f64,
+    /// With `advance = "on_arrival"`: how long the drone has to reach the point (from the end of the
+    /// transition to it), s (default 30).
+    pub timeout_s: Option<f64>,
 }
 
 /// `kind = "hover"` (or `"hold"`): hold a point (default: where the previous segment ended) for a time.
@@ -87,6 +91,14 @@ pub struct WaypointsSpec {
     pub points: Vec<WaypointSpec>,
     /// Transition time to each set-point, s (0 or absent: a step).
     pub transition_s: Option<f64>,
+    /// When a set-point is done: `"on_clock"` (default: after `hold_s`) or `"on_arrival"` (after the drone
+    /// has been within `acceptance_radius_m` of it for `hold_s`, as QGroundControl and Mission Planner do).
+    pub advance: Option<String>,
+    /// With `"on_arrival"`: the acceptance radius, m (default 0.05).
+    pub acceptance_radius_m: Option<f64>,
+    /// With `"on_arrival"`: what a point not reached within its `timeout_s` does: `"next"` (default: on to
+    /// the next point) or `"abort"` (the mission ends there).
+    pub on_timeout: Option<String>,
 }
 
 /// `kind = "ellipse"`: `x = cx + ax sin(w t + phase)`, `z = cz - az cos(w t + phase)`, `w = 2 pi / period`.
@@ -243,6 +255,107 @@ pub struct TimedPiece {
     pub segment: usize,
     /// Whether it is a set-point hold of a `waypoints` or `hover` segment.
     pub is_setpoint: bool,
+    /// For a set-point of a waypoints segment with `advance = "on_arrival"`: when it is done.
+    pub arrival: Option<Arrival>,
+}
+
+/// When a set-point flown "on arrival" is done. Its hold piece lasts `timeout_s + hold_s` on the mission's
+/// timeline; the [`Sequencer`] cuts it short when the drone has been within `radius_m` for `hold_s`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arrival {
+    /// Acceptance radius, m.
+    pub radius_m: f64,
+    /// Time within the radius that completes the point, s.
+    pub hold_s: f64,
+    /// Time to reach the radius, from the piece's start, s.
+    pub timeout_s: f64,
+    /// A point not reached in time ends the mission (else the next point follows).
+    pub abort_on_timeout: bool,
+    /// The point's number in the mission's set-points (from 0).
+    pub point: usize,
+}
+
+/// What the [`Sequencer`] decided at a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Advance {
+    /// The drone stayed within the radius of set-point `point` for its hold time, `after_s` seconds into it.
+    Arrived {
+        /// The set-point's number (from 0).
+        point: usize,
+        /// Seconds from the piece's start to the end of the hold.
+        after_s: f64,
+    },
+    /// Set-point `point` was not reached within its time-out.
+    TimedOut {
+        /// The set-point's number (from 0).
+        point: usize,
+        /// The time-out, s.
+        timeout_s: f64,
+        /// The mission ends (else the next point follows).
+        abort: bool,
+    },
+}
+
+/// Runs a mission's "on arrival" set-points: maps the mission clock to the mission's timeline, skipping the
+/// rest of a set-point's hold piece once the drone has arrived (or timed out). Plain state, driven by the
+/// flights tick by tick with the vehicle's position.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sequencer {
+    /// Seconds of the timeline skipped so far.
+    pub skip_s: f64,
+    /// Since when (seconds into the current piece) the drone has been within the radius.
+    inside_since: Option<f64>,
+    /// The piece the state belongs to.
+    piece: Option<usize>,
+}
+
+impl Sequencer {
+    /// The timeline time at timeline-before-skips `tau_s`.
+    pub fn timeline(&self, tau_s: f64) -> f64 {
+        tau_s + self.skip_s
+    }
+
+    /// One tick at timeline `tau_s` (after skips) with the vehicle at (x, z): whether the set-point flown is
+    /// done. On [`Advance::Arrived`] and a time-out that goes on, the timeline jumps to the piece's end.
+    pub fn update(&mut self, m: &Mission, tau_s: f64, x: f64, z: f64) -> Option<Advance> {
+        let idx = m.pieces.partition_point(|p| p.t1_s() <= tau_s);
+        let p = m.pieces.get(idx)?;
+        let a = p.arrival?;
+        let Piece::Hold { x: px, z: pz } = p.piece else {
+            return None;
+        };
+        if self.piece != Some(idx) {
+            self.piece = Some(idx);
+            self.inside_since = None;
+        }
+        let into = tau_s - p.t0_s;
+        let inside = (x - px).hypot(z - pz) <= a.radius_m;
+        if !inside {
+            self.inside_since = None;
+            if into >= a.timeout_s {
+                if !a.abort_on_timeout {
+                    self.skip_s += p.t1_s() - tau_s;
+                }
+                self.piece = None;
+                return Some(Advance::TimedOut {
+                    point: a.point,
+                    timeout_s: a.timeout_s,
+                    abort: a.abort_on_timeout,
+                });
+            }
+            return None;
+        }
+        let since = *self.inside_since.get_or_insert(into);
+        if into - since >= a.hold_s - 1e-9 {
+            self.skip_s += p.t1_s() - tau_s;
+            self.piece = None;
+            return Some(Advance::Arrived {
+                point: a.point,
+                after_s: into,
+            });
+        }
+        None
+    }
 }
 
 impl TimedPiece {
@@ -408,10 +521,14 @@ fn quintic(a: (f64, f64, f64), b: (f64, f64, f64), t1: f64, t: f64) -> (f64, f64
 
 /// The missions shipped with the program, built into it: (name, TOML text). `Mission::load` finds them by
 /// name (`ellipse`) or by their path in the repository (`missions/ellipse.toml`) where no such file exists.
-pub const BUILTIN: [(&str, &str); 3] = [
+pub const BUILTIN: [(&str, &str); 4] = [
     ("ellipse", include_str!("../missions/ellipse.toml")),
     ("hover", include_str!("../missions/hover.toml")),
     ("positioning", include_str!("../missions/positioning.toml")),
+    (
+        "positioning-arrival",
+        include_str!("../missions/positioning-arrival.toml"),
+    ),
 ];
 
 /// The built-in mission `path` names: its bare name, or `missions/NAME.toml`.
@@ -693,13 +810,18 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
     for (i, seg) in spec.segment.iter().enumerate() {
         let c = Compiler { src, segment: i };
         let kind = seg.kind();
-        let mut push = |duration_s: f64, piece: Piece, is_setpoint: bool, t: &mut f64| {
+        let mut push = |duration_s: f64,
+                        piece: Piece,
+                        is_setpoint: bool,
+                        t: &mut f64,
+                        arrival: Option<Arrival>| {
             pieces.push(TimedPiece {
                 t0_s: *t,
                 duration_s,
                 piece,
                 segment: i,
                 is_setpoint,
+                arrival,
             });
             *t += duration_s;
         };
@@ -708,14 +830,44 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                 let x = c.finite(kind, "x", x.unwrap_or(at.0))?;
                 let z = c.altitude(kind, "z", z.unwrap_or(at.1))?;
                 let d = c.positive(kind, "duration_s", duration_s)?;
-                push(d, Piece::Hold { x, z }, true, &mut t);
+                push(d, Piece::Hold { x, z }, true, &mut t, None);
                 waypoints.push((x, z));
                 at = (x, z);
             }
             SegmentSpec::Waypoints(WaypointsSpec {
                 ref points,
                 transition_s,
+                ref advance,
+                acceptance_radius_m,
+                ref on_timeout,
             }) => {
+                let on_arrival = match advance.as_deref() {
+                    None | Some("on_clock") => false,
+                    Some("on_arrival") => true,
+                    Some(other) => {
+                        return Err(c.err(
+                            Some("advance"),
+                            kind,
+                            format!("expected \"on_clock\" or \"on_arrival\", got \"{other}\""),
+                        ));
+                    }
+                };
+                let abort_on_timeout = match on_timeout.as_deref() {
+                    None | Some("next") => false,
+                    Some("abort") => true,
+                    Some(other) => {
+                        return Err(c.err(
+                            Some("on_timeout"),
+                            kind,
+                            format!("expected \"next\" or \"abort\", got \"{other}\""),
+                        ));
+                    }
+                };
+                let radius_m = c.positive(
+                    kind,
+                    "acceptance_radius_m",
+                    acceptance_radius_m.unwrap_or(0.05),
+                )?;
                 if points.is_empty() {
                     return Err(c.err(
                         Some("points"),
@@ -751,9 +903,39 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                             },
                             false,
                             &mut t,
+                            None,
                         );
                     }
-                    push(p.hold_s, Piece::Hold { x: p.x, z: p.z }, true, &mut t);
+                    if on_arrival {
+                        let timeout_s = p.timeout_s.unwrap_or(30.0);
+                        if !timeout_s.is_finite() || timeout_s <= 0.0 {
+                            return Err(item_err(
+                                "timeout_s",
+                                timeout_s,
+                                "a finite time-out > 0 s",
+                            ));
+                        }
+                        let arrival = Arrival {
+                            radius_m,
+                            hold_s: p.hold_s,
+                            timeout_s,
+                            abort_on_timeout,
+                            point: waypoints.len(),
+                        };
+                        push(
+                            timeout_s + p.hold_s,
+                            Piece::Hold { x: p.x, z: p.z },
+                            true,
+                            &mut t,
+                            Some(arrival),
+                        );
+                    } else {
+                        if p.timeout_s.is_some() {
+                            let loc = src.locate_array_item("segment", i, "points", k);
+                            return Err(src.error(loc, format!("segment {} (waypoints) points[{k}].timeout_s: only with advance = \"on_arrival\"", i + 1)));
+                        }
+                        push(p.hold_s, Piece::Hold { x: p.x, z: p.z }, true, &mut t, None);
+                    }
                     waypoints.push((p.x, p.z));
                     at = (p.x, p.z);
                 }
@@ -795,9 +977,10 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                     },
                     segment: i,
                     is_setpoint: false,
+                    arrival: None,
                 };
                 let end = piece.reference(piece.duration_s);
-                push(piece.duration_s, piece.piece, false, &mut t);
+                push(piece.duration_s, piece.piece, false, &mut t, None);
                 at = (end.x, end.z);
             }
             SegmentSpec::Takeoff(TakeoffSpec {
@@ -819,6 +1002,7 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                     },
                     false,
                     &mut t,
+                    None,
                 );
                 at = (at.0, alt);
             }
@@ -837,10 +1021,11 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                     },
                     false,
                     &mut t,
+                    None,
                 );
                 at = (at.0, 0.0);
                 if hold > 0.0 {
-                    push(hold, Piece::Hold { x: at.0, z: 0.0 }, false, &mut t);
+                    push(hold, Piece::Hold { x: at.0, z: 0.0 }, false, &mut t, None);
                 }
                 waypoints.push(at);
             }

@@ -2,7 +2,7 @@
 
 use nalgebra::Vector6;
 
-use crate::params::PhysicalParams;
+use crate::params::{PhysicalParams, PowerParams};
 
 /// Plant state `[x z theta xdot zdot thetadot]` (m, m, rad, m/s, m/s, rad/s), as in eq. 4.
 pub type State = Vector6<f64>;
@@ -40,6 +40,36 @@ impl RotorForces {
         let [f1, f2, f3, f4] = self.0;
         k1_m * (-f1 + f2 + f3 - f4)
     }
+}
+
+/// Induced power of one rotor of thrust `f_n` climbing at `v_c_mps` along its axis, by momentum theory:
+/// `P = f (v_c / 2 + sqrt((v_c / 2)^2 + f / (2 rho A)))`, W. In descent (`v_c < 0`) the same expression is
+/// used, an approximation (momentum theory does not hold in the vortex-ring state); it falls towards zero
+/// in a fast descent and is never negative. A rotor without thrust draws nothing.
+pub fn induced_power_w(p: &PowerParams, f_n: f64, v_c_mps: f64) -> f64 {
+    if f_n <= 0.0 || !f_n.is_finite() || !v_c_mps.is_finite() {
+        return 0.0;
+    }
+    let half = v_c_mps / 2.0;
+    let v_h2 = f_n / (2.0 * p.air_density_kgm3 * p.disk_area_m2());
+    f_n * (half + (half * half + v_h2).sqrt())
+}
+
+/// The speed along the thrust axis of a vehicle in state `s` (positive climbing), m/s: the velocity
+/// projected on the body's up axis `(sin theta, cos theta)` in the XZ plane.
+pub fn climb_speed_along_thrust_mps(s: &State) -> f64 {
+    s[XDOT] * s[THETA].sin() + s[ZDOT] * s[THETA].cos()
+}
+
+/// Electrical power drawn by the vehicle with these rotor forces, climbing at `v_c_mps` along its thrust
+/// axis: the rotors' induced power over the figure of merit and the motor efficiency, plus the avionics, W.
+pub fn electrical_power_w(p: &PowerParams, rotors: &RotorForces, v_c_mps: f64) -> f64 {
+    let induced: f64 = rotors
+        .0
+        .iter()
+        .map(|&f| induced_power_w(p, f, v_c_mps))
+        .sum();
+    induced / (p.figure_of_merit * p.motor_efficiency) + p.avionics_w
 }
 
 /// Result of mixing the abstract forces into rotor forces.

@@ -247,3 +247,58 @@ impl DroneConfig {
         Ok(())
     }
 }
+
+/// The electrical power model of the AR.Drone 2.0 and its battery (see `model::electrical_power_w`).
+///
+/// Published figures: a 1000 mAh, 11.1 V three-cell battery (11.1 Wh) rated for about 12 minutes of flight,
+/// i.e. about 55 W in hover. Assumed: sea-level air, 0.1 m rotor radius (the 8-inch propellers), a figure of
+/// merit of 0.5 (small rotors: 0.4 to 0.6) and 5 W for the avionics (computer, Wi-Fi, cameras, sensors).
+/// The motor and ESC efficiency is what makes the hover of Table 1's mass draw [`Self::HOVER_W`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PowerParams {
+    /// Air density rho, kg/m^3.
+    pub air_density_kgm3: f64,
+    /// Rotor radius, m (disk area `A = pi r^2`).
+    pub rotor_radius_m: f64,
+    /// Rotor figure of merit: ideal induced power over shaft power in hover.
+    pub figure_of_merit: f64,
+    /// Motor and ESC efficiency: shaft power over electrical power.
+    pub motor_efficiency: f64,
+    /// Constant electrical load of the avionics, W.
+    pub avionics_w: f64,
+    /// Battery energy when full, Wh.
+    pub battery_wh: f64,
+}
+
+impl PowerParams {
+    /// The AR.Drone 2.0's hover power the model is calibrated to, W (11.1 Wh over about 12 minutes).
+    pub const HOVER_W: f64 = 55.0;
+    /// Its battery: 1000 mAh at 11.1 V, Wh.
+    pub const BATTERY_WH: f64 = 11.1;
+
+    /// Disk area of one rotor, m^2.
+    pub fn disk_area_m2(&self) -> f64 {
+        std::f64::consts::PI * self.rotor_radius_m * self.rotor_radius_m
+    }
+}
+
+impl Default for PowerParams {
+    fn default() -> Self {
+        let mut p = Self {
+            air_density_kgm3: 1.225,
+            rotor_radius_m: 0.1,
+            figure_of_merit: 0.5,
+            motor_efficiency: 1.0,
+            avionics_w: 5.0,
+            battery_wh: Self::BATTERY_WH,
+        };
+        // Calibration: Table 1's mass in hover draws HOVER_W. Ideal induced power per rotor in hover,
+        // f sqrt(f / (2 rho A)), with f = m g / 4.
+        let table1 = PhysicalParams::default();
+        let f = table1.mass_kg * table1.gravity_mps2 / 4.0;
+        let induced = 4.0 * f * (f / (2.0 * p.air_density_kgm3 * p.disk_area_m2())).sqrt();
+        p.motor_efficiency = induced / (p.figure_of_merit * (Self::HOVER_W - p.avionics_w));
+        p
+    }
+}

@@ -228,6 +228,12 @@ impl Recording {
                     .copied()
             })
             .unwrap_or(5.0);
+        // The power, where recorded on the same ticks (recordings before the power model have none).
+        let power = self
+            .temporal
+            .get(schema::ENERGY_POWER_W.path)
+            .filter(|s| s.t_ns == *times)
+            .map(|s| &s.values);
         let mut acc = MetricsAccumulator::new(settle);
         for (k, &t_ns) in times.iter().enumerate() {
             let v = |i: usize| cols[i].values[k];
@@ -241,6 +247,7 @@ impl Recording {
                 u_n: v(5),
                 thrust_bound: v(6) != 0.0,
                 pitch_bound: v(7) != 0.0,
+                power_w: power.and_then(|p| p.get(k)).copied().unwrap_or(f64::NAN),
             });
         }
         Ok(acc.summary())

@@ -25,6 +25,9 @@ pub struct TickRecord {
     pub rotor_bound_active: bool,
     /// Lyapunov functions at the tick.
     pub lyapunov: LyapunovSample,
+    /// Electrical power drawn under these rotor forces at this climb speed, W (the power model of
+    /// `model::electrical_power_w`, AR.Drone 2.0 calibration).
+    pub power_w: f64,
 }
 
 impl TickRecord {
@@ -51,6 +54,11 @@ impl TickRecord {
             rotors: mixed.rotors,
             rotor_bound_active: mixed.rotor_bound_active,
             lyapunov,
+            power_w: model::electrical_power_w(
+                &crate::params::PowerParams::default(),
+                &mixed.rotors,
+                model::climb_speed_along_thrust_mps(&state),
+            ),
         }
     }
 
@@ -66,6 +74,8 @@ pub trait FlightObserver {
     fn tick(&mut self, record: &TickRecord);
     /// The gains changed (or were set at the start); `why` says by whom.
     fn gains_changed(&mut self, _t_ns: i64, _gains: &Gains, _why: &str) {}
+    /// An event at mission time `t_ns` (a set-point reached or timed out).
+    fn event(&mut self, _t_ns: i64, _level: Level, _text: &str) {}
     /// The flight ended.
     fn finish(&mut self) {}
 }
@@ -78,6 +88,10 @@ impl<A: FlightObserver, B: FlightObserver> FlightObserver for (A, B) {
     fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
         self.0.gains_changed(t_ns, g, why);
         self.1.gains_changed(t_ns, g, why);
+    }
+    fn event(&mut self, t_ns: i64, level: Level, text: &str) {
+        self.0.event(t_ns, level, text);
+        self.1.event(t_ns, level, text);
     }
     fn finish(&mut self) {
         self.0.finish();
@@ -106,6 +120,11 @@ impl<T: FlightObserver> FlightObserver for Option<T> {
     fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
         if let Some(o) = self {
             o.gains_changed(t_ns, g, why);
+        }
+    }
+    fn event(&mut self, t_ns: i64, level: Level, text: &str) {
+        if let Some(o) = self {
+            o.event(t_ns, level, text);
         }
     }
     fn finish(&mut self) {

@@ -15,8 +15,9 @@ use crate::telemetry::info::{FlightInfo, ModelInfo};
 use crate::telemetry::schema::{self, Entity};
 use crate::telemetry::{self, SCALARS};
 
-/// The signals compared: pose, reference, forces, the designed control signals and the real inputs.
-pub const COMPARED: [Entity; 18] = [
+/// The signals compared: pose, reference, forces, the designed control signals, the power and the real
+/// inputs.
+pub const COMPARED: [Entity; 19] = [
     schema::POSE_X,
     schema::POSE_Z,
     schema::POSE_THETA,
@@ -32,6 +33,7 @@ pub const COMPARED: [Entity; 18] = [
     schema::CONTROL_ETA_Z,
     schema::CONTROL_ETA_X,
     schema::CONTROL_ETA_THETA,
+    schema::ENERGY_POWER_W,
     schema::INPUTS_ROLL,
     schema::INPUTS_PITCH,
     schema::INPUTS_VZ,

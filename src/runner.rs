@@ -197,6 +197,7 @@ pub fn fly_ideal_observed(
         Dyn(extra),
     );
     let mut flight = IdealFlight::new(m, gains);
+    let mut events = Vec::new();
     observers.gains_changed(0, &gains, "initial gains");
     let mut pending = changes.iter().peekable();
     while let Some(r) = {
@@ -208,6 +209,10 @@ pub fn fly_ideal_observed(
         flight.step()
     } {
         observers.tick(&r);
+        for (t_ns, e) in flight.take_events() {
+            observers.event(t_ns, e.level(), &e.to_string());
+            events.push(EventRecord::new(t_ns as f64 * 1e-9, f64::NAN, &e));
+        }
     }
     observers.finish();
     let ((metrics, telemetry), _) = observers;
@@ -221,7 +226,7 @@ pub fn fly_ideal_observed(
         wall_time_s: start.elapsed().as_secs_f64(),
         recording: targets.and_then(|t| t.save.clone()),
         truth: None,
-        events: Vec::new(),
+        events,
         ticks_without_estimate: 0,
         error: None,
     })
@@ -236,6 +241,9 @@ impl FlightObserver for Dyn<'_> {
     }
     fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
         self.0.gains_changed(t_ns, g, why);
+    }
+    fn event(&mut self, t_ns: i64, level: Level, text: &str) {
+        self.0.event(t_ns, level, text);
     }
     fn finish(&mut self) {
         self.0.finish();

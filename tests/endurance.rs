@@ -37,7 +37,11 @@ fn a_30_minute_flight_keeps_the_window_s_memory_bounded() {
     // at 50 a second, fills up after 120 s), with a battery that lasts 50 minutes
     // (the default drains 6 % a minute, as an AR.Drone's does).
     let emulator = EmulatorConfig {
-        battery_drain_per_min: 2.0,
+        // A battery that lasts the flight (the AR.Drone's 11.1 Wh lasts about 12 minutes in hover).
+        power: pvtol_station::params::PowerParams {
+            battery_wh: 60.0,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let mut h = harness(app_on(&path, 12.0, emulator));

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 /// The modules, lowest first.
-const ORDER: [&str; 17] = [
+const ORDER: [&str; 18] = [
     "files",
     "params",
     "mission",
@@ -18,6 +18,7 @@ const ORDER: [&str; 17] = [
     "readback",
     "runner",
     "refly",
+    "tune",
     "app",
     "cli",
     "lib",

@@ -210,9 +210,12 @@ fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> (u64, u64) {
         FlightConfig::default(),
         InProcess::drone_navdata_addr(),
     );
-    // A battery that lasts the half hour (the emulator's default drains 6 %/min).
     let emulator = EmulatorConfig {
-        battery_drain_per_min: 2.0,
+        // A battery that lasts the flight (the AR.Drone's 11.1 Wh lasts about 12 minutes in hover).
+        power: pvtol_station::params::PowerParams {
+            battery_wh: 60.0,
+            ..Default::default()
+        },
         ..Default::default()
     };
     let mut rig = InProcess::new(flight, emulator, Default::default(), 1);

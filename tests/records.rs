@@ -192,7 +192,7 @@ fn every_shipped_mission_is_reflown_from_its_recording_alone_with_zero_deviation
         let out = run(&dir, &["check", &rrd, "--refly", "--tol-m", "0"]);
         let (stdout, stderr) = text(&out);
         assert!(out.status.success(), "{name} {model:?}: {stdout}\n{stderr}");
-        let want = if model.is_empty() { 15 } else { 18 };
+        let want = if model.is_empty() { 16 } else { 19 };
         assert!(
             stdout.contains(&format!("all {want} signals within 0 of the recording")),
             "{stdout}"
@@ -374,7 +374,7 @@ fn the_golden_recording_reflies_exactly() {
     let (stdout, stderr) = text(&out);
     assert!(out.status.success(), "{stdout}\n{stderr}");
     assert!(
-        stdout.contains("all 15 signals within 0 of the recording"),
+        stdout.contains("all 16 signals within 0 of the recording"),
         "{stdout}"
     );
     let _ = std::fs::remove_dir_all(&dir);
@@ -404,7 +404,7 @@ fn the_built_in_missions_fly_from_any_directory() {
     let (_, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(2));
     assert!(
-        stderr.contains("elipse: cannot read: no such file, and not a built-in mission (built in: ellipse, hover, positioning)"),
+        stderr.contains("elipse: cannot read: no such file, and not a built-in mission (built in: ellipse, hover, positioning, positioning-arrival)"),
         "{stderr}"
     );
     let _ = std::fs::remove_dir_all(&dir);

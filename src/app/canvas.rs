@@ -145,6 +145,23 @@ impl XzCanvas {
                 path,
                 Stroke::new(1.5, Color32::from_rgb(130, 130, 255)),
             ));
+            // The acceptance circle of each set-point flown "on arrival", with its radius (drawn at least just
+            // outside the set-point's dot, so that a 5 cm circle stays visible).
+            for p in &m.pieces {
+                if let (Some(a), crate::mission::Piece::Hold { x, z }) = (p.arrival, p.piece) {
+                    let r = (a.radius_m * v.scale(rect).0) as f32;
+                    let c = v.to_screen(rect, x, z);
+                    let stroke = Stroke::new(1.0, Color32::from_rgb(255, 220, 120));
+                    painter.circle_stroke(c, r.max(9.0), stroke);
+                    painter.text(
+                        c + Vec2::new(8.0, 4.0),
+                        egui::Align2::LEFT_TOP,
+                        format!("{:.0} cm, {:.0} s", a.radius_m * 100.0, a.hold_s),
+                        egui::FontId::proportional(10.0),
+                        stroke.color,
+                    );
+                }
+            }
         }
         let trail: Vec<Pos2> = history
             .rows

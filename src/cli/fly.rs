@@ -211,6 +211,10 @@ pub fn print_summary(s: &Summary) {
         "  thrust impulse (int u dt)     {:.3} N s",
         s.thrust_impulse_ns
     );
+    println!(
+        "  energy (power model)          {:.4} Wh over {:.1} s: mean {:.1} W, peak {:.1} W",
+        s.energy_wh, s.mission_time_s, s.mean_power_w, s.peak_power_w
+    );
 }
 
 fn print_report(r: &FlyReport) {

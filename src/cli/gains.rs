@@ -23,6 +23,9 @@ pub enum GainsCommand {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Search certified gain sets for a mission: the Pareto front of error, time and energy, and three
+    /// profiles (eco, balanced, aggressive), each passing `gains check`.
+    Tune(TuneArgs),
     /// Print every section-3.4 condition for a gains file; exit 1 if a bound is violated.
     Check {
         /// Gains TOML file.
@@ -31,6 +34,35 @@ pub enum GainsCommand {
         #[command(flatten)]
         inputs: DesignArgs,
     },
+}
+
+/// `gains tune` arguments.
+#[derive(Debug, Clone, Args)]
+pub struct TuneArgs {
+    /// The mission to tune for (a file or a built-in name).
+    pub mission: PathBuf,
+    /// Where candidates fly.
+    #[arg(long, value_enum, default_value_t = super::Model::Ideal)]
+    pub model: super::Model,
+    /// With `--model ardrone`: emulator seeds per candidate (scored by the mean; the worst is kept).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub seeds: u32,
+    /// Candidates to fly.
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(10..=100_000))]
+    pub budget: u64,
+    /// Seed of the search (the same seed and job count give the same result).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Threads (default: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub jobs: usize,
+    /// Directory for front.csv, tune.rrd, eco.toml, balanced.toml and aggressive.toml (created if
+    /// missing; none of them may exist).
+    #[arg(long, default_value = "tune")]
+    pub out_dir: PathBuf,
+    /// Print the front and the profiles' scores as one JSON object.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Inputs of the section-3.4 design.
@@ -100,7 +132,106 @@ pub fn run(c: &GainsCommand) -> Result<(), Failure> {
     match c {
         GainsCommand::Design { inputs, out } => design_gains(inputs, out.as_deref()),
         GainsCommand::Check { file, inputs } => check_gains(file, inputs),
+        GainsCommand::Tune(a) => tune_gains(a),
     }
+}
+
+fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
+    use crate::tune::{self, TuneModel, TuneSettings};
+    let m = Mission::load(&a.mission)?;
+    let names = [
+        "front.csv",
+        "tune.rrd",
+        "eco.toml",
+        "balanced.toml",
+        "aggressive.toml",
+    ];
+    if let Some(n) = names.iter().find(|n| a.out_dir.join(n).exists()) {
+        return Err(bad_input(format!(
+            "{}: already exists; not overwritten (choose another --out-dir)",
+            a.out_dir.join(n).display()
+        )));
+    }
+    std::fs::create_dir_all(&a.out_dir).map_err(|e| {
+        Failure::new(
+            ExitCode::System,
+            format!("{}: cannot create: {e}", a.out_dir.display()),
+        )
+    })?;
+    let s = TuneSettings {
+        model: match a.model {
+            super::Model::Ideal => TuneModel::Ideal,
+            super::Model::Ardrone => TuneModel::Emulator,
+        },
+        seeds: a.seeds,
+        budget: a.budget as usize,
+        seed: a.seed,
+        jobs: a.jobs,
+        ..Default::default()
+    };
+    let bar = indicatif::ProgressBar::new(a.budget);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:30}] {pos}/{len} candidates, {elapsed} elapsed, ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(format!("tuning {}", m.name));
+    let started = std::time::Instant::now();
+    let r = tune::tune(&m, &s, &|n| bar.set_position(n as u64))
+        .map_err(|e| Failure::new(ExitCode::Failed, format!("gains tune: {e}")))?;
+    bar.finish_and_clear();
+    let wall_s = started.elapsed().as_secs_f64();
+    write_new(&a.out_dir.join("front.csv"), &tune::front_csv(&r))?;
+    for (name, i) in [
+        ("eco", r.eco),
+        ("balanced", r.balanced),
+        ("aggressive", r.aggressive),
+    ] {
+        let text = tune::profile_toml(name, &r.candidates[i], &m, &s);
+        write_new(&a.out_dir.join(format!("{name}.toml")), &text)?;
+    }
+    tune::record(&r, &m, &a.out_dir.join("tune.rrd"))
+        .map_err(|e| Failure::new(ExitCode::System, format!("tune.rrd: {e}")))?;
+    let failed = r.candidates.iter().filter(|c| c.failed.is_some()).count();
+    if a.json {
+        let json = serde_json::json!({
+            "mission": m.name,
+            "candidates": r.candidates.len(),
+            "failed": failed,
+            "wall_time_s": wall_s,
+            "shipped": r.baseline.mean,
+            "eco": r.candidates[r.eco].mean,
+            "balanced": r.candidates[r.balanced].mean,
+            "aggressive": r.candidates[r.aggressive].mean,
+            "front": r.front.iter().map(|&i| &r.candidates[i]).collect::<Vec<_>>(),
+        });
+        println!("{json}");
+        return Ok(());
+    }
+    println!(
+        "tuned {}: {} candidates flown in {wall_s:.1} s ({failed} failed), {} on the front; written to {}",
+        m.name,
+        r.candidates.len(),
+        r.front.len(),
+        a.out_dir.display()
+    );
+    println!(
+        "  {:<11} {:>12} {:>12} {:>12} {:>10}",
+        "profile", "RMS err (m)", "time (s)", "energy (Wh)", "peak (W)"
+    );
+    for (name, c) in [
+        ("shipped", &r.baseline),
+        ("eco", &r.candidates[r.eco]),
+        ("balanced", &r.candidates[r.balanced]),
+        ("aggressive", &r.candidates[r.aggressive]),
+    ] {
+        println!(
+            "  {:<11} {:>12.4} {:>12.2} {:>12.4} {:>10.1}",
+            name, c.mean.error_m, c.mean.time_s, c.mean.energy_wh, c.mean.peak_w
+        );
+    }
+    Ok(())
 }
 
 fn design_gains(args: &DesignArgs, out: Option<&Path>) -> Result<(), Failure> {

@@ -120,7 +120,25 @@ fn k1_at_bound(b: f64) -> f64 {
 
 /// Section 3.4 in closed form. Fails if a bound is not positive (e.g. `a cos(theta_max) <= 1`).
 pub fn design(p: &PhysicalParams, d: &DesignInputs) -> Result<Gains, String> {
+    design_within(p, d, [1.0; 3])
+}
+
+/// Section 3.4 with each loop's `K1 + K3` at a fraction of its bound instead of on it (z, theta, x; each in
+/// (0, 1]): `K1 + K1^2 / 4 = f B`, the rest from the critical-damping equalities. Every such set satisfies
+/// every condition of [`check`] for the same inputs (the bound holds with room `(1 - f) B`).
+pub fn design_within(
+    p: &PhysicalParams,
+    d: &DesignInputs,
+    fractions: [f64; 3],
+) -> Result<Gains, String> {
     d.validate()?;
+    if let Some(f) = fractions
+        .iter()
+        .find(|f| !(f.is_finite() && **f > 0.0 && **f <= 1.0))
+    {
+        return Err(format!("a bound fraction must be in (0, 1], got {f}"));
+    }
+    let [fz, ft, fx] = fractions;
     let b = bounds(p, d);
     for (name, v) in [("B_z", b.b_z), ("B_t", b.b_t), ("B_x", b.b_x)] {
         if !(v.is_finite() && v > 0.0) {
@@ -129,7 +147,7 @@ pub fn design(p: &PhysicalParams, d: &DesignInputs) -> Result<Gains, String> {
             ));
         }
     }
-    let kz1 = k1_at_bound(b.b_z);
+    let kz1 = k1_at_bound(fz * b.b_z);
     let kz3 = kz1 * kz1 / 4.0;
     let z = LoopGains {
         k1: kz1,
@@ -137,7 +155,7 @@ pub fn design(p: &PhysicalParams, d: &DesignInputs) -> Result<Gains, String> {
         k3: kz3,
         k4: d.kz2 * d.kz2 / 4.0,
     };
-    let kt1 = k1_at_bound(b.b_t);
+    let kt1 = k1_at_bound(ft * b.b_t);
     let kt3 = kt1 * kt1 / 4.0;
     let theta = LoopGains {
         k1: kt1,
@@ -145,7 +163,7 @@ pub fn design(p: &PhysicalParams, d: &DesignInputs) -> Result<Gains, String> {
         k3: kt3,
         k4: d.kt2 * d.kt2 / 4.0,
     };
-    let kx1 = k1_at_bound(b.b_x);
+    let kx1 = k1_at_bound(fx * b.b_x);
     let kx3 = kx1 * kx1 / 4.0;
     let kx4 = (d.kx2 * (kx1 + kx3)).powi(2) / (4.0 * kx3);
     let x = LoopGains {

@@ -204,6 +204,22 @@ pub enum FlightEvent {
         /// Duration, s.
         duration_s: f64,
     },
+    /// A set-point flown "on arrival" was reached and held: the mission moves on.
+    WaypointReached {
+        /// The set-point's number (from 1).
+        point: usize,
+        /// Seconds from the start of its hold to its end.
+        after_s: f64,
+    },
+    /// A set-point flown "on arrival" was not reached within its time-out.
+    WaypointTimedOut {
+        /// The set-point's number (from 1).
+        point: usize,
+        /// The time-out, s.
+        timeout_s: f64,
+        /// The mission ends there (else it moves on to the next point).
+        abort: bool,
+    },
     /// The mission clock runs again.
     MissionResumed,
     /// The mission was ended by the operator; the drone hovers.
@@ -305,6 +321,25 @@ pub enum FlightEvent {
 }
 
 impl FlightEvent {
+    /// The event of a [`crate::mission::Advance`].
+    pub fn of_advance(a: crate::mission::Advance) -> Self {
+        match a {
+            crate::mission::Advance::Arrived { point, after_s } => Self::WaypointReached {
+                point: point + 1,
+                after_s,
+            },
+            crate::mission::Advance::TimedOut {
+                point,
+                timeout_s,
+                abort,
+            } => Self::WaypointTimedOut {
+                point: point + 1,
+                timeout_s,
+                abort,
+            },
+        }
+    }
+
     /// How serious it is.
     pub fn level(&self) -> Level {
         use FlightEvent::*;
@@ -320,6 +355,7 @@ impl FlightEvent {
             | NoEstimate { .. }
             | Interrupted
             | StationClosing
+            | WaypointTimedOut { .. }
             | ManualMode { on: true } => Level::Warn,
             _ => Level::Info,
         }
@@ -337,6 +373,8 @@ impl FlightEvent {
             MissionStarted => "mission_started",
             MissionPaused => "mission_paused",
             SmoothMove { .. } => "smooth_move",
+            WaypointReached { .. } => "waypoint_reached",
+            WaypointTimedOut { .. } => "waypoint_timed_out",
             MissionResumed => "mission_resumed",
             MissionAborted => "mission_aborted",
             MissionComplete => "mission_complete",
@@ -393,6 +431,25 @@ impl fmt::Display for FlightEvent {
             } => write!(
                 f,
                 "smooth move {why}: {distance_m:.2} m over {duration_s:.1} s"
+            ),
+            WaypointReached { point, after_s } => {
+                write!(
+                    f,
+                    "set-point {point} reached and held, {after_s:.2} s after it became the target"
+                )
+            }
+            WaypointTimedOut {
+                point,
+                timeout_s,
+                abort,
+            } => write!(
+                f,
+                "set-point {point} not reached within {timeout_s:.1} s: {}",
+                if *abort {
+                    "the mission ends (on_timeout = \"abort\")"
+                } else {
+                    "on to the next"
+                }
             ),
             MissionResumed => f.write_str("mission resumed"),
             MissionAborted => f.write_str("mission aborted: hovering"),

@@ -248,6 +248,8 @@ pub struct DroneFlight {
     bridge: Option<ActiveBridge>,
     /// Where on the mission's timeline the last pause began, s.
     paused_at_s: f64,
+    /// The mission's set-points flown "on arrival": what their arrivals skipped of the timeline.
+    seq: crate::mission::Sequencer,
 }
 
 /// Why a bridge is flown, and what follows it.
@@ -355,6 +357,7 @@ impl DroneFlight {
             offset_s: 0.0,
             bridge: None,
             paused_at_s: 0.0,
+            seq: Default::default(),
         }
     }
 
@@ -826,7 +829,8 @@ impl DroneFlight {
 
     /// Where the mission's timeline is at mission time `t_s`, s.
     fn timeline_s(&self, t_s: f64) -> f64 {
-        self.mission_begin_s + t_s - self.offset_s
+        self.seq
+            .timeline(self.mission_begin_s + t_s - self.offset_s)
     }
 
     /// The reference at mission time `t_s`: the bridge's while one is flown, else the mission's.
@@ -1402,6 +1406,7 @@ impl DroneFlight {
         self.next_tick = now;
         self.bridge = None;
         self.offset_s = 0.0;
+        self.seq = Default::default();
         self.paused_at_s = self.mission_begin_s;
         self.event(now, FlightEvent::MissionStarted);
         // From where the drone is (its horizontal origin, its altitude) into the mission's first reference.
@@ -1437,6 +1442,18 @@ impl DroneFlight {
         let record =
             TickRecord::compute(&mut self.controller, self.tick, t_ns, estimate, reference);
         let (state, control) = (record.state, record.control);
+        // A set-point flown "on arrival" is done when the drone has held it (or timed out).
+        if self.bridge.is_none() {
+            let tau = self.timeline_s(t_s);
+            let (x, z) = (state[crate::model::X], state[crate::model::Z]);
+            if let Some(a) = self.seq.update(&self.mission, tau, x, z) {
+                if let crate::mission::Advance::TimedOut { abort: true, .. } = a {
+                    // The mission ends here: on to its end (a stop, then "mission complete").
+                    self.seq.skip_s += (self.mission_end_s - tau).max(0.0) + 1e-6;
+                }
+                self.event(now, FlightEvent::of_advance(a));
+            }
+        }
         let p = self.mission.params;
         let inp = inputs::real_inputs(
             &p,

@@ -46,8 +46,9 @@ pub struct EmulatorConfig {
     pub takeoff_altitude_m: f64,
     /// Battery at start, percent.
     pub battery_start_percent: f64,
-    /// Battery drain while the motors run, percent per minute.
-    pub battery_drain_per_min: f64,
+    /// The power model and the battery: the battery drains by the electrical energy drawn (the rotors'
+    /// power under the thrust flown, and the avionics' on the ground too).
+    pub power: crate::params::PowerParams,
     /// Sonar noise (1 sigma), m.
     pub sonar_noise_m: f64,
     /// Body-velocity noise (1 sigma), m/s.
@@ -93,7 +94,7 @@ impl Default for EmulatorConfig {
             drag_per_s: 0.58,
             takeoff_altitude_m: 1.0,
             battery_start_percent: 100.0,
-            battery_drain_per_min: 6.0,
+            power: crate::params::PowerParams::default(),
             sonar_noise_m: 0.003,
             velocity_noise_mps: 0.005,
             velocity_bias_walk: 0.00003,
@@ -212,6 +213,10 @@ pub struct EmulatedDrone {
     control: ControlState,
     emergency: bool,
     battery: f64,
+    /// Thrust per unit mass of the last step, m/s^2 (for the power drawn).
+    thrust_per_kg: f64,
+    /// Electrical power drawn in the last step, W.
+    power_w: f64,
     rng: Rng,
     bias: [f64; 2],
     last_seq: u32,
@@ -248,6 +253,8 @@ impl EmulatedDrone {
             control: ControlState::Landed,
             emergency: false,
             battery: cfg.battery_start_percent,
+            thrust_per_kg: 0.0,
+            power_w: 0.0,
             rng: Rng::new(cfg.seed),
             bias: [0.0; 2],
             last_seq: 0,
@@ -331,6 +338,11 @@ control:flying_mode = 0
     /// Battery, percent.
     pub fn battery_percent(&self) -> f64 {
         self.battery
+    }
+
+    /// The electrical power drawn in the last step, W.
+    pub fn power_w(&self) -> f64 {
+        self.power_w
     }
 
     /// Whether FTRIM was received while landed.
@@ -544,11 +556,29 @@ control:flying_mode = 0
                 | ControlState::TakingOff
                 | ControlState::Landing
         );
-        if motors {
-            self.battery = (self.battery - self.cfg.battery_drain_per_min * h / 60.0).max(0.0);
-            if self.battery <= 0.0 {
-                self.control = ControlState::Landing;
-            }
+        // The battery drains by the energy drawn: the rotors' power under the last step's thrust (each a
+        // quarter of it) climbing at the speed along the thrust axis, and the avionics' always.
+        let rotor_n = if motors {
+            self.cfg.params.mass_kg * self.thrust_per_kg / 4.0
+        } else {
+            0.0
+        };
+        let tr = &self.truth;
+        let (cp, sp) = (tr.psi.cos(), tr.psi.sin());
+        let v_fwd = tr.vel[0] * cp + tr.vel[1] * sp;
+        let v_right = tr.vel[0] * sp - tr.vel[1] * cp;
+        let v_c = v_fwd * tr.theta.sin()
+            + v_right * tr.phi.sin()
+            + tr.vel[2] * tr.theta.cos() * tr.phi.cos();
+        self.power_w = crate::model::electrical_power_w(
+            &self.cfg.power,
+            &crate::model::RotorForces([rotor_n; 4]),
+            v_c,
+        );
+        let drawn_wh = self.power_w * h / 3600.0;
+        self.battery = (self.battery - 100.0 * drawn_wh / self.cfg.power.battery_wh).max(0.0);
+        if motors && self.battery <= 0.0 {
+            self.control = ControlState::Landing;
         }
         // Commands of the onboard loops.
         let (mut theta_cmd, mut phi_cmd, mut vz_cmd, mut yaw_rate_cmd) = (0.0, 0.0, 0.0, 0.0);
@@ -625,6 +655,7 @@ control:flying_mode = 0
         let zdd = (vz_cmd - t.vel[2]) / self.cfg.vz_time_constant_s;
         // Thrust per unit mass that gives this vertical acceleration at this attitude.
         let thrust = (zdd + g) / (t.theta.cos() * t.phi.cos()).max(0.2);
+        self.thrust_per_kg = thrust.max(0.0);
         let a_fwd = thrust * t.theta.sin();
         let a_right = thrust * t.phi.sin();
         let gust = if self.cfg.gust_mps2 > 0.0 {

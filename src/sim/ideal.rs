@@ -2,7 +2,8 @@
 //! zero-order hold between ticks, in simulated time.
 
 use crate::control::{Controller, Gains};
-use crate::mission::Mission;
+use crate::link::events::FlightEvent;
+use crate::mission::{Advance, Mission, Sequencer};
 use crate::model::{self, Plant, State};
 use crate::record::{FlightObserver, TickRecord};
 
@@ -16,6 +17,11 @@ pub struct IdealFlight {
     pub plant: Plant,
     tick: u64,
     last_tick: u64,
+    /// The set-points flown "on arrival".
+    seq: Sequencer,
+    /// A set-point timed out with `on_timeout = "abort"`: the mission ended there.
+    aborted: bool,
+    events: Vec<(i64, FlightEvent)>,
 }
 
 impl IdealFlight {
@@ -39,6 +45,9 @@ impl IdealFlight {
             plant: Plant::new(mission.params, state),
             tick: 0,
             last_tick,
+            seq: Sequencer::default(),
+            aborted: false,
+            events: Vec::new(),
         }
     }
 
@@ -64,12 +73,16 @@ impl IdealFlight {
 
     /// Runs one control tick and integrates the plant to the next one; `None` once the mission is over.
     pub fn step(&mut self) -> Option<TickRecord> {
-        if self.tick > self.last_tick {
-            return None;
-        }
         let period_ns = self.mission.control.control_period_ns();
         let t_ns = self.tick as i64 * period_ns;
-        let reference = self.mission.reference(t_ns as f64 * 1e-9);
+        // The mission's timeline runs ahead of its clock by what arrivals skipped.
+        let skip_ns = (self.seq.skip_s * 1e9).round() as i64;
+        let tau_ns = t_ns + skip_ns;
+        if self.aborted || tau_ns > self.last_tick as i64 * period_ns {
+            return None;
+        }
+        let tau_s = tau_ns as f64 * 1e-9;
+        let reference = self.mission.reference(tau_s);
         let record = TickRecord::compute(
             &mut self.controller,
             self.tick,
@@ -86,7 +99,17 @@ impl IdealFlight {
             done += h;
         }
         self.tick += 1;
+        let (x, z) = (record.state[model::X], record.state[model::Z]);
+        if let Some(a) = self.seq.update(&self.mission, tau_s, x, z) {
+            self.aborted = matches!(a, Advance::TimedOut { abort: true, .. });
+            self.events.push((t_ns, FlightEvent::of_advance(a)));
+        }
         Some(record)
+    }
+
+    /// The events since the last call (set-points reached or timed out), with their mission time, ns.
+    pub fn take_events(&mut self) -> Vec<(i64, FlightEvent)> {
+        std::mem::take(&mut self.events)
     }
 
     /// Flies the whole mission, as fast as the machine allows.
@@ -94,6 +117,9 @@ impl IdealFlight {
         observer.gains_changed(0, self.controller.gains(), "initial gains");
         while let Some(r) = self.step() {
             observer.tick(&r);
+            for (t_ns, e) in self.take_events() {
+                observer.event(t_ns, e.level(), &e.to_string());
+            }
         }
         observer.finish();
     }

@@ -53,6 +53,7 @@ pub const SCALARS: &[(Entity, ScalarFn)] = &[
     (schema::REFERENCE_Z, |r| r.reference.z),
     (schema::REFERENCE_THETA, |r| r.control.theta_d),
     (schema::REFERENCE_THETA_EQ18, |r| r.control.theta_d_raw),
+    (schema::ENERGY_POWER_W, |r| r.power_w),
     (schema::CONTROL_ETA_Z, |r| r.control.eta_z),
     (schema::CONTROL_ETA_X, |r| r.control.eta_x),
     (schema::CONTROL_ETA_THETA, |r| r.control.eta_theta),
@@ -177,9 +178,13 @@ pub fn blueprint(layout: Layout) -> Blueprint {
             &[INPUTS_ROLL, INPUTS_PITCH, INPUTS_YAW_RATE, INPUTS_VZ],
         ));
     }
-    forces.push(ContainerLike::from(
-        TimeSeriesView::new("Lyapunov functions").with_contents([LYAPUNOV_ALL]),
-    ));
+    forces.push(ContainerLike::from(Tabs::new(vec![
+        ContainerLike::from(
+            TimeSeriesView::new("Lyapunov functions").with_contents([LYAPUNOV_ALL]),
+        ),
+        ts("electrical power (W)", &[ENERGY_POWER_W]),
+        ts("energy drawn (Wh)", &[ENERGY_ENERGY_WH]),
+    ])));
     let plane = ContainerLike::from(Tabs::new(vec![
         ContainerLike::from(Spatial2DView::new("XZ plane (x right, z up)").with_origin(XZ)),
         ContainerLike::from(Spatial3DView::new("XZ plane, 3-D").with_origin(WORLD)),
@@ -417,6 +422,10 @@ pub struct Telemetry {
     last_command: std::collections::BTreeMap<&'static str, String>,
     /// When the last command text was recorded, ns.
     last_command_ns: Option<i64>,
+    /// Energy drawn since the first tick, J (zero-order hold of the power between ticks).
+    energy_j: f64,
+    /// The last tick's time, ns, and power, W.
+    last_power: Option<(i64, f64)>,
     /// Where the next snapshot of the vehicle on the XZ plane is due (one every 10 s, as in Fig. 3(f)), ns.
     next_snapshot_ns: i64,
     scalars: ScalarColumns,
@@ -533,7 +542,14 @@ impl Telemetry {
             last_command: Default::default(),
             last_command_ns: None,
             next_snapshot_ns: 0,
-            scalars: ScalarColumns::new(SCALARS.iter().map(|(e, _)| e.path)),
+            scalars: ScalarColumns::new(
+                SCALARS
+                    .iter()
+                    .map(|(e, _)| e.path)
+                    .chain([schema::ENERGY_ENERGY_WH.path]),
+            ),
+            energy_j: 0.0,
+            last_power: None,
             translations: Vec::with_capacity(Self::FLUSH_TICKS),
             rotations: Vec::with_capacity(Self::FLUSH_TICKS),
             trail: Vec::new(),
@@ -879,7 +895,17 @@ impl Telemetry {
 
     fn push_tick(&mut self, r: &TickRecord, link_ns: Option<i64>) {
         self.times_ns.push(r.t_ns);
-        let values = SCALARS.iter().map(|(_, f)| f(r));
+        if let Some((t, p)) = self.last_power
+            && r.t_ns > t
+        {
+            self.energy_j += p * (r.t_ns - t) as f64 * 1e-9;
+        }
+        self.last_power = Some((r.t_ns, r.power_w));
+        let energy_wh = self.energy_j / 3600.0;
+        let values = SCALARS
+            .iter()
+            .map(|(_, f)| f(r))
+            .chain(std::iter::once(energy_wh));
         match link_ns {
             Some(l) => {
                 self.link_ns.push(l);
@@ -1045,6 +1071,10 @@ impl FlightObserver for Telemetry {
 
     fn gains_changed(&mut self, t_ns: i64, gains: &Gains, why: &str) {
         self.gains_changed_at(Stamp::time(t_ns), gains, why);
+    }
+
+    fn event(&mut self, t_ns: i64, level: Level, text: &str) {
+        Telemetry::event(self, t_ns, level, text);
     }
 
     fn finish(&mut self) {

@@ -97,6 +97,10 @@ pub const UNCONTROLLED_Y: Entity = e("uncontrolled/y", "m");
 pub const UNCONTROLLED_PHI: Entity = e("uncontrolled/phi", "rad");
 /// The paper's uncontrolled psi.
 pub const UNCONTROLLED_PSI: Entity = e("uncontrolled/psi", "rad");
+/// Electrical power drawn (the power model), W.
+pub const ENERGY_POWER_W: Entity = e("energy/power_w", "W");
+/// Electrical energy drawn since the mission started, Wh.
+pub const ENERGY_ENERGY_WH: Entity = e("energy/energy_wh", "Wh");
 /// eta_z of eq. 8.
 pub const CONTROL_ETA_Z: Entity = e("control/eta_z", "m/s^2");
 /// eta_x of eq. 18.

@@ -1,0 +1,125 @@
+//! The power model against hand-computed values, its calibration to the AR.Drone 2.0's hover, the emulated
+//! drone's battery draining by the energy drawn, and the energy in `fly --json`.
+
+mod common;
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use pvtol_station::link::at::{AtCommand, AtEncoder, Pcmd};
+use pvtol_station::link::navdata::ControlState;
+use pvtol_station::model::{self, RotorForces};
+use pvtol_station::params::{PhysicalParams, PowerParams};
+use pvtol_station::sim::ardrone::{Drive, EmulatedDrone, EmulatorConfig, ToDrone};
+
+#[test]
+fn induced_power_follows_momentum_theory_in_hover_climb_and_descent() {
+    let p = PowerParams::default();
+    // 1 N on a 0.1 m rotor at sea level: v_h^2 = 1 / (2 * 1.225 * pi * 0.01) = 12.992240 m^2/s^2.
+    let cases = [
+        (0.0, 3.604475),   // sqrt(12.992240)
+        (2.0, 4.740620),   // 1 + sqrt(1 + 12.992240)
+        (-2.0, 2.740620),  // -1 + sqrt(1 + 12.992240), momentum theory carried into descent
+        (-20.0, 0.629781), // -10 + sqrt(100 + 12.992240): small, never negative
+    ];
+    for (v_c, want) in cases {
+        let got = model::induced_power_w(&p, 1.0, v_c);
+        assert!(
+            (got - want).abs() < 1e-5,
+            "v_c {v_c}: {got} W, expected {want} W"
+        );
+    }
+    assert_eq!(model::induced_power_w(&p, 0.0, 1.0), 0.0);
+    assert_eq!(model::induced_power_w(&p, -1.0, 0.0), 0.0);
+    // Climbing costs more than hovering, descending less.
+    let hover = RotorForces([0.932; 4]);
+    let at = |v| model::electrical_power_w(&p, &hover, v);
+    assert!(at(1.0) > at(0.0) && at(0.0) > at(-1.0) && at(-1.0) > p.avionics_w);
+}
+
+#[test]
+fn the_model_is_calibrated_to_55_w_in_hover_and_12_minutes_of_battery() {
+    let p = PowerParams::default();
+    let t1 = PhysicalParams::default();
+    let f = t1.mass_kg * t1.gravity_mps2 / 4.0;
+    let hover = model::electrical_power_w(&p, &RotorForces([f; 4]), 0.0);
+    assert!((hover - 55.0).abs() < 1e-9, "{hover} W");
+    // The calibration's assumption stays physical: motor and ESC efficiency between 0.3 and 0.9.
+    assert!(
+        p.motor_efficiency > 0.3 && p.motor_efficiency < 0.9,
+        "{}",
+        p.motor_efficiency
+    );
+    // 11.1 Wh at 55 W: 12.1 minutes, the rated "about 12 minutes".
+    let minutes = p.battery_wh / hover * 60.0;
+    assert!((minutes - 12.109).abs() < 0.01, "{minutes} min");
+}
+
+#[test]
+fn the_emulated_battery_lasts_a_hover_as_long_as_the_calibration_says() {
+    let mut d = EmulatedDrone::new(EmulatorConfig::default());
+    let mut drive = Drive::new(Duration::from_millis(1));
+    let station: SocketAddr = "192.168.1.2:5554".parse().unwrap();
+    drive.round(
+        &mut d,
+        drive.step,
+        [ToDrone::Navdata(station, vec![1, 0, 0, 0])],
+        &mut |_, _| {},
+        &mut |_, _| {},
+    );
+    let mut enc = AtEncoder::default();
+    let cmds = [AtCommand::takeoff(), AtCommand::Pcmd(Pcmd::HOVER)];
+    let mut next_cmd = Duration::ZERO;
+    let mut hover_power = Vec::new();
+    let mut landing_at = None;
+    while drive.sim_time < Duration::from_secs(20 * 60) {
+        let now = drive.sim_time + drive.step;
+        let arrived: Vec<ToDrone> = if now >= next_cmd {
+            next_cmd = now + Duration::from_millis(30);
+            enc.encode(&cmds).into_iter().map(ToDrone::At).collect()
+        } else {
+            Vec::new()
+        };
+        drive.round(&mut d, now, arrived, &mut |_, _| {}, &mut |_, _| {});
+        let t = now.as_secs_f64();
+        if (60.0..70.0).contains(&t) {
+            hover_power.push(d.power_w());
+        }
+        if d.control_state() == ControlState::Landing && landing_at.is_none() {
+            landing_at = Some(t);
+            break;
+        }
+    }
+    let mean = hover_power.iter().sum::<f64>() / hover_power.len() as f64;
+    assert!((mean - 55.0).abs() < 0.5, "hover draws {mean} W");
+    // From full, the battery empties after about 11.1 Wh / 55 W = 12.1 minutes of flight (the drone
+    // then lands by itself).
+    let minutes = landing_at.expect("the battery never emptied") / 60.0;
+    let calibrated = PowerParams::BATTERY_WH / PowerParams::HOVER_W * 60.0;
+    assert!(
+        (minutes - calibrated).abs() < 0.1 * calibrated,
+        "{minutes} min against {calibrated} min"
+    );
+    assert!(d.battery_percent() <= 0.0);
+}
+
+#[test]
+fn fly_reports_the_energy_of_a_mission() {
+    let out = common::bin()
+        .args(["fly", "missions/hover.toml", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (energy, mean, peak, time) = (
+        r["energy_wh"].as_f64().unwrap(),
+        r["mean_power_w"].as_f64().unwrap(),
+        r["peak_power_w"].as_f64().unwrap(),
+        r["mission_time_s"].as_f64().unwrap(),
+    );
+    assert_eq!(time, 18.0);
+    assert!((energy - mean * time / 3600.0).abs() < 1e-9);
+    // 18 s mostly in hover (55 W), with a climb (more) and a descent (less): a little over 0.27 Wh.
+    assert!(mean > 50.0 && mean < 60.0, "{mean} W");
+    assert!(peak > 55.0 && peak < 80.0, "{peak} W");
+}
