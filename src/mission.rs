@@ -80,6 +80,8 @@ pub struct HoverSpec {
     pub z: Option<f64>,
     /// s.
     pub duration_s: f64,
+    /// The gain profile flown from this segment on (a name of the mission's `[profiles]`).
+    pub gains: Option<String>,
 }
 
 /// `kind = "waypoints"`: set-points flown one after the other: a step change of the reference (as in the
@@ -99,6 +101,8 @@ pub struct WaypointsSpec {
     /// With `"on_arrival"`: what a point not reached within its `timeout_s` does: `"next"` (default: on to
     /// the next point) or `"abort"` (the mission ends there).
     pub on_timeout: Option<String>,
+    /// The gain profile flown from this segment on (a name of the mission's `[profiles]`).
+    pub gains: Option<String>,
 }
 
 /// `kind = "ellipse"`: `x = cx + ax sin(w t + phase)`, `z = cz - az cos(w t + phase)`, `w = 2 pi / period`.
@@ -115,6 +119,8 @@ pub struct EllipseSpec {
     pub phase_deg: Option<f64>,
     /// Number of laps (may be fractional).
     pub laps: Option<f64>,
+    /// The gain profile flown from this segment on (a name of the mission's `[profiles]`).
+    pub gains: Option<String>,
 }
 
 /// `kind = "takeoff"`: climb vertically to `altitude_m` over `duration_s` (smoothly).
@@ -125,6 +131,8 @@ pub struct TakeoffSpec {
     pub altitude_m: f64,
     /// Climb time, s (default 2 s per metre, at least 2 s).
     pub duration_s: Option<f64>,
+    /// The gain profile flown from this segment on (a name of the mission's `[profiles]`).
+    pub gains: Option<String>,
 }
 
 /// `kind = "land"`: descend vertically to the ground over `duration_s`, then stay there for `hold_s`.
@@ -135,6 +143,8 @@ pub struct LandSpec {
     pub duration_s: Option<f64>,
     /// Time on the ground at the end, s (default 2).
     pub hold_s: Option<f64>,
+    /// The gain profile flown from this segment on (a name of the mission's `[profiles]`).
+    pub gains: Option<String>,
 }
 
 /// A segment as written in a mission file (`[[segment]]` with a `kind`).
@@ -176,6 +186,16 @@ fn segment_error(src: &Source, n: usize) -> Option<FileError> {
 }
 
 impl SegmentSpec {
+    fn profile(&self) -> Option<&str> {
+        match self {
+            Self::Hover(s) => s.gains.as_deref(),
+            Self::Waypoints(s) => s.gains.as_deref(),
+            Self::Ellipse(s) => s.gains.as_deref(),
+            Self::Takeoff(s) => s.gains.as_deref(),
+            Self::Land(s) => s.gains.as_deref(),
+        }
+    }
+
     fn kind(&self) -> &'static str {
         match self {
             Self::Hover(_) => "hover",
@@ -207,6 +227,8 @@ pub struct MissionSpec {
     pub control: Option<ControlSettings>,
     /// What the station sets on the drone before flight (defaults: the AR.Drone's own).
     pub drone: Option<DroneConfig>,
+    /// Gain profiles a segment may name (`gains = "eco"`): name -> gains file, relative to the mission file.
+    pub profiles: Option<std::collections::BTreeMap<String, PathBuf>>,
     /// The segments, flown in order.
     #[serde(default)]
     pub segment: Vec<SegmentSpec>,
@@ -562,6 +584,11 @@ pub struct Mission {
     pub gains_path: Option<PathBuf>,
     /// The TOML text the mission was compiled from (recorded with every flight, so that it can be re-flown).
     pub source: String,
+    /// The gain profiles of `[profiles]`: (name, gains file resolved against the mission's directory). The
+    /// flights load them (the mission is below the controller's gains).
+    pub profiles: Vec<(String, PathBuf)>,
+    /// Per segment, the profile it switches to at its start, if it names one (an index of `profiles`).
+    pub segment_profiles: Vec<Option<usize>>,
     /// The timeline.
     pub pieces: Vec<TimedPiece>,
     /// The set-points a user placed (hover points, waypoints, take-off and landing points), for display.
@@ -598,6 +625,16 @@ impl Mission {
                 .unwrap_or(e)
         })?;
         compile(src, spec)
+    }
+
+    /// The gain profile in force at timeline time `t_s`: the last one a segment up to the one flown named.
+    pub fn profile_at(&self, t_s: f64) -> Option<usize> {
+        let idx = self.pieces.partition_point(|p| p.t1_s() <= t_s);
+        let seg = self.pieces.get(idx).or(self.pieces.last())?.segment;
+        self.segment_profiles[..=seg.min(self.segment_profiles.len().saturating_sub(1))]
+            .iter()
+            .rev()
+            .find_map(|p| *p)
     }
 
     /// Total duration, s.
@@ -745,6 +782,10 @@ fn natural_start(spec: &SegmentSpec) -> (f64, f64) {
     }
 }
 
+/// Least time between two switches of gain profile, s: each gain set is certified on its own, and a dwell
+/// time between switches keeps the switched system from chattering between Lyapunov functions.
+pub const PROFILE_MIN_DWELL_S: f64 = 2.0;
+
 fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
     let top =
         |key: &str, msg: String| src.error(src.locate_key(None, key), format!("{key}: {msg}"));
@@ -826,7 +867,9 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
             *t += duration_s;
         };
         match *seg {
-            SegmentSpec::Hover(HoverSpec { x, z, duration_s }) => {
+            SegmentSpec::Hover(HoverSpec {
+                x, z, duration_s, ..
+            }) => {
                 let x = c.finite(kind, "x", x.unwrap_or(at.0))?;
                 let z = c.altitude(kind, "z", z.unwrap_or(at.1))?;
                 let d = c.positive(kind, "duration_s", duration_s)?;
@@ -840,6 +883,7 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                 ref advance,
                 acceptance_radius_m,
                 ref on_timeout,
+                ..
             }) => {
                 let on_arrival = match advance.as_deref() {
                     None | Some("on_clock") => false,
@@ -946,6 +990,7 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                 period_s,
                 phase_deg,
                 laps,
+                ..
             }) => {
                 c.finite(kind, "center", center.x)?;
                 c.finite(kind, "center", center.z)?;
@@ -986,6 +1031,7 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
             SegmentSpec::Takeoff(TakeoffSpec {
                 altitude_m,
                 duration_s,
+                ..
             }) => {
                 let alt = c.positive(kind, "altitude_m", altitude_m)?;
                 let d = c.positive(
@@ -1006,7 +1052,9 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
                 );
                 at = (at.0, alt);
             }
-            SegmentSpec::Land(LandSpec { duration_s, hold_s }) => {
+            SegmentSpec::Land(LandSpec {
+                duration_s, hold_s, ..
+            }) => {
                 let d = c.positive(
                     kind,
                     "duration_s",
@@ -1041,6 +1089,54 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
             format!("gains file {} does not exist", g.display()),
         ));
     }
+    let profiles: Vec<(String, PathBuf)> = spec
+        .profiles
+        .iter()
+        .flatten()
+        .map(|(name, file)| (name.clone(), relative_to(&src.path, file)))
+        .collect();
+    let mut segment_profiles = Vec::with_capacity(spec.segment.len());
+    let mut last_switch: Option<(f64, usize)> = None;
+    for (i, seg) in spec.segment.iter().enumerate() {
+        let Some(name) = seg.profile() else {
+            segment_profiles.push(None);
+            continue;
+        };
+        let at_err = |msg: String| {
+            src.error(
+                src.locate_in_array_table("segment", i, Some("gains")),
+                format!("segment {} ({}) gains: {msg}", i + 1, seg.kind()),
+            )
+        };
+        let Some(k) = profiles.iter().position(|(n, _)| n == name) else {
+            let known: Vec<&str> = profiles.iter().map(|(n, _)| n.as_str()).collect();
+            return Err(at_err(format!(
+                "no profile `{name}` in [profiles] (it has: {})",
+                if known.is_empty() {
+                    "none".into()
+                } else {
+                    known.join(", ")
+                }
+            )));
+        };
+        let t0 = pieces
+            .iter()
+            .find(|p: &&TimedPiece| p.segment == i)
+            .map_or(0.0, |p| p.t0_s);
+        if let Some((t_prev, prev)) = last_switch
+            && prev != k
+            && t0 - t_prev < PROFILE_MIN_DWELL_S
+        {
+            return Err(at_err(format!(
+                "switches to `{name}` {:.2} s after the last switch: at least {PROFILE_MIN_DWELL_S} s between switches",
+                t0 - t_prev
+            )));
+        }
+        if last_switch.is_none_or(|(_, prev)| prev != k) {
+            last_switch = Some((t0, k));
+        }
+        segment_profiles.push(Some(k));
+    }
     Ok(Mission {
         name: spec.name.unwrap_or_else(|| {
             src.path
@@ -1056,6 +1152,8 @@ fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
         drone,
         gains_path,
         source: src.text.clone(),
+        profiles,
+        segment_profiles,
         pieces,
         waypoints,
     })

@@ -288,11 +288,25 @@ pub fn refly(rec: &Recording, path: &Path, gains: Option<Gains>) -> Result<Reflo
     let start = gains.unwrap_or(info.gains);
     let changes = rec.gain_changes(&info.gains);
     let source = format!("re-flown from {file}");
+    // The profiles as recorded (their files may be gone), in the mission's order.
+    let profiles = mission
+        .profiles
+        .iter()
+        .map(|(name, _)| {
+            info.profiles.get(name).copied().ok_or_else(|| {
+                ReflyError::File(FileError::whole(
+                    path,
+                    format!("recording/info carries no gains for the mission's profile `{name}`"),
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let (report, signals) = match &info.model {
         ModelInfo::Ideal => {
             let mut ticks: Vec<TickRecord> = Vec::new();
-            let report =
-                runner::fly_ideal_observed(&mission, start, &changes, &source, None, &mut ticks)?;
+            let report = runner::fly_ideal_profiled(
+                &mission, start, &changes, &source, None, &mut ticks, profiles,
+            )?;
             (report, Signals::of_ticks(&ticks))
         }
         ModelInfo::Emulator {
@@ -310,6 +324,7 @@ pub fn refly(rec: &Recording, path: &Path, gains: Option<Gains>) -> Result<Reflo
                 gains_source: Some(source),
                 gain_changes: changes.clone(),
                 keep_ticks: true,
+                profiles: Some(profiles),
             };
             // A flight that failed as recorded fails again: its ticks are still compared.
             let report = match runner::fly_link(&mission, start, &opts, None) {

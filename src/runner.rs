@@ -117,6 +117,9 @@ pub enum RunError {
     /// The operating system refused (a socket, the runtime).
     #[error("{0}")]
     Io(#[from] std::io::Error),
+    /// A file the flight needs (a gain profile) could not be read.
+    #[error(transparent)]
+    File(#[from] FileError),
 }
 
 /// A run that failed, with the report of the flight where there was one (a failed flight still lands and
@@ -180,6 +183,20 @@ pub fn fly_ideal_with(
     fly_ideal_observed(m, gains, changes, gains_source, targets, &mut ())
 }
 
+/// Loads the gains of the mission's `[profiles]`, in its order.
+pub fn load_profiles(m: &Mission) -> Result<Vec<Gains>, FileError> {
+    m.profiles.iter().map(|(_, p)| Gains::load(p)).collect()
+}
+
+/// The profiles' gains by name, for the recording.
+fn profile_table(m: &Mission, profiles: &[Gains]) -> std::collections::BTreeMap<String, Gains> {
+    m.profiles
+        .iter()
+        .map(|(n, _)| n.clone())
+        .zip(profiles.iter().copied())
+        .collect()
+}
+
 /// [`fly_ideal_with`], every tick also handed to `extra`.
 pub fn fly_ideal_observed(
     m: &Mission,
@@ -189,14 +206,29 @@ pub fn fly_ideal_observed(
     targets: Option<&Targets>,
     extra: &mut dyn FlightObserver,
 ) -> Result<FlyReport, RunError> {
+    let profiles = load_profiles(m)?;
+    fly_ideal_profiled(m, gains, changes, gains_source, targets, extra, profiles)
+}
+
+/// [`fly_ideal_observed`] with the gains of the mission's profiles given (a re-flown recording's).
+pub fn fly_ideal_profiled(
+    m: &Mission,
+    gains: Gains,
+    changes: &[(f64, Gains)],
+    gains_source: &str,
+    targets: Option<&Targets>,
+    extra: &mut dyn FlightObserver,
+    profiles: Vec<Gains>,
+) -> Result<FlyReport, RunError> {
     let start = Instant::now();
-    let info = FlightInfo::new(m, &gains, gains_source, ModelInfo::Ideal);
+    let mut info = FlightInfo::new(m, &gains, gains_source, ModelInfo::Ideal);
+    info.profiles = profile_table(m, &profiles);
     let telemetry = open_telemetry(m, targets, Telemetry::FLUSH_TICKS, &info)?;
     let mut observers = (
         (MetricsAccumulator::new(m.settle_time_s), telemetry),
         Dyn(extra),
     );
-    let mut flight = IdealFlight::new(m, gains);
+    let mut flight = IdealFlight::new(m, gains).with_profiles(profiles);
     let mut events = Vec::new();
     observers.gains_changed(0, &gains, "initial gains");
     let mut pending = changes.iter().peekable();
@@ -210,6 +242,9 @@ pub fn fly_ideal_observed(
     } {
         observers.tick(&r);
         for (t_ns, e) in flight.take_events() {
+            if let FlightEvent::ProfileSwitched { name, gains, .. } = &e {
+                observers.gains_changed(t_ns, gains, &format!("profile {name}"));
+            }
             observers.event(t_ns, e.level(), &e.to_string());
             events.push(EventRecord::new(t_ns as f64 * 1e-9, f64::NAN, &e));
         }
@@ -269,6 +304,8 @@ pub struct LinkOptions {
     pub gain_changes: Vec<(f64, Gains)>,
     /// Keep every control tick in the report ([`FlyReport::drone_ticks`]).
     pub keep_ticks: bool,
+    /// The gains of the mission's profiles (a re-flown recording's); None: loaded from its files.
+    pub profiles: Option<Vec<Gains>>,
 }
 
 /// Flies `m` through the link: over UDP to `opts.drone` (Ctrl-C lands first), or to the in-process emulator.
@@ -304,7 +341,12 @@ pub fn fly_link(
             flight: opts.flight,
         },
     };
-    let info = FlightInfo::new(m, &gains, source, model);
+    let profiles = match &opts.profiles {
+        Some(p) => p.clone(),
+        None => load_profiles(m).map_err(RunError::File)?,
+    };
+    let mut info = FlightInfo::new(m, &gains, source, model);
+    info.profiles = profile_table(m, &profiles);
     let telemetry = open_telemetry(m, targets, flush, &info)?;
     let mut recorder = DroneRecorder::new(m.settle_time_s, telemetry);
     if opts.keep_ticks {
@@ -320,7 +362,8 @@ pub fn fly_link(
     let ticks_without_estimate;
     let result = match opts.drone {
         Some(drone) => {
-            let mut flight = DroneFlight::new(m, gains, opts.flight, drone.navdata());
+            let mut flight =
+                DroneFlight::new(m, gains, opts.flight, drone.navdata()).with_profiles(profiles);
             let rt = tokio::runtime::Builder::new_current_thread()
                 .enable_all()
                 .build()
@@ -342,7 +385,8 @@ pub fn fly_link(
             }
         }
         None => {
-            let flight = DroneFlight::new(m, gains, opts.flight, InProcess::drone_navdata_addr());
+            let flight = DroneFlight::new(m, gains, opts.flight, InProcess::drone_navdata_addr())
+                .with_profiles(profiles);
             let mut rig = InProcess::new(flight, opts.emulator, opts.faults, opts.link_seed);
             let limit = Duration::from_secs_f64(m.duration_s() + 120.0);
             let mut pending = opts.gain_changes.iter().peekable();

@@ -520,6 +520,14 @@ impl Loop {
         };
         flight_cfg.link.full_navdata = full_navdata;
         flight_cfg.drone = self.cfg.drone;
+        // The mission's gain profiles, switched at its segment boundaries.
+        let profiles = match crate::runner::load_profiles(&self.mission) {
+            Ok(p) => p,
+            Err(e) => {
+                self.error = Some(format!("connect: {e}"));
+                return;
+            }
+        };
         match to {
             Connection::Emulated => {
                 let flight = DroneFlight::new(
@@ -527,7 +535,8 @@ impl Loop {
                     self.gains,
                     flight_cfg,
                     InProcess::drone_navdata_addr(),
-                );
+                )
+                .with_profiles(profiles);
                 let boot = self.knobs.boot(&self.base);
                 let mut rig = Box::new(InProcess::new(flight, boot, Faults::default(), 11));
                 self.knobs.apply(&mut rig, &self.base);
@@ -554,7 +563,8 @@ impl Loop {
                 match rt.block_on(UdpLink::bind(addr)) {
                     Ok(link) => {
                         let flight =
-                            DroneFlight::new(&self.mission, self.gains, flight_cfg, addr.navdata());
+                            DroneFlight::new(&self.mission, self.gains, flight_cfg, addr.navdata())
+                                .with_profiles(profiles);
                         self.drone = Some(Drone::Udp {
                             flight: Box::new(flight),
                             link,

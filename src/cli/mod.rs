@@ -131,7 +131,7 @@ impl From<FileError> for Failure {
 impl From<RunError> for Failure {
     fn from(e: RunError) -> Self {
         let code = match &e {
-            RunError::Open(TelemetryError::Exists(_)) => ExitCode::BadInput,
+            RunError::Open(TelemetryError::Exists(_)) | RunError::File(_) => ExitCode::BadInput,
             RunError::Open(TelemetryError::Rerun(_)) | RunError::Recording(_) | RunError::Io(_) => {
                 ExitCode::System
             }

@@ -220,6 +220,17 @@ pub enum FlightEvent {
         /// The mission ends there (else it moves on to the next point).
         abort: bool,
     },
+    /// A segment switched the gains to a profile of the mission's `[profiles]` (at the segment's start).
+    ProfileSwitched {
+        /// The profile's name.
+        name: String,
+        /// The segment (from 1).
+        segment: usize,
+        /// The gains now in force.
+        gains: crate::control::Gains,
+        /// V1, V3 and X^T P X of the new gain set at the switch.
+        v: [f64; 3],
+    },
     /// The mission clock runs again.
     MissionResumed,
     /// The mission was ended by the operator; the drone hovers.
@@ -374,6 +385,7 @@ impl FlightEvent {
             MissionPaused => "mission_paused",
             SmoothMove { .. } => "smooth_move",
             WaypointReached { .. } => "waypoint_reached",
+            ProfileSwitched { .. } => "profile_switched",
             WaypointTimedOut { .. } => "waypoint_timed_out",
             MissionResumed => "mission_resumed",
             MissionAborted => "mission_aborted",
@@ -450,6 +462,13 @@ impl fmt::Display for FlightEvent {
                 } else {
                     "on to the next"
                 }
+            ),
+            ProfileSwitched {
+                name, segment, v, ..
+            } => write!(
+                f,
+                "gains profile `{name}` in force from segment {segment}: V1 {:.4}, V3 {:.4}, V_x {:.4} with its gains",
+                v[0], v[1], v[2]
             ),
             MissionResumed => f.write_str("mission resumed"),
             MissionAborted => f.write_str("mission aborted: hovering"),

@@ -250,6 +250,9 @@ pub struct DroneFlight {
     paused_at_s: f64,
     /// The mission's set-points flown "on arrival": what their arrivals skipped of the timeline.
     seq: crate::mission::Sequencer,
+    /// The gains of the mission's profiles, in its order, and the one in force.
+    profiles: Vec<Gains>,
+    profile: Option<usize>,
 }
 
 /// Why a bridge is flown, and what follows it.
@@ -358,7 +361,15 @@ impl DroneFlight {
             bridge: None,
             paused_at_s: 0.0,
             seq: Default::default(),
+            profiles: Vec::new(),
+            profile: None,
         }
+    }
+
+    /// The gains of the mission's `[profiles]`, in its order: the flight switches at segment boundaries.
+    pub fn with_profiles(mut self, profiles: Vec<Gains>) -> Self {
+        self.profiles = profiles;
+        self
     }
 
     /// The phase.
@@ -1407,6 +1418,7 @@ impl DroneFlight {
         self.bridge = None;
         self.offset_s = 0.0;
         self.seq = Default::default();
+        self.profile = None;
         self.paused_at_s = self.mission_begin_s;
         self.event(now, FlightEvent::MissionStarted);
         // From where the drone is (its horizontal origin, its altitude) into the mission's first reference.
@@ -1439,8 +1451,24 @@ impl DroneFlight {
             }
             return;
         }
+        let switched = if self.bridge.is_none() {
+            let tau = self.timeline_s(t_s);
+            switch_profile(
+                &self.mission,
+                &self.profiles,
+                &mut self.profile,
+                tau,
+                &mut self.controller,
+            )
+        } else {
+            None
+        };
         let record =
             TickRecord::compute(&mut self.controller, self.tick, t_ns, estimate, reference);
+        if let Some(sw) = switched {
+            let e = profile_event(&self.mission, sw, self.profiles[sw.0], &record);
+            self.event(now, e);
+        }
         let (state, control) = (record.state, record.control);
         // A set-point flown "on arrival" is done when the drone has held it (or timed out).
         if self.bridge.is_none() {
@@ -1534,5 +1562,45 @@ fn is_vertical_move(p: &TimedPiece, up: bool) -> bool {
         }
         Piece::Hold { z, .. } => !up && z == 0.0,
         _ => false,
+    }
+}
+
+/// Switches `controller` to the gain profile in force at timeline `tau_s` if it changed: the new profile
+/// and the segment (from 1) that switched to it.
+pub fn switch_profile(
+    m: &Mission,
+    profiles: &[Gains],
+    current: &mut Option<usize>,
+    tau_s: f64,
+    controller: &mut Controller,
+) -> Option<(usize, usize)> {
+    let k = m.profile_at(tau_s).filter(|k| *k < profiles.len())?;
+    if *current == Some(k) {
+        return None;
+    }
+    *current = Some(k);
+    controller.set_gains(profiles[k]);
+    let idx = m.pieces.partition_point(|p| p.t1_s() <= tau_s);
+    let segment = m
+        .pieces
+        .get(idx)
+        .or(m.pieces.last())
+        .map_or(0, |p| p.segment + 1);
+    Some((k, segment))
+}
+
+/// The event of a switch to profile `k` by `segment`, with V of the new gain set at the tick `r` it took
+/// effect.
+pub fn profile_event(
+    m: &Mission,
+    (k, segment): (usize, usize),
+    gains: Gains,
+    r: &TickRecord,
+) -> FlightEvent {
+    FlightEvent::ProfileSwitched {
+        name: m.profiles[k].0.clone(),
+        segment,
+        gains,
+        v: [r.lyapunov.v_z, r.lyapunov.v_theta, r.lyapunov.v_x],
     }
 }

@@ -3,6 +3,7 @@
 
 use crate::control::{Controller, Gains};
 use crate::link::events::FlightEvent;
+use crate::link::flight::{profile_event, switch_profile};
 use crate::mission::{Advance, Mission, Sequencer};
 use crate::model::{self, Plant, State};
 use crate::record::{FlightObserver, TickRecord};
@@ -22,6 +23,9 @@ pub struct IdealFlight {
     /// A set-point timed out with `on_timeout = "abort"`: the mission ended there.
     aborted: bool,
     events: Vec<(i64, FlightEvent)>,
+    /// The gains of the mission's profiles, in its order, and the one in force.
+    profiles: Vec<Gains>,
+    profile: Option<usize>,
 }
 
 impl IdealFlight {
@@ -48,7 +52,15 @@ impl IdealFlight {
             seq: Sequencer::default(),
             aborted: false,
             events: Vec::new(),
+            profiles: Vec::new(),
+            profile: None,
         }
+    }
+
+    /// The gains of the mission's `[profiles]`, in its order (the flight switches at segment boundaries).
+    pub fn with_profiles(mut self, profiles: Vec<Gains>) -> Self {
+        self.profiles = profiles;
+        self
     }
 
     /// The mission being flown.
@@ -82,6 +94,13 @@ impl IdealFlight {
             return None;
         }
         let tau_s = tau_ns as f64 * 1e-9;
+        let switched = switch_profile(
+            &self.mission,
+            &self.profiles,
+            &mut self.profile,
+            tau_s,
+            &mut self.controller,
+        );
         let reference = self.mission.reference(tau_s);
         let record = TickRecord::compute(
             &mut self.controller,
@@ -99,6 +118,10 @@ impl IdealFlight {
             done += h;
         }
         self.tick += 1;
+        if let Some(sw) = switched {
+            let e = profile_event(&self.mission, sw, self.profiles[sw.0], &record);
+            self.events.push((t_ns, e));
+        }
         let (x, z) = (record.state[model::X], record.state[model::Z]);
         if let Some(a) = self.seq.update(&self.mission, tau_s, x, z) {
             self.aborted = matches!(a, Advance::TimedOut { abort: true, .. });

@@ -106,6 +106,9 @@ pub struct FlightInfo {
     pub control: ControlSettings,
     /// The vehicle flown.
     pub model: ModelInfo,
+    /// The gains of the mission's `[profiles]`, by name (a segment switches to one at its start).
+    #[serde(default)]
+    pub profiles: std::collections::BTreeMap<String, Gains>,
 }
 
 impl FlightInfo {
@@ -123,6 +126,7 @@ impl FlightInfo {
             params: m.params,
             control: m.control,
             model,
+            profiles: Default::default(),
         }
     }
 

@@ -1187,6 +1187,9 @@ impl DroneObserver for DroneRecorder {
                 time_ns: t_s.is_finite().then(|| (t_s * 1e9).round() as i64),
                 link_ns: Some(now.as_nanos() as i64),
             };
+            if let FlightEvent::ProfileSwitched { name, gains, .. } = event {
+                tel.gains_changed_at(stamp, gains, &format!("profile {name}"));
+            }
             tel.event_at(stamp, event.level(), &event.to_string());
         }
         self.events.push((t_s, event.clone()));

@@ -1,0 +1,141 @@
+//! Gain profiles in missions: a segment names a profile of `[profiles]`, the switch happens at its start,
+//! is an event with V of the new set and a `gains/*` change in the recording, and a re-flight from the
+//! recording alone switches the same way.
+
+mod common;
+
+use common::{bin, scratch};
+
+fn design(dir: &std::path::Path, name: &str, kz2: &str) {
+    let out = bin()
+        .args(["gains", "design", "--kz2", kz2, "--out"])
+        .arg(dir.join(name))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+const MISSION: &str = r#"
+name = "two profiles"
+[profiles]
+soft = "soft.toml"
+stiff = "stiff.toml"
+[start]
+x = 0.0
+z = 1.0
+[[segment]]
+kind = "waypoints"
+gains = "soft"
+points = [ { x = 1.0, z = 1.0, hold_s = 10.0 } ]
+[[segment]]
+kind = "hover"
+gains = "stiff"
+x = 0.0
+z = 1.5
+duration_s = DURATION
+"#;
+
+#[test]
+fn a_mission_switches_profiles_at_segment_boundaries_and_the_recording_shows_it() {
+    let dir = scratch("profiles");
+    design(&dir, "soft.toml", "4");
+    design(&dir, "stiff.toml", "16");
+    std::fs::write(dir.join("m.toml"), MISSION.replace("DURATION", "10.0")).unwrap();
+    let out = bin()
+        .current_dir(&dir)
+        .args(["fly", "m.toml", "--save", "m.rrd", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let switches: Vec<&serde_json::Value> = report["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["event"] == "profile_switched")
+        .collect();
+    assert_eq!(switches.len(), 2, "{switches:?}");
+    assert_eq!(switches[0]["t_s"].as_f64(), Some(0.0));
+    assert!(
+        (switches[1]["t_s"].as_f64().unwrap() - 10.0).abs() < 0.006,
+        "{switches:?}"
+    );
+    let text = switches[1]["text"].as_str().unwrap();
+    assert!(
+        text.starts_with("gains profile `stiff` in force from segment 2: V1 ")
+            && text.contains("V3"),
+        "{text}"
+    );
+    // The recording: Kz2 as designed for each profile, changed at each switch.
+    let rec = pvtol_station::readback::read(&dir.join("m.rrd")).unwrap();
+    let kz2 = &rec.temporal["gains/z/k2"];
+    let last_at = |t_s: f64| {
+        kz2.t_ns
+            .iter()
+            .zip(&kz2.values)
+            .rfind(|(t, _)| (**t as f64) * 1e-9 <= t_s + 1e-6)
+            .map(|(_, v)| *v)
+    };
+    assert_eq!(last_at(5.0), Some(4.0), "{kz2:?}");
+    assert_eq!(last_at(15.0), Some(16.0), "{kz2:?}");
+    // The recording carries the profiles: re-flown without their files, exactly.
+    std::fs::remove_file(dir.join("soft.toml")).unwrap();
+    std::fs::remove_file(dir.join("stiff.toml")).unwrap();
+    std::fs::remove_file(dir.join("m.toml")).unwrap();
+    let out = bin()
+        .current_dir(&dir)
+        .args(["check", "m.rrd", "--refly", "--tol-m", "0"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("signals within 0 of the recording"),
+        "{stdout}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn profile_switches_keep_their_dwell_time_and_name_known_profiles() {
+    let dir = scratch("profiles-bad");
+    design(&dir, "soft.toml", "4");
+    design(&dir, "stiff.toml", "16");
+    let check = |text: &str, want: &str| {
+        std::fs::write(dir.join("bad.toml"), text).unwrap();
+        let out = bin()
+            .current_dir(&dir)
+            .args(["fly", "bad.toml"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(err.contains(want), "{err}");
+    };
+    // The second switch 1 s after the first: under the 2 s dwell time. The hold is 1 s here.
+    check(
+        &MISSION
+            .replace("DURATION", "10.0")
+            .replace("hold_s = 10.0", "hold_s = 1.0"),
+        "segment 2 (hover) gains: switches to `stiff` 1.00 s after the last switch: at least 2 s between switches",
+    );
+    check(
+        &MISSION
+            .replace("DURATION", "10.0")
+            .replace("gains = \"stiff\"", "gains = \"fast\""),
+        "segment 2 (hover) gains: no profile `fast` in [profiles] (it has: soft, stiff)",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
