@@ -14,7 +14,7 @@
 
 use std::collections::BTreeMap;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::control::design::{self, DesignInputs};
 use crate::control::{Gains, default_gains};
@@ -280,17 +280,28 @@ pub fn tune(
     s: &TuneSettings,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<TuneResult, String> {
+    tune_cancellable(m, s, progress, &AtomicBool::new(false))
+}
+
+/// [`tune`], stopped early (with an error) once `cancel` is set (the window's Cancel).
+pub fn tune_cancellable(
+    m: &Mission,
+    s: &TuneSettings,
+    progress: &(dyn Fn(usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<TuneResult, String> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(s.jobs)
         .build()
         .map_err(|e| e.to_string())?;
-    pool.install(|| run(m, s, progress))
+    pool.install(|| run(m, s, progress, cancel))
 }
 
 fn run(
     m: &Mission,
     s: &TuneSettings,
     progress: &(dyn Fn(usize) + Sync),
+    cancel: &AtomicBool,
 ) -> Result<TuneResult, String> {
     let shipped = default_gains();
     let (mean, worst) = score(m, shipped, s).map_err(|e| format!("the shipped gains: {e}"))?;
@@ -316,6 +327,9 @@ fn run(
     let generations = (per_run / population).max(1);
     for (r, w) in WEIGHTS.iter().enumerate() {
         let objective = |x: &cmaes::DVector<f64>| -> f64 {
+            if cancel.load(Ordering::Relaxed) {
+                return 1e9;
+            }
             let c = match evaluate(m, x.as_slice(), s) {
                 Ok(c) => c,
                 // A candidate that fails section 3.4 is a defect of the construction: the tune fails.
@@ -351,6 +365,9 @@ fn run(
         state.run_parallel();
         if let Some(e) = defect.lock().ok().and_then(|d| d.clone()) {
             return Err(e);
+        }
+        if cancel.load(Ordering::Relaxed) {
+            return Err("cancelled".into());
         }
     }
     let candidates: Vec<Candidate> = archive

@@ -1463,3 +1463,67 @@ fn a_held_manual_key_takes_the_drone_release_hovers_resume_returns_and_emergency
         a.log.contains("EMERGENCY commanded") && a.snapshot.as_ref().is_some_and(|s| !s.manual)
     });
 }
+
+#[test]
+fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
+    // A tall window: the whole gains panel with the open Tune section and its front fits.
+    let mut h = Harness::builder()
+        .with_size(egui::Vec2::new(1600.0, 1600.0))
+        .build_ui_state(|ui, app: &mut App| app.show(ui), app());
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    h.get_by_label("Tune (certified gain sets)").click();
+    h.step();
+    h.state_mut().gains.tune.budget = 20;
+    let start = h.get_by_label("Start tune");
+    assert!(
+        !start.accesskit_node().is_disabled(),
+        "Start tune is enabled"
+    );
+    start.scroll_to_me();
+    h.step();
+    h.get_by_label("Start tune").click();
+    h.step();
+    assert!(
+        h.state().gains.tune.running(),
+        "the tune started: {:?}",
+        h.state().gains.tune.message
+    );
+    // The window keeps drawing while the tune flies its candidates on another thread: frames come at the
+    // harness's pace, and the progress bar moves.
+    wait_for(&mut h, "the tune", Duration::from_secs(120), |a| {
+        a.gains.tune.result.is_some() || a.gains.tune.message.is_some()
+    });
+    assert!(
+        h.state().gains.tune.result.is_some(),
+        "{:?}",
+        h.state().gains.tune.message
+    );
+    let r = h.state().gains.tune.result.clone().unwrap();
+    let want = r.candidates[r.aggressive].gains;
+    assert_ne!(
+        want,
+        h.state().gains.gains,
+        "the tuned set differs from the shipped one"
+    );
+    h.step();
+    h.get_by_label("Apply aggressive").scroll_to_me();
+    h.step();
+    h.get_by_label("Apply aggressive").click();
+    h.step();
+    h.step();
+    assert_eq!(
+        h.state().gains.gains,
+        want,
+        "the panel took it: {:?}",
+        h.state().gains.message
+    );
+    wait_for(
+        &mut h,
+        "the loop's controller",
+        Duration::from_secs(5),
+        |a| a.snapshot.as_ref().is_some_and(|s| s.gains == want),
+    );
+    assert!(h.state().log.contains("tuned: aggressive (window)"));
+}

@@ -55,6 +55,8 @@ pub struct GainsPanel {
     pub ranges: [[(f64, f64); 4]; 3],
     /// An edit waiting for the operator's confirmation.
     pub pending: Option<PendingEdit>,
+    /// The Tune section.
+    pub tune: super::tune::TuneSection,
 }
 
 /// The loops as the panel shows them: (file name, the letter in the gains' names).
@@ -88,6 +90,7 @@ impl GainsPanel {
             conditions: Vec::new(),
             ranges: ranges_for(&vehicle, &gains),
             pending: None,
+            tune: super::tune::TuneSection::new(),
         }
     }
 
@@ -353,6 +356,15 @@ impl GainsPanel {
         }
         if let Some((ok, m)) = &self.message {
             ui.colored_label(if *ok { GREEN } else { RED }, m);
+        }
+        let mission = sh.snap.map(|s| &*s.mission);
+        let action = egui::CollapsingHeader::new("Tune (certified gain sets)")
+            .default_open(false)
+            .show(ui, |ui| self.tune.ui(ui, mission))
+            .body_returned
+            .flatten();
+        if let Some(super::tune::TuneAction::Apply(g, why)) = action {
+            self.propose(sh, g, format!("{why} (window)"));
         }
     }
 

@@ -10,6 +10,7 @@ mod mission;
 mod plots;
 mod recording;
 mod save_guard;
+mod tune;
 
 use std::sync::mpsc::Sender;
 
@@ -23,6 +24,7 @@ pub use self::mission::{MissionPanel, RowAction};
 pub use self::plots::{History, PlotsPanel};
 pub use self::recording::RecordingPanel;
 pub use self::save_guard::SaveGuard;
+pub use self::tune::{TuneAction, TuneSection};
 use super::flight_loop::{ACTIONS, Command, Snapshot};
 use crate::link::flight::{Action, Phase};
 

@@ -1,0 +1,274 @@
+//! The Tune section of the gains panel: `gains tune` in the background for the mission flown, its front
+//! as a scatter of energy against error, a candidate's scores on hover, and the chosen one applied live
+//! (through the panel's usual gain change, logged like any other) or saved as a profile.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::thread::JoinHandle;
+
+use egui_plot::{Plot, PlotPoints, Points};
+
+use crate::control::Gains;
+use crate::mission::Mission;
+use crate::tune::{self, TuneModel, TuneResult, TuneSettings};
+
+/// A tune running in the background.
+#[derive(Debug)]
+struct Job {
+    progress: Arc<AtomicUsize>,
+    cancel: Arc<AtomicBool>,
+    budget: usize,
+    handle: Option<JoinHandle<Result<TuneResult, String>>>,
+}
+
+/// What the section asks the gains panel to do.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TuneAction {
+    /// Apply these gains (the panel's usual change, with its checks and log line).
+    Apply(Gains, String),
+}
+
+/// The Tune section (a clone keeps the settings and the result, not a running tune).
+#[derive(Debug, Default)]
+pub struct TuneSection {
+    /// Candidates to fly.
+    pub budget: usize,
+    /// Fly the candidates on the emulated AR.Drone (else the ideal model).
+    pub emulator: bool,
+    job: Option<Job>,
+    /// The last result.
+    pub result: Option<Arc<TuneResult>>,
+    /// The candidate picked on the plot.
+    pub selected: Option<usize>,
+    /// Where "Save as profile" writes.
+    pub profile_path: String,
+    /// The last message: (is an error, text).
+    pub message: Option<(bool, String)>,
+}
+
+impl Clone for TuneSection {
+    fn clone(&self) -> Self {
+        Self {
+            budget: self.budget,
+            emulator: self.emulator,
+            job: None,
+            result: self.result.clone(),
+            selected: self.selected,
+            profile_path: self.profile_path.clone(),
+            message: self.message.clone(),
+        }
+    }
+}
+
+impl TuneSection {
+    /// A section with a budget of 100 candidates on the ideal model.
+    pub fn new() -> Self {
+        Self {
+            budget: 100,
+            profile_path: "profile.toml".into(),
+            ..Default::default()
+        }
+    }
+
+    /// Whether a tune is running.
+    pub fn running(&self) -> bool {
+        self.job.is_some()
+    }
+
+    fn start(&mut self, mission: &Mission) {
+        let progress = Arc::new(AtomicUsize::new(0));
+        let cancel = Arc::new(AtomicBool::new(false));
+        let s = TuneSettings {
+            model: if self.emulator {
+                TuneModel::Emulator
+            } else {
+                TuneModel::Ideal
+            },
+            budget: self.budget,
+            // One core for the flight loop and the window, the rest for the tune.
+            jobs: std::thread::available_parallelism()
+                .map_or(1, |n| n.get().saturating_sub(1).max(1)),
+            ..Default::default()
+        };
+        let (m, p, c) = (mission.clone(), progress.clone(), cancel.clone());
+        let handle = std::thread::Builder::new()
+            .name("tune".into())
+            .spawn(move || tune::tune_cancellable(&m, &s, &|n| p.store(n, Ordering::Relaxed), &c))
+            .ok();
+        self.message = None;
+        self.selected = None;
+        self.job = Some(Job {
+            progress,
+            cancel,
+            budget: self.budget,
+            handle,
+        });
+    }
+
+    fn poll(&mut self) {
+        let done = self
+            .job
+            .as_ref()
+            .is_some_and(|j| j.handle.as_ref().is_none_or(|h| h.is_finished()));
+        if !done {
+            return;
+        }
+        let Some(job) = self.job.take() else { return };
+        match job.handle.map(|h| h.join()) {
+            Some(Ok(Ok(r))) => {
+                self.message = Some((
+                    false,
+                    format!(
+                        "{} candidates, {} on the front",
+                        r.candidates.len(),
+                        r.front.len()
+                    ),
+                ));
+                self.result = Some(Arc::new(r));
+            }
+            Some(Ok(Err(e))) => self.message = Some((true, format!("tune: {e}"))),
+            Some(Err(_)) | None => self.message = Some((true, "tune: the tune stopped".into())),
+        }
+    }
+
+    /// Draws the section for `mission`; what the gains panel should do.
+    pub fn ui(&mut self, ui: &mut egui::Ui, mission: Option<&Mission>) -> Option<TuneAction> {
+        self.poll();
+        let mut action = None;
+        ui.horizontal(|ui| {
+            let label = ui.label("budget");
+            ui.add(egui::DragValue::new(&mut self.budget).range(10..=5000))
+                .labelled_by(label.id);
+            ui.checkbox(&mut self.emulator, "on the emulator (3 seeds, a gust)");
+        });
+        ui.horizontal(|ui| match &self.job {
+            Some(job) => {
+                let n = job.progress.load(Ordering::Relaxed);
+                ui.add(
+                    egui::ProgressBar::new(n as f32 / job.budget.max(1) as f32)
+                        .text(format!("{n} / {} candidates", job.budget))
+                        .desired_width(220.0),
+                );
+                if ui.button("Cancel tune").clicked() {
+                    job.cancel.store(true, Ordering::Relaxed);
+                }
+                ui.ctx().request_repaint();
+            }
+            None => {
+                let start = ui.add_enabled(mission.is_some(), egui::Button::new("Start tune"));
+                if start.clicked()
+                    && let Some(m) = mission
+                {
+                    self.start(m);
+                }
+            }
+        });
+        if let Some((err, text)) = &self.message {
+            let color = if *err {
+                egui::Color32::from_rgb(230, 80, 70)
+            } else {
+                ui.visuals().text_color()
+            };
+            ui.colored_label(color, text);
+        }
+        let Some(r) = self.result.clone() else {
+            return action;
+        };
+        let point = |c: &tune::Candidate| [c.mean.energy_wh, c.mean.error_m];
+        let all: Vec<[f64; 2]> = r
+            .candidates
+            .iter()
+            .filter(|c| c.failed.is_none())
+            .map(point)
+            .collect();
+        let front: Vec<[f64; 2]> = r.front.iter().map(|&i| point(&r.candidates[i])).collect();
+        let plot = Plot::new("tune-front")
+            .height(150.0)
+            .x_axis_label("energy (Wh)")
+            .y_axis_label("RMS error (m)")
+            .allow_scroll(false)
+            .show(ui, |p| {
+                p.points(Points::new("candidates", PlotPoints::from(all)).radius(1.5));
+                p.points(
+                    Points::new("front", PlotPoints::from(front))
+                        .radius(3.5)
+                        .color(egui::Color32::from_rgb(255, 170, 0)),
+                );
+                if let Some(i) = self.selected {
+                    p.points(
+                        Points::new("selected", PlotPoints::from(vec![point(&r.candidates[i])]))
+                            .radius(6.0)
+                            .color(egui::Color32::from_rgb(60, 200, 90)),
+                    );
+                }
+                p.pointer_coordinate()
+            });
+        // The front member nearest the pointer: its scores on hover, picked on a click.
+        let nearest = plot.inner.and_then(|at| {
+            let bounds = plot.transform.bounds();
+            let (w, h) = (bounds.width().max(1e-12), bounds.height().max(1e-12));
+            r.front.iter().copied().min_by(|&a, &b| {
+                let d = |i: usize| {
+                    let [x, y] = point(&r.candidates[i]);
+                    ((x - at.x) / w).powi(2) + ((y - at.y) / h).powi(2)
+                };
+                d(a).total_cmp(&d(b))
+            })
+        });
+        if let Some(i) = nearest {
+            let c = &r.candidates[i];
+            plot.response.clone().on_hover_text(format!(
+                "RMS error {:.4} m, time {:.1} s, energy {:.4} Wh, peak {:.0} W",
+                c.mean.error_m, c.mean.time_s, c.mean.energy_wh, c.mean.peak_w
+            ));
+            if plot.response.clicked() {
+                self.selected = Some(i);
+            }
+        }
+        ui.horizontal(|ui| {
+            for (name, i) in [
+                ("eco", r.eco),
+                ("balanced", r.balanced),
+                ("aggressive", r.aggressive),
+            ] {
+                if ui.button(format!("Apply {name}")).clicked() {
+                    action = Some(TuneAction::Apply(
+                        r.candidates[i].gains,
+                        format!("tuned: {name}"),
+                    ));
+                }
+            }
+            if let Some(i) = self.selected
+                && ui.button("Apply selected").clicked()
+            {
+                action = Some(TuneAction::Apply(
+                    r.candidates[i].gains,
+                    "tuned: picked on the front".into(),
+                ));
+            }
+        });
+        if let Some(i) = self.selected {
+            ui.horizontal(|ui| {
+                let label = ui.label("profile file");
+                ui.text_edit_singleline(&mut self.profile_path)
+                    .labelled_by(label.id);
+                if ui.button("Save as profile").clicked() {
+                    let c = &r.candidates[i];
+                    let text = format!(
+                        "# A profile picked on the front of the window's tune: RMS error {:.4} m, time {:.1} s, energy {:.4} Wh.\n{}",
+                        c.mean.error_m,
+                        c.mean.time_s,
+                        c.mean.energy_wh,
+                        c.gains.to_toml()
+                    );
+                    let path = std::path::PathBuf::from(&self.profile_path);
+                    self.message = Some(match crate::files::write_new(&path, &text) {
+                        Ok(()) => (false, format!("saved {}", path.display())),
+                        Err(e) => (true, format!("{}: not saved: {e}", path.display())),
+                    });
+                }
+            });
+        }
+        action
+    }
+}
