@@ -869,6 +869,11 @@ fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
     fly(&mut h, 1.5);
     drop(h);
     let rec = pvtol_station::readback::read(&rrd).unwrap();
+    // `check` recomputes the metrics of a window recording: `pose/*` on `time` holds the control ticks only
+    // (the navdata between the missions is recorded without the pose there).
+    let summary = rec.summary(&rrd, None).unwrap();
+    assert!(summary.ticks > 800, "{summary:?}");
+    assert!(rec.temporal["navdata/battery"].t_ns.len() > rec.temporal["pose/x"].t_ns.len());
     let t = &rec.temporal["pose/x"].t_ns;
     // One session clock: the second mission follows the first (after the hover between them), never
     // overlaying it, with a mission's worth of ticks on either side (each ran about 6 s of mission time).

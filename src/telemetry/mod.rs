@@ -771,13 +771,14 @@ impl Telemetry {
         ];
         let link_ns = s.at.as_nanos() as i64;
         match time_ns {
-            // The window: on its session clock (`time`) only.
+            // The window: on its session clock (`time`) only, and without the pose: on `time`, `pose/*` is the
+            // control ticks' (what `check` recomputes the metrics from).
             Some(t) => {
                 if self.samples.timeline.is_some() {
                     self.flush_columns();
-                    self.samples = ScalarColumns::new(SAMPLE_ENTITIES.map(|e| e.path));
+                    self.samples = ScalarColumns::new(SAMPLE_ENTITIES[3..].iter().map(|e| e.path));
                 }
-                self.samples.push(t, values);
+                self.samples.push(t, values[3..].iter().copied());
             }
             None => self.samples.push(link_ns, values),
         }
