@@ -563,6 +563,25 @@ pub fn builtin(path: &Path) -> Option<&'static (&'static str, &'static str)> {
     BUILTIN.iter().find(|(n, _)| *n == name)
 }
 
+/// The text of the mission at `path`: the file, or where no such file exists the built-in mission it
+/// names (`ellipse`, `missions/ellipse.toml`); what every reader of a mission file (the flights, the
+/// window's editor) goes through.
+pub fn source(path: &Path) -> Result<Source, FileError> {
+    if path.exists() {
+        return Source::read(path);
+    }
+    match builtin(path) {
+        Some((_, text)) => Ok(Source::from_text(path, *text)),
+        None => Err(FileError::whole(
+            path,
+            format!(
+                "cannot read: no such file, and not a built-in mission (built in: {})",
+                BUILTIN.map(|(n, _)| n).join(", ")
+            ),
+        )),
+    }
+}
+
 /// A validated mission, ready to fly.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mission {
@@ -599,21 +618,7 @@ impl Mission {
     /// Loads and validates a mission file; a path that is not a file but names a built-in mission
     /// (`ellipse`, or `missions/ellipse.toml` outside the repository) loads the copy built into the program.
     pub fn load(path: &Path) -> Result<Self, FileError> {
-        if !path.exists()
-            && let Some((_, text)) = builtin(path)
-        {
-            return Self::from_source(&Source::from_text(path, *text));
-        }
-        if !path.exists() {
-            return Err(FileError::whole(
-                path,
-                format!(
-                    "cannot read: no such file, and not a built-in mission (built in: {})",
-                    BUILTIN.map(|(n, _)| n).join(", ")
-                ),
-            ));
-        }
-        Self::from_source(&Source::read(path)?)
+        Self::from_source(&source(path)?)
     }
 
     /// Parses and validates a mission from its source text.

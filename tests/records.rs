@@ -392,6 +392,10 @@ fn the_built_in_missions_fly_from_any_directory() {
     // The repository's path works too, outside the repository.
     let out = run(&dir, &["fly", "missions/positioning.toml"]);
     assert!(out.status.success(), "{:?}", text(&out));
+    // The window's editor reads missions the same way: a built-in name loads where no file exists.
+    let draft =
+        pvtol_station::app::mission_editor::MissionDraft::load(Path::new("positioning-arrival"));
+    assert_eq!(draft.map(|d| d.waypoints.len()).ok(), Some(6));
     let out = run(&dir, &["missions"]);
     let (stdout, _) = text(&out);
     for name in ["ellipse", "hover", "positioning"] {

@@ -182,7 +182,7 @@ impl MissionDraft {
     /// A draft from a mission file: its waypoints (and hover points) and its first ellipse. Take-off and
     /// landing segments are flown by the drone itself and are not part of the draft.
     pub fn load(path: &Path) -> Result<Self, FileError> {
-        let src = Source::read(path)?;
+        let src = crate::mission::source(path)?;
         // Validate the whole file first, so that a malformed file is reported as the foundation reports it.
         Mission::from_source(&src)?;
         let spec: MissionSpec = src.parse()?;
