@@ -2,9 +2,6 @@
 //! control) with and without recording to an `.rrd`, and `check --refly` of such a recording (read back,
 //! re-flown, compared signal by signal).
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -14,14 +11,14 @@ use pvtol_station::metrics::MetricsAccumulator;
 use pvtol_station::mission::Mission;
 use pvtol_station::model::{self, Plant};
 use pvtol_station::params::{ControlSettings, PhysicalParams};
-use pvtol_station::runner::{LinkOptions, fly_ideal, fly_link};
+use pvtol_station::runner::{IdealOptions, LinkOptions, fly_ideal, fly_link};
 use pvtol_station::sim::ideal::IdealFlight;
 use pvtol_station::telemetry::Targets;
 use pvtol_station::tune::{self, TuneModel, TuneSettings};
 use pvtol_station::{readback, refly};
 
 fn ellipse() -> Mission {
-    common::mission("ellipse.toml")
+    mission("ellipse.toml")
 }
 
 fn benches(c: &mut Criterion) {
@@ -62,13 +59,22 @@ fn benches(c: &mut Criterion) {
                 save: Some(path.clone()),
                 connect: None,
             };
-            black_box(fly_ideal(&m, default_gains(), Some(&targets)).unwrap())
+            black_box(
+                fly_ideal(
+                    &m,
+                    default_gains(),
+                    &IdealOptions::default(),
+                    Some(&targets),
+                    &mut (),
+                )
+                .unwrap(),
+            )
         })
     });
     g.finish();
 
     // What `gains tune` pays per candidate: one flight of the arrival mission, scored.
-    let arrival = common::mission("positioning-arrival.toml");
+    let arrival = mission("positioning-arrival.toml");
     let mut g = c.benchmark_group("tune: one flight of positioning-arrival");
     g.sample_size(10);
     for (name, model) in [
@@ -100,7 +106,14 @@ fn benches(c: &mut Criterion) {
         };
         match model {
             None => {
-                fly_ideal(&m, default_gains(), Some(&targets)).unwrap();
+                fly_ideal(
+                    &m,
+                    default_gains(),
+                    &IdealOptions::default(),
+                    Some(&targets),
+                    &mut (),
+                )
+                .unwrap();
             }
             Some(loss) => {
                 let mut opts = LinkOptions {
@@ -127,3 +140,9 @@ fn benches(c: &mut Criterion) {
 
 criterion_group!(flight, benches);
 criterion_main!(flight);
+
+/// A shipped mission (built into the program), by its file name.
+fn mission(file: &str) -> pvtol_station::mission::Mission {
+    let name = file.trim_end_matches(".toml");
+    pvtol_station::mission::Mission::load(std::path::Path::new(name)).expect("a built-in mission")
+}

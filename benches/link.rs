@@ -1,10 +1,6 @@
 //! Speed of the link: codec throughput, the in-process `--model ardrone` ellipse, and the latency from a
 //! navdata datagram sent by the drone to the PCMD that answers it, over UDP loopback with recording on.
 
-#[path = "../tests/common/mod.rs"]
-mod common;
-use common::mission;
-
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
@@ -169,4 +165,10 @@ fn main() {
         p(0.99).as_secs_f64() * 1e3,
         l[l.len() - 1].as_secs_f64() * 1e3
     );
+}
+
+/// A shipped mission (built into the program), by its file name.
+fn mission(file: &str) -> pvtol_station::mission::Mission {
+    let name = file.trim_end_matches(".toml");
+    pvtol_station::mission::Mission::load(std::path::Path::new(name)).expect("a built-in mission")
 }

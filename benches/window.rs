@@ -2,8 +2,10 @@
 //! the flight loop flies the emulated drone behind it: one whole frame through egui_kittest (layout, the
 //! panels, the plots and the canvas, without a GPU), and the time our panels take of it (`App::show`).
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+// The window helpers of the real-time tests, of which this benchmark uses three.
+#[allow(dead_code)]
+#[path = "../tests/realtime/ui.rs"]
+mod ui;
 
 use std::time::Duration;
 
@@ -11,8 +13,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use pvtol_station::app::panels::History;
 
 fn full_history_frame(c: &mut Criterion) {
-    let mut h = common::ui::harness(common::ui::app_with("ellipse.toml", 1.0));
-    common::ui::wait_for(&mut h, "a snapshot", Duration::from_secs(10), |a| {
+    let mut h = ui::harness(ui::app_with("ellipse.toml", 1.0));
+    ui::wait_for(&mut h, "a snapshot", Duration::from_secs(10), |a| {
         a.snapshot.is_some()
     });
     let s = h.state().snapshot.clone().expect("a snapshot");

@@ -78,9 +78,8 @@ pub struct Summary {
     pub pitch_saturation_fraction: f64,
     /// Integral of u dt (zero-order hold between ticks), N s.
     pub thrust_impulse_ns: f64,
-    /// Simulated time, s.
-    pub sim_time_s: f64,
-    /// The mission's time from its first tick to its last, s.
+    /// The mission's time from its first tick to its last, s (simulated or real, as the flight was; the one
+    /// figure of a flight's length).
     pub mission_time_s: f64,
     /// Electrical energy drawn (zero-order hold between ticks), Wh.
     pub energy_wh: f64,
@@ -189,7 +188,6 @@ impl MetricsAccumulator {
             thrust_saturation_fraction: self.thrust_bound as f64 / n,
             pitch_saturation_fraction: self.pitch_bound as f64 / n,
             thrust_impulse_ns: or_nan(self.impulse),
-            sim_time_s: or_nan(span_ns as f64 / 1e9),
             mission_time_s: or_nan(span_ns as f64 / 1e9),
             energy_wh: or_nan(self.energy_j / 3600.0),
             mean_power_w: if span_ns > 0 {

@@ -28,6 +28,9 @@ pub struct Series {
     pub texts: Vec<String>,
     /// The level of each text-log sample (`INFO`, `WARN`, `ERROR`, ...), where it has one.
     pub levels: Vec<String>,
+    /// For a series on the link's timeline, the same sample's time on the mission's (`time`), ns, where it
+    /// has one: an event of the mission is one row on both timelines.
+    pub mission_t_ns: Vec<Option<i64>>,
 }
 
 /// What a recording holds.
@@ -128,6 +131,14 @@ fn read_series(
     let time_idx = column(
         &|d| matches!(d, ColumnDescriptor::Time(t) if t.timeline_name().as_str() == timeline),
     );
+    // On the link's timeline, the mission's time of the same rows.
+    let mission_idx = (timeline != TIMELINE)
+        .then(|| {
+            column(
+                &|d| matches!(d, ColumnDescriptor::Time(t) if t.timeline_name().as_str() == TIMELINE),
+            )
+        })
+        .flatten();
     let scalar_idx =
         column(&|d| matches!(d, ColumnDescriptor::Component(c) if c.component == scalars));
     let text_idx = column(
@@ -140,9 +151,18 @@ fn read_series(
         if let Some(i) = time_idx {
             let col = cast(&row[i], &DataType::Int64).map_err(|e| e.to_string())?;
             let col = col.as_primitive::<Int64Type>();
+            let mission = match mission_idx {
+                Some(j) => Some(cast(&row[j], &DataType::Int64).map_err(|e| e.to_string())?),
+                None => None,
+            };
+            let mission = mission.as_ref().map(|m| m.as_primitive::<Int64Type>());
             for k in 0..col.len() {
                 if col.is_valid(k) {
                     series.t_ns.push(col.value(k));
+                    if timeline != TIMELINE {
+                        let t = mission.filter(|m| k < m.len() && m.is_valid(k));
+                        series.mission_t_ns.push(t.map(|m| m.value(k)));
+                    }
                 }
             }
         }
@@ -352,20 +372,18 @@ impl Recording {
                 })
                 .collect();
         }
-        // An event on both timelines appears in both series, in the same order.
-        let mut in_time = time.texts.iter().zip(&time.t_ns).peekable();
+        // An event of the mission is one row on both timelines: its mission time is the row's.
         (0..link.texts.len())
-            .map(|k| {
-                let text = link.texts[k].clone();
-                let t_s = in_time
-                    .next_if(|(t, _)| **t == text)
-                    .map(|(_, t)| *t as f64 * 1e-9);
-                RecordedEvent {
-                    t_s,
-                    link_s: link.t_ns.get(k).map(|t| *t as f64 * 1e-9),
-                    level: level(&link, k),
-                    text,
-                }
+            .map(|k| RecordedEvent {
+                t_s: link
+                    .mission_t_ns
+                    .get(k)
+                    .copied()
+                    .flatten()
+                    .map(|t| t as f64 * 1e-9),
+                link_s: link.t_ns.get(k).map(|t| *t as f64 * 1e-9),
+                level: level(&link, k),
+                text: link.texts[k].clone(),
             })
             .collect()
     }

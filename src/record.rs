@@ -72,8 +72,9 @@ impl TickRecord {
 pub trait FlightObserver {
     /// One control tick.
     fn tick(&mut self, record: &TickRecord);
-    /// The gains changed (or were set at the start); `why` says by whom.
-    fn gains_changed(&mut self, _t_ns: i64, _gains: &Gains, _why: &str) {}
+    /// The gains changed (or were set at the start); `why` says by whom, `level` how the change stands
+    /// (WARN when it breaks a section-3.4 condition).
+    fn gains_changed(&mut self, _t_ns: i64, _gains: &Gains, _why: &str, _level: Level) {}
     /// An event at mission time `t_ns` (a set-point reached or timed out).
     fn event(&mut self, _t_ns: i64, _level: Level, _text: &str) {}
     /// The flight ended.
@@ -85,9 +86,9 @@ impl<A: FlightObserver, B: FlightObserver> FlightObserver for (A, B) {
         self.0.tick(r);
         self.1.tick(r);
     }
-    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
-        self.0.gains_changed(t_ns, g, why);
-        self.1.gains_changed(t_ns, g, why);
+    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str, level: Level) {
+        self.0.gains_changed(t_ns, g, why, level);
+        self.1.gains_changed(t_ns, g, why, level);
     }
     fn event(&mut self, t_ns: i64, level: Level, text: &str) {
         self.0.event(t_ns, level, text);
@@ -117,9 +118,9 @@ impl<T: FlightObserver> FlightObserver for Option<T> {
             o.tick(r);
         }
     }
-    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
+    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str, level: Level) {
         if let Some(o) = self {
-            o.gains_changed(t_ns, g, why);
+            o.gains_changed(t_ns, g, why, level);
         }
     }
     fn event(&mut self, t_ns: i64, level: Level, text: &str) {

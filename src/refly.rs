@@ -10,7 +10,7 @@ use crate::metrics::Summary;
 use crate::mission::Mission;
 use crate::readback::Recording;
 use crate::record::TickRecord;
-use crate::runner::{self, FlyReport, LinkOptions, RunError};
+use crate::runner::{self, FlyReport, IdealOptions, LinkOptions, RunError};
 use crate::telemetry::info::{FlightInfo, ModelInfo};
 use crate::telemetry::schema::{self, Entity};
 use crate::telemetry::{self, SCALARS};
@@ -82,18 +82,16 @@ impl Signals {
     pub fn of_drone_ticks(ticks: &[DroneTick]) -> Self {
         let records: Vec<TickRecord> = ticks.iter().map(|t| t.record).collect();
         let mut s = Self::of_ticks(&records);
+        // Once per tick, then a column per signal the ideal ticks lack.
+        let extras: Vec<Vec<(&'static str, f64)>> =
+            ticks.iter().map(telemetry::drone_extras).collect();
         for e in &COMPARED {
             if s.values.iter().any(|(have, _)| have == e) {
                 continue;
             }
-            let column: Vec<f64> = ticks
+            let column: Vec<f64> = extras
                 .iter()
-                .filter_map(|t| {
-                    telemetry::drone_extras(t)
-                        .into_iter()
-                        .find(|(name, _)| *name == e.path)
-                        .map(|(_, v)| v)
-                })
+                .filter_map(|x| x.iter().find(|(name, _)| *name == e.path).map(|(_, v)| *v))
                 .collect();
             if column.len() == ticks.len() && !ticks.is_empty() {
                 s.values.push((*e, column));
@@ -304,9 +302,12 @@ pub fn refly(rec: &Recording, path: &Path, gains: Option<Gains>) -> Result<Reflo
     let (report, signals) = match &info.model {
         ModelInfo::Ideal => {
             let mut ticks: Vec<TickRecord> = Vec::new();
-            let report = runner::fly_ideal_profiled(
-                &mission, start, &changes, &source, None, &mut ticks, profiles,
-            )?;
+            let opts = IdealOptions {
+                gains_source: Some(source),
+                gain_changes: changes.clone(),
+                profiles: Some(profiles),
+            };
+            let report = runner::fly_ideal(&mission, start, &opts, None, &mut ticks)?;
             (report, Signals::of_ticks(&ticks))
         }
         ModelInfo::Emulator {
@@ -373,7 +374,13 @@ pub fn fly_on(
     let recorded = rec.summary(path, None)?;
     let source = format!("the gains of {}", path.display());
     let report = match on_emulator {
-        false => runner::fly_ideal_with(&mission, info.gains, &[], &source, None)?,
+        false => runner::fly_ideal(
+            &mission,
+            info.gains,
+            &IdealOptions::from_source(&source),
+            None,
+            &mut (),
+        )?,
         true => {
             let opts = LinkOptions {
                 gains_source: Some(source),

@@ -162,25 +162,43 @@ pub fn gains_source(m: &Mission, gains: Option<&Path>) -> String {
     }
 }
 
-/// Flies `m` with `gains` on the ideal model, recording to `targets` if given.
-pub fn fly_ideal(
-    m: &Mission,
-    gains: Gains,
-    targets: Option<&Targets>,
-) -> Result<FlyReport, RunError> {
-    fly_ideal_with(m, gains, &[], "given by the caller", targets)
+/// How a flight on the ideal model is flown, beyond its mission and gains.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct IdealOptions {
+    /// Where the gains came from, for the recording ("given by the caller" when None).
+    pub gains_source: Option<String>,
+    /// Gain changes at mission times, s (a re-flown recording's), each from the first tick at or after it.
+    pub gain_changes: Vec<(f64, Gains)>,
+    /// The gains of the mission's profiles (a re-flown recording's); None: loaded from its files.
+    pub profiles: Option<Vec<Gains>>,
 }
 
-/// Flies `m` on the ideal model with `gains` at the start and each of `changes` (mission time, s; gains)
-/// from the first tick at or after its time, recording to `targets` if given.
-pub fn fly_ideal_with(
-    m: &Mission,
-    gains: Gains,
-    changes: &[(f64, Gains)],
-    gains_source: &str,
-    targets: Option<&Targets>,
-) -> Result<FlyReport, RunError> {
-    fly_ideal_observed(m, gains, changes, gains_source, targets, &mut ())
+impl IdealOptions {
+    /// Options naming where the gains came from.
+    pub fn from_source(gains_source: &str) -> Self {
+        Self {
+            gains_source: Some(gains_source.to_owned()),
+            ..Self::default()
+        }
+    }
+}
+
+/// Gain changes at mission times, handed out at the first tick at or after each.
+struct GainSchedule<'a> {
+    pending: std::iter::Peekable<std::slice::Iter<'a, (f64, Gains)>>,
+}
+
+impl<'a> GainSchedule<'a> {
+    fn new(changes: &'a [(f64, Gains)]) -> Self {
+        Self {
+            pending: changes.iter().peekable(),
+        }
+    }
+
+    /// The next change due by mission time `t_s`, if any.
+    fn due(&mut self, t_s: f64) -> Option<&'a (f64, Gains)> {
+        self.pending.next_if(|(at_s, _)| t_s >= *at_s)
+    }
 }
 
 /// Loads the gains of the mission's `[profiles]`, in its order.
@@ -197,31 +215,25 @@ fn profile_table(m: &Mission, profiles: &[Gains]) -> std::collections::BTreeMap<
         .collect()
 }
 
-/// [`fly_ideal_with`], every tick also handed to `extra`.
-pub fn fly_ideal_observed(
+/// Flies `m` with `gains` on the ideal model as `opts` says, recording to `targets` if given and handing
+/// every tick to `extra` as well.
+pub fn fly_ideal(
     m: &Mission,
     gains: Gains,
-    changes: &[(f64, Gains)],
-    gains_source: &str,
+    opts: &IdealOptions,
     targets: Option<&Targets>,
     extra: &mut dyn FlightObserver,
-) -> Result<FlyReport, RunError> {
-    let profiles = load_profiles(m)?;
-    fly_ideal_profiled(m, gains, changes, gains_source, targets, extra, profiles)
-}
-
-/// [`fly_ideal_observed`] with the gains of the mission's profiles given (a re-flown recording's).
-pub fn fly_ideal_profiled(
-    m: &Mission,
-    gains: Gains,
-    changes: &[(f64, Gains)],
-    gains_source: &str,
-    targets: Option<&Targets>,
-    extra: &mut dyn FlightObserver,
-    profiles: Vec<Gains>,
 ) -> Result<FlyReport, RunError> {
     let start = Instant::now();
-    let mut info = FlightInfo::new(m, &gains, gains_source, ModelInfo::Ideal);
+    let profiles = match &opts.profiles {
+        Some(p) => p.clone(),
+        None => load_profiles(m)?,
+    };
+    let source = opts
+        .gains_source
+        .as_deref()
+        .unwrap_or("given by the caller");
+    let mut info = FlightInfo::new(m, &gains, source, ModelInfo::Ideal);
     info.profiles = profile_table(m, &profiles);
     let telemetry = open_telemetry(m, targets, Telemetry::FLUSH_TICKS, &info)?;
     let mut observers = (
@@ -230,12 +242,12 @@ pub fn fly_ideal_profiled(
     );
     let mut flight = IdealFlight::new(m, gains).with_profiles(profiles);
     let mut events = Vec::new();
-    observers.gains_changed(0, &gains, "initial gains");
-    let mut pending = changes.iter().peekable();
+    observers.gains_changed(0, &gains, "initial gains", Level::Info);
+    let mut schedule = GainSchedule::new(&opts.gain_changes);
     while let Some(r) = {
-        while let Some((at_s, g)) = pending.next_if(|(at_s, _)| flight.next_tick_s() >= *at_s) {
+        while let Some((at_s, g)) = schedule.due(flight.next_tick_s()) {
             let t_ns = (at_s * 1e9).round() as i64;
-            observers.gains_changed(t_ns, g, "re-flown gain change");
+            observers.gains_changed(t_ns, g, "re-flown gain change", Level::Info);
             flight.set_gains(*g);
         }
         flight.step()
@@ -243,7 +255,7 @@ pub fn fly_ideal_profiled(
         observers.tick(&r);
         for (t_ns, e) in flight.take_events() {
             if let FlightEvent::ProfileSwitched { name, gains, .. } = &e {
-                observers.gains_changed(t_ns, gains, &format!("profile {name}"));
+                observers.gains_changed(t_ns, gains, &format!("profile {name}"), Level::Info);
             }
             observers.event(t_ns, e.level(), &e.to_string());
             events.push(EventRecord::new(t_ns as f64 * 1e-9, f64::NAN, &e));
@@ -274,8 +286,8 @@ impl FlightObserver for Dyn<'_> {
     fn tick(&mut self, r: &crate::record::TickRecord) {
         self.0.tick(r);
     }
-    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str) {
-        self.0.gains_changed(t_ns, g, why);
+    fn gains_changed(&mut self, t_ns: i64, g: &Gains, why: &str, level: Level) {
+        self.0.gains_changed(t_ns, g, why, level);
     }
     fn event(&mut self, t_ns: i64, level: Level, text: &str) {
         self.0.event(t_ns, level, text);
@@ -308,6 +320,81 @@ pub struct LinkOptions {
     pub profiles: Option<Vec<Gains>>,
 }
 
+/// What a recording says of the model a flight through the link flew on.
+fn link_model(opts: &LinkOptions) -> ModelInfo {
+    match opts.drone {
+        Some(d) => ModelInfo::Udp {
+            ip: d.ip.to_string(),
+            at_port: d.at_port,
+            navdata_port: d.navdata_port,
+            config_port: d.config_port,
+            flight: opts.flight,
+        },
+        None => ModelInfo::Emulator {
+            link_seed: opts.link_seed,
+            faults: opts.faults,
+            emulator: opts.emulator,
+            flight: opts.flight,
+        },
+    }
+}
+
+/// Flies `flight` over UDP to `drone` until it is over (Ctrl-C lands first): the flight's error, if any, and
+/// its control ticks that found no estimate.
+fn fly_over_udp(
+    mut flight: DroneFlight,
+    drone: DroneAddress,
+    recorder: &mut DroneRecorder,
+) -> (Result<(), RunError>, u64) {
+    let rt = match tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+    {
+        Ok(rt) => rt,
+        Err(e) => return (Err(RunError::Io(e)), 0),
+    };
+    let io = rt.block_on(crate::link::udp::fly(
+        &mut flight,
+        drone,
+        recorder,
+        None,
+        async {
+            let _ = tokio::signal::ctrl_c().await;
+        },
+    ));
+    let result = match (io, flight.error()) {
+        (Err(e), _) => Err(RunError::Io(e)),
+        (Ok(()), Some(e)) => Err(RunError::Flight(e.clone())),
+        (Ok(()), None) => Ok(()),
+    };
+    (result, flight.ticks_without_estimate())
+}
+
+/// Flies `flight` on the in-process emulator in simulated time, with the gain changes of `opts`.
+fn fly_in_process(
+    m: &Mission,
+    flight: DroneFlight,
+    opts: &LinkOptions,
+    recorder: &mut DroneRecorder,
+) -> (Result<(), RunError>, u64) {
+    let mut rig = InProcess::new(flight, opts.emulator, opts.faults, opts.link_seed);
+    let limit = Duration::from_secs_f64(m.duration_s() + 120.0);
+    let mut schedule = GainSchedule::new(&opts.gain_changes);
+    let r = rig.run_with(recorder, limit, |flight, now, obs| {
+        let t_s = flight.event_time_s(now);
+        while let Some((at_s, g)) = schedule.due(t_s) {
+            let why = format!("re-flown gain change of {at_s:.3} s");
+            obs.gains_changed(now, t_s, g, &why, Level::Info);
+            flight.controller_mut().set_gains(*g);
+        }
+    });
+    let result = r.map_err(|e| match e {
+        inproc::RunError::Flight(e) => RunError::Flight(e),
+        inproc::RunError::TimedOut { limit, phase } => RunError::SimTimeout { limit, phase },
+    });
+    (result, rig.flight.ticks_without_estimate())
+}
+
 /// Flies `m` through the link: over UDP to `opts.drone` (Ctrl-C lands first), or to the in-process emulator.
 /// A failed flight still returns its report (after the landing), with the error.
 pub fn fly_link(
@@ -326,26 +413,11 @@ pub fn fly_link(
         .gains_source
         .as_deref()
         .unwrap_or("given by the caller");
-    let model = match opts.drone {
-        Some(d) => ModelInfo::Udp {
-            ip: d.ip.to_string(),
-            at_port: d.at_port,
-            navdata_port: d.navdata_port,
-            config_port: d.config_port,
-            flight: opts.flight,
-        },
-        None => ModelInfo::Emulator {
-            link_seed: opts.link_seed,
-            faults: opts.faults,
-            emulator: opts.emulator,
-            flight: opts.flight,
-        },
-    };
     let profiles = match &opts.profiles {
         Some(p) => p.clone(),
         None => load_profiles(m).map_err(RunError::File)?,
     };
-    let mut info = FlightInfo::new(m, &gains, source, model);
+    let mut info = FlightInfo::new(m, &gains, source, link_model(opts));
     info.profiles = profile_table(m, &profiles);
     let telemetry = open_telemetry(m, targets, flush, &info)?;
     let mut recorder = DroneRecorder::new(m.settle_time_s, telemetry);
@@ -358,55 +430,42 @@ pub fn fly_link(
         f64::NAN,
         &gains,
         "initial gains",
+        Level::Info,
     );
-    let ticks_without_estimate;
-    let result = match opts.drone {
+    let (result, ticks_without_estimate) = match opts.drone {
         Some(drone) => {
-            let mut flight =
+            let flight =
                 DroneFlight::new(m, gains, opts.flight, drone.navdata()).with_profiles(profiles);
-            let rt = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-                .map_err(RunError::Io)?;
-            let io = rt.block_on(crate::link::udp::fly(
-                &mut flight,
-                drone,
-                &mut recorder,
-                None,
-                async {
-                    let _ = tokio::signal::ctrl_c().await;
-                },
-            ));
-            ticks_without_estimate = flight.ticks_without_estimate();
-            match (io, flight.error()) {
-                (Err(e), _) => Err(RunError::Io(e)),
-                (Ok(()), Some(e)) => Err(RunError::Flight(e.clone())),
-                (Ok(()), None) => Ok(()),
-            }
+            fly_over_udp(flight, drone, &mut recorder)
         }
         None => {
             let flight = DroneFlight::new(m, gains, opts.flight, InProcess::drone_navdata_addr())
                 .with_profiles(profiles);
-            let mut rig = InProcess::new(flight, opts.emulator, opts.faults, opts.link_seed);
-            let limit = Duration::from_secs_f64(m.duration_s() + 120.0);
-            let mut pending = opts.gain_changes.iter().peekable();
-            let r = rig.run_with(&mut recorder, limit, |flight, now, obs| {
-                let t_s = flight.event_time_s(now);
-                while let Some((at_s, g)) = pending.next_if(|(at_s, _)| t_s >= *at_s) {
-                    obs.gains_changed(now, t_s, g, &format!("re-flown gain change of {at_s:.3} s"));
-                    flight.controller_mut().set_gains(*g);
-                }
-            });
-            ticks_without_estimate = rig.flight.ticks_without_estimate();
-            r.map_err(|e| match e {
-                inproc::RunError::Flight(e) => RunError::Flight(e),
-                inproc::RunError::TimedOut { limit, phase } => {
-                    RunError::SimTimeout { limit, phase }
-                }
-            })
+            fly_in_process(m, flight, opts, &mut recorder)
         }
     };
     recorder.finish();
+    link_report(
+        m,
+        opts,
+        targets,
+        start,
+        recorder,
+        result,
+        ticks_without_estimate,
+    )
+}
+
+/// The report of a flight through the link, and its error if it failed.
+fn link_report(
+    m: &Mission,
+    opts: &LinkOptions,
+    targets: Option<&Targets>,
+    start: Instant,
+    mut recorder: DroneRecorder,
+    result: Result<(), RunError>,
+    ticks_without_estimate: u64,
+) -> Result<FlyReport, Box<FailedRun>> {
     let report = FlyReport {
         mission: m.name.clone(),
         summary: recorder.metrics.summary(),

@@ -20,7 +20,7 @@ use crate::control::design::{self, DesignInputs};
 use crate::control::{Gains, default_gains};
 use crate::metrics::Summary;
 use crate::mission::Mission;
-use crate::runner::{self, LinkOptions};
+use crate::runner::{self, IdealOptions, LinkOptions};
 
 /// Where candidates fly.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -176,7 +176,7 @@ pub fn candidate_gains(m: &Mission, x: &[f64]) -> Result<(DesignInputs, [f64; 6]
 pub fn score(m: &Mission, gains: Gains, s: &TuneSettings) -> Result<(Scores, Scores), String> {
     let summaries: Vec<Summary> = match s.model {
         TuneModel::Ideal => vec![
-            runner::fly_ideal_with(m, gains, &[], "tune", None)
+            runner::fly_ideal(m, gains, &IdealOptions::from_source("tune"), None, &mut ())
                 .map_err(|e| e.to_string())?
                 .summary,
         ],
@@ -375,6 +375,12 @@ fn run(
         .map_err(|e| e.to_string())?
         .into_values()
         .collect();
+    choose_profiles(baseline, candidates)
+}
+
+/// The front of `candidates` and the profiles on it: eco (least energy), aggressive (least error) and
+/// balanced (the knee: least largest normalised distance from the best of each objective).
+fn choose_profiles(baseline: Candidate, candidates: Vec<Candidate>) -> Result<TuneResult, String> {
     let front = pareto_front(&candidates);
     if front.is_empty() {
         return Err("no candidate flew: see the failures in front.csv".into());
@@ -537,8 +543,14 @@ pub fn record(r: &TuneResult, m: &Mission, path: &std::path::Path) -> Result<(),
                 .with_labels([name]),
         ))?;
         let mut ticks: Vec<crate::record::TickRecord> = Vec::new();
-        runner::fly_ideal_observed(m, c.gains, &[], name, None, &mut ticks)
-            .map_err(|e| e.to_string())?;
+        runner::fly_ideal(
+            m,
+            c.gains,
+            &IdealOptions::from_source(name),
+            None,
+            &mut ticks,
+        )
+        .map_err(|e| e.to_string())?;
         let path: Vec<[f32; 2]> = ticks
             .iter()
             .step_by(20)

@@ -2,8 +2,14 @@
 //! within their bounds, and the process's memory stops growing once they are full. (A test binary of its own,
 //! so that no other test shares the process whose memory it reads.)
 
+// This binary uses three of the window helpers and one of the shared ones; the rest serve the real-time
+// binary.
+#[allow(dead_code)]
 mod common;
-use common::ui::{app_on, harness, take_off_and_start};
+#[allow(dead_code)]
+#[path = "realtime/ui.rs"]
+mod ui;
+use ui::{app_on, harness, take_off_and_start};
 
 use std::time::{Duration, Instant};
 

@@ -91,122 +91,18 @@ impl XzCanvas {
         self.rect = Some(rect);
         let v = self.view;
         painter.rect_filled(rect, 4.0, Color32::from_gray(24));
-        // Ground and a 1 m grid.
-        for xi in (v.x.0.ceil() as i32)..=(v.x.1.floor() as i32) {
-            painter.line_segment(
-                [
-                    v.to_screen(rect, xi as f64, v.z.0),
-                    v.to_screen(rect, xi as f64, v.z.1),
-                ],
-                Stroke::new(0.5, Color32::from_gray(50)),
-            );
-            painter.text(
-                v.to_screen(rect, xi as f64, v.z.0) + Vec2::new(3.0, -2.0),
-                egui::Align2::LEFT_BOTTOM,
-                if xi == 0 {
-                    "x 0 m".to_owned()
-                } else {
-                    format!("{xi}")
-                },
-                egui::FontId::proportional(10.0),
-                Color32::from_gray(120),
-            );
-        }
-        for zi in 1..=(v.z.1.floor() as i32) {
-            painter.text(
-                v.to_screen(rect, v.x.0, zi as f64) + Vec2::new(3.0, -2.0),
-                egui::Align2::LEFT_BOTTOM,
-                format!("z {zi} m"),
-                egui::FontId::proportional(10.0),
-                Color32::from_gray(120),
-            );
-        }
-        for zi in 0..=(v.z.1.floor() as i32) {
-            let c = if zi == 0 {
-                Color32::from_rgb(120, 90, 60)
-            } else {
-                Color32::from_gray(50)
-            };
-            painter.line_segment(
-                [
-                    v.to_screen(rect, v.x.0, zi as f64),
-                    v.to_screen(rect, v.x.1, zi as f64),
-                ],
-                Stroke::new(if zi == 0 { 2.0 } else { 0.5 }, c),
-            );
-        }
+        draw_grid(&painter, v, rect);
         if let Some(m) = preview {
-            let path: Vec<Pos2> = m
-                .path(0.25)
-                .into_iter()
-                .map(|(x, z)| v.to_screen(rect, x, z))
-                .collect();
-            painter.add(egui::Shape::line(
-                path,
-                Stroke::new(1.5, Color32::from_rgb(130, 130, 255)),
-            ));
-            // The acceptance circle of each set-point flown "on arrival", with its radius (drawn at least just
-            // outside the set-point's dot, so that a 5 cm circle stays visible).
-            for p in &m.pieces {
-                if let (Some(a), crate::mission::Piece::Hold { x, z }) = (p.arrival, p.piece) {
-                    let r = (a.radius_m * v.scale(rect).0) as f32;
-                    let c = v.to_screen(rect, x, z);
-                    let stroke = Stroke::new(1.0, Color32::from_rgb(255, 220, 120));
-                    painter.circle_stroke(c, r.max(9.0), stroke);
-                    painter.text(
-                        c + Vec2::new(8.0, 4.0),
-                        egui::Align2::LEFT_TOP,
-                        format!("{:.0} cm, {:.0} s", a.radius_m * 100.0, a.hold_s),
-                        egui::FontId::proportional(10.0),
-                        stroke.color,
-                    );
-                }
-            }
+            draw_plan(&painter, v, rect, m);
         }
-        let trail: Vec<Pos2> = history
-            .rows
-            .iter()
-            .map(|r| v.to_screen(rect, r[1], r[2]))
-            .collect();
-        if trail.len() > 1 {
-            painter.add(egui::Shape::line(
-                trail,
-                Stroke::new(1.5, Color32::from_rgb(60, 200, 90)),
-            ));
-        }
-        for (i, w) in editor.draft.waypoints.iter().enumerate() {
-            let p = v.to_screen(rect, w.x, w.z);
-            let selected = editor.selected == Some(i);
-            painter.circle(
-                p,
-                6.0,
-                if selected {
-                    Color32::from_rgb(255, 200, 0)
-                } else {
-                    Color32::from_rgb(255, 140, 0)
-                },
-                Stroke::new(1.0, Color32::BLACK),
-            );
-            painter.text(
-                p + Vec2::new(8.0, -8.0),
-                egui::Align2::LEFT_BOTTOM,
-                format!("{}", i + 1),
-                egui::FontId::proportional(12.0),
-                Color32::WHITE,
-            );
-        }
-        if let Some((x, z, th)) = drone {
-            // The body, 0.52 m long, pitched by theta (positive theta tilts the thrust towards +x).
-            let c = v.to_screen(rect, x, z);
-            let half = (0.26 * v.scale(rect).0) as f32;
-            let d = Vec2::new(half * th.cos() as f32, half * th.sin() as f32);
-            painter.line_segment(
-                [c - d, c + d],
-                Stroke::new(4.0, Color32::from_rgb(40, 220, 80)),
-            );
-            let up = Vec2::new(th.sin() as f32, -(th.cos() as f32)) * 12.0;
-            painter.arrow(c, up, Stroke::new(1.5, Color32::WHITE));
-        }
+        draw_flown(&painter, v, rect, editor, history, drone);
+        self.interact(ui, &response, editor);
+    }
+
+    /// Clicks and drags: a drag grabs the waypoint under the point where the button went down and moves it;
+    /// a click selects the waypoint under it, or adds one there (to the decimetre).
+    fn interact(&mut self, ui: &egui::Ui, response: &egui::Response, editor: &mut Editor) {
+        let (v, rect) = (self.view, response.rect);
         // Interaction.
         let nearest = |editor: &Editor, pos: Pos2| {
             editor
@@ -249,5 +145,138 @@ impl XzCanvas {
                 }
             }
         }
+    }
+}
+
+/// The ground and a 1 m grid with its labels.
+fn draw_grid(painter: &egui::Painter, v: View, rect: Rect) {
+    // Ground and a 1 m grid.
+    for xi in (v.x.0.ceil() as i32)..=(v.x.1.floor() as i32) {
+        painter.line_segment(
+            [
+                v.to_screen(rect, xi as f64, v.z.0),
+                v.to_screen(rect, xi as f64, v.z.1),
+            ],
+            Stroke::new(0.5, Color32::from_gray(50)),
+        );
+        painter.text(
+            v.to_screen(rect, xi as f64, v.z.0) + Vec2::new(3.0, -2.0),
+            egui::Align2::LEFT_BOTTOM,
+            if xi == 0 {
+                "x 0 m".to_owned()
+            } else {
+                format!("{xi}")
+            },
+            egui::FontId::proportional(10.0),
+            Color32::from_gray(120),
+        );
+    }
+    for zi in 1..=(v.z.1.floor() as i32) {
+        painter.text(
+            v.to_screen(rect, v.x.0, zi as f64) + Vec2::new(3.0, -2.0),
+            egui::Align2::LEFT_BOTTOM,
+            format!("z {zi} m"),
+            egui::FontId::proportional(10.0),
+            Color32::from_gray(120),
+        );
+    }
+    for zi in 0..=(v.z.1.floor() as i32) {
+        let c = if zi == 0 {
+            Color32::from_rgb(120, 90, 60)
+        } else {
+            Color32::from_gray(50)
+        };
+        painter.line_segment(
+            [
+                v.to_screen(rect, v.x.0, zi as f64),
+                v.to_screen(rect, v.x.1, zi as f64),
+            ],
+            Stroke::new(if zi == 0 { 2.0 } else { 0.5 }, c),
+        );
+    }
+}
+
+/// The planned path of the draft and the acceptance circle of each set-point flown "on arrival".
+fn draw_plan(painter: &egui::Painter, v: View, rect: Rect, m: &Mission) {
+    let path: Vec<Pos2> = m
+        .path(0.25)
+        .into_iter()
+        .map(|(x, z)| v.to_screen(rect, x, z))
+        .collect();
+    painter.add(egui::Shape::line(
+        path,
+        Stroke::new(1.5, Color32::from_rgb(130, 130, 255)),
+    ));
+    // The acceptance circle of each set-point flown "on arrival", with its radius (drawn at least just
+    // outside the set-point's dot, so that a 5 cm circle stays visible).
+    for p in &m.pieces {
+        if let (Some(a), crate::mission::Piece::Hold { x, z }) = (p.arrival, p.piece) {
+            let r = (a.radius_m * v.scale(rect).0) as f32;
+            let c = v.to_screen(rect, x, z);
+            let stroke = Stroke::new(1.0, Color32::from_rgb(255, 220, 120));
+            painter.circle_stroke(c, r.max(9.0), stroke);
+            painter.text(
+                c + Vec2::new(8.0, 4.0),
+                egui::Align2::LEFT_TOP,
+                format!("{:.0} cm, {:.0} s", a.radius_m * 100.0, a.hold_s),
+                egui::FontId::proportional(10.0),
+                stroke.color,
+            );
+        }
+    }
+}
+
+/// The trail flown, the draft's waypoints (numbered, the selected one highlighted) and the drone.
+fn draw_flown(
+    painter: &egui::Painter,
+    v: View,
+    rect: Rect,
+    editor: &Editor,
+    history: &History,
+    drone: Option<(f64, f64, f64)>,
+) {
+    let trail: Vec<Pos2> = history
+        .rows
+        .iter()
+        .map(|r| v.to_screen(rect, r[1], r[2]))
+        .collect();
+    if trail.len() > 1 {
+        painter.add(egui::Shape::line(
+            trail,
+            Stroke::new(1.5, Color32::from_rgb(60, 200, 90)),
+        ));
+    }
+    for (i, w) in editor.draft.waypoints.iter().enumerate() {
+        let p = v.to_screen(rect, w.x, w.z);
+        let selected = editor.selected == Some(i);
+        painter.circle(
+            p,
+            6.0,
+            if selected {
+                Color32::from_rgb(255, 200, 0)
+            } else {
+                Color32::from_rgb(255, 140, 0)
+            },
+            Stroke::new(1.0, Color32::BLACK),
+        );
+        painter.text(
+            p + Vec2::new(8.0, -8.0),
+            egui::Align2::LEFT_BOTTOM,
+            format!("{}", i + 1),
+            egui::FontId::proportional(12.0),
+            Color32::WHITE,
+        );
+    }
+    if let Some((x, z, th)) = drone {
+        // The body, 0.52 m long, pitched by theta (positive theta tilts the thrust towards +x).
+        let c = v.to_screen(rect, x, z);
+        let half = (0.26 * v.scale(rect).0) as f32;
+        let d = Vec2::new(half * th.cos() as f32, half * th.sin() as f32);
+        painter.line_segment(
+            [c - d, c + d],
+            Stroke::new(4.0, Color32::from_rgb(40, 220, 80)),
+        );
+        let up = Vec2::new(th.sin() as f32, -(th.cos() as f32)) * 12.0;
+        painter.arrow(c, up, Stroke::new(1.5, Color32::WHITE));
     }
 }

@@ -684,6 +684,7 @@ impl Loop {
                     self.obs.clock.now_ns(),
                     &self.gains,
                     "gains at the start of the recording",
+                    crate::record::Level::Info,
                 );
                 self.obs.telemetry = Some(t.with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS));
                 self.recording = Some(p);
@@ -737,6 +738,7 @@ impl Loop {
                         at.as_nanos() as i64,
                         &gains,
                         &why,
+                        level,
                     );
                 }
                 // The same line in the window's log (the recording has it as a gains change, above).
@@ -914,7 +916,13 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         clock: SessionClock::default(),
     };
     if let Some(l) = &mut obs.live {
-        crate::record::FlightObserver::gains_changed(l, 0, &cfg.gains, "initial gains");
+        crate::record::FlightObserver::gains_changed(
+            l,
+            0,
+            &cfg.gains,
+            "initial gains",
+            crate::record::Level::Info,
+        );
     }
     let lp_mission = cfg.mission.clone();
     let mut lp = Loop {

@@ -254,7 +254,7 @@ fn fly_on(a: &CheckArgs, rec: &Recording, m: Model) -> Result<(), Failure> {
 fn metric_rows(s: &Summary) -> [(&'static str, &'static str, f64); 11] {
     [
         ("ticks", "", s.ticks as f64),
-        ("flight time", "s", s.sim_time_s),
+        ("mission time", "s", s.mission_time_s),
         ("RMS error after settle", "m", s.rms_position_error_m),
         ("max error after settle", "m", s.max_position_error_m),
         ("RMS error (all)", "m", s.rms_position_error_all_m),

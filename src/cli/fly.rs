@@ -9,7 +9,7 @@ use clap::Args;
 use super::{DroneArgs, Failure};
 use crate::metrics::Summary;
 use crate::mission::Mission;
-use crate::runner::{self, FlyReport, LinkOptions};
+use crate::runner::{self, FlyReport, IdealOptions, LinkOptions};
 use crate::telemetry::{self, Targets};
 
 /// Which vehicle `fly` flies without `--drone`.
@@ -145,7 +145,14 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
         runner::fly_link(&m, gains, &opts, targets).map_err(|f| (f.error, f.report))
     } else {
         let source = runner::gains_source(&m, a.gains.as_deref());
-        runner::fly_ideal_with(&m, gains, &[], &source, targets).map_err(|e| (e, None))
+        runner::fly_ideal(
+            &m,
+            gains,
+            &IdealOptions::from_source(&source),
+            targets,
+            &mut (),
+        )
+        .map_err(|e| (e, None))
     };
     match result {
         Ok(report) => {
@@ -179,7 +186,7 @@ pub fn print_summary(s: &Summary) {
         println!("  metrics                       n/a: no control tick was flown");
         return;
     }
-    println!("  simulated time                {:.3} s", s.sim_time_s);
+    println!("  mission time                  {:.3} s", s.mission_time_s);
     println!(
         "  RMS position error (t >= {:.1} s) {:.6} m",
         s.settle_time_s, s.rms_position_error_m

@@ -1,9 +1,10 @@
-//! The controller: altitude (eqs. 7-8), desired pitch (eq. 18), pitch (eqs. 12-13).
+//! The controller for the XZ plane: the laws of [`super::laws`] composed as the paper does, altitude
+//! (eqs. 7-8), desired pitch (eq. 18), pitch (eqs. 12-13), with the pitch reference filter between them.
 
 use nalgebra::Matrix2;
 
 use super::gains::Gains;
-use super::lyapunov;
+use super::{laws, lyapunov};
 use crate::mission::Reference;
 use crate::model::{self, State};
 use crate::params::{ControlSettings, PhysicalParams};
@@ -182,34 +183,20 @@ impl Controller {
         let exdot = r.xdot - s[model::XDOT];
         let ezdot = r.zdot - s[model::ZDOT];
 
-        // eq. 8
-        let eta_z = r.zddot
-            + g.z.k1 * (g.z.k1 / g.z.k2 * ezdot).tanh()
-            + g.z.k3 * (g.z.k3 / g.z.k4 * ez).tanh();
-        // eq. 18, eta_x
-        let eta_x = r.xddot
-            + g.x.k1 * (g.x.k2 * exdot).tanh()
-            + g.x.k3 * (g.x.k2 * exdot + g.x.k4 * ex).tanh();
-        // eq. 18, theta_d = atan(eta_x / (eta_z + g)); the denominator is floored at 0.1 g so that theta_d
-        // keeps its sign when the altitude loop asks for (near) free fall.
+        let eta_z = laws::tanh_loop(r.zddot, &g.z, ez, ezdot); // eq. 8
+        let eta_x = laws::horizontal_law(r.xddot, &g.x, ex, exdot); // eq. 18
         let theta_max = self.settings.theta_max_rad();
-        let theta_eq18 = (eta_x / (eta_z + grav).max(0.1 * grav)).atan();
-        let theta_d_raw = theta_eq18.clamp(-theta_max, theta_max);
-        let pitch_bound_active = theta_d_raw != theta_eq18;
+        let (theta_d_raw, pitch_bound_active) = laws::desired_tilt(eta_x, eta_z, grav, theta_max); // eq. 18
         let (theta_d, thetadot_d, thetaddot_d) = self.filter.update(theta_d_raw, self.period_s());
 
         let etheta = theta_d - s[model::THETA];
         let ethetadot = thetadot_d - s[model::THETADOT];
-        // eq. 13
-        let eta_theta = thetaddot_d
-            + g.theta.k1 * (g.theta.k1 / g.theta.k2 * ethetadot).tanh()
-            + g.theta.k3 * (g.theta.k3 / g.theta.k4 * etheta).tanh();
-        // eq. 12
-        let tau_theta_nm = p.iyy_kgm2 * eta_theta;
+        let eta_theta = laws::tanh_loop(thetaddot_d, &g.theta, etheta, ethetadot); // eq. 13
+        let tau_theta_nm = p.iyy_kgm2 * eta_theta; // eq. 12
         // eq. 7, with |theta| < pi/2 enforced by flooring cos(theta) at cos(80 deg).
         let cos_theta = s[model::THETA].cos().max(80f64.to_radians().cos());
-        let u_raw = p.mass_kg * (eta_z + grav) / cos_theta;
-        let u_n = u_raw.clamp(0.0, p.u_max_n());
+        let (u_n, thrust_bound_active) =
+            laws::thrust(p.mass_kg, grav, eta_z, cos_theta, p.u_max_n());
         ControlOutput {
             u_n,
             tau_theta_nm,
@@ -221,7 +208,7 @@ impl Controller {
             thetadot_d,
             thetaddot_d,
             error: [ex, ez, etheta, exdot, ezdot, ethetadot],
-            thrust_bound_active: u_n != u_raw,
+            thrust_bound_active,
             pitch_bound_active,
             non_finite,
         }

@@ -118,6 +118,27 @@ fn k1_at_bound(b: f64) -> f64 {
     2.0 * ((1.0 + b).sqrt() - 1.0)
 }
 
+/// The form of a loop's law, which decides how its K4 follows from the others in the linear zone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoopForm {
+    /// `K1 tanh(K1/K2 edot) + K3 tanh(K3/K4 e)` (eqs. 8 and 13): `K4 = K2^2 / 4`.
+    Tanh,
+    /// `K1 tanh(K2 edot) + K3 tanh(K2 edot + K4 e)` (eq. 18): `K4 = (K2 (K1 + K3))^2 / (4 K3)`.
+    Horizontal,
+}
+
+/// One loop of section 3.4: `K1 + K1^2 / 4` exactly on `bound` (the saturated zone critically damped with
+/// `K3 = K1^2 / 4`), `K2` free, and `K4` from the linear zone's critical damping for the loop's `form`.
+pub fn design_loop(bound: f64, k2: f64, form: LoopForm) -> LoopGains {
+    let k1 = k1_at_bound(bound);
+    let k3 = k1 * k1 / 4.0;
+    let k4 = match form {
+        LoopForm::Tanh => k2 * k2 / 4.0,
+        LoopForm::Horizontal => (k2 * (k1 + k3)).powi(2) / (4.0 * k3),
+    };
+    LoopGains { k1, k2, k3, k4 }
+}
+
 /// Section 3.4 in closed form. Fails if a bound is not positive (e.g. `a cos(theta_max) <= 1`).
 pub fn design(p: &PhysicalParams, d: &DesignInputs) -> Result<Gains, String> {
     design_within(p, d, [1.0; 3])
@@ -147,31 +168,9 @@ pub fn design_within(
             ));
         }
     }
-    let kz1 = k1_at_bound(fz * b.b_z);
-    let kz3 = kz1 * kz1 / 4.0;
-    let z = LoopGains {
-        k1: kz1,
-        k2: d.kz2,
-        k3: kz3,
-        k4: d.kz2 * d.kz2 / 4.0,
-    };
-    let kt1 = k1_at_bound(ft * b.b_t);
-    let kt3 = kt1 * kt1 / 4.0;
-    let theta = LoopGains {
-        k1: kt1,
-        k2: d.kt2,
-        k3: kt3,
-        k4: d.kt2 * d.kt2 / 4.0,
-    };
-    let kx1 = k1_at_bound(fx * b.b_x);
-    let kx3 = kx1 * kx1 / 4.0;
-    let kx4 = (d.kx2 * (kx1 + kx3)).powi(2) / (4.0 * kx3);
-    let x = LoopGains {
-        k1: kx1,
-        k2: d.kx2,
-        k3: kx3,
-        k4: kx4,
-    };
+    let z = design_loop(fz * b.b_z, d.kz2, LoopForm::Tanh);
+    let theta = design_loop(ft * b.b_t, d.kt2, LoopForm::Tanh);
+    let x = design_loop(fx * b.b_x, d.kx2, LoopForm::Horizontal);
     Ok(Gains { z, theta, x })
 }
 
@@ -239,75 +238,83 @@ impl Condition {
     }
 }
 
+/// The three section-3.4 conditions of one loop: both critical-damping equalities and the bound; `texts` are
+/// the conditions as written with the loop's own gain names.
+pub fn check_loop(
+    name: &'static str,
+    l: &LoopGains,
+    form: LoopForm,
+    bound: f64,
+    texts: [&'static str; 3],
+) -> [Condition; 3] {
+    let linear = match form {
+        LoopForm::Tanh => (l.k3 * l.k3 / l.k4, (l.k1 * l.k1 / l.k2).powi(2) / 4.0),
+        LoopForm::Horizontal => (l.k1 + l.k3, (4.0 * l.k3 * l.k4).sqrt() / l.k2),
+    };
+    [
+        Condition {
+            loop_name: name,
+            text: texts[0],
+            meaning: "critically damped, saturated zone",
+            lhs: l.k3,
+            rhs: l.k1 * l.k1 / 4.0,
+            relation: Relation::Equal,
+        },
+        Condition {
+            loop_name: name,
+            text: texts[1],
+            meaning: "critically damped, linear zone",
+            lhs: linear.0,
+            rhs: linear.1,
+            relation: Relation::Equal,
+        },
+        Condition {
+            loop_name: name,
+            text: texts[2],
+            meaning: "no actuator saturation",
+            lhs: l.k1 + l.k3,
+            rhs: bound,
+            relation: Relation::AtMost,
+        },
+    ]
+}
+
 /// Every section-3.4 condition on `g`, for the vehicle `p` and design inputs `d`.
 pub fn check(g: &Gains, p: &PhysicalParams, d: &DesignInputs) -> Vec<Condition> {
     let b = bounds(p, d);
-    let per_loop = |name: &'static str,
-                    l: &LoopGains,
-                    texts: [&'static str; 3],
-                    bound: f64,
-                    linear: (f64, f64)| {
-        [
-            Condition {
-                loop_name: name,
-                text: texts[0],
-                meaning: "critically damped, saturated zone",
-                lhs: l.k3,
-                rhs: l.k1 * l.k1 / 4.0,
-                relation: Relation::Equal,
-            },
-            Condition {
-                loop_name: name,
-                text: texts[1],
-                meaning: "critically damped, linear zone",
-                lhs: linear.0,
-                rhs: linear.1,
-                relation: Relation::Equal,
-            },
-            Condition {
-                loop_name: name,
-                text: texts[2],
-                meaning: "no actuator saturation",
-                lhs: l.k1 + l.k3,
-                rhs: bound,
-                relation: Relation::AtMost,
-            },
-        ]
-    };
-    let (z, t, x) = (&g.z, &g.theta, &g.x);
     let mut out = Vec::with_capacity(9);
-    out.extend(per_loop(
+    out.extend(check_loop(
         "z",
-        z,
+        &g.z,
+        LoopForm::Tanh,
+        b.b_z,
         [
             "Kz3 = Kz1^2 / 4",
             "Kz3^2 / Kz4 = (Kz1^2 / Kz2)^2 / 4",
             "Kz1 + Kz3 <= B_z",
         ],
-        b.b_z,
-        (z.k3 * z.k3 / z.k4, (z.k1 * z.k1 / z.k2).powi(2) / 4.0),
     ));
-    out.extend(per_loop(
+    out.extend(check_loop(
         "theta",
-        t,
+        &g.theta,
+        LoopForm::Tanh,
+        b.b_t,
         [
             "Kt3 = Kt1^2 / 4",
             "Kt3^2 / Kt4 = (Kt1^2 / Kt2)^2 / 4",
             "Kt1 + Kt3 <= B_t",
         ],
-        b.b_t,
-        (t.k3 * t.k3 / t.k4, (t.k1 * t.k1 / t.k2).powi(2) / 4.0),
     ));
-    out.extend(per_loop(
+    out.extend(check_loop(
         "x",
-        x,
+        &g.x,
+        LoopForm::Horizontal,
+        b.b_x,
         [
             "Kx3 = Kx1^2 / 4",
             "Kx1 + Kx3 = sqrt(4 Kx3 Kx4) / Kx2",
             "Kx1 + Kx3 <= B_x",
         ],
-        b.b_x,
-        (x.k1 + x.k3, (4.0 * x.k3 * x.k4).sqrt() / x.k2),
     ));
     out
 }

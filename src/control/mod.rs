@@ -4,6 +4,7 @@
 pub mod design;
 pub mod gains;
 pub mod inputs;
+pub mod laws;
 pub mod lyapunov;
 
 mod controller;

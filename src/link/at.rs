@@ -135,6 +135,36 @@ impl Pcmd {
 }
 
 impl AtCommand {
+    /// The command as [`Self::encode`] puts it on the wire, so that decoding the wire gives it back: PCMD
+    /// values sanitized (hover if one is not finite, else each clamped to [-1, 1]), the magnetometer's
+    /// heading clamped, quotes and line ends left out of CONFIG strings.
+    pub fn as_sent(&self) -> Self {
+        let c = |v: f32| {
+            if v.is_finite() {
+                v.clamp(-1.0, 1.0)
+            } else {
+                0.0
+            }
+        };
+        match self {
+            Self::Pcmd(p) => Self::Pcmd(p.sanitized()),
+            Self::PcmdMag {
+                pcmd,
+                psi,
+                psi_accuracy,
+            } => Self::PcmdMag {
+                pcmd: pcmd.sanitized(),
+                psi: c(*psi),
+                psi_accuracy: c(*psi_accuracy),
+            },
+            Self::Config { key, value } => Self::Config {
+                key: strip_quotes(key),
+                value: strip_quotes(value),
+            },
+            other => other.clone(),
+        }
+    }
+
     /// `AT*REF` to take off.
     pub fn takeoff() -> Self {
         Self::Ref {
@@ -271,18 +301,27 @@ impl AtEncoder {
     /// Encodes `commands` in order into as few datagrams as fit, each at most [`MAX_DATAGRAM`] bytes;
     /// a command is never split across datagrams.
     pub fn encode(&mut self, commands: &[AtCommand]) -> Vec<Vec<u8>> {
-        let mut out: Vec<Vec<u8>> = Vec::new();
-        let mut current = Vec::new();
+        self.encode_datagrams(commands)
+            .into_iter()
+            .map(|(bytes, _)| bytes)
+            .collect()
+    }
+
+    /// As [`Self::encode`], each datagram with the commands it carries, as sent ([`AtCommand::as_sent`]).
+    pub fn encode_datagrams(&mut self, commands: &[AtCommand]) -> Vec<(Vec<u8>, Vec<AtCommand>)> {
+        let mut out = Vec::new();
+        let mut current = (Vec::new(), Vec::new());
         for c in commands {
             let text = c.encode(self.next_seq);
             self.next_seq = self.next_seq.wrapping_add(1).max(1);
-            if current.len() + text.len() > MAX_DATAGRAM && !current.is_empty() {
+            if current.0.len() + text.len() > MAX_DATAGRAM && !current.0.is_empty() {
                 out.push(std::mem::take(&mut current));
             }
             // A single command is far below the limit (CONFIG strings are bounded by the caller's keys).
-            current.extend_from_slice(text.as_bytes());
+            current.0.extend_from_slice(text.as_bytes());
+            current.1.push(c.as_sent());
         }
-        if !current.is_empty() {
+        if !current.0.is_empty() {
             out.push(current);
         }
         out
@@ -542,4 +581,47 @@ pub fn ref_request(input: u32) -> RefRequest {
     } else {
         RefRequest::Land
     }
+}
+
+/// An AT command as a person reads it: the wire form without its sequence number, and what it asks.
+pub fn command_text(cmd: &AtCommand) -> String {
+    let wire = cmd.encode(0);
+    let wire = wire.trim_end_matches('\r');
+    // `AT*NAME=0,args` -> `AT*NAME=args`.
+    let bare = match wire.split_once('=') {
+        Some((name, rest)) => match rest.split_once(',') {
+            Some((_, args)) => format!("{name}={args}"),
+            None => name.to_owned(),
+        },
+        None => wire.to_owned(),
+    };
+    let gloss = match cmd {
+        AtCommand::Ref { input } => match ref_request(*input) {
+            RefRequest::TakeOff => "take off",
+            RefRequest::Land => "land / stay landed",
+            RefRequest::Emergency => "emergency (motors off, or its reset)",
+        }
+        .to_owned(),
+        AtCommand::Pcmd(p) | AtCommand::PcmdMag { pcmd: p, .. } => {
+            if p.flag & PCMD_PROGRESSIVE != 0 {
+                "progressive: the values are flown".to_owned()
+            } else {
+                "hover in place: values ignored".to_owned()
+            }
+        }
+        AtCommand::Ftrim => "flat trim".to_owned(),
+        AtCommand::Config { .. } => "set a configuration key".to_owned(),
+        AtCommand::ConfigIds { .. } => "configuration ids".to_owned(),
+        AtCommand::Ctrl { mode: 4, .. } => "send the configuration on TCP 5559".to_owned(),
+        AtCommand::Ctrl { mode: 5, .. } => "acknowledge".to_owned(),
+        AtCommand::Ctrl { .. } => "control mode".to_owned(),
+        AtCommand::Comwdg => "reset the watchdog".to_owned(),
+        AtCommand::Calib { .. } => "calibrate".to_owned(),
+    };
+    if matches!(cmd, AtCommand::Pcmd(_) | AtCommand::PcmdMag { .. }) {
+        // Only the mode: the values are `commands/*`.
+        let name = bare.split('=').next().unwrap_or("AT*PCMD");
+        return format!("{name} ({gloss})");
+    }
+    format!("{bare} ({gloss})")
 }

@@ -75,13 +75,16 @@ pub enum Dest {
     Navdata,
 }
 
-/// A datagram to send.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// A datagram to send, with what it says.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Transmit {
     /// Destination port.
     pub dest: Dest,
     /// Bytes.
     pub payload: Vec<u8>,
+    /// The AT commands the payload carries, in order and as sent (none for the navdata wake-up), so that
+    /// an observer need not decode what the link has just encoded.
+    pub commands: Vec<AtCommand>,
 }
 
 /// A failsafe that fired.
@@ -846,10 +849,11 @@ impl LinkClient {
         });
         self.queued.push(AtCommand::Pcmd(Pcmd::HOVER));
         let cmds = std::mem::take(&mut self.queued);
-        for payload in self.encoder.encode(&cmds) {
+        for (payload, commands) in self.encoder.encode_datagrams(&cmds) {
             self.transmits.push_back(Transmit {
                 dest: Dest::At,
                 payload,
+                commands,
             });
         }
         self.closed = true;
@@ -875,6 +879,7 @@ impl LinkClient {
             self.transmits.push_back(Transmit {
                 dest: Dest::Navdata,
                 payload: WAKE_UP.to_vec(),
+                commands: Vec::new(),
             });
             if self.phase == Phase::AwaitAck {
                 self.send_config();
@@ -929,10 +934,11 @@ impl LinkClient {
         }
         if !self.queued.is_empty() {
             let cmds = std::mem::take(&mut self.queued);
-            for payload in self.encoder.encode(&cmds) {
+            for (payload, commands) in self.encoder.encode_datagrams(&cmds) {
                 self.transmits.push_back(Transmit {
                     dest: Dest::At,
                     payload,
+                    commands,
                 });
             }
         }

@@ -244,6 +244,16 @@ pub struct EmulatedDrone {
     deaf_altitude_m: Option<f64>,
 }
 
+/// What the onboard loops are asked for at one step: pitch and roll (rad), vertical speed (m/s), yaw rate
+/// (rad/s).
+#[derive(Debug, Clone, Copy, Default)]
+struct LoopCommands {
+    theta: f64,
+    phi: f64,
+    vz: f64,
+    yaw_rate: f64,
+}
+
 impl EmulatedDrone {
     /// A drone on the ground at the origin, booted (bootstrap navdata), battery full.
     pub fn new(cfg: EmulatorConfig) -> Self {
@@ -519,8 +529,30 @@ control:flying_mode = 0
     pub fn step(&mut self, now: Duration, dt: Duration) {
         self.time = now;
         let h = dt.as_secs_f64();
-        let g = self.cfg.params.gravity_mps2;
-        // Injected faults: a motor cutout after take-off, a deaf sonar, angles out of range.
+        self.inject_faults(now);
+        self.watchdog(now);
+        let motors = matches!(
+            self.control,
+            ControlState::Flying
+                | ControlState::Hovering
+                | ControlState::TakingOff
+                | ControlState::Landing
+        );
+        self.drain_battery(motors, h);
+        let cmd = self.loop_commands();
+        if !motors {
+            self.fall(h);
+            return;
+        }
+        self.fly_body(now, h, cmd);
+        // IMU drift: a random walk of the body-velocity bias.
+        let walk = self.cfg.velocity_bias_walk * h.sqrt();
+        self.bias[0] += walk * self.rng.normal();
+        self.bias[1] += walk * self.rng.normal();
+    }
+
+    /// Injected faults: a motor cutout after take-off, a deaf sonar, angles out of range.
+    fn inject_faults(&mut self, now: Duration) {
         if let (Some(after), Some(t0)) = (self.cfg.cutout_after_takeoff_s, self.took_off_at)
             && now.saturating_sub(t0).as_secs_f64() >= after
             && !self.emergency
@@ -538,7 +570,10 @@ control:flying_mode = 0
         if (self.truth.theta.abs() > limit || self.truth.phi.abs() > limit) && !self.emergency {
             self.cut(EmergencyCause::Angles);
         }
-        // The 2 s watchdog: no command for 2 s while airborne -> communication lost, land.
+    }
+
+    /// The 2 s watchdog: no command for 2 s while airborne -> communication lost, land.
+    fn watchdog(&mut self, now: Duration) {
         if let Some(t) = self.last_at
             && now.saturating_sub(t) > Duration::from_secs(2)
             && matches!(
@@ -549,15 +584,12 @@ control:flying_mode = 0
             self.com_lost = true;
             self.control = ControlState::Landing;
         }
-        let motors = matches!(
-            self.control,
-            ControlState::Flying
-                | ControlState::Hovering
-                | ControlState::TakingOff
-                | ControlState::Landing
-        );
-        // The battery drains by the energy drawn: the rotors' power under the last step's thrust (each a
-        // quarter of it) climbing at the speed along the thrust axis, and the avionics' always.
+    }
+
+    /// The battery drains by the energy drawn: the rotors' power under the last step's thrust (each a
+    /// quarter of it) climbing at the speed along the thrust axis, and the avionics' always. Empty, the drone
+    /// lands.
+    fn drain_battery(&mut self, motors: bool, h: f64) {
         let rotor_n = if motors {
             self.cfg.params.mass_kg * self.thrust_per_kg / 4.0
         } else {
@@ -580,35 +612,39 @@ control:flying_mode = 0
         if motors && self.battery <= 0.0 {
             self.control = ControlState::Landing;
         }
-        // Commands of the onboard loops.
-        let (mut theta_cmd, mut phi_cmd, mut vz_cmd, mut yaw_rate_cmd) = (0.0, 0.0, 0.0, 0.0);
+    }
+
+    /// What the onboard loops are asked for now by the control state and the last PCMD, with the ceiling
+    /// `control:altitude_max` (no climb once the climb left to brake would pass it).
+    fn loop_commands(&mut self) -> LoopCommands {
+        let mut cmd = LoopCommands::default();
         let t = &self.truth;
         let (c, s) = (t.psi.cos(), t.psi.sin());
-        // Body-frame horizontal velocity: forward and right.
+        // Body-frame horizontal velocity: forward and left.
         let v_fwd = t.vel[0] * c + t.vel[1] * s;
         let v_left = -t.vel[0] * s + t.vel[1] * c;
         match self.control {
             ControlState::TakingOff => {
                 // Climb at 0.7 m/s and stop climbing where the vertical-speed loop, left to brake on its own
                 // (first order: it travels v T further), comes to rest at the take-off altitude.
-                vz_cmd = 0.7;
+                cmd.vz = 0.7;
                 if t.pos[2] + t.vel[2] * self.cfg.vz_time_constant_s >= self.cfg.takeoff_altitude_m
                 {
-                    vz_cmd = 0.0;
+                    cmd.vz = 0.0;
                     self.control = ControlState::Hovering;
                 }
             }
             ControlState::Landing => {
-                vz_cmd = -0.5;
+                cmd.vz = -0.5;
             }
             ControlState::Flying | ControlState::Hovering => {
                 let p = self.pcmd;
                 if p.flag & at::PCMD_PROGRESSIVE != 0 {
                     self.control = ControlState::Flying;
-                    theta_cmd = -(p.pitch as f64) * self.cfg.euler_angle_max_rad;
-                    phi_cmd = p.roll as f64 * self.cfg.euler_angle_max_rad;
-                    vz_cmd = p.gaz as f64 * self.cfg.control_vz_max_mmps * 1e-3;
-                    yaw_rate_cmd = p.yaw as f64 * self.cfg.control_yaw_rad_s;
+                    cmd.theta = -(p.pitch as f64) * self.cfg.euler_angle_max_rad;
+                    cmd.phi = p.roll as f64 * self.cfg.euler_angle_max_rad;
+                    cmd.vz = p.gaz as f64 * self.cfg.control_vz_max_mmps * 1e-3;
+                    cmd.yaw_rate = p.yaw as f64 * self.cfg.control_yaw_rad_s;
                 } else {
                     // Hover in place: the onboard loop brakes the horizontal velocity.
                     self.control = ControlState::Hovering;
@@ -616,43 +652,54 @@ control:flying_mode = 0
                         (-0.5 * v)
                             .clamp(-self.cfg.euler_angle_max_rad, self.cfg.euler_angle_max_rad)
                     };
-                    theta_cmd = brake(v_fwd);
-                    phi_cmd = -brake(v_left);
+                    cmd.theta = brake(v_fwd);
+                    cmd.phi = -brake(v_left);
                 }
             }
             _ => {}
         }
-        // The ceiling `control:altitude_max`: no climb once the climb left to brake would pass it.
         let ceiling_m = self.cfg.altitude_max_mm * 1e-3;
+        let t = &self.truth;
         if t.pos[2] + t.vel[2].max(0.0) * self.cfg.vz_time_constant_s >= ceiling_m {
-            vz_cmd = vz_cmd.min(0.0);
+            cmd.vz = cmd.vz.min(0.0);
         }
+        cmd
+    }
+
+    /// Motors off: in the air the drone falls (drag-free), on the ground it rests.
+    fn fall(&mut self, h: f64) {
+        let g = self.cfg.params.gravity_mps2;
         let t = &mut self.truth;
-        if !motors {
-            // Motors off: in the air the drone falls (drag-free), on the ground it rests.
-            if t.pos[2] > 0.0 {
-                t.vel[2] -= g * h;
-                for i in 0..3 {
-                    t.pos[i] += t.vel[i] * h;
-                }
+        if t.pos[2] > 0.0 {
+            t.vel[2] -= g * h;
+            for i in 0..3 {
+                t.pos[i] += t.vel[i] * h;
             }
-            if t.pos[2] <= 0.0 {
-                t.pos[2] = 0.0;
-                t.vel = [0.0; 3];
-                t.theta += (0.0 - t.theta) * (h / 0.05).min(1.0);
-                t.phi += (0.0 - t.phi) * (h / 0.05).min(1.0);
-            }
-            return;
         }
-        // Onboard loops, first order.
+        if t.pos[2] <= 0.0 {
+            t.pos[2] = 0.0;
+            t.vel = [0.0; 3];
+            t.theta += (0.0 - t.theta) * (h / 0.05).min(1.0);
+            t.phi += (0.0 - t.phi) * (h / 0.05).min(1.0);
+        }
+    }
+
+    /// Motors on: the onboard loops (first order) answer `cmd`, and the body moves under its thrust, drag
+    /// and the gust; the ceiling holds and the ground stops a descent (a landing ends there).
+    fn fly_body(&mut self, now: Duration, h: f64, cmd: LoopCommands) {
+        let g = self.cfg.params.gravity_mps2;
+        let ceiling_m = self.cfg.altitude_max_mm * 1e-3;
+        let t = &mut self.truth;
+        // The heading the commands were computed at.
+        let (c, s) = (t.psi.cos(), t.psi.sin());
         let tau = self.cfg.tilt_time_constant_s;
-        t.theta += (theta_cmd - t.theta) * h / tau;
-        t.phi += (phi_cmd - t.phi) * h / tau;
-        let psi_acc = 10.0 * (yaw_rate_cmd - t.psi_rate);
+        t.theta += (cmd.theta - t.theta) * h / tau;
+        t.phi += (cmd.phi - t.phi) * h / tau;
+        let psi_acc = 10.0 * (cmd.yaw_rate - t.psi_rate);
         t.psi_rate += psi_acc * h;
         // Yaw as the drone reports it: wrapped to (-180, 180] degrees.
         t.psi = crate::model::wrap_pi(t.psi + t.psi_rate * h);
-        let zdd = (vz_cmd - t.vel[2]) / self.cfg.vz_time_constant_s;
+        let zdd = (cmd.vz - t.vel[2]) / self.cfg.vz_time_constant_s;
         // Thrust per unit mass that gives this vertical acceleration at this attitude.
         let thrust = (zdd + g) / (t.theta.cos() * t.phi.cos()).max(0.2);
         self.thrust_per_kg = thrust.max(0.0);
@@ -685,10 +732,6 @@ control:flying_mode = 0
                 t.phi = 0.0;
             }
         }
-        // IMU drift: a random walk of the body-velocity bias.
-        let walk = self.cfg.velocity_bias_walk * h.sqrt();
-        self.bias[0] += walk * self.rng.normal();
-        self.bias[1] += walk * self.rng.normal();
     }
 
     /// The navdata packet the drone sends now.

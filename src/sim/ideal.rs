@@ -3,10 +3,10 @@
 
 use crate::control::{Controller, Gains};
 use crate::link::events::FlightEvent;
-use crate::link::flight::{profile_event, switch_profile};
-use crate::mission::{Advance, Mission, Sequencer};
+use crate::link::flight::MissionTick;
+use crate::mission::{Advance, Mission};
 use crate::model::{self, Plant, State};
-use crate::record::{FlightObserver, TickRecord};
+use crate::record::{FlightObserver, Level, TickRecord};
 
 /// A flight of a mission on the ideal PVTOL plant.
 #[derive(Debug, Clone)]
@@ -18,14 +18,11 @@ pub struct IdealFlight {
     pub plant: Plant,
     tick: u64,
     last_tick: u64,
-    /// The set-points flown "on arrival".
-    seq: Sequencer,
+    /// The tick every flight shares: the gain profile in force and the set-points flown "on arrival".
+    mt: MissionTick,
     /// A set-point timed out with `on_timeout = "abort"`: the mission ended there.
     aborted: bool,
     events: Vec<(i64, FlightEvent)>,
-    /// The gains of the mission's profiles, in its order, and the one in force.
-    profiles: Vec<Gains>,
-    profile: Option<usize>,
 }
 
 impl IdealFlight {
@@ -49,17 +46,15 @@ impl IdealFlight {
             plant: Plant::new(mission.params, state),
             tick: 0,
             last_tick,
-            seq: Sequencer::default(),
+            mt: MissionTick::default(),
             aborted: false,
             events: Vec::new(),
-            profiles: Vec::new(),
-            profile: None,
         }
     }
 
     /// The gains of the mission's `[profiles]`, in its order (the flight switches at segment boundaries).
     pub fn with_profiles(mut self, profiles: Vec<Gains>) -> Self {
-        self.profiles = profiles;
+        self.mt = MissionTick::new(profiles);
         self
     }
 
@@ -88,27 +83,23 @@ impl IdealFlight {
         let period_ns = self.mission.control.control_period_ns();
         let t_ns = self.tick as i64 * period_ns;
         // The mission's timeline runs ahead of its clock by what arrivals skipped.
-        let skip_ns = (self.seq.skip_s * 1e9).round() as i64;
+        let skip_ns = (self.mt.seq.skip_s * 1e9).round() as i64;
         let tau_ns = t_ns + skip_ns;
         if self.aborted || tau_ns > self.last_tick as i64 * period_ns {
             return None;
         }
         let tau_s = tau_ns as f64 * 1e-9;
-        let switched = switch_profile(
-            &self.mission,
-            &self.profiles,
-            &mut self.profile,
-            tau_s,
-            &mut self.controller,
-        );
         let reference = self.mission.reference(tau_s);
-        let record = TickRecord::compute(
+        let out = self.mt.step(
+            &self.mission,
             &mut self.controller,
             self.tick,
             t_ns,
+            Some(tau_s),
             self.plant.state,
             reference,
         );
+        let record = out.record;
         // Zero-order hold until the next tick, in physics steps (the last one shortened if needed).
         let h_ns = self.mission.control.physics_step_ns();
         let mut done = 0;
@@ -118,15 +109,9 @@ impl IdealFlight {
             done += h;
         }
         self.tick += 1;
-        if let Some(sw) = switched {
-            let e = profile_event(&self.mission, sw, self.profiles[sw.0], &record);
-            self.events.push((t_ns, e));
-        }
-        let (x, z) = (record.state[model::X], record.state[model::Z]);
-        if let Some(a) = self.seq.update(&self.mission, tau_s, x, z) {
-            self.aborted = matches!(a, Advance::TimedOut { abort: true, .. });
-            self.events.push((t_ns, FlightEvent::of_advance(a)));
-        }
+        self.aborted = matches!(out.advance, Some(Advance::TimedOut { abort: true, .. }));
+        self.events
+            .extend(out.events.into_iter().map(|e| (t_ns, e)));
         Some(record)
     }
 
@@ -137,7 +122,7 @@ impl IdealFlight {
 
     /// Flies the whole mission, as fast as the machine allows.
     pub fn run(&mut self, observer: &mut dyn FlightObserver) {
-        observer.gains_changed(0, self.controller.gains(), "initial gains");
+        observer.gains_changed(0, self.controller.gains(), "initial gains", Level::Info);
         while let Some(r) = self.step() {
             observer.tick(&r);
             for (t_ns, e) in self.take_events() {

@@ -1,13 +1,10 @@
-//! Helpers shared by the integration tests.
-#![allow(dead_code)]
+//! Helpers shared by the simulated-time and the real-time test binaries (each binary's own helpers live
+//! beside its tests: `tests/sim/support.rs`, `tests/realtime/support.rs`).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use pvtol_station::mission::Mission;
-
-pub mod sim_drone;
-pub mod ui;
 
 /// A shipped mission, by file name.
 pub fn mission(name: &str) -> Mission {
@@ -79,59 +76,25 @@ pub const UNATTENDED_FLIGHT: [&str; 11] = [
     "landed",
 ];
 
-/// The durations of the smooth moves (bridges into and out of the mission) a flight reported, s.
-pub fn bridges_s(rec: &pvtol_station::telemetry::DroneRecorder) -> Vec<f64> {
-    rec.events
-        .iter()
-        .filter_map(|(_, e)| match e {
-            pvtol_station::link::events::FlightEvent::SmoothMove { duration_s, .. } => {
-                Some(*duration_s)
-            }
-            _ => None,
-        })
-        .collect()
+/// Running a command in a test: its output once it ended, and the success asserted with what it printed.
+pub trait RunExt {
+    /// Runs the command to its end and asserts that it succeeded, showing its stdout and stderr if it did
+    /// not.
+    fn run_ok(&mut self) -> std::process::Output;
 }
 
-/// The control ticks at 200 Hz of a mission of `span_s` flown with the bridges `rec` reports, both ends
-/// included, give or take the one a bridge's end may add.
-pub fn assert_ticks(ticks: u64, span_s: f64, rec: &pvtol_station::telemetry::DroneRecorder) {
-    let total = span_s + bridges_s(rec).iter().sum::<f64>();
-    let expected = (total * 200.0).floor() as i64 + 1;
-    assert!(
-        (ticks as i64 - expected).abs() <= 1,
-        "{ticks} ticks, expected {expected} for {total} s of mission and bridges"
-    );
-}
-
-/// Whether `ticks` at 200 Hz match a mission of `span_s` plus the smooth moves a `fly --json` report's events
-/// name (their durations are in the text, to 0.1 s: within 20 ticks).
-pub fn ticks_match_json(ticks: u64, span_s: f64, report: &serde_json::Value) -> bool {
-    let bridges_s: f64 = report["events"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter(|e| e["event"] == "smooth_move")
-        .filter_map(|e| {
-            e["text"]
-                .as_str()?
-                .rsplit(" over ")
-                .next()?
-                .trim_end_matches(" s")
-                .parse::<f64>()
-                .ok()
-        })
-        .sum();
-    (ticks as f64 - (span_s + bridges_s) * 200.0).abs() <= 20.0
-}
-
-/// What a test's recording says about its flight (a test rig, not reproducible).
-pub fn test_info(m: &Mission) -> pvtol_station::telemetry::info::FlightInfo {
-    pvtol_station::telemetry::info::FlightInfo::new(
-        m,
-        &pvtol_station::control::default_gains(),
-        "test",
-        pvtol_station::telemetry::info::ModelInfo::Window {
-            vehicle: "test rig".into(),
-        },
-    )
+impl RunExt for Command {
+    fn run_ok(&mut self) -> std::process::Output {
+        let out = self
+            .output()
+            .unwrap_or_else(|e| panic!("{self:?} did not start: {e}"));
+        assert!(
+            out.status.success(),
+            "{self:?} ended with {}\n--- stdout\n{}\n--- stderr\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out
+    }
 }

@@ -228,62 +228,9 @@ impl GainsPanel {
         for (l, (loop_name, short)) in LOOP_NAMES.into_iter().enumerate() {
             ui.label(RichText::new(format!("[{loop_name}]")).strong());
             for i in 1..=4 {
-                let Some(before) = self
-                    .gains
-                    .loop_gains(loop_name)
-                    .map(|g| g.as_array()[i - 1])
-                else {
-                    continue;
-                };
-                let (lo, hi) = self.range(l, i);
-                let name = format!("K{short}{i}");
-                ui.horizontal(|ui| {
-                    let label = ui.label(&name);
-                    let mut typed = before;
-                    let r = ui
-                        .add(
-                            egui::DragValue::new(&mut typed)
-                                .speed(before.abs() * 0.005 + 1e-3)
-                                .max_decimals(6),
-                        )
-                        .labelled_by(label.id)
-                        .on_hover_text(format!("{name}: from {lo:.4} to {hi:.4}"));
-                    let mut slid = before;
-                    let s = ui.add(
-                        egui::Slider::new(&mut slid, lo..=hi)
-                            .show_value(false)
-                            .logarithmic(true)
-                            .clamping(egui::SliderClamping::Edits),
-                    );
-                    s.widget_info(|| {
-                        egui::WidgetInfo::slider(true, slid, format!("{name} slider"))
-                    });
-                    if !(lo..=hi).contains(&before) {
-                        ui.colored_label(AMBER, "outside its range")
-                            .on_hover_text(format!("{name}: from {lo:.4} to {hi:.4}"));
-                    }
-                    let after = if r.changed() && typed != before {
-                        if !(typed.is_finite() && (lo..=hi).contains(&typed)) {
-                            self.message = Some((
-                                false,
-                                format!(
-                                    "{name} = {typed} refused: its range is {lo:.4} to {hi:.4} (a decade either side of the section-3.4 design for this vehicle)"
-                                ),
-                            ));
-                            return;
-                        }
-                        typed
-                    } else if s.changed() && slid != before {
-                        slid
-                    } else {
-                        return;
-                    };
-                    let mut g = self.gains;
-                    if let Some(v) = g.loop_gains_mut(loop_name).and_then(|x| x.get_mut(i)) {
-                        *v = after;
-                    }
-                    edit = Some((g, format!("{name} {before} -> {after} (window)")));
-                });
+                if let Some(e) = self.gain_row(ui, l, loop_name, short, i) {
+                    edit = Some(e);
+                }
             }
             for c in conditions.iter().filter(|c| c.loop_name == loop_name) {
                 let color = if c.holds() { GREEN } else { RED };
@@ -297,6 +244,87 @@ impl GainsPanel {
             self.propose(sh, g, why);
         }
         ui.separator();
+        self.design_ui(ui, sh, &p);
+        self.file_ui(ui, sh);
+        let mission = sh.snap.map(|s| &*s.mission);
+        let action = egui::CollapsingHeader::new("Tune (certified gain sets)")
+            .default_open(false)
+            .show(ui, |ui| self.tune.ui(ui, mission))
+            .body_returned
+            .flatten();
+        if let Some(super::tune::TuneAction::Apply(g, why)) = action {
+            self.propose(sh, g, format!("{why} (window)"));
+        }
+    }
+
+    /// One gain's field and slider: the gain set it makes with the reason, when the operator changed it.
+    fn gain_row(
+        &mut self,
+        ui: &mut egui::Ui,
+        l: usize,
+        loop_name: &'static str,
+        short: &str,
+        i: usize,
+    ) -> Option<(Gains, String)> {
+        let before = self
+            .gains
+            .loop_gains(loop_name)
+            .map(|g| g.as_array()[i - 1])?;
+        let mut edit = None;
+        let (lo, hi) = self.range(l, i);
+        let name = format!("K{short}{i}");
+        ui.horizontal(|ui| {
+            let label = ui.label(&name);
+            let mut typed = before;
+            let r = ui
+                .add(
+                    egui::DragValue::new(&mut typed)
+                        .speed(before.abs() * 0.005 + 1e-3)
+                        .max_decimals(6),
+                )
+                .labelled_by(label.id)
+                .on_hover_text(format!("{name}: from {lo:.4} to {hi:.4}"));
+            let mut slid = before;
+            let s = ui.add(
+                egui::Slider::new(&mut slid, lo..=hi)
+                    .show_value(false)
+                    .logarithmic(true)
+                    .clamping(egui::SliderClamping::Edits),
+            );
+            s.widget_info(|| {
+                egui::WidgetInfo::slider(true, slid, format!("{name} slider"))
+            });
+            if !(lo..=hi).contains(&before) {
+                ui.colored_label(AMBER, "outside its range")
+                    .on_hover_text(format!("{name}: from {lo:.4} to {hi:.4}"));
+            }
+            let after = if r.changed() && typed != before {
+                if !(typed.is_finite() && (lo..=hi).contains(&typed)) {
+                    self.message = Some((
+                        false,
+                        format!(
+                            "{name} = {typed} refused: its range is {lo:.4} to {hi:.4} (a decade either side of the section-3.4 design for this vehicle)"
+                        ),
+                    ));
+                    return;
+                }
+                typed
+            } else if s.changed() && slid != before {
+                slid
+            } else {
+                return;
+            };
+            let mut g = self.gains;
+            if let Some(v) = g.loop_gains_mut(loop_name).and_then(|x| x.get_mut(i)) {
+                *v = after;
+            }
+            edit = Some((g, format!("{name} {before} -> {after} (window)")));
+        });
+        edit
+    }
+
+    /// The section-3.4 design's inputs and Design, and the reset to the last saved set.
+    fn design_ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>, p: &PhysicalParams) {
         ui.label(RichText::new("Design (section 3.4)").strong());
         let mut theta_deg = self.inputs.theta_max_rad.to_degrees();
         ui.add(egui::Slider::new(&mut self.inputs.a, 1.1..=4.0).text("a"));
@@ -307,7 +335,7 @@ impl GainsPanel {
         ui.add(egui::Slider::new(&mut self.inputs.kx2, 0.1..=10.0).text("Kx2"));
         ui.horizontal(|ui| {
             if ui.button("Design").clicked() {
-                match design::design(&p, &self.inputs) {
+                match design::design(p, &self.inputs) {
                     Ok(g) => {
                         self.propose(sh, g, "section-3.4 design (window)".into());
                         self.message = Some((true, "designed".into()));
@@ -323,6 +351,10 @@ impl GainsPanel {
                 );
             }
         });
+    }
+
+    /// Where the gains came from, and saving and loading a gains file.
+    fn file_ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
         ui.label(format!("in use: {}", self.source));
         ui.horizontal(|ui| {
             let l = ui.label("Gains file");
@@ -356,15 +388,6 @@ impl GainsPanel {
         }
         if let Some((ok, m)) = &self.message {
             ui.colored_label(if *ok { GREEN } else { RED }, m);
-        }
-        let mission = sh.snap.map(|s| &*s.mission);
-        let action = egui::CollapsingHeader::new("Tune (certified gain sets)")
-            .default_open(false)
-            .show(ui, |ui| self.tune.ui(ui, mission))
-            .body_returned
-            .flatten();
-        if let Some(super::tune::TuneAction::Apply(g, why)) = action {
-            self.propose(sh, g, format!("{why} (window)"));
         }
     }
 

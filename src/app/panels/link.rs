@@ -3,7 +3,7 @@
 use egui::RichText;
 
 use super::{AMBER, GREEN, RED, Shared, gated_button, level, phase_name};
-use crate::app::flight_loop::{Command, Connection, FaultKnobs};
+use crate::app::flight_loop::{Command, Connection, FaultKnobs, Snapshot};
 use crate::link::config::ConfigKey;
 use crate::link::flight::Check;
 use crate::link::udp::DroneAddress;
@@ -86,25 +86,39 @@ impl LinkPanel {
             ui.radio_value(&mut self.use_udp, true, "AR.Drone over UDP");
         });
         if self.use_udp {
-            ui.horizontal(|ui| {
-                let l = ui.label("Drone address");
-                ui.add(egui::TextEdit::singleline(&mut self.address).desired_width(120.0))
-                    .labelled_by(l.id);
-            });
-            ui.horizontal(|ui| {
-                let l = ui.label("AT port");
-                ui.add(egui::DragValue::new(&mut self.at_port).range(1..=65535))
-                    .labelled_by(l.id);
-                let l = ui.label("Navdata port");
-                ui.add(egui::DragValue::new(&mut self.navdata_port).range(1..=65535))
-                    .labelled_by(l.id);
-            });
-            ui.horizontal(|ui| {
-                let l = ui.label("Configuration port (TCP)");
-                ui.add(egui::DragValue::new(&mut self.config_port).range(1..=65535))
-                    .labelled_by(l.id);
-            });
+            self.address_ui(ui);
         }
+        self.connect_ui(ui, sh, connection);
+        if let Some(s) = sh.snap.filter(|s| s.connection.is_some()) {
+            status_ui(ui, s);
+        }
+        self.faults_ui(ui, sh, connection);
+    }
+
+    /// The drone's address and ports.
+    fn address_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let l = ui.label("Drone address");
+            ui.add(egui::TextEdit::singleline(&mut self.address).desired_width(120.0))
+                .labelled_by(l.id);
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("AT port");
+            ui.add(egui::DragValue::new(&mut self.at_port).range(1..=65535))
+                .labelled_by(l.id);
+            let l = ui.label("Navdata port");
+            ui.add(egui::DragValue::new(&mut self.navdata_port).range(1..=65535))
+                .labelled_by(l.id);
+        });
+        ui.horizontal(|ui| {
+            let l = ui.label("Configuration port (TCP)");
+            ui.add(egui::DragValue::new(&mut self.config_port).range(1..=65535))
+                .labelled_by(l.id);
+        });
+    }
+
+    /// Full navdata, Connect and Disconnect, and an address that did not parse.
+    fn connect_ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>, connection: Option<Connection>) {
         ui.checkbox(&mut self.full_navdata, "Full navdata (200 Hz)")
             .on_hover_text("at the next connect; the demo stream is 15 Hz");
         ui.horizontal(|ui| {
@@ -137,36 +151,10 @@ impl LinkPanel {
         if let Some(e) = &self.address_error {
             ui.colored_label(RED, e);
         }
-        if let Some(s) = sh.snap.filter(|s| s.connection.is_some()) {
-            let state = s
-                .control_state
-                .map_or("unknown".to_owned(), |c| format!("{c:?}"));
-            ui.label(format!("State: {state}   phase: {}", phase_name(s.phase)));
-            let b = s.battery_percent.unwrap_or(f64::NAN);
-            ui.colored_label(level(b, 30.0, 15.0, false), format!("Battery: {b:.0} %"));
-            let h = s.health;
-            ui.colored_label(
-                level(h.rate_hz, 10.0, 5.0, false),
-                format!("Navdata rate: {:.1} Hz", h.rate_hz),
-            );
-            ui.colored_label(
-                level(h.loss * 100.0, 5.0, 20.0, true),
-                format!("Loss: {:.1} %", h.loss * 100.0),
-            );
-            ui.colored_label(
-                level(h.age_ms, 150.0, 300.0, true),
-                format!("Last packet: {:.0} ms ago", h.age_ms),
-            );
-            ui.label(RichText::new("Pre-flight checklist").strong());
-            for i in &s.preflight {
-                let (color, mark) = match i.check {
-                    Check::Pass => (GREEN, "ok"),
-                    Check::Wait => (AMBER, "wait"),
-                    Check::Fail => (RED, "FAIL"),
-                };
-                ui.colored_label(color, format!("[{mark}] {}: {}", i.name, i.text));
-            }
-        }
+    }
+
+    /// The emulator's fault knobs: at the next connection, and now.
+    fn faults_ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>, connection: Option<Connection>) {
         ui.separator();
         ui.label(RichText::new("Emulator faults").strong());
         // Only for the emulated drone: enabled while it is flown, or chosen for the next connection.
@@ -243,5 +231,37 @@ impl LinkPanel {
         if changed {
             sh.send(Command::Faults(*k));
         }
+    }
+}
+
+/// The connected drone's state, battery and link health, and the pre-flight checklist.
+fn status_ui(ui: &mut egui::Ui, s: &Snapshot) {
+    let state = s
+        .control_state
+        .map_or("unknown".to_owned(), |c| format!("{c:?}"));
+    ui.label(format!("State: {state}   phase: {}", phase_name(s.phase)));
+    let b = s.battery_percent.unwrap_or(f64::NAN);
+    ui.colored_label(level(b, 30.0, 15.0, false), format!("Battery: {b:.0} %"));
+    let h = s.health;
+    ui.colored_label(
+        level(h.rate_hz, 10.0, 5.0, false),
+        format!("Navdata rate: {:.1} Hz", h.rate_hz),
+    );
+    ui.colored_label(
+        level(h.loss * 100.0, 5.0, 20.0, true),
+        format!("Loss: {:.1} %", h.loss * 100.0),
+    );
+    ui.colored_label(
+        level(h.age_ms, 150.0, 300.0, true),
+        format!("Last packet: {:.0} ms ago", h.age_ms),
+    );
+    ui.label(RichText::new("Pre-flight checklist").strong());
+    for i in &s.preflight {
+        let (color, mark) = match i.check {
+            Check::Pass => (GREEN, "ok"),
+            Check::Wait => (AMBER, "wait"),
+            Check::Fail => (RED, "FAIL"),
+        };
+        ui.colored_label(color, format!("[{mark}] {}: {}", i.name, i.text));
     }
 }

@@ -174,6 +174,57 @@ impl TuneSection {
         let Some(r) = self.result.clone() else {
             return action;
         };
+        self.front_ui(ui, &r);
+        ui.horizontal(|ui| {
+            for (name, i) in [
+                ("eco", r.eco),
+                ("balanced", r.balanced),
+                ("aggressive", r.aggressive),
+            ] {
+                if ui.button(format!("Apply {name}")).clicked() {
+                    action = Some(TuneAction::Apply(
+                        r.candidates[i].gains,
+                        format!("tuned: {name}"),
+                    ));
+                }
+            }
+            if let Some(i) = self.selected
+                && ui.button("Apply selected").clicked()
+            {
+                action = Some(TuneAction::Apply(
+                    r.candidates[i].gains,
+                    "tuned: picked on the front".into(),
+                ));
+            }
+        });
+        if let Some(i) = self.selected {
+            ui.horizontal(|ui| {
+                let label = ui.label("profile file");
+                ui.text_edit_singleline(&mut self.profile_path)
+                    .labelled_by(label.id);
+                if ui.button("Save as profile").clicked() {
+                    let c = &r.candidates[i];
+                    let text = format!(
+                        "# A profile picked on the front of the window's tune: RMS error {:.4} m, time {:.1} s, energy {:.4} Wh.\n{}",
+                        c.mean.error_m,
+                        c.mean.time_s,
+                        c.mean.energy_wh,
+                        c.gains.to_toml()
+                    );
+                    let path = std::path::PathBuf::from(&self.profile_path);
+                    self.message = Some(match crate::files::write_new(&path, &text) {
+                        Ok(()) => (false, format!("saved {}", path.display())),
+                        Err(e) => (true, format!("{}: not saved: {e}", path.display())),
+                    });
+                }
+            });
+        }
+        action
+    }
+
+    /// The front as a scatter of energy against RMS error: the front member nearest the pointer shows its
+    /// scores on hover and is picked on a click.
+    fn front_ui(&mut self, ui: &mut egui::Ui, r: &tune::TuneResult) {
         let point = |c: &tune::Candidate| [c.mean.energy_wh, c.mean.error_m];
         let all: Vec<[f64; 2]> = r
             .candidates
@@ -225,50 +276,5 @@ impl TuneSection {
                 self.selected = Some(i);
             }
         }
-        ui.horizontal(|ui| {
-            for (name, i) in [
-                ("eco", r.eco),
-                ("balanced", r.balanced),
-                ("aggressive", r.aggressive),
-            ] {
-                if ui.button(format!("Apply {name}")).clicked() {
-                    action = Some(TuneAction::Apply(
-                        r.candidates[i].gains,
-                        format!("tuned: {name}"),
-                    ));
-                }
-            }
-            if let Some(i) = self.selected
-                && ui.button("Apply selected").clicked()
-            {
-                action = Some(TuneAction::Apply(
-                    r.candidates[i].gains,
-                    "tuned: picked on the front".into(),
-                ));
-            }
-        });
-        if let Some(i) = self.selected {
-            ui.horizontal(|ui| {
-                let label = ui.label("profile file");
-                ui.text_edit_singleline(&mut self.profile_path)
-                    .labelled_by(label.id);
-                if ui.button("Save as profile").clicked() {
-                    let c = &r.candidates[i];
-                    let text = format!(
-                        "# A profile picked on the front of the window's tune: RMS error {:.4} m, time {:.1} s, energy {:.4} Wh.\n{}",
-                        c.mean.error_m,
-                        c.mean.time_s,
-                        c.mean.energy_wh,
-                        c.gains.to_toml()
-                    );
-                    let path = std::path::PathBuf::from(&self.profile_path);
-                    self.message = Some(match crate::files::write_new(&path, &text) {
-                        Ok(()) => (false, format!("saved {}", path.display())),
-                        Err(e) => (true, format!("{}: not saved: {e}", path.display())),
-                    });
-                }
-            });
-        }
-        action
     }
 }

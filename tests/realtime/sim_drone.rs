@@ -113,7 +113,7 @@ pub struct SimDroneProcess {
 impl SimDroneProcess {
     /// Starts it and reads the ports from its first line.
     pub fn start(extra: &[&str]) -> Self {
-        let mut child = super::bin()
+        let mut child = crate::common::bin()
             .args([
                 "sim-drone",
                 "--at-port",

@@ -1,6 +1,7 @@
 //! A flight saved to `.rrd` through the Rerun SDK and read back through its dataframe API.
 
-mod common;
+use crate::common;
+use common::RunExt;
 use common::*;
 
 use std::path::Path;
@@ -25,13 +26,7 @@ fn saved_flight_holds_every_entity_per_tick_and_check_recomputes_the_rms() {
     let out = bin()
         .args(["fly", "missions/ellipse.toml", "--json", "--save"])
         .arg(&rrd)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .run_ok();
     let fly = json(&out);
     let ticks = fly["ticks"].as_u64().unwrap();
     assert_eq!(ticks, 24_001);
@@ -93,12 +88,7 @@ fn saved_flight_holds_every_entity_per_tick_and_check_recomputes_the_rms() {
     );
     assert_eq!(rec.static_scalars.get("mission/settle_time_s"), Some(&5.0));
 
-    let out = bin().args(["check", "--json"]).arg(&rrd).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = bin().args(["check", "--json"]).arg(&rrd).run_ok();
     let check = json(&out);
     for field in [
         "rms_position_error_m",
@@ -126,7 +116,7 @@ fn saved_flight_holds_every_entity_per_tick_and_check_recomputes_the_rms() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let out = bin()
+    bin()
         .args([
             "check",
             "--max-rms-m",
@@ -137,13 +127,7 @@ fn saved_flight_holds_every_entity_per_tick_and_check_recomputes_the_rms() {
             "0",
         ])
         .arg(&rrd)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .run_ok();
 
     // A recording is never overwritten.
     let before = std::fs::metadata(&rrd).unwrap().len();
@@ -200,7 +184,7 @@ fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> (u64, u64) {
         connect: None,
     };
     let stream = telemetry::open_stream(&targets, &m.name).unwrap();
-    let tel = Telemetry::new(stream, &m, &common::test_info(&m))
+    let tel = Telemetry::new(stream, &m, &crate::support::test_info(&m))
         .unwrap()
         .with_trail_segment_ticks(segment_ticks);
     let mut rec = DroneRecorder::new(m.settle_time_s, Some(tel));
@@ -228,7 +212,7 @@ fn recording_bytes(dir: &Path, laps: u32, segment_ticks: u64) -> (u64, u64) {
     let points = rec.telemetry.as_ref().unwrap().trail_points_sent();
     let back = readback::read(&rrd).unwrap();
     // Every tick recorded: the laps and the smooth moves into and out of them.
-    common::assert_ticks(
+    crate::support::assert_ticks(
         back.temporal["pose/x"].values.len() as u64,
         f64::from(laps) * 120.0,
         &rec,
@@ -270,5 +254,45 @@ fn a_recording_grows_linearly_with_the_flight() {
     // few per cent from run to run with the SDK's batching. Unsegmented, a minute cost 9.09 MB over 2 minutes
     // and 13.74 MB over 30, but only 4 % more at 10 minutes than at 2: the trail points tell the two apart.)
     assert!(long <= short * 1.05, "{long} vs {short} bytes per minute");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_gain_change_keeps_its_level_in_the_recording() {
+    use pvtol_station::record::{FlightObserver, Level};
+    let dir = scratch("gain-level");
+    let path = dir.join("gains.rrd");
+    let m = common::mission("hover.toml");
+    let targets = pvtol_station::telemetry::Targets {
+        save: Some(path.clone()),
+        connect: None,
+    };
+    let rec = pvtol_station::telemetry::open_stream(&targets, "gain level").unwrap();
+    let mut t =
+        pvtol_station::telemetry::Telemetry::new(rec, &m, &crate::support::test_info(&m)).unwrap();
+    let g = pvtol_station::control::default_gains();
+    t.gains_changed(0, &g, "initial gains", Level::Info);
+    t.gains_changed(
+        1_000_000_000,
+        &g,
+        "Kz1 5.766 -> 20 (window), breaking Kz1 + Kz3 <= B_z",
+        Level::Warn,
+    );
+    t.finish();
+    t.stream().flush_blocking().unwrap();
+    drop(t);
+    let events = pvtol_station::readback::read(&path).unwrap().events();
+    let level_of = |what: &str| {
+        events
+            .iter()
+            .find(|e| e.text.contains(what))
+            .map(|e| e.level.clone())
+    };
+    assert_eq!(
+        level_of("initial gains").as_deref(),
+        Some("INFO"),
+        "{events:?}"
+    );
+    assert_eq!(level_of("breaking").as_deref(), Some("WARN"), "{events:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -3,8 +3,8 @@
 //! command the station sends. Each scenario flies `missions/hover.toml` (the drone's take-off, a 10 s hold,
 //! its landing) in a process of its own; the scenarios run side by side.
 
-mod common;
-use common::sim_drone::SimDrone;
+use crate::common;
+use crate::sim_drone::SimDrone;
 use common::*;
 
 use std::net::{SocketAddr, UdpSocket};
@@ -263,7 +263,7 @@ fn assert_flew_the_hold(o: &Outcome) {
     assert_eq!(o.exit, Some(0), "{}", o.describe());
     let ticks = o.report["ticks"].as_u64().unwrap_or(0);
     assert!(
-        common::ticks_match_json(ticks, 10.0, &o.report),
+        crate::support::ticks_match_json(ticks, 10.0, &o.report),
         "{ticks} ticks\n{}",
         o.describe()
     );

@@ -1,8 +1,8 @@
 //! Readiness for a real AR.Drone, on loopback with the emulated drone: its configuration set and read back,
 //! the pre-flight checks with their reasons, the reset of an emergency, and a motor cutout in flight.
 
-mod common;
-use common::sim_drone::{SimDrone, SimDroneProcess};
+use crate::common;
+use crate::sim_drone::{SimDrone, SimDroneProcess};
 use common::*;
 
 use pvtol_station::control::default_gains;
@@ -183,7 +183,7 @@ fn a_drone_booted_in_emergency_is_refused_at_once_then_reset_and_flown() {
     ] {
         assert!(kinds.iter().any(|x| x == k), "{k} missing: {kinds:?}");
     }
-    assert!(ticks_match_json(
+    assert!(crate::support::ticks_match_json(
         report["ticks"].as_u64().unwrap(),
         10.0,
         &report

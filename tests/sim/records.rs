@@ -1,7 +1,8 @@
 //! Flight records: complete from the first packet, self-contained, re-flown exactly, compared, and flown
 //! from any directory with the built-in missions. Every test drives the real binary on real `.rrd` files.
 
-mod common;
+use crate::common;
+use common::RunExt;
 
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -13,6 +14,11 @@ fn run(dir: &Path, args: &[&str]) -> Output {
     let mut c = bin();
     c.current_dir(dir).args(args);
     c.output().unwrap()
+}
+
+/// [`run`], asserting success with what the program printed.
+fn run_ok(dir: &Path, args: &[&str]) -> Output {
+    bin().current_dir(dir).args(args).run_ok()
 }
 
 fn text(o: &Output) -> (String, String) {
@@ -185,13 +191,11 @@ fn every_shipped_mission_is_reflown_from_its_recording_alone_with_zero_deviation
         let rrd = format!("{k}-{name}.rrd");
         let mut args = vec!["fly", mission.to_str().unwrap(), "--save", &rrd];
         args.extend(*model);
-        let out = run(&dir, &args);
-        assert!(out.status.success(), "{:?}", text(&out));
+        run_ok(&dir, &args);
         // From the recording alone.
         std::fs::remove_file(&mission).unwrap();
-        let out = run(&dir, &["check", &rrd, "--refly", "--tol-m", "0"]);
-        let (stdout, stderr) = text(&out);
-        assert!(out.status.success(), "{name} {model:?}: {stdout}\n{stderr}");
+        let out = run_ok(&dir, &["check", &rrd, "--refly", "--tol-m", "0"]);
+        let (stdout, _) = text(&out);
         let want = if model.is_empty() { 16 } else { 19 };
         assert!(
             stdout.contains(&format!("all {want} signals within 0 of the recording")),
@@ -232,15 +236,13 @@ fn against_puts_two_flights_side_by_side_with_correct_deltas() {
     let fly = |rrd: &str, extra: &[&str]| -> serde_json::Value {
         let mut args = vec!["fly", "positioning", "--json", "--save", rrd];
         args.extend(extra);
-        let out = run(&dir, &args);
-        assert!(out.status.success(), "{:?}", text(&out));
+        let out = run_ok(&dir, &args);
         serde_json::from_slice(&out.stdout).unwrap()
     };
     let a = fly("a.rrd", &[]);
     let b = fly("b.rrd", &["--gains", gains.to_str().unwrap()]);
-    let out = run(&dir, &["check", "a.rrd", "--against", "b.rrd"]);
-    let (stdout, stderr) = text(&out);
-    assert!(out.status.success(), "{stdout}\n{stderr}");
+    let out = run_ok(&dir, &["check", "a.rrd", "--against", "b.rrd"]);
+    let (stdout, _) = text(&out);
     let row = |name: &str| -> Vec<f64> {
         let line = stdout
             .lines()
@@ -314,8 +316,7 @@ fn partial_recording(path: &Path, info: Option<&str>, mission: Option<&str>) {
 fn recordings_lacking_a_part_are_refused_by_name() {
     let dir = scratch("records-partial");
     // A complete one, to take its parts from.
-    let out = run(&dir, &["fly", "hover", "--save", "full.rrd"]);
-    assert!(out.status.success(), "{:?}", text(&out));
+    run_ok(&dir, &["fly", "hover", "--save", "full.rrd"]);
     let full = readback::read(&dir.join("full.rrd")).unwrap();
     let info = full.static_texts["recording/info"].clone();
     let mission = full.static_texts["mission/text"].clone();
@@ -345,8 +346,7 @@ fn recordings_lacking_a_part_are_refused_by_name() {
     for (file, i, m, want) in cases {
         partial_recording(&dir.join(file), i, m);
         // The metrics still come from the pose...
-        let out = run(&dir, &["check", file]);
-        assert!(out.status.success(), "{file}: {:?}", text(&out));
+        run_ok(&dir, &["check", file]);
         // ...but it cannot be re-flown, and says why.
         let out = run(&dir, &["check", file, "--refly"]);
         let (_, stderr) = text(&out);
@@ -367,12 +367,11 @@ fn the_golden_recording_reflies_exactly() {
     let size = std::fs::metadata(&golden).unwrap().len();
     assert!(size <= 2 * 1024 * 1024, "{size} bytes");
     let dir = scratch("records-golden");
-    let out = run(
+    let out = run_ok(
         &dir,
         &["check", golden.to_str().unwrap(), "--refly", "--tol-m", "0"],
     );
-    let (stdout, stderr) = text(&out);
-    assert!(out.status.success(), "{stdout}\n{stderr}");
+    let (stdout, _) = text(&out);
     assert!(
         stdout.contains("all 16 signals within 0 of the recording"),
         "{stdout}"
@@ -383,15 +382,13 @@ fn the_golden_recording_reflies_exactly() {
 #[test]
 fn the_built_in_missions_fly_from_any_directory() {
     let dir = scratch("records-anywhere");
-    let out = run(&dir, &["fly", "ellipse", "--json"]);
-    let (stdout, stderr) = text(&out);
-    assert!(out.status.success(), "{stdout}\n{stderr}");
+    let out = run_ok(&dir, &["fly", "ellipse", "--json"]);
+    let (stdout, _) = text(&out);
     let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert_eq!(report["ticks"].as_u64(), Some(24_001));
     assert!(report["rms_position_error_m"].as_f64().unwrap() < 0.01);
     // The repository's path works too, outside the repository.
-    let out = run(&dir, &["fly", "missions/positioning.toml"]);
-    assert!(out.status.success(), "{:?}", text(&out));
+    run_ok(&dir, &["fly", "missions/positioning.toml"]);
     // The window's editor reads missions the same way: a built-in name loads where no file exists.
     let draft =
         pvtol_station::app::mission_editor::MissionDraft::load(Path::new("positioning-arrival"));

@@ -2,75 +2,17 @@
 //! at the take-off altitude, `control:altitude_max` is a ceiling, yaw is reported wrapped, and its choice of
 //! navdata client is the documented one.
 
+use crate::support::{airborne_with, fly};
+
 use std::net::SocketAddr;
 use std::time::Duration;
 
 use pvtol_station::link::at::{AtCommand, AtEncoder, Pcmd};
 use pvtol_station::link::navdata::{self, ControlState};
-use pvtol_station::sim::ardrone::{Drive, EmulatedDrone, EmulatorConfig, NavdataClient, ToDrone};
-
-const STATION: &str = "192.168.1.2:5554";
-
-/// Flies the emulator for `s` seconds from `t0`, sending `cmds` every 30 ms; returns the time reached.
-fn fly(
-    d: &mut EmulatedDrone,
-    drive: &mut Drive,
-    enc: &mut AtEncoder,
-    cmds: &[AtCommand],
-    s: f64,
-    mut each: impl FnMut(&EmulatedDrone, &[u8]),
-) {
-    let end = drive.sim_time + Duration::from_secs_f64(s);
-    let mut next_cmd = drive.sim_time;
-    while drive.sim_time < end {
-        let now = drive.sim_time + drive.step;
-        let arrived: Vec<ToDrone> = if now >= next_cmd {
-            next_cmd = now + Duration::from_millis(30);
-            enc.encode(cmds).into_iter().map(ToDrone::At).collect()
-        } else {
-            Vec::new()
-        };
-        let mut out = Vec::new();
-        drive.round(d, now, arrived, &mut |_, _| {}, &mut |_, b| out.push(b));
-        for b in out {
-            each(d, &b);
-        }
-    }
-}
+use pvtol_station::sim::ardrone::{Drive, EmulatedDrone, EmulatorConfig, NavdataClient};
 
 fn airborne() -> (EmulatedDrone, Drive, AtEncoder) {
     airborne_with(EmulatorConfig::default())
-}
-
-/// The emulator `cfg`, taken off and hovering after 8 s.
-fn airborne_with(cfg: EmulatorConfig) -> (EmulatedDrone, Drive, AtEncoder) {
-    let mut d = EmulatedDrone::new(cfg);
-    let mut drive = Drive::new(Duration::from_millis(1));
-    let station: SocketAddr = STATION.parse().unwrap();
-    drive.round(
-        &mut d,
-        drive.step,
-        [ToDrone::Navdata(station, vec![1, 0, 0, 0])],
-        &mut |_, _| {},
-        &mut |_, _| {},
-    );
-    let mut enc = AtEncoder::default();
-    fly(
-        &mut d,
-        &mut drive,
-        &mut enc,
-        &[
-            AtCommand::Config {
-                key: "general:navdata_demo".into(),
-                value: "TRUE".into(),
-            },
-            AtCommand::takeoff(),
-            AtCommand::Pcmd(Pcmd::HOVER),
-        ],
-        8.0,
-        |_, _| {},
-    );
-    (d, drive, enc)
 }
 
 #[test]

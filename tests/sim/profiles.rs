@@ -2,21 +2,16 @@
 //! is an event with V of the new set and a `gains/*` change in the recording, and a re-flight from the
 //! recording alone switches the same way.
 
-mod common;
+use crate::common;
+use common::RunExt;
 
 use common::{bin, scratch};
 
 fn design(dir: &std::path::Path, name: &str, kz2: &str) {
-    let out = bin()
+    bin()
         .args(["gains", "design", "--kz2", kz2, "--out"])
         .arg(dir.join(name))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .run_ok();
 }
 
 const MISSION: &str = r#"
@@ -48,13 +43,7 @@ fn a_mission_switches_profiles_at_segment_boundaries_and_the_recording_shows_it(
     let out = bin()
         .current_dir(&dir)
         .args(["fly", "m.toml", "--save", "m.rrd", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        .run_ok();
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let switches: Vec<&serde_json::Value> = report["events"]
         .as_array()
@@ -93,14 +82,8 @@ fn a_mission_switches_profiles_at_segment_boundaries_and_the_recording_shows_it(
     let out = bin()
         .current_dir(&dir)
         .args(["check", "m.rrd", "--refly", "--tol-m", "0"])
-        .output()
-        .unwrap();
+        .run_ok();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     assert!(
         stdout.contains("signals within 0 of the recording"),
         "{stdout}"

@@ -1,6 +1,6 @@
 //! Flights of the shipped missions on the ideal model with the default gains.
 
-mod common;
+use crate::common;
 use common::*;
 
 use pvtol_station::control::default_gains;

@@ -1,15 +1,15 @@
 //! `gains design` and `gains check`: the closed-form design of section 3.4 and the check of its conditions.
 
-use std::process::Command;
-
 use pvtol_station::control::Gains;
 
+use crate::common::RunExt;
+
 fn bin(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_pvtol-station"))
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args(args)
-        .output()
-        .unwrap()
+    crate::common::bin().args(args).output().unwrap()
+}
+
+fn bin_ok(args: &[&str]) -> std::process::Output {
+    crate::common::bin().args(args).run_ok()
 }
 
 fn rel_eq(a: f64, b: f64) -> bool {
@@ -18,7 +18,7 @@ fn rel_eq(a: f64, b: f64) -> bool {
 
 #[test]
 fn design_output_meets_the_section_3_4_equalities_and_bounds() {
-    let out = bin(&[
+    let out = bin_ok(&[
         "gains",
         "design",
         "--kz2",
@@ -30,11 +30,6 @@ fn design_output_meets_the_section_3_4_equalities_and_bounds() {
         "--theta-max-deg",
         "15",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     let g: Gains = toml::from_str(&String::from_utf8_lossy(&out.stdout)).unwrap();
     assert_eq!(
         (g.z.k2, g.theta.k2, g.x.k2),
@@ -72,19 +67,13 @@ fn design_output_meets_the_section_3_4_equalities_and_bounds() {
 
 #[test]
 fn shipped_default_gains_are_the_default_design() {
-    let out = bin(&["gains", "design"]);
-    assert!(out.status.success());
+    let out = bin_ok(&["gains", "design"]);
     let designed: Gains = toml::from_str(&String::from_utf8_lossy(&out.stdout)).unwrap();
     let shipped = pvtol_station::control::default_gains();
     for ((l, i, a), (_, _, b)) in designed.iter().zip(shipped.iter()) {
         assert!(rel_eq(a, b), "K{l}{i}: designed {a}, shipped {b}");
     }
-    let out = bin(&["gains", "check", "assets/gains.toml"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
+    let out = bin_ok(&["gains", "check", "assets/gains.toml"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(
         text.matches("held").count(),

@@ -1,7 +1,7 @@
 //! Waypoints that advance on arrival: a set-point is done when the drone has stayed within the acceptance
 //! radius for its hold time, or times out (then the next follows, or the mission ends).
 
-mod common;
+use crate::common;
 
 use pvtol_station::control::default_gains;
 use pvtol_station::files::Source;
@@ -15,7 +15,14 @@ fn mission(text: &str) -> Mission {
 
 fn fly_ideal(m: &Mission) -> (runner::FlyReport, Vec<TickRecord>) {
     let mut ticks = Vec::new();
-    let r = runner::fly_ideal_observed(m, default_gains(), &[], "test", None, &mut ticks).unwrap();
+    let r = runner::fly_ideal(
+        m,
+        default_gains(),
+        &runner::IdealOptions::from_source("test"),
+        None,
+        &mut ticks,
+    )
+    .unwrap();
     (r, ticks)
 }
 

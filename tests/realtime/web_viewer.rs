@@ -1,7 +1,7 @@
 //! The bundled web viewer, served on loopback with the flight's gRPC server behind it: its page and the gRPC
 //! endpoint answer over plain TCP.
 
-mod common;
+use crate::common;
 
 use std::io::{Read, Write};
 use std::net::TcpStream;

@@ -1,10 +1,10 @@
 //! End to end over real UDP on loopback: the emulated drone behind tokio sockets on ephemeral ports, the
 //! ground station flying missions to it in real time.
 
-mod common;
+use crate::common;
 use common::*;
 
-use common::sim_drone::SimDrone;
+use crate::sim_drone::SimDrone;
 
 use std::time::Duration;
 
@@ -98,7 +98,7 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
     let dir = scratch("loopback-hover");
     let truth_rrd = dir.join("truth.rrd");
     let truth_arg = truth_rrd.display().to_string();
-    let sim = common::sim_drone::SimDroneProcess::start(&["--seed", "3", "--save", &truth_arg]);
+    let sim = crate::sim_drone::SimDroneProcess::start(&["--seed", "3", "--save", &truth_arg]);
     let rrd = dir.join("hover.rrd");
     let out = bin()
         .args(["fly", "missions/hover.toml"])
@@ -109,11 +109,7 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
         .unwrap();
     // Ctrl-C ends sim-drone and finishes its own recording of the truth.
     let sim_status = sim.interrupt();
-    let interrupted = sim_status.success();
-    assert!(
-        interrupted && sim_status.success(),
-        "sim-drone: {sim_status:?}"
-    );
+    assert!(sim_status.success(), "sim-drone: {sim_status:?}");
     let truth = pvtol_station::readback::read(&truth_rrd).unwrap();
     let z = &truth.temporal["truth/z"].values;
     let peak = z.iter().copied().fold(0.0, f64::max);
@@ -132,7 +128,10 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
     let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     // The hover mission's take-off and landing are the drone's own; the 10 s hold is the mission.
     let ticks = report["ticks"].as_u64().unwrap();
-    assert!(common::ticks_match_json(ticks, 10.0, &report), "{ticks}");
+    assert!(
+        crate::support::ticks_match_json(ticks, 10.0, &report),
+        "{ticks}"
+    );
     let events = report["events"].as_array().unwrap();
     let last = events.last().unwrap();
     assert_eq!(
@@ -182,10 +181,8 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
     // ...and offers the same mission and gains on the emulator, the metrics side by side.
     let out = bin()
         .args(["check", rrd.to_str().unwrap(), "--refly", "--on", "ardrone"])
-        .output()
-        .unwrap();
+        .run_ok();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
     let rms = text
         .lines()
         .find(|l| l.trim_start().starts_with("RMS error after settle"))

@@ -1,9 +1,9 @@
 //! The operator's window, driven through its accessibility labels with egui_kittest (no display needed).
 //! The flight loop behind it flies the emulated AR.Drone in real time.
 
-mod common;
-use common::sim_drone::SimDrone;
-use common::ui::{app_with, harness, phase, take_off, take_off_and_start, wait_for};
+use crate::common;
+use crate::sim_drone::SimDrone;
+use crate::ui::{app_with, harness, phase, take_off, take_off_and_start, wait_for};
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -647,7 +647,7 @@ fn saving_an_edited_mission_keeps_its_comments_and_what_the_editor_does_not_edit
     let path = dir.join("commented.toml");
     let original = "# Two set-points, written by hand.\nname = \"two\" # the name\nsettle_time_s = 5.0\n\n[params]\nmass_kg = 0.40 # a heavier hull\n\n# The climb is the drone's own.\n[[segment]]\nkind = \"takeoff\"\naltitude_m = 1.0\n\n[[segment]]\nkind = \"waypoints\" # the plan\ntransition_s = 2.0\npoints = [\n  { x = 0.0, z = 1.0, hold_s = 10.0 }, # first\n  { x = 1.0, z = 1.5, hold_s = 10.0 }, # second\n]\n\n[[segment]]\nkind = \"land\"\n";
     std::fs::write(&path, original).unwrap();
-    let mut h = harness(common::ui::app_at(&path, 1.0));
+    let mut h = harness(crate::ui::app_at(&path, 1.0));
     h.step();
     // Move the second waypoint, as a drag on the canvas does.
     h.state_mut().mission.editor.checkpoint();
@@ -912,7 +912,7 @@ fn the_gains_are_checked_for_the_vehicle_of_the_mission_flown() {
         "name = \"light\"\n[params]\nmass_kg = 0.25\n[[segment]]\nkind = \"hover\"\nz = 1.0\nduration_s = 5.0\n",
     )
     .unwrap();
-    let mut h = harness(common::ui::app_at(&light, 1.0));
+    let mut h = harness(crate::ui::app_at(&light, 1.0));
     wait_for(&mut h, "the vehicle", Duration::from_secs(10), |a| {
         a.gains.vehicle.0 == "light"
     });
@@ -1176,7 +1176,7 @@ fn a_mission_started_from_a_high_hover_moves_there_smoothly_and_the_clock_says_s
         ..Default::default()
     };
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml");
-    let mut h = harness(common::ui::app_on(&path, 1.0, emu));
+    let mut h = harness(crate::ui::app_on(&path, 1.0, emu));
     take_off(&mut h);
     wait_for(
         &mut h,
@@ -1337,13 +1337,13 @@ fn a_draft_sent_to_the_flight_keeps_what_the_editor_does_not_edit() {
 
 #[test]
 fn the_checklist_names_an_emergency_take_off_says_why_and_a_reset_on_the_ground_clears_it() {
-    use pvtol_station::link::flight::Check;
+    use pvtol_station::link::flight::{Check, PreflightCheck};
     let emu = pvtol_station::sim::ardrone::EmulatorConfig {
         boot_emergency: Some(pvtol_station::sim::ardrone::EmergencyCause::Cutout),
         ..Default::default()
     };
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml");
-    let mut h = harness(common::ui::app_on(&path, 1.0, emu));
+    let mut h = harness(crate::ui::app_on(&path, 1.0, emu));
     wait_for(
         &mut h,
         "the configured link",
@@ -1353,7 +1353,7 @@ fn the_checklist_names_an_emergency_take_off_says_why_and_a_reset_on_the_ground_
                 s.phase == Phase::Idle
                     && s.preflight
                         .iter()
-                        .any(|i| i.name == "configuration" && i.check == Check::Pass)
+                        .any(|i| i.name == PreflightCheck::Configuration && i.check == Check::Pass)
             })
         },
     );

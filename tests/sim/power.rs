@@ -1,16 +1,15 @@
 //! The power model against hand-computed values, its calibration to the AR.Drone 2.0's hover, the emulated
 //! drone's battery draining by the energy drawn, and the energy in `fly --json`.
 
-mod common;
+use crate::common;
+use crate::support::{fly_while, woken};
+use common::RunExt;
 
-use std::net::SocketAddr;
-use std::time::Duration;
-
-use pvtol_station::link::at::{AtCommand, AtEncoder, Pcmd};
+use pvtol_station::link::at::{AtCommand, Pcmd};
 use pvtol_station::link::navdata::ControlState;
 use pvtol_station::model::{self, RotorForces};
 use pvtol_station::params::{PhysicalParams, PowerParams};
-use pvtol_station::sim::ardrone::{Drive, EmulatedDrone, EmulatorConfig, ToDrone};
+use pvtol_station::sim::ardrone::EmulatorConfig;
 
 #[test]
 fn induced_power_follows_momentum_theory_in_hover_climb_and_descent() {
@@ -57,39 +56,28 @@ fn the_model_is_calibrated_to_55_w_in_hover_and_12_minutes_of_battery() {
 
 #[test]
 fn the_emulated_battery_lasts_a_hover_as_long_as_the_calibration_says() {
-    let mut d = EmulatedDrone::new(EmulatorConfig::default());
-    let mut drive = Drive::new(Duration::from_millis(1));
-    let station: SocketAddr = "192.168.1.2:5554".parse().unwrap();
-    drive.round(
-        &mut d,
-        drive.step,
-        [ToDrone::Navdata(station, vec![1, 0, 0, 0])],
-        &mut |_, _| {},
-        &mut |_, _| {},
-    );
-    let mut enc = AtEncoder::default();
+    let (mut d, mut drive, mut enc) = woken(EmulatorConfig::default());
     let cmds = [AtCommand::takeoff(), AtCommand::Pcmd(Pcmd::HOVER)];
-    let mut next_cmd = Duration::ZERO;
     let mut hover_power = Vec::new();
     let mut landing_at = None;
-    while drive.sim_time < Duration::from_secs(20 * 60) {
-        let now = drive.sim_time + drive.step;
-        let arrived: Vec<ToDrone> = if now >= next_cmd {
-            next_cmd = now + Duration::from_millis(30);
-            enc.encode(&cmds).into_iter().map(ToDrone::At).collect()
-        } else {
-            Vec::new()
-        };
-        drive.round(&mut d, now, arrived, &mut |_, _| {}, &mut |_, _| {});
-        let t = now.as_secs_f64();
-        if (60.0..70.0).contains(&t) {
-            hover_power.push(d.power_w());
-        }
-        if d.control_state() == ControlState::Landing && landing_at.is_none() {
-            landing_at = Some(t);
-            break;
-        }
-    }
+    fly_while(
+        &mut d,
+        &mut drive,
+        &mut enc,
+        &cmds,
+        20.0 * 60.0,
+        |d, now, _| {
+            let t = now.as_secs_f64();
+            if (60.0..70.0).contains(&t) {
+                hover_power.push(d.power_w());
+            }
+            if d.control_state() == ControlState::Landing {
+                landing_at = Some(t);
+                return false;
+            }
+            true
+        },
+    );
     let mean = hover_power.iter().sum::<f64>() / hover_power.len() as f64;
     assert!((mean - 55.0).abs() < 0.5, "hover draws {mean} W");
     // From full, the battery empties after about 11.1 Wh / 55 W = 12.1 minutes of flight (the drone
@@ -107,9 +95,7 @@ fn the_emulated_battery_lasts_a_hover_as_long_as_the_calibration_says() {
 fn fly_reports_the_energy_of_a_mission() {
     let out = common::bin()
         .args(["fly", "missions/hover.toml", "--json"])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+        .run_ok();
     let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (energy, mean, peak, time) = (
         r["energy_wh"].as_f64().unwrap(),

@@ -1,6 +1,6 @@
 //! The link client and the emulated drone together, in simulated time (sans-IO, deterministic).
 
-mod common;
+use crate::common;
 use common::*;
 
 use std::net::SocketAddr;
@@ -188,6 +188,19 @@ fn pcmds(sent: &[(Duration, Transmit)]) -> Vec<(Duration, AtCommand)> {
 }
 
 fn assert_everything_sent_is_bounded(sent: &[(Duration, Transmit)]) {
+    // What the link reports it sent is what its bytes say.
+    for (when, t) in sent {
+        match t.dest {
+            Dest::At => {
+                let decoded: Vec<AtCommand> = at::decode_datagram(&t.payload)
+                    .into_iter()
+                    .map(|r| r.unwrap().1)
+                    .collect();
+                assert_eq!(decoded, t.commands, "the datagram sent at {when:?}");
+            }
+            Dest::Navdata => assert!(t.commands.is_empty()),
+        }
+    }
     for (_, c) in pcmds(sent) {
         if let AtCommand::Pcmd(p) = c {
             assert!(p.is_valid(), "sent {p:?}");
@@ -202,7 +215,7 @@ fn in_process_ellipse_through_the_link_tracks_the_truth_within_10_cm() {
     let mut rec = DroneRecorder::new(m.settle_time_s, None);
     r.run(&mut rec, Duration::from_secs(300)).unwrap();
     let truth = rec.truth_metrics.summary();
-    common::assert_ticks(truth.ticks, 120.0, &rec);
+    crate::support::assert_ticks(truth.ticks, 120.0, &rec);
     assert!(
         truth.rms_position_error_m < 0.10,
         "true RMS {} m",
@@ -253,7 +266,7 @@ fn ten_percent_loss_and_50_ms_latency_complete_the_ellipse_without_failsafe() {
     // Under loss the stream goes quiet now and then, never for 300 ms: the same story as without faults.
     assert_eq!(kinds(&rec), UNATTENDED_FLIGHT, "{:?}", rec.events);
     let truth = rec.truth_metrics.summary();
-    common::assert_ticks(truth.ticks, 120.0, &rec);
+    crate::support::assert_ticks(truth.ticks, 120.0, &rec);
     assert!(
         truth.rms_position_error_m < 0.20,
         "true RMS {} m",
@@ -281,7 +294,7 @@ fn drone_that_stops_answering_gets_hover_within_300_ms_and_land_within_2_5_s() {
     .unwrap();
     let mut rec = DroneRecorder::new(
         m.settle_time_s,
-        Some(Telemetry::new(stream, &m, &common::test_info(&m)).unwrap()),
+        Some(Telemetry::new(stream, &m, &crate::support::test_info(&m)).unwrap()),
     );
     let mut r = rig(&m, EmulatorConfig::default(), Faults::default());
     while !(r.in_mission() && r.flight.mission_time_s(r.now) > 20.0) {
@@ -493,7 +506,7 @@ fn an_operator_takes_off_starts_pauses_resumes_aborts_and_lands() {
         r.flight.can(Action::Pause),
         Err("the drone is already coming to a stop")
     );
-    let stop_s = *common::bridges_s(&rec).last().unwrap();
+    let stop_s = *crate::support::bridges_s(&rec).last().unwrap();
     run_for(&mut r, &mut rec, stop_s + 0.05);
     let Phase::Paused(t0, since) = r.flight.phase() else {
         panic!("paused once stopped: {:?}", r.flight.phase())
@@ -543,7 +556,10 @@ fn a_mission_queued_in_flight_takes_over_at_the_end_of_the_current_piece_and_not
     run_for(&mut r, &mut rec, 5.0);
     // Into the first 20 s set-point (after the smooth move from where the take-off left the drone): the
     // switch point is that set-point's end.
-    let entry_s = common::bridges_s(&rec).first().copied().unwrap_or(0.0);
+    let entry_s = crate::support::bridges_s(&rec)
+        .first()
+        .copied()
+        .unwrap_or(0.0);
     let at_s = r.flight.queue_mission(r.now, &next).unwrap();
     assert!((at_s - 20.0 - entry_s).abs() < 1e-9, "switch at {at_s} s");
     assert_eq!(r.flight.queued(), Some((next.name.as_str(), at_s)));
@@ -580,7 +596,7 @@ fn a_mission_queued_in_flight_takes_over_at_the_end_of_the_current_piece_and_not
     // drone hovers to the lap's first point.
     let n = ticks.len();
     r.flight.act(r.now, Action::Start).unwrap();
-    let entry_s = *common::bridges_s(&rec).last().unwrap();
+    let entry_s = *crate::support::bridges_s(&rec).last().unwrap();
     run_for(&mut r, &mut rec, entry_s + 2.0);
     let ticks = rec.ticks.as_ref().unwrap();
     let first = ticks[n];

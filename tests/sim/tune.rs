@@ -1,7 +1,8 @@
 //! Certified auto-tuning: every candidate and every profile passes the section-3.4 check, the same seed
 //! gives the same front, and the profiles sit where their names say on the front.
 
-mod common;
+use crate::common;
+use common::RunExt;
 
 use pvtol_station::control::design::{self, DesignInputs};
 use pvtol_station::tune::{self, TuneModel, TuneSettings};
@@ -89,14 +90,7 @@ fn the_command_writes_certified_profiles_and_the_same_seed_gives_the_same_front(
                 "--out-dir",
                 out,
             ])
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "{}\n{}",
-            String::from_utf8_lossy(&o.stdout),
-            String::from_utf8_lossy(&o.stderr)
-        );
+            .run_ok();
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     let stdout = run("a", "7", "2");
@@ -106,16 +100,7 @@ fn the_command_writes_certified_profiles_and_the_same_seed_gives_the_same_front(
     );
     for p in ["eco", "balanced", "aggressive"] {
         let file = dir.join("a").join(format!("{p}.toml"));
-        let o = common::bin()
-            .args(["gains", "check"])
-            .arg(&file)
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "{p}: {}",
-            String::from_utf8_lossy(&o.stdout)
-        );
+        let o = common::bin().args(["gains", "check"]).arg(&file).run_ok();
         assert!(String::from_utf8_lossy(&o.stdout).contains("all bounds hold"));
     }
     let rec = pvtol_station::readback::read(&dir.join("a/tune.rrd")).unwrap();

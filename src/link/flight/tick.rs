@@ -1,0 +1,202 @@
+//! One control tick: the part every flight shares ([`MissionTick`]: the gain profile in force, the paper's
+//! laws, the arrival of a set-point), flown by the ideal model (`sim::ideal`) and through the link, and the
+//! link's own tick around it (the estimate, the abstract-to-real input conversion, the PCMD).
+
+use std::time::Duration;
+
+use super::{DroneFlight, DroneTick};
+use crate::control::inputs;
+use crate::control::{Controller, Gains};
+use crate::link::events::FlightEvent;
+use crate::mission::{Advance, Mission, Reference, Sequencer};
+use crate::model::{self, State};
+use crate::record::TickRecord;
+
+/// The part of a control tick that every flight shares, on the ideal model and through the link alike: the
+/// gain profile in force where the mission's timeline is, the paper's laws on the (true or estimated) state,
+/// and the arrival of a set-point flown "on arrival".
+#[derive(Debug, Clone, Default)]
+pub struct MissionTick {
+    /// The set-points flown "on arrival": what their arrivals skipped of the timeline.
+    pub seq: Sequencer,
+    /// The gains of the mission's `[profiles]`, in its order.
+    profiles: Vec<Gains>,
+    /// The profile in force.
+    profile: Option<usize>,
+}
+
+/// What one [`MissionTick::step`] computed, and what happened at it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickOutcome {
+    /// The tick's record.
+    pub record: TickRecord,
+    /// A switch of gain profile, then a set-point reached or timed out, in that order.
+    pub events: Vec<FlightEvent>,
+    /// The set-point's advance, if one came.
+    pub advance: Option<Advance>,
+}
+
+impl MissionTick {
+    /// A mission tick with the gains of the mission's `[profiles]`, in its order (the flight switches at
+    /// segment boundaries).
+    pub fn new(profiles: Vec<Gains>) -> Self {
+        Self {
+            profiles,
+            ..Self::default()
+        }
+    }
+
+    /// From the mission's start again: no arrival yet, no profile in force.
+    pub fn restart(&mut self) {
+        self.seq = Sequencer::default();
+        self.profile = None;
+    }
+
+    /// Tick number `tick` at mission time `t_ns` on `state` toward `reference`. `tau_s` is where on the
+    /// mission's timeline the tick falls, or `None` while a smooth move outside the timeline is flown (no
+    /// profile switches and no arrivals then).
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        mission: &Mission,
+        controller: &mut Controller,
+        tick: u64,
+        t_ns: i64,
+        tau_s: Option<f64>,
+        state: State,
+        reference: Reference,
+    ) -> TickOutcome {
+        let switched = tau_s.and_then(|tau| {
+            switch_profile(mission, &self.profiles, &mut self.profile, tau, controller)
+        });
+        let record = TickRecord::compute(controller, tick, t_ns, state, reference);
+        let mut events = Vec::new();
+        if let Some(sw) = switched {
+            events.push(profile_event(mission, sw, self.profiles[sw.0], &record));
+        }
+        let (x, z) = (record.state[model::X], record.state[model::Z]);
+        let advance = tau_s.and_then(|tau| self.seq.update(mission, tau, x, z));
+        if let Some(a) = advance {
+            events.push(FlightEvent::of_advance(a));
+        }
+        TickOutcome {
+            record,
+            events,
+            advance,
+        }
+    }
+}
+
+/// Switches `controller` to the gain profile in force at timeline `tau_s` if it changed: the new profile
+/// and the segment (from 1) that switched to it.
+fn switch_profile(
+    m: &Mission,
+    profiles: &[Gains],
+    current: &mut Option<usize>,
+    tau_s: f64,
+    controller: &mut Controller,
+) -> Option<(usize, usize)> {
+    let k = m.profile_at(tau_s).filter(|k| *k < profiles.len())?;
+    if *current == Some(k) {
+        return None;
+    }
+    *current = Some(k);
+    controller.set_gains(profiles[k]);
+    let idx = m.pieces.partition_point(|p| p.t1_s() <= tau_s);
+    let segment = m
+        .pieces
+        .get(idx)
+        .or(m.pieces.last())
+        .map_or(0, |p| p.segment + 1);
+    Some((k, segment))
+}
+
+/// The event of a switch to profile `k` by `segment`, with V of the new gain set at the tick `r` it took
+/// effect.
+fn profile_event(
+    m: &Mission,
+    (k, segment): (usize, usize),
+    gains: Gains,
+    r: &TickRecord,
+) -> FlightEvent {
+    FlightEvent::ProfileSwitched {
+        name: m.profiles[k].0.clone(),
+        segment,
+        gains,
+        v: [r.lyapunov.v_z, r.lyapunov.v_theta, r.lyapunov.v_x],
+    }
+}
+
+impl DroneFlight {
+    pub(super) fn control_tick(&mut self, now: Duration, t0: Duration) {
+        let t_ns = now.saturating_sub(t0).as_nanos() as i64;
+        let t_s = t_ns as f64 * 1e-9;
+        let reference = self.reference_at(t_s);
+        let estimate = self.est.state(now);
+        if !estimate.iter().all(|v| v.is_finite()) {
+            // Never reached through the plausibility checks; if it is, the tick hovers and says so.
+            self.ticks_without_estimate += 1;
+            self.link.hover();
+            if self.ticks_without_estimate == 1
+                || self
+                    .last_no_estimate_event
+                    .is_none_or(|t| now.saturating_sub(t) >= Duration::from_secs(1))
+            {
+                self.last_no_estimate_event = Some(now);
+                let ticks = self.ticks_without_estimate;
+                self.event(now, FlightEvent::NoEstimate { ticks });
+            }
+            return;
+        }
+        let tau_s = self.bridge.is_none().then(|| self.timeline_s(t_s));
+        let out = self.mt.step(
+            &self.mission,
+            &mut self.controller,
+            self.tick,
+            t_ns,
+            tau_s,
+            estimate,
+            reference,
+        );
+        if let (Some(tau), Some(Advance::TimedOut { abort: true, .. })) = (tau_s, out.advance) {
+            // The mission ends here: on to its end (a stop, then "mission complete").
+            self.mt.seq.skip_s += (self.mission_end_s - tau).max(0.0) + 1e-6;
+        }
+        for e in out.events {
+            self.event(now, e);
+        }
+        let record = out.record;
+        let (state, control) = (record.state, record.control);
+        let p = self.mission.params;
+        let inp = inputs::real_inputs(
+            &p,
+            &self.cfg.inner,
+            &state,
+            control.u_n,
+            control.tau_theta_nm,
+        );
+        if self.link.failsafe_active() {
+            // The link is sending the hover command; keep the loop's output out of it.
+        } else if inp.finite {
+            self.link
+                .set_command(inp.roll, inp.pitch, inp.vz, inp.yaw_rate);
+        } else {
+            self.link.set_command(f64::NAN, 0.0, 0.0, 0.0);
+        }
+        let nd = self.link.latest();
+        let demo = nd.and_then(|n| n.demo);
+        self.tick += 1;
+        self.ticks.push_back(DroneTick {
+            record,
+            inputs: inp,
+            sent: self.link.outgoing_pcmd(),
+            battery_percent: demo.map_or(f64::NAN, |d| d.battery_percent as f64),
+            altitude_m: demo.map_or(f64::NAN, |d| d.altitude_mm as f64 * 1e-3),
+            state_bits: nd.map_or(0, |n| n.state.0),
+            health: self.link.health(now),
+            uncontrolled: self.est.uncontrolled(),
+            truth: None,
+            at: now,
+        });
+    }
+}

@@ -1,0 +1,518 @@
+//! A mission file compiled into its timeline: the settings checked, then one function per segment kind
+//! appending its pieces, then the gain profiles the segments name with their dwell times. Every error names
+//! the file, the line and what was expected.
+
+use std::f64::consts::TAU;
+use std::path::PathBuf;
+
+use super::spec::{
+    EllipseSpec, HoverSpec, LandSpec, MissionSpec, SegmentSpec, TakeoffSpec, WaypointSpec,
+    WaypointsSpec,
+};
+use super::{Arrival, Mission, Piece, TimedPiece};
+use crate::files::{FileError, Source, relative_to};
+use crate::params::{ControlSettings, DroneConfig, PhysicalParams};
+
+/// Least time between two switches of gain profile, s: each gain set is certified on its own, and a dwell
+/// time between switches keeps the switched system from chattering between Lyapunov functions.
+pub const PROFILE_MIN_DWELL_S: f64 = 2.0;
+
+/// The checks of one segment's fields, with errors at the segment's line.
+struct Compiler<'a> {
+    src: &'a Source,
+    segment: usize,
+    kind: &'static str,
+}
+
+impl Compiler<'_> {
+    fn err(&self, key: Option<&str>, msg: String) -> FileError {
+        let loc = self.src.locate_in_array_table("segment", self.segment, key);
+        let field = key.map(|k| format!(" {k}")).unwrap_or_default();
+        self.src.error(
+            loc,
+            format!("segment {} ({}){field}: {msg}", self.segment + 1, self.kind),
+        )
+    }
+
+    fn finite(&self, key: &str, v: f64) -> Result<f64, FileError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(Some(key), format!("expected a finite number, got {v}")))
+        }
+    }
+
+    fn positive(&self, key: &str, v: f64) -> Result<f64, FileError> {
+        let v = self.finite(key, v)?;
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                Some(key),
+                format!("expected a duration or size > 0, got {v}"),
+            ))
+        }
+    }
+
+    fn non_negative(&self, key: &str, v: f64) -> Result<f64, FileError> {
+        let v = self.finite(key, v)?;
+        if v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(Some(key), format!("expected a number >= 0, got {v}")))
+        }
+    }
+
+    fn altitude(&self, key: &str, v: f64) -> Result<f64, FileError> {
+        let v = self.finite(key, v)?;
+        if v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                Some(key),
+                format!("expected z >= 0 (the ground is at z = 0), got {v}"),
+            ))
+        }
+    }
+
+    /// One of the words a field takes: `Ok(true)` for `yes`, `Ok(false)` for `no` or nothing.
+    fn choice(&self, key: &str, v: Option<&str>, no: &str, yes: &str) -> Result<bool, FileError> {
+        match v {
+            None => Ok(false),
+            Some(s) if s == no => Ok(false),
+            Some(s) if s == yes => Ok(true),
+            Some(other) => Err(self.err(
+                Some(key),
+                format!("expected \"{no}\" or \"{yes}\", got \"{other}\""),
+            )),
+        }
+    }
+
+    /// An error at point `k` of a waypoints segment.
+    fn point_err(&self, k: usize, what: &str, v: f64, expected: &str) -> FileError {
+        let loc = self
+            .src
+            .locate_array_item("segment", self.segment, "points", k);
+        self.src.error(
+            loc,
+            format!(
+                "segment {} (waypoints) points[{k}].{what}: expected {expected}, got {v}",
+                self.segment + 1
+            ),
+        )
+    }
+}
+
+/// The timeline as it is built, segment by segment.
+struct Timeline {
+    pieces: Vec<TimedPiece>,
+    waypoints: Vec<(f64, f64)>,
+    /// Where the timeline has got to, s.
+    t: f64,
+    /// Where the reference is there, (x, z).
+    at: (f64, f64),
+}
+
+impl Timeline {
+    fn push(
+        &mut self,
+        segment: usize,
+        duration_s: f64,
+        piece: Piece,
+        is_setpoint: bool,
+        arrival: Option<Arrival>,
+    ) {
+        self.pieces.push(TimedPiece {
+            t0_s: self.t,
+            duration_s,
+            piece,
+            segment,
+            is_setpoint,
+            arrival,
+        });
+        self.t += duration_s;
+    }
+}
+
+/// Where a segment starts when the mission has no `[start]`.
+fn natural_start(spec: &SegmentSpec) -> (f64, f64) {
+    match spec {
+        SegmentSpec::Hover(HoverSpec { x, z, .. }) => (x.unwrap_or(0.0), z.unwrap_or(0.0)),
+        SegmentSpec::Waypoints(WaypointsSpec { points, .. }) => {
+            points.first().map_or((0.0, 0.0), |p| (p.x, p.z))
+        }
+        SegmentSpec::Ellipse(EllipseSpec {
+            center,
+            semi_axes,
+            phase_deg,
+            ..
+        }) => {
+            let (s, c) = phase_deg.unwrap_or(0.0).to_radians().sin_cos();
+            (center.x + semi_axes.x * s, center.z - semi_axes.z * c)
+        }
+        SegmentSpec::Takeoff(_) | SegmentSpec::Land(_) => (0.0, 0.0),
+    }
+}
+
+/// The mission-wide settings of a file, checked.
+struct Settings {
+    settle_time_s: f64,
+    params: PhysicalParams,
+    control: ControlSettings,
+    drone: DroneConfig,
+    start: (f64, f64),
+}
+
+fn settings(src: &Source, spec: &MissionSpec) -> Result<Settings, FileError> {
+    let table = |table: &str, key: &str, msg: String| {
+        src.error(
+            src.locate_key(Some(table), key),
+            format!("[{table}] {key}: {msg}"),
+        )
+    };
+    let settle_time_s = spec.settle_time_s.unwrap_or(5.0);
+    if !settle_time_s.is_finite() || settle_time_s < 0.0 {
+        return Err(src.error(
+            src.locate_key(None, "settle_time_s"),
+            format!("settle_time_s: expected a finite time >= 0 s, got {settle_time_s}"),
+        ));
+    }
+    let params = spec.params.unwrap_or_default();
+    params
+        .validate()
+        .map_err(|(key, msg)| table("params", key, msg))?;
+    let control = spec.control.unwrap_or_default();
+    control
+        .validate()
+        .map_err(|(key, msg)| table("control", key, msg))?;
+    let drone = spec.drone.unwrap_or_default();
+    drone
+        .validate()
+        .map_err(|(key, msg)| table("drone", key, msg))?;
+    let start = match spec.start {
+        Some(p) => {
+            for (k, v) in [("x", p.x), ("z", p.z)] {
+                if !v.is_finite() {
+                    return Err(table(
+                        "start",
+                        k,
+                        format!("expected a finite number, got {v}"),
+                    ));
+                }
+            }
+            if p.z < 0.0 {
+                return Err(table(
+                    "start",
+                    "z",
+                    format!("expected z >= 0 (the ground is at z = 0), got {}", p.z),
+                ));
+            }
+            (p.x, p.z)
+        }
+        None => natural_start(&spec.segment[0]),
+    };
+    Ok(Settings {
+        settle_time_s,
+        params,
+        control,
+        drone,
+        start,
+    })
+}
+
+/// `kind = "hover"`: one set-point held.
+fn hover(c: &Compiler, tl: &mut Timeline, s: &HoverSpec) -> Result<(), FileError> {
+    let x = c.finite("x", s.x.unwrap_or(tl.at.0))?;
+    let z = c.altitude("z", s.z.unwrap_or(tl.at.1))?;
+    let d = c.positive("duration_s", s.duration_s)?;
+    tl.push(c.segment, d, Piece::Hold { x, z }, true, None);
+    tl.waypoints.push((x, z));
+    tl.at = (x, z);
+    Ok(())
+}
+
+/// How the points of a waypoints segment advance.
+struct Advancing {
+    on_arrival: bool,
+    abort_on_timeout: bool,
+    radius_m: f64,
+    transition_s: f64,
+}
+
+/// `kind = "waypoints"`: set-points one after the other, each behind an optional smooth move.
+fn waypoints(c: &Compiler, tl: &mut Timeline, s: &WaypointsSpec) -> Result<(), FileError> {
+    let adv = Advancing {
+        on_arrival: c.choice("advance", s.advance.as_deref(), "on_clock", "on_arrival")?,
+        abort_on_timeout: c.choice("on_timeout", s.on_timeout.as_deref(), "next", "abort")?,
+        radius_m: c.positive("acceptance_radius_m", s.acceptance_radius_m.unwrap_or(0.05))?,
+        transition_s: 0.0,
+    };
+    if s.points.is_empty() {
+        return Err(c.err(
+            Some("points"),
+            "expected at least one point { x = .., z = .., hold_s = .. }".into(),
+        ));
+    }
+    let adv = Advancing {
+        transition_s: c.non_negative("transition_s", s.transition_s.unwrap_or(0.0))?,
+        ..adv
+    };
+    for (k, p) in s.points.iter().enumerate() {
+        waypoint(c, tl, &adv, k, p)?;
+    }
+    Ok(())
+}
+
+/// Point `k` of a waypoints segment: checked, then its move and its hold.
+fn waypoint(
+    c: &Compiler,
+    tl: &mut Timeline,
+    adv: &Advancing,
+    k: usize,
+    p: &WaypointSpec,
+) -> Result<(), FileError> {
+    if !p.x.is_finite() {
+        return Err(c.point_err(k, "x", p.x, "a finite number"));
+    }
+    if !p.z.is_finite() || p.z < 0.0 {
+        return Err(c.point_err(k, "z", p.z, "a finite z >= 0 (the ground is at z = 0)"));
+    }
+    if !p.hold_s.is_finite() || p.hold_s <= 0.0 {
+        return Err(c.point_err(k, "hold_s", p.hold_s, "a finite hold time > 0 s"));
+    }
+    if adv.transition_s > 0.0 {
+        let piece = Piece::Move {
+            from: tl.at,
+            to: (p.x, p.z),
+        };
+        tl.push(c.segment, adv.transition_s, piece, false, None);
+    }
+    let hold = Piece::Hold { x: p.x, z: p.z };
+    if adv.on_arrival {
+        let timeout_s = p.timeout_s.unwrap_or(30.0);
+        if !timeout_s.is_finite() || timeout_s <= 0.0 {
+            return Err(c.point_err(k, "timeout_s", timeout_s, "a finite time-out > 0 s"));
+        }
+        let arrival = Arrival {
+            radius_m: adv.radius_m,
+            hold_s: p.hold_s,
+            timeout_s,
+            abort_on_timeout: adv.abort_on_timeout,
+            point: tl.waypoints.len(),
+        };
+        tl.push(c.segment, timeout_s + p.hold_s, hold, true, Some(arrival));
+    } else {
+        if p.timeout_s.is_some() {
+            let loc = c.src.locate_array_item("segment", c.segment, "points", k);
+            return Err(c.src.error(
+                loc,
+                format!(
+                    "segment {} (waypoints) points[{k}].timeout_s: only with advance = \"on_arrival\"",
+                    c.segment + 1
+                ),
+            ));
+        }
+        tl.push(c.segment, p.hold_s, hold, true, None);
+    }
+    tl.waypoints.push((p.x, p.z));
+    tl.at = (p.x, p.z);
+    Ok(())
+}
+
+/// `kind = "ellipse"`: laps of the paper's ellipse.
+fn ellipse(c: &Compiler, tl: &mut Timeline, s: &EllipseSpec) -> Result<(), FileError> {
+    let (center, semi_axes) = (s.center, s.semi_axes);
+    c.finite("center", center.x)?;
+    c.finite("center", center.z)?;
+    c.positive("semi_axes", semi_axes.x)?;
+    c.positive("semi_axes", semi_axes.z)?;
+    let period = c.positive("period_s", s.period_s)?;
+    let phase = c
+        .finite("phase_deg", s.phase_deg.unwrap_or(0.0))?
+        .to_radians();
+    let laps = c.positive("laps", s.laps.unwrap_or(1.0))?;
+    if center.z - semi_axes.z < 0.0 {
+        return Err(c.err(
+            Some("semi_axes"),
+            format!(
+                "the lowest point z = center.z - semi_axes.z = {} is below the ground (expected >= 0)",
+                center.z - semi_axes.z
+            ),
+        ));
+    }
+    let piece = TimedPiece {
+        t0_s: tl.t,
+        duration_s: laps * period,
+        piece: Piece::Ellipse {
+            center: (center.x, center.z),
+            semi_axes: (semi_axes.x, semi_axes.z),
+            omega: TAU / period,
+            phase,
+        },
+        segment: c.segment,
+        is_setpoint: false,
+        arrival: None,
+    };
+    let end = piece.reference(piece.duration_s);
+    tl.push(c.segment, piece.duration_s, piece.piece, false, None);
+    tl.at = (end.x, end.z);
+    Ok(())
+}
+
+/// `kind = "takeoff"`: a vertical minimum-jerk climb.
+fn takeoff(c: &Compiler, tl: &mut Timeline, s: &TakeoffSpec) -> Result<(), FileError> {
+    let alt = c.positive("altitude_m", s.altitude_m)?;
+    let d = c.positive(
+        "duration_s",
+        s.duration_s
+            .unwrap_or((2.0 * (alt - tl.at.1).abs()).max(2.0)),
+    )?;
+    tl.waypoints.push(tl.at);
+    let to = (tl.at.0, alt);
+    let piece = Piece::Move { from: tl.at, to };
+    tl.push(c.segment, d, piece, false, None);
+    tl.at = to;
+    Ok(())
+}
+
+/// `kind = "land"`: a vertical minimum-jerk descent to the ground, then a hold there.
+fn land(c: &Compiler, tl: &mut Timeline, s: &LandSpec) -> Result<(), FileError> {
+    let d = c.positive(
+        "duration_s",
+        s.duration_s.unwrap_or((2.0 * tl.at.1).max(2.0)),
+    )?;
+    let hold = c.non_negative("hold_s", s.hold_s.unwrap_or(2.0))?;
+    let to = (tl.at.0, 0.0);
+    let piece = Piece::Move { from: tl.at, to };
+    tl.push(c.segment, d, piece, false, None);
+    tl.at = to;
+    if hold > 0.0 {
+        tl.push(
+            c.segment,
+            hold,
+            Piece::Hold { x: to.0, z: 0.0 },
+            false,
+            None,
+        );
+    }
+    tl.waypoints.push(tl.at);
+    Ok(())
+}
+
+/// The `[profiles]` of a mission and the profile each segment names, with the dwell time between switches
+/// checked on the timeline.
+type Profiles = (Vec<(String, PathBuf)>, Vec<Option<usize>>);
+
+fn profiles(
+    src: &Source,
+    spec: &MissionSpec,
+    pieces: &[TimedPiece],
+) -> Result<Profiles, FileError> {
+    let profiles: Vec<(String, PathBuf)> = spec
+        .profiles
+        .iter()
+        .flatten()
+        .map(|(name, file)| (name.clone(), relative_to(&src.path, file)))
+        .collect();
+    let mut segment_profiles = Vec::with_capacity(spec.segment.len());
+    let mut last_switch: Option<(f64, usize)> = None;
+    for (i, seg) in spec.segment.iter().enumerate() {
+        let Some(name) = seg.profile() else {
+            segment_profiles.push(None);
+            continue;
+        };
+        let at_err = |msg: String| {
+            src.error(
+                src.locate_in_array_table("segment", i, Some("gains")),
+                format!("segment {} ({}) gains: {msg}", i + 1, seg.kind()),
+            )
+        };
+        let Some(k) = profiles.iter().position(|(n, _)| n == name) else {
+            let known: Vec<&str> = profiles.iter().map(|(n, _)| n.as_str()).collect();
+            return Err(at_err(format!(
+                "no profile `{name}` in [profiles] (it has: {})",
+                if known.is_empty() {
+                    "none".into()
+                } else {
+                    known.join(", ")
+                }
+            )));
+        };
+        let t0 = pieces
+            .iter()
+            .find(|p| p.segment == i)
+            .map_or(0.0, |p| p.t0_s);
+        if let Some((t_prev, prev)) = last_switch
+            && prev != k
+            && t0 - t_prev < PROFILE_MIN_DWELL_S
+        {
+            return Err(at_err(format!(
+                "switches to `{name}` {:.2} s after the last switch: at least {PROFILE_MIN_DWELL_S} s between switches",
+                t0 - t_prev
+            )));
+        }
+        if last_switch.is_none_or(|(_, prev)| prev != k) {
+            last_switch = Some((t0, k));
+        }
+        segment_profiles.push(Some(k));
+    }
+    Ok((profiles, segment_profiles))
+}
+
+/// Compiles a parsed mission file into its mission.
+pub(super) fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileError> {
+    if spec.segment.is_empty() {
+        return Err(src.error(None, "expected at least one [[segment]] (kind = \"hover\", \"waypoints\", \"ellipse\", \"takeoff\" or \"land\")"));
+    }
+    let set = settings(src, &spec)?;
+    let mut tl = Timeline {
+        pieces: Vec::new(),
+        waypoints: Vec::new(),
+        t: 0.0,
+        at: set.start,
+    };
+    for (i, seg) in spec.segment.iter().enumerate() {
+        let c = Compiler {
+            src,
+            segment: i,
+            kind: seg.kind(),
+        };
+        match seg {
+            SegmentSpec::Hover(s) => hover(&c, &mut tl, s)?,
+            SegmentSpec::Waypoints(s) => waypoints(&c, &mut tl, s)?,
+            SegmentSpec::Ellipse(s) => ellipse(&c, &mut tl, s)?,
+            SegmentSpec::Takeoff(s) => takeoff(&c, &mut tl, s)?,
+            SegmentSpec::Land(s) => land(&c, &mut tl, s)?,
+        }
+    }
+    let gains_path = spec.gains.as_deref().map(|g| relative_to(&src.path, g));
+    if let Some(g) = &gains_path
+        && !g.exists()
+    {
+        return Err(src.error(
+            src.locate_key(None, "gains"),
+            format!("gains: gains file {} does not exist", g.display()),
+        ));
+    }
+    let (profiles, segment_profiles) = profiles(src, &spec, &tl.pieces)?;
+    Ok(Mission {
+        name: spec.name.unwrap_or_else(|| {
+            src.path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        }),
+        path: src.path.clone(),
+        settle_time_s: set.settle_time_s,
+        start: set.start,
+        params: set.params,
+        control: set.control,
+        drone: set.drone,
+        gains_path,
+        source: src.text.clone(),
+        profiles,
+        segment_profiles,
+        pieces: tl.pieces,
+        waypoints: tl.waypoints,
+    })
+}

@@ -1,0 +1,425 @@
+//! Missions: what should happen. TOML files of segments (hover, set-point waypoints, ellipses, take-off and
+//! landing), compiled into a timeline whose reference gives position, velocity and acceleration analytically.
+//!
+//! One job a file: [`spec`] is the file format as written, [`compile`] turns it into the timeline (one
+//! function per segment kind), [`sequencer`] runs set-points flown on arrival, [`bridge`] the smooth moves
+//! into, out of and around a mission; this file holds the timeline, its reference and the mission itself.
+
+use std::path::{Path, PathBuf};
+
+use crate::files::{FileError, Source};
+use crate::params::{ControlSettings, DroneConfig, PhysicalParams};
+
+mod bridge;
+mod compile;
+mod sequencer;
+mod spec;
+
+pub use bridge::Bridge;
+pub use compile::PROFILE_MIN_DWELL_S;
+pub use sequencer::{Advance, Arrival, Sequencer};
+pub use spec::{
+    EllipseSpec, HoverSpec, LandSpec, MissionSpec, PointSpec, SegmentSpec, TakeoffSpec,
+    WaypointSpec, WaypointsSpec, load_drone_profile,
+};
+
+/// The reference at one instant: position, velocity and acceleration in the XZ plane.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Reference {
+    /// x_d, m.
+    pub x: f64,
+    /// z_d, m.
+    pub z: f64,
+    /// xdot_d, m/s.
+    pub xdot: f64,
+    /// zdot_d, m/s.
+    pub zdot: f64,
+    /// xddot_d, m/s^2.
+    pub xddot: f64,
+    /// zddot_d, m/s^2.
+    pub zddot: f64,
+}
+
+impl Reference {
+    /// A reference holding still at (x, z).
+    pub fn hold(x: f64, z: f64) -> Self {
+        Self {
+            x,
+            z,
+            ..Default::default()
+        }
+    }
+
+    /// Whether every field is finite.
+    pub fn is_finite(&self) -> bool {
+        [self.x, self.z, self.xdot, self.zdot, self.xddot, self.zddot]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+}
+
+/// One compiled piece of the reference timeline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Piece {
+    /// Hold still at (x, z).
+    Hold {
+        /// x, m.
+        x: f64,
+        /// z, m.
+        z: f64,
+    },
+    /// Minimum-jerk move from one point to another.
+    Move {
+        /// Start (x, z), m.
+        from: (f64, f64),
+        /// End (x, z), m.
+        to: (f64, f64),
+    },
+    /// Ellipse.
+    Ellipse {
+        /// Centre (x, z), m.
+        center: (f64, f64),
+        /// Semi-axes (x, z), m.
+        semi_axes: (f64, f64),
+        /// Angular rate, rad/s.
+        omega: f64,
+        /// Phase at the piece's start, rad.
+        phase: f64,
+    },
+}
+
+/// A piece with its place on the timeline.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimedPiece {
+    /// Start, s since mission start.
+    pub t0_s: f64,
+    /// Duration, s.
+    pub duration_s: f64,
+    /// What the reference does.
+    pub piece: Piece,
+    /// Index of the `[[segment]]` it came from.
+    pub segment: usize,
+    /// Whether it is a set-point hold of a `waypoints` or `hover` segment.
+    pub is_setpoint: bool,
+    /// For a set-point of a waypoints segment with `advance = "on_arrival"`: when it is done.
+    pub arrival: Option<Arrival>,
+}
+
+impl TimedPiece {
+    /// The reference at `tau_s` seconds into the piece.
+    pub fn reference(&self, tau_s: f64) -> Reference {
+        match self.piece {
+            Piece::Hold { x, z } => Reference::hold(x, z),
+            Piece::Move { from, to } => {
+                let (s, sd, sdd) = min_jerk(tau_s / self.duration_s);
+                let (dx, dz) = (to.0 - from.0, to.1 - from.1);
+                let (t, t2) = (self.duration_s, self.duration_s * self.duration_s);
+                Reference {
+                    x: from.0 + dx * s,
+                    z: from.1 + dz * s,
+                    xdot: dx * sd / t,
+                    zdot: dz * sd / t,
+                    xddot: dx * sdd / t2,
+                    zddot: dz * sdd / t2,
+                }
+            }
+            Piece::Ellipse {
+                center,
+                semi_axes,
+                omega,
+                phase,
+            } => {
+                let a = omega * tau_s + phase;
+                let (s, c) = a.sin_cos();
+                let w2 = omega * omega;
+                Reference {
+                    x: center.0 + semi_axes.0 * s,
+                    z: center.1 - semi_axes.1 * c,
+                    xdot: semi_axes.0 * omega * c,
+                    zdot: semi_axes.1 * omega * s,
+                    xddot: -semi_axes.0 * w2 * s,
+                    zddot: semi_axes.1 * w2 * c,
+                }
+            }
+        }
+    }
+
+    /// End time, s.
+    pub fn t1_s(&self) -> f64 {
+        self.t0_s + self.duration_s
+    }
+}
+
+/// Minimum-jerk profile `s = 10 t^3 - 15 t^4 + 6 t^5` on [0, 1] and its derivatives with respect to t.
+fn min_jerk(t: f64) -> (f64, f64, f64) {
+    let t = t.clamp(0.0, 1.0);
+    let (t2, t3) = (t * t, t * t * t);
+    (
+        10.0 * t3 - 15.0 * t3 * t + 6.0 * t3 * t2,
+        30.0 * t2 - 60.0 * t3 + 30.0 * t3 * t,
+        60.0 * t - 180.0 * t2 + 120.0 * t3,
+    )
+}
+
+/// The missions shipped with the program, built into it: (name, TOML text). `Mission::load` finds them by
+/// name (`ellipse`) or by their path in the repository (`missions/ellipse.toml`) where no such file exists.
+pub const BUILTIN: [(&str, &str); 4] = [
+    ("ellipse", include_str!("../../missions/ellipse.toml")),
+    ("hover", include_str!("../../missions/hover.toml")),
+    (
+        "positioning",
+        include_str!("../../missions/positioning.toml"),
+    ),
+    (
+        "positioning-arrival",
+        include_str!("../../missions/positioning-arrival.toml"),
+    ),
+];
+
+/// The built-in mission `path` names: its bare name, or `missions/NAME.toml`.
+pub fn builtin(path: &Path) -> Option<&'static (&'static str, &'static str)> {
+    let s = path.to_str()?;
+    let name = s
+        .strip_prefix("missions/")
+        .and_then(|r| r.strip_suffix(".toml"))
+        .unwrap_or(s);
+    BUILTIN.iter().find(|(n, _)| *n == name)
+}
+
+/// The text of the mission at `path`: the file, or where no such file exists the built-in mission it
+/// names (`ellipse`, `missions/ellipse.toml`); what every reader of a mission file (the flights, the
+/// window's editor) goes through.
+pub fn source(path: &Path) -> Result<Source, FileError> {
+    if path.exists() {
+        return Source::read(path);
+    }
+    match builtin(path) {
+        Some((_, text)) => Ok(Source::from_text(path, *text)),
+        None => Err(FileError::whole(
+            path,
+            format!(
+                "cannot read: no such file, and not a built-in mission (built in: {})",
+                BUILTIN.map(|(n, _)| n).join(", ")
+            ),
+        )),
+    }
+}
+
+/// A validated mission, ready to fly.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mission {
+    /// Display name.
+    pub name: String,
+    /// The file it came from.
+    pub path: PathBuf,
+    /// Metrics "after settle" start at this time, s.
+    pub settle_time_s: f64,
+    /// Start position (x, z), at rest.
+    pub start: (f64, f64),
+    /// Physical parameters (defaults with the file's overrides).
+    pub params: PhysicalParams,
+    /// Control settings (defaults with the file's overrides).
+    pub control: ControlSettings,
+    /// What the station sets on the drone (the `[drone]` table; the AR.Drone's defaults without one).
+    pub drone: DroneConfig,
+    /// Gains file named by the mission, resolved against the mission's directory.
+    pub gains_path: Option<PathBuf>,
+    /// The TOML text the mission was compiled from (recorded with every flight, so that it can be re-flown).
+    pub source: String,
+    /// The gain profiles of `[profiles]`: (name, gains file resolved against the mission's directory). The
+    /// flights load them (the mission is below the controller's gains).
+    pub profiles: Vec<(String, PathBuf)>,
+    /// Per segment, the profile it switches to at its start, if it names one (an index of `profiles`).
+    pub segment_profiles: Vec<Option<usize>>,
+    /// The timeline.
+    pub pieces: Vec<TimedPiece>,
+    /// The set-points a user placed (hover points, waypoints, take-off and landing points), for display.
+    pub waypoints: Vec<(f64, f64)>,
+}
+
+impl Mission {
+    /// Loads and validates a mission file; a path that is not a file but names a built-in mission
+    /// (`ellipse`, or `missions/ellipse.toml` outside the repository) loads the copy built into the program.
+    pub fn load(path: &Path) -> Result<Self, FileError> {
+        Self::from_source(&source(path)?)
+    }
+
+    /// Parses and validates a mission from its source text.
+    pub fn from_source(src: &Source) -> Result<Self, FileError> {
+        let spec: MissionSpec = src.parse().map_err(|e| {
+            (0..)
+                .map_while(|n| src.isolate_array_table("segment", n, "kind").map(|_| n))
+                .find_map(|n| spec::segment_error(src, n))
+                .unwrap_or(e)
+        })?;
+        compile::compile(src, spec)
+    }
+
+    /// The gain profile in force at timeline time `t_s`: the last one a segment up to the one flown named.
+    pub fn profile_at(&self, t_s: f64) -> Option<usize> {
+        let idx = self.pieces.partition_point(|p| p.t1_s() <= t_s);
+        let seg = self.pieces.get(idx).or(self.pieces.last())?.segment;
+        self.segment_profiles[..=seg.min(self.segment_profiles.len().saturating_sub(1))]
+            .iter()
+            .rev()
+            .find_map(|p| *p)
+    }
+
+    /// Total duration, s.
+    pub fn duration_s(&self) -> f64 {
+        self.pieces.last().map_or(0.0, TimedPiece::t1_s)
+    }
+
+    /// The end of the piece (a move, a hold, a lap) that is flown at `t_s`, s since the start: the next point
+    /// where a new plan can take over without cutting a piece short. The mission's end after its last piece.
+    pub fn piece_end_after(&self, t_s: f64) -> f64 {
+        let idx = self.pieces.partition_point(|p| p.t1_s() <= t_s);
+        self.pieces
+            .get(idx)
+            .map_or(self.duration_s(), TimedPiece::t1_s)
+    }
+
+    /// The reference at `t_s` seconds since the start (holds the first point before 0 and the last after the end).
+    pub fn reference(&self, t_s: f64) -> Reference {
+        let idx = self.pieces.partition_point(|p| p.t1_s() <= t_s);
+        match self.pieces.get(idx) {
+            Some(p) => p.reference((t_s - p.t0_s).max(0.0)),
+            None => match self.pieces.last() {
+                Some(p) => {
+                    let end = p.reference(p.duration_s);
+                    Reference::hold(end.x, end.z)
+                }
+                None => Reference::hold(self.start.0, self.start.1),
+            },
+        }
+    }
+
+    /// The reference as the piece ending at `t_s` leaves it (the left limit: at the end of a lap, the drone is
+    /// still in motion, where [`Self::reference`] holds it still after the mission's end).
+    pub fn reference_ending_at(&self, t_s: f64) -> Reference {
+        let idx = self.pieces.partition_point(|p| p.t1_s() < t_s);
+        match self.pieces.get(idx) {
+            Some(p) => p.reference((t_s - p.t0_s).clamp(0.0, p.duration_s)),
+            None => self.reference(t_s),
+        }
+    }
+
+    /// The set-point holds: `(t_start, t_end, x, z)` for every hold of a `hover` or `waypoints` segment.
+    pub fn setpoint_windows(&self) -> Vec<(f64, f64, f64, f64)> {
+        self.pieces
+            .iter()
+            .filter(|p| p.is_setpoint)
+            .filter_map(|p| match p.piece {
+                Piece::Hold { x, z } => Some((p.t0_s, p.t1_s(), x, z)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// The planned path sampled every `dt_s` seconds, as (x, z) points.
+    pub fn path(&self, dt_s: f64) -> Vec<(f64, f64)> {
+        let n = (self.duration_s() / dt_s).ceil() as usize;
+        (0..=n)
+            .map(|i| {
+                let r = self.reference((i as f64 * dt_s).min(self.duration_s()));
+                (r.x, r.z)
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ellipse_matches_the_paper_and_its_derivatives() {
+        let src = Source::from_text(
+            "e.toml",
+            "[[segment]]\nkind = \"ellipse\"\ncenter = { x = 0, z = 1.5 }\nsemi_axes = { x = 3, z = 1 }\nperiod_s = 120\n",
+        );
+        let m = Mission::from_source(&src).unwrap();
+        assert_eq!(m.duration_s(), 120.0);
+        for t in [0.0, 13.0, 47.5, 90.0] {
+            let r = m.reference(t);
+            let w = std::f64::consts::PI / 60.0;
+            assert!((r.x - 3.0 * (w * t).sin()).abs() < 1e-12);
+            assert!((r.z - (1.5 - (w * t).cos())).abs() < 1e-12);
+            // Central differences of position give the analytic velocity.
+            let h = 1e-4;
+            let (a, b) = (m.reference(t + h), m.reference((t - h).max(0.0)));
+            let span = t + h - (t - h).max(0.0);
+            assert!(((a.x - b.x) / span - r.xdot).abs() < 1e-6);
+            assert!(((a.zdot - b.zdot) / span - r.zddot).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn bridges_match_both_ends_and_stay_smooth() {
+        let from = Reference {
+            x: 0.3,
+            z: 1.45,
+            xdot: 0.15,
+            zdot: -0.05,
+            xddot: 0.01,
+            zddot: 0.0,
+        };
+        let to = Reference {
+            x: 0.0,
+            z: 0.5,
+            xdot: 0.157,
+            zdot: 0.0,
+            xddot: 0.0,
+            zddot: 0.0082,
+        };
+        let b = Bridge::between(from, to);
+        assert!(
+            b.duration_s >= 0.95 / Bridge::MEAN_SPEED_MPS,
+            "{}",
+            b.duration_s
+        );
+        let close = |a: Reference, b: Reference| {
+            [
+                a.x - b.x,
+                a.z - b.z,
+                a.xdot - b.xdot,
+                a.zdot - b.zdot,
+                a.xddot - b.xddot,
+                a.zddot - b.zddot,
+            ]
+            .iter()
+            .all(|d| d.abs() < 1e-9)
+        };
+        assert!(close(b.reference(0.0), from), "{:?}", b.reference(0.0));
+        assert!(
+            close(b.reference(b.duration_s), to),
+            "{:?}",
+            b.reference(b.duration_s)
+        );
+        // Velocity is the derivative of position: finite differences agree, and no step is large.
+        let dt = 0.02;
+        let mut last = b.reference(0.0);
+        for i in 1..=(b.duration_s / dt) as usize {
+            let r = b.reference(i as f64 * dt);
+            let step = (r.x - last.x).hypot(r.z - last.z);
+            assert!(step < 0.02, "step {step} at {}", i as f64 * dt);
+            assert!(((r.z - last.z) / dt - (r.zdot + last.zdot) / 2.0).abs() < 1e-3);
+            assert!(r.xddot.hypot(r.zddot) < 1.0, "{r:?}");
+            last = r;
+        }
+        let stop = Bridge::to_rest(to);
+        let end = stop.reference(stop.duration_s);
+        assert_eq!(
+            (end.xdot, end.zdot, end.xddot, end.zddot),
+            (0.0, 0.0, 0.0, 0.0)
+        );
+        assert!((end.x - (to.x + to.xdot * stop.duration_s / 2.0)).abs() < 1e-9);
+        assert!(Bridge::needless(&to, &to) && !Bridge::needless(&from, &to));
+    }
+
+    #[test]
+    fn min_jerk_moves_end_at_rest() {
+        let (s, sd, sdd) = min_jerk(1.0);
+        assert!((s - 1.0).abs() < 1e-12 && sd.abs() < 1e-12 && sdd.abs() < 1e-12);
+    }
+}

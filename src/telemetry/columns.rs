@@ -1,0 +1,184 @@
+//! Scalars buffered tick by tick and sent to Rerun as columns, the per-tick scalars of every flight, and the
+//! time stamps of a row on one or both timelines.
+
+use rerun::RecordingStream;
+
+use super::TIMELINE;
+use super::schema::{self, Entity};
+use crate::model;
+use crate::record::TickRecord;
+
+/// Extractor of one scalar of a tick.
+pub type ScalarFn = fn(&TickRecord) -> f64;
+
+fn flag(b: bool) -> f64 {
+    if b { 1.0 } else { 0.0 }
+}
+
+/// Every per-tick scalar entity and how it is read from a tick.
+pub const SCALARS: &[(Entity, ScalarFn)] = &[
+    (schema::POSE_X, |r| r.state[model::X]),
+    (schema::POSE_Z, |r| r.state[model::Z]),
+    (schema::POSE_THETA, |r| r.state[model::THETA]),
+    (schema::REFERENCE_X, |r| r.reference.x),
+    (schema::REFERENCE_Z, |r| r.reference.z),
+    (schema::REFERENCE_THETA, |r| r.control.theta_d),
+    (schema::REFERENCE_THETA_EQ18, |r| r.control.theta_d_raw),
+    (schema::ENERGY_POWER_W, |r| r.power_w),
+    (schema::CONTROL_ETA_Z, |r| r.control.eta_z),
+    (schema::CONTROL_ETA_X, |r| r.control.eta_x),
+    (schema::CONTROL_ETA_THETA, |r| r.control.eta_theta),
+    (schema::FORCES_U, |r| r.control.u_n),
+    (schema::FORCES_TAU_THETA, |r| r.control.tau_theta_nm),
+    (schema::FORCES_F[0], |r| r.rotors.0[0]),
+    (schema::FORCES_F[1], |r| r.rotors.0[1]),
+    (schema::FORCES_F[2], |r| r.rotors.0[2]),
+    (schema::FORCES_F[3], |r| r.rotors.0[3]),
+    (schema::LYAPUNOV_V_Z, |r| r.lyapunov.v_z),
+    (schema::LYAPUNOV_V_THETA, |r| r.lyapunov.v_theta),
+    (schema::LYAPUNOV_V_Z_DOT, |r| r.lyapunov.v_z_dot),
+    (schema::LYAPUNOV_V_THETA_DOT, |r| r.lyapunov.v_theta_dot),
+    (schema::LYAPUNOV_V_X, |r| r.lyapunov.v_x),
+    (schema::BOUNDS_THRUST, |r| {
+        flag(r.control.thrust_bound_active)
+    }),
+    (schema::BOUNDS_PITCH, |r| flag(r.control.pitch_bound_active)),
+    (schema::BOUNDS_ROTOR, |r| flag(r.rotor_bound_active)),
+];
+
+/// Scalars buffered tick by tick and sent to Rerun as columns: one chunk per entity per flush, which keeps
+/// recording cheap (logging row by row costs about a hundred times more).
+#[derive(Debug, Clone, Default)]
+pub struct ScalarColumns {
+    pub(super) names: Vec<&'static str>,
+    /// The timeline of `times_ns` ([`TIMELINE`] unless set).
+    pub(super) timeline: Option<&'static str>,
+    times_ns: Vec<i64>,
+    /// The link's time of each row, where rows are on both timelines.
+    link_ns: Vec<i64>,
+    values: Vec<Vec<f64>>,
+}
+
+impl ScalarColumns {
+    /// Columns for these entities, on the `time` timeline.
+    pub fn new(names: impl IntoIterator<Item = &'static str>) -> Self {
+        let names: Vec<_> = names.into_iter().collect();
+        Self {
+            values: vec![Vec::new(); names.len()],
+            names,
+            timeline: None,
+            times_ns: Vec::new(),
+            link_ns: Vec::new(),
+        }
+    }
+
+    /// Columns for these entities on another timeline.
+    pub fn on(timeline: &'static str, names: impl IntoIterator<Item = &'static str>) -> Self {
+        Self {
+            timeline: Some(timeline),
+            ..Self::new(names)
+        }
+    }
+
+    /// One row at `t_ns` that is also at the link's time `link_ns` (on [`schema::LINK_TIMELINE`]).
+    pub fn push_linked(&mut self, t_ns: i64, link_ns: i64, values: impl IntoIterator<Item = f64>) {
+        self.link_ns.push(link_ns);
+        self.push(t_ns, values);
+    }
+
+    /// The entities, in the order [`Self::push`] takes their values.
+    pub fn names(&self) -> &[&'static str] {
+        &self.names
+    }
+
+    /// Rows buffered.
+    pub fn len(&self) -> usize {
+        self.times_ns.len()
+    }
+
+    /// Whether nothing is buffered.
+    pub fn is_empty(&self) -> bool {
+        self.times_ns.is_empty()
+    }
+
+    /// One row at `t_ns`: a value per entity, in order (missing ones are NaN, extra ones ignored).
+    pub fn push(&mut self, t_ns: i64, values: impl IntoIterator<Item = f64>) {
+        self.times_ns.push(t_ns);
+        let mut values = values.into_iter();
+        for col in &mut self.values {
+            col.push(values.next().unwrap_or(f64::NAN));
+        }
+    }
+
+    /// Sends the buffered rows to `rec` and empties the buffer; the last error, if any.
+    pub fn flush(&mut self, rec: &RecordingStream) -> Result<(), String> {
+        if self.times_ns.is_empty() {
+            return Ok(());
+        }
+        let times = std::mem::take(&mut self.times_ns);
+        let link = std::mem::take(&mut self.link_ns);
+        let timeline = self.timeline.unwrap_or(TIMELINE);
+        let mut result = Ok(());
+        for (name, col) in self.names.iter().zip(&mut self.values) {
+            let values = std::mem::take(col);
+            let r = rerun::Scalars::new(values)
+                .columns_of_unit_batches()
+                .map_err(|e| e.to_string())
+                .and_then(|cols| {
+                    rec.send_columns(*name, time_columns(timeline, &times, &link), cols)
+                        .map_err(|e| e.to_string())
+                });
+            if r.is_err() {
+                result = r;
+            }
+        }
+        result
+    }
+}
+
+/// The time columns of rows at `times` on `timeline`, and at `link` on the link's timeline where every row
+/// has one.
+pub(crate) fn time_columns(
+    timeline: &'static str,
+    times: &[i64],
+    link: &[i64],
+) -> Vec<rerun::TimeColumn> {
+    let mut cols = vec![rerun::TimeColumn::new_duration_nanos(
+        timeline,
+        times.iter().copied(),
+    )];
+    if !link.is_empty() && link.len() == times.len() {
+        cols.push(rerun::TimeColumn::new_duration_nanos(
+            schema::LINK_TIMELINE,
+            link.iter().copied(),
+        ));
+    }
+    cols
+}
+
+/// When something is recorded: on the mission's `time`, on the link's `link_time`, or both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Stamp {
+    /// Mission time, ns (the window: its session clock).
+    pub time_ns: Option<i64>,
+    /// The link's time since the flight began, ns.
+    pub link_ns: Option<i64>,
+}
+
+impl Stamp {
+    /// On the `time` timeline only.
+    pub fn time(t_ns: i64) -> Self {
+        Self {
+            time_ns: Some(t_ns),
+            link_ns: None,
+        }
+    }
+
+    /// On the link's timeline only.
+    pub fn link(now: std::time::Duration) -> Self {
+        Self {
+            time_ns: None,
+            link_ns: Some(now.as_nanos() as i64),
+        }
+    }
+}

@@ -1,0 +1,211 @@
+//! Observers of flights through the link: [`DroneRecorder`] (metrics and the recording of a link flight)
+//! and [`TruthRecorder`] (the emulator's own true state, for `sim-drone --save`).
+
+use rerun::RecordingStream;
+
+use super::columns::{ScalarColumns, Stamp};
+use super::schema;
+use super::writer::Telemetry;
+use crate::control::Gains;
+use crate::link::client::Transmit;
+use crate::link::events::FlightEvent;
+use crate::link::flight::{DroneObserver, DroneTick};
+use crate::metrics::{MetricSample, MetricsAccumulator};
+use crate::record::{FlightObserver, Level};
+
+/// The per-tick entities of a flight through the link, beyond those of the ideal runs.
+pub fn drone_extras(t: &DroneTick) -> Vec<(&'static str, f64)> {
+    use schema::*;
+    let mut extra: Vec<(&'static str, f64)> = vec![
+        (INPUTS_ROLL.path, t.sent.roll as f64),
+        (INPUTS_PITCH.path, t.sent.pitch as f64),
+        (INPUTS_YAW_RATE.path, t.sent.yaw as f64),
+        (INPUTS_VZ.path, t.sent.gaz as f64),
+        (NAVDATA_BATTERY.path, t.battery_percent),
+        (NAVDATA_ALTITUDE.path, t.altitude_m),
+        (NAVDATA_STATE.path, t.state_bits as f64),
+        (LINK_RATE_HZ.path, t.health.rate_hz),
+        (LINK_LOSS.path, t.health.loss),
+        (LINK_AGE_MS.path, t.health.age_ms),
+        (LINK_DROPPED.path, t.health.dropped as f64),
+        (UNCONTROLLED_Y.path, t.uncontrolled.y),
+        (UNCONTROLLED_PHI.path, t.uncontrolled.phi),
+        (UNCONTROLLED_PSI.path, t.uncontrolled.psi),
+    ];
+    if let Some((x, z, theta)) = t.truth {
+        extra.extend([
+            (TRUTH_X.path, x),
+            (TRUTH_Z.path, z),
+            (TRUTH_THETA.path, theta),
+        ]);
+    }
+    extra
+}
+
+/// Records a flight through the link: metrics of the estimate and of the truth, and the telemetry of the
+/// ideal runs plus the real inputs sent, navdata, link health, the uncontrolled variables and the truth.
+pub struct DroneRecorder {
+    /// Metrics from the estimated pose (what the recording's `pose/*` holds).
+    pub metrics: MetricsAccumulator,
+    /// Metrics from the true pose, where the emulator runs in the same process.
+    pub truth_metrics: MetricsAccumulator,
+    /// The recording, if any.
+    pub telemetry: Option<Telemetry>,
+    /// Every event, with its mission time, s.
+    pub events: Vec<(f64, FlightEvent)>,
+    /// The link's time of each of [`Self::events`] (since the flight began).
+    pub event_link_times: Vec<std::time::Duration>,
+    /// Every tick, if kept (tests).
+    pub ticks: Option<Vec<DroneTick>>,
+}
+
+impl DroneRecorder {
+    /// A recorder with the mission's settle time.
+    pub fn new(settle_time_s: f64, telemetry: Option<Telemetry>) -> Self {
+        Self {
+            metrics: MetricsAccumulator::new(settle_time_s),
+            truth_metrics: MetricsAccumulator::new(settle_time_s),
+            telemetry,
+            events: Vec::new(),
+            event_link_times: Vec::new(),
+            ticks: None,
+        }
+    }
+
+    /// Flushes the recording.
+    pub fn finish(&mut self) {
+        if let Some(t) = &mut self.telemetry {
+            t.finish();
+        }
+    }
+}
+
+impl DroneObserver for DroneRecorder {
+    fn tick(&mut self, t: &DroneTick) {
+        let r = &t.record;
+        self.metrics.add(MetricSample::from_tick(r));
+        if let Some((x, z, theta)) = t.truth {
+            let mut s = MetricSample::from_tick(r);
+            (s.x, s.z, s.theta) = (x, z, theta);
+            self.truth_metrics.add(s);
+        }
+        if let Some(tel) = &mut self.telemetry {
+            let extra = drone_extras(t);
+            tel.tick_linked(r, &extra, Some(t.at));
+        }
+        if let Some(ticks) = &mut self.ticks {
+            ticks.push(*t);
+        }
+    }
+
+    fn event(&mut self, now: std::time::Duration, t_s: f64, event: &FlightEvent) {
+        if let Some(tel) = &mut self.telemetry {
+            let stamp = Stamp {
+                time_ns: t_s.is_finite().then(|| (t_s * 1e9).round() as i64),
+                link_ns: Some(now.as_nanos() as i64),
+            };
+            if let FlightEvent::ProfileSwitched { name, gains, .. } = event {
+                tel.gains_changed_at(stamp, gains, &format!("profile {name}"), Level::Info);
+            }
+            tel.event_at(stamp, event.level(), &event.to_string());
+        }
+        self.events.push((t_s, event.clone()));
+        self.event_link_times.push(now);
+    }
+
+    fn sample(&mut self, s: &crate::link::flight::LinkSample) {
+        if let Some(tel) = &mut self.telemetry {
+            tel.sample(None, s);
+        }
+    }
+
+    fn gains_changed(
+        &mut self,
+        now: std::time::Duration,
+        t_s: f64,
+        gains: &Gains,
+        why: &str,
+        level: Level,
+    ) {
+        if let Some(tel) = &mut self.telemetry {
+            let stamp = Stamp {
+                time_ns: t_s.is_finite().then(|| (t_s * 1e9).round() as i64),
+                link_ns: Some(now.as_nanos() as i64),
+            };
+            tel.gains_changed_at(stamp, gains, why, level);
+        }
+    }
+
+    fn sent(&mut self, now: std::time::Duration, t: &Transmit) {
+        if let Some(tel) = &mut self.telemetry {
+            tel.sent(None, now, t);
+        }
+    }
+}
+
+/// Records the emulated drone's own true state (`sim-drone --save`), at 200 Hz on the `time` timeline
+/// (seconds since the emulator started).
+pub struct TruthRecorder {
+    rec: Option<RecordingStream>,
+    columns: ScalarColumns,
+    last_ns: i64,
+}
+
+impl TruthRecorder {
+    const NAMES: [&'static str; 7] = [
+        schema::TRUTH_X.path,
+        schema::TRUTH_Z.path,
+        schema::TRUTH_THETA.path,
+        schema::UNCONTROLLED_Y.path,
+        schema::UNCONTROLLED_PHI.path,
+        schema::UNCONTROLLED_PSI.path,
+        schema::NAVDATA_BATTERY.path,
+    ];
+
+    /// A recorder to `rec` (or none).
+    pub fn new(rec: Option<RecordingStream>) -> Self {
+        Self {
+            rec,
+            columns: ScalarColumns::new(Self::NAMES),
+            last_ns: i64::MIN,
+        }
+    }
+
+    /// After a physics step at `t`.
+    pub fn step(&mut self, t: std::time::Duration, d: &crate::sim::ardrone::EmulatedDrone) {
+        let t_ns = t.as_nanos() as i64;
+        if self.rec.is_none() || t_ns.saturating_sub(self.last_ns) < 5_000_000 {
+            return;
+        }
+        self.last_ns = t_ns;
+        let tr = d.truth();
+        let v = [
+            tr.pos[0],
+            tr.pos[2],
+            tr.theta,
+            tr.pos[1],
+            tr.phi,
+            tr.psi,
+            d.battery_percent(),
+        ];
+        self.columns.push(t_ns, v);
+        if self.columns.len() >= 200 {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        if let Some(rec) = &self.rec {
+            // The emulator's own record: an error here must not stop it serving the drone.
+            let _ = self.columns.flush(rec);
+        }
+    }
+
+    /// Flushes and closes the recording.
+    pub fn finish(&mut self) {
+        self.flush();
+        if let Some(rec) = &self.rec {
+            let _ = rec.flush_blocking();
+        }
+    }
+}

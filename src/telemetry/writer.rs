@@ -1,0 +1,684 @@
+//! The recording of one flight ([`Telemetry`]): the ticks as columns, the pose's transforms, the trail in
+//! minute segments, the XZ plane's snapshots, events, gains, navdata samples and the commands sent.
+//!
+//! Samples are buffered and sent as columns (`send_columns`) every [`Telemetry::FLUSH_TICKS`] ticks:
+//! one sample per control tick without one log call per scalar.
+
+use rerun::RecordingStream;
+
+use super::blueprint::{Layout, blueprint};
+use super::columns::{SCALARS, ScalarColumns, Stamp, time_columns};
+use super::schema::{self, Entity};
+use super::{DRONE_SIZE_M, TIMELINE, TelemetryError, info, rr};
+use crate::control::Gains;
+use crate::link::at::{self, AtCommand};
+use crate::link::client::{Dest, Transmit};
+use crate::mission::Mission;
+use crate::model;
+use crate::record::{FlightObserver, Level, TickRecord};
+
+/// The static part of the XZ plane: the planned path, the set-points and the vehicle's shape.
+fn log_xz_static(rec: &RecordingStream, mission: &Mission) -> Result<(), TelemetryError> {
+    let flat = |(x, z): (f64, f64)| [x as f32, -z as f32];
+    let path: Vec<[f32; 2]> = mission.path(0.05).into_iter().map(flat).collect();
+    rec.log_static(
+        schema::XZ_REFERENCE,
+        &rerun::LineStrips2D::new([path])
+            .with_colors([0x8888FFFF])
+            .with_radii([0.01]),
+    )
+    .map_err(rr)?;
+    let wps: Vec<[f32; 2]> = mission.waypoints.iter().copied().map(flat).collect();
+    rec.log_static(
+        schema::XZ_WAYPOINTS,
+        &rerun::Points2D::new(wps)
+            .with_colors([0xFFAA00FF])
+            .with_radii([0.05]),
+    )
+    .map_err(rr)?;
+    let half = DRONE_SIZE_M[0] / 2.0;
+    rec.log_static(
+        schema::XZ_DRONE,
+        &rerun::LineStrips2D::new([
+            vec![[-half, 0.0], [half, 0.0]],
+            vec![[0.0, 0.0], [0.0, -0.25]],
+        ])
+        .with_colors([0x30C050FF, 0xE04040FF])
+        .with_radii([0.025, 0.012]),
+    )
+    .map_err(rr)?;
+    Ok(())
+}
+
+/// A [`FlightObserver`] that records a flight to Rerun.
+pub struct Telemetry {
+    rec: RecordingStream,
+    times_ns: Vec<i64>,
+    /// The link's time of each buffered tick, where the ticks have one.
+    link_ns: Vec<i64>,
+    /// Navdata packets outside the mission's ticks.
+    samples: ScalarColumns,
+    /// PCMD values sent.
+    commands: ScalarColumns,
+    /// The last text recorded of each kind of AT command (a repeat is not recorded again).
+    last_command: std::collections::BTreeMap<&'static str, String>,
+    /// When the last command text was recorded, ns.
+    last_command_ns: Option<i64>,
+    /// Energy drawn since the first tick, J (zero-order hold of the power between ticks).
+    energy_j: f64,
+    /// The last tick's time, ns, and power, W.
+    last_power: Option<(i64, f64)>,
+    /// Where the next snapshot of the vehicle on the XZ plane is due (one every 10 s, as in Fig. 3(f)), ns.
+    next_snapshot_ns: i64,
+    scalars: ScalarColumns,
+    translations: Vec<[f32; 3]>,
+    rotations: Vec<f32>,
+    trail: Vec<[f32; 3]>,
+    trail_minute: u64,
+    trail_segment_ticks: u64,
+    last_event_ns: Option<i64>,
+    trail_points: u64,
+    trail_rows: Vec<(Stamp, u64, Vec<[f32; 3]>)>,
+    extra: ScalarColumns,
+    flush_ticks: usize,
+    ticks: u64,
+    /// Last error from the SDK, if any (telemetry never stops a flight).
+    pub last_error: Option<String>,
+}
+
+impl Telemetry {
+    /// Ticks buffered before they are sent as columns, for flights that run as fast as the machine allows
+    /// (10 s of flight per chunk: few large chunks keep recording cheap).
+    pub const FLUSH_TICKS: usize = 2000;
+    /// Ticks buffered for flights in real time (0.2 s: the viewer stays live).
+    pub const LIVE_FLUSH_TICKS: usize = 40;
+    /// One row of the trail (the current minute's segment so far) every this many ticks.
+    pub const TRAIL_ROW_EVERY: u64 = 200;
+    /// One trail point every this many ticks.
+    pub const TRAIL_EVERY: u64 = 20;
+    /// Ticks of one trail segment (a minute at 200 Hz): each segment is an entity of its own, so that a
+    /// row repeats at most a minute of points and the recording grows linearly with the flight.
+    pub const TRAIL_SEGMENT_TICKS: u64 = 12_000;
+
+    /// One snapshot of the vehicle on the XZ plane every this many seconds (Fig. 3(f)).
+    pub const SNAPSHOT_EVERY_S: f64 = 10.0;
+
+    /// Starts a recording of `mission` flown as `info` says: blueprint, what the recording carries about the
+    /// flight (`recording/info`, `mission/text`), world frame, planned path, waypoints, drone body.
+    pub fn new(
+        rec: RecordingStream,
+        mission: &Mission,
+        info: &info::FlightInfo,
+    ) -> Result<Self, TelemetryError> {
+        let layout = match info.model {
+            info::ModelInfo::Ideal => Layout::Ideal,
+            info::ModelInfo::Window { .. } => Layout::Window,
+            _ => Layout::Drone,
+        };
+        rec.send_blueprint_opts(&rerun::blueprint::BlueprintOpts {
+            blueprint: blueprint(layout),
+            activation: Default::default(),
+        })
+        .map_err(rr)?;
+        rec.log_static(
+            schema::RECORDING_INFO,
+            &rerun::TextDocument::new(info.to_toml().map_err(TelemetryError::Rerun)?),
+        )
+        .map_err(rr)?;
+        rec.log_static(
+            schema::MISSION_TEXT,
+            &rerun::TextDocument::new(mission.source.clone()),
+        )
+        .map_err(rr)?;
+        log_xz_static(&rec, mission)?;
+        rec.log_static(schema::WORLD, &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
+            .map_err(rr)?;
+        let path: Vec<[f32; 3]> = mission
+            .path(0.05)
+            .into_iter()
+            .map(|(x, z)| [x as f32, 0.0, z as f32])
+            .collect();
+        rec.log_static(
+            schema::WORLD_REFERENCE,
+            &rerun::LineStrips3D::new([path])
+                .with_colors([0x8888FFFF])
+                .with_radii([0.01]),
+        )
+        .map_err(rr)?;
+        let wps: Vec<[f32; 3]> = mission
+            .waypoints
+            .iter()
+            .map(|&(x, z)| [x as f32, 0.0, z as f32])
+            .collect();
+        rec.log_static(
+            schema::WORLD_WAYPOINTS,
+            &rerun::Points3D::new(wps)
+                .with_colors([0xFFAA00FF])
+                .with_radii([0.05]),
+        )
+        .map_err(rr)?;
+        let [l, w, h] = DRONE_SIZE_M;
+        rec.log_static(
+            schema::WORLD_DRONE,
+            &rerun::Boxes3D::from_half_sizes([(l / 2.0, w / 2.0, h / 2.0)])
+                .with_colors([0x30C050FF])
+                .with_fill_mode(rerun::FillMode::Solid),
+        )
+        .map_err(rr)?;
+        rec.log_static(
+            schema::MISSION_SETTLE_TIME_S.path,
+            &rerun::Scalars::single(mission.settle_time_s),
+        )
+        .map_err(rr)?;
+        rec.log_static(
+            schema::MISSION_FILE,
+            &rerun::TextDocument::new(mission.path.display().to_string()),
+        )
+        .map_err(rr)?;
+        Ok(Self {
+            rec,
+            times_ns: Vec::with_capacity(Self::FLUSH_TICKS),
+            link_ns: Vec::new(),
+            samples: ScalarColumns::on(schema::LINK_TIMELINE, SAMPLE_ENTITIES.map(|e| e.path)),
+            commands: ScalarColumns::on(schema::LINK_TIMELINE, COMMAND_ENTITIES.map(|e| e.path)),
+            last_command: Default::default(),
+            last_command_ns: None,
+            next_snapshot_ns: 0,
+            scalars: ScalarColumns::new(
+                SCALARS
+                    .iter()
+                    .map(|(e, _)| e.path)
+                    .chain([schema::ENERGY_ENERGY_WH.path]),
+            ),
+            energy_j: 0.0,
+            last_power: None,
+            translations: Vec::with_capacity(Self::FLUSH_TICKS),
+            rotations: Vec::with_capacity(Self::FLUSH_TICKS),
+            trail: Vec::new(),
+            trail_minute: 0,
+            trail_segment_ticks: Self::TRAIL_SEGMENT_TICKS,
+            last_event_ns: None,
+            trail_points: 0,
+            trail_rows: Vec::new(),
+            extra: ScalarColumns::default(),
+            flush_ticks: Self::FLUSH_TICKS,
+            ticks: 0,
+            last_error: None,
+        })
+    }
+
+    /// Sets the ticks of one trail segment ([`Self::TRAIL_SEGMENT_TICKS`] by default; `u64::MAX` logs the
+    /// whole path so far every second on one entity, as recordings did before the trail was segmented).
+    pub fn with_trail_segment_ticks(mut self, ticks: u64) -> Self {
+        self.trail_segment_ticks = ticks.max(Self::TRAIL_ROW_EVERY);
+        self
+    }
+
+    /// Sets how many ticks are buffered before they are sent.
+    pub fn with_flush_ticks(mut self, ticks: usize) -> Self {
+        self.flush_ticks = ticks.max(1);
+        self
+    }
+
+    /// Trail points sent so far, over all rows (each row repeats its segment so far).
+    pub fn trail_points_sent(&self) -> u64 {
+        self.trail_points
+    }
+
+    /// The underlying stream.
+    pub fn stream(&self) -> &RecordingStream {
+        &self.rec
+    }
+
+    fn note<E: std::fmt::Display>(&mut self, r: Result<(), E>) {
+        if let Err(e) = r {
+            self.last_error = Some(e.to_string());
+        }
+    }
+
+    /// Sends the buffered ticks as columns.
+    pub fn flush_columns(&mut self) {
+        let r = self.samples.flush(&self.rec);
+        self.note(r);
+        let r = self.commands.flush(&self.rec);
+        self.note(r);
+        if self.times_ns.is_empty() {
+            return;
+        }
+        let r = self.scalars.flush(&self.rec);
+        self.note(r);
+        let r = self.extra.flush(&self.rec);
+        self.note(r);
+        let times = std::mem::take(&mut self.times_ns);
+        let link = std::mem::take(&mut self.link_ns);
+        let translations = std::mem::take(&mut self.translations);
+        let rotations = std::mem::take(&mut self.rotations);
+        let poses = translations.iter().zip(&rotations);
+        let r = self.send_poses(
+            schema::WORLD_DRONE,
+            &times,
+            &link,
+            poses.clone().map(|(&p, &th)| (p, th)),
+            [0.0, 1.0, 0.0],
+        );
+        self.note(r);
+        // The XZ plane (x right, z up: the 2-D view's y is -z), the body pitched by theta about the view's
+        // axis out of the screen.
+        let r = self.send_poses(
+            schema::XZ_DRONE,
+            &times,
+            &link,
+            poses.map(|(&[x, _, z], &th)| ([x, -z, 0.0], th)),
+            [0.0, 0.0, 1.0],
+        );
+        self.note(r);
+        // The trail: one row per second, each the current minute's segment so far, on that minute's entity.
+        for (stamp, minute, strip) in std::mem::take(&mut self.trail_rows) {
+            self.trail_points += strip.len() as u64;
+            self.set_stamp(stamp);
+            let flat: Vec<[f32; 2]> = strip.iter().map(|&[x, _, z]| [x, -z]).collect();
+            let r = self.rec.log(
+                schema::trail_segment(minute),
+                &rerun::LineStrips3D::new([strip])
+                    .with_colors([0x30C050FF])
+                    .with_radii([0.008]),
+            );
+            self.note(r);
+            let r = self.rec.log(
+                schema::xz_trail_segment(minute),
+                &rerun::LineStrips2D::new([flat])
+                    .with_colors([0x30C050FF])
+                    .with_radii([0.01]),
+            );
+            self.note(r);
+        }
+    }
+
+    /// A transform per tick: a translation and a rotation by theta about `axis`.
+    fn send_poses(
+        &self,
+        entity: &str,
+        times: &[i64],
+        link: &[i64],
+        poses: impl Iterator<Item = ([f32; 3], f32)>,
+        axis: [f32; 3],
+    ) -> Result<(), String> {
+        let (translations, rotations): (Vec<[f32; 3]>, Vec<rerun::RotationAxisAngle>) = poses
+            .map(|(p, th)| {
+                (
+                    p,
+                    rerun::RotationAxisAngle::new(axis, rerun::Angle::from_radians(th)),
+                )
+            })
+            .unzip();
+        let cols = rerun::Transform3D::default()
+            .with_many_translation(translations)
+            .with_many_rotation_axis_angle(rotations)
+            .columns_of_unit_batches()
+            .map_err(|e| e.to_string())?;
+        self.rec
+            .send_columns(entity, time_columns(TIMELINE, times, link), cols)
+            .map_err(|e| e.to_string())
+    }
+
+    /// Sets the stream's time to `stamp` (and clears the timelines it does not name).
+    fn set_stamp(&self, stamp: Stamp) {
+        self.rec.reset_time();
+        if let Some(t) = stamp.time_ns {
+            self.rec
+                .set_time(TIMELINE, rerun::TimeCell::from_duration_nanos(t));
+        }
+        if let Some(t) = stamp.link_ns {
+            self.rec.set_time(
+                schema::LINK_TIMELINE,
+                rerun::TimeCell::from_duration_nanos(t),
+            );
+        }
+    }
+}
+
+impl Telemetry {
+    /// One tick with extra scalars (the same names, in the same order, at every tick).
+    pub fn tick_with(&mut self, r: &TickRecord, extra: &[(&'static str, f64)]) {
+        self.tick_linked(r, extra, None);
+    }
+
+    /// One tick with extra scalars, also at the link's time `link` (on [`schema::LINK_TIMELINE`]) if given.
+    pub fn tick_linked(
+        &mut self,
+        r: &TickRecord,
+        extra: &[(&'static str, f64)],
+        link: Option<std::time::Duration>,
+    ) {
+        if !self.extra.names().iter().eq(extra.iter().map(|(n, _)| n)) {
+            self.flush_columns();
+            self.extra = ScalarColumns::new(extra.iter().map(|(n, _)| *n));
+        }
+        let link_ns = link.map(|l| l.as_nanos() as i64);
+        match link_ns {
+            Some(l) => self
+                .extra
+                .push_linked(r.t_ns, l, extra.iter().map(|(_, v)| *v)),
+            None => self.extra.push(r.t_ns, extra.iter().map(|(_, v)| *v)),
+        }
+        self.push_tick(r, link_ns);
+    }
+
+    /// A text event at `t_ns` on the timeline. Events at the same instant are recorded a nanosecond apart,
+    /// so that each is a row of its own (a query returns one row per time).
+    pub fn event(&mut self, t_ns: i64, level: Level, text: &str) {
+        self.event_at(Stamp::time(t_ns), level, text);
+    }
+
+    /// A text event at `stamp` (on the link's timeline, and on the mission's once it runs).
+    pub fn event_at(&mut self, mut stamp: Stamp, level: Level, text: &str) {
+        // The later of the two clocks keeps the events apart.
+        let key = stamp.link_ns.or(stamp.time_ns).unwrap_or(0);
+        let bumped = self.last_event_ns.map_or(key, |last| key.max(last + 1));
+        self.last_event_ns = Some(bumped);
+        let shift = bumped - key;
+        stamp.time_ns = stamp.time_ns.map(|t| t + shift);
+        stamp.link_ns = stamp.link_ns.map(|t| t + shift);
+        self.set_stamp(stamp);
+        let r = self.rec.log(
+            schema::EVENTS,
+            &rerun::TextLog::new(text).with_level(level.as_str()),
+        );
+        self.note(r);
+    }
+
+    /// A navdata packet outside the mission's ticks, at `stamp` (its timeline: the link's, or the window's
+    /// session clock on `time`).
+    pub fn sample(&mut self, time_ns: Option<i64>, s: &crate::link::flight::LinkSample) {
+        let values = [
+            s.pose.0,
+            s.pose.1,
+            s.pose.2,
+            s.battery_percent,
+            s.altitude_m,
+            s.state_bits as f64,
+            s.ctrl_state,
+            s.health.rate_hz,
+            s.health.loss,
+            // Infinite before the first packet: recorded as NaN, which a plot leaves out.
+            if s.health.age_ms.is_finite() {
+                s.health.age_ms
+            } else {
+                f64::NAN
+            },
+            s.health.dropped as f64,
+            s.uncontrolled.y,
+            s.uncontrolled.phi,
+            s.uncontrolled.psi,
+        ];
+        let link_ns = s.at.as_nanos() as i64;
+        match time_ns {
+            // The window: on its session clock (`time`) only, and without the pose: on `time`, `pose/*` is the
+            // control ticks' (what `check` recomputes the metrics from).
+            Some(t) => {
+                if self.samples.timeline.is_some() {
+                    self.flush_columns();
+                    self.samples = ScalarColumns::new(SAMPLE_ENTITIES[3..].iter().map(|e| e.path));
+                }
+                self.samples.push(t, values[3..].iter().copied());
+            }
+            None => self.samples.push(link_ns, values),
+        }
+        if self.samples.len() >= 200 {
+            let r = self.samples.flush(&self.rec);
+            self.note(r);
+        }
+    }
+
+    /// A datagram sent at `stamp`: each PCMD's values (`commands/*`), and every other AT command as text
+    /// (`commands/at`) when it differs from the last one of its kind (REF, CONFIG, CTRL, FTRIM, COMWDG, the
+    /// PCMD's mode). `stamp` is the link's time (`time_ns` None) or the window's session clock.
+    pub fn sent(&mut self, time_ns: Option<i64>, now: std::time::Duration, t: &Transmit) {
+        let at_ns = time_ns.unwrap_or(now.as_nanos() as i64);
+        let stamp = match time_ns {
+            Some(t) => Stamp::time(t),
+            None => Stamp::link(now),
+        };
+        let mut texts = Vec::new();
+        match t.dest {
+            Dest::Navdata => {
+                if !self.last_command.contains_key("navdata") {
+                    self.last_command.insert("navdata", String::new());
+                    texts.push(format!(
+                        "navdata port <- {:?} (wake-up)",
+                        t.payload.as_slice()
+                    ));
+                }
+            }
+            Dest::At => {
+                for cmd in &t.commands {
+                    let pcmd = match cmd {
+                        AtCommand::Pcmd(p) => Some(*p),
+                        AtCommand::PcmdMag { pcmd, .. } => Some(*pcmd),
+                        _ => None,
+                    };
+                    let text = at::command_text(cmd);
+                    if let Some(p) = pcmd {
+                        if self.commands.timeline.is_none() != time_ns.is_some() {
+                            self.flush_columns();
+                            self.commands = match time_ns {
+                                Some(_) => ScalarColumns::new(COMMAND_ENTITIES.map(|e| e.path)),
+                                None => ScalarColumns::on(
+                                    schema::LINK_TIMELINE,
+                                    COMMAND_ENTITIES.map(|e| e.path),
+                                ),
+                            };
+                        }
+                        self.commands.push(
+                            at_ns,
+                            [
+                                p.flag as f64,
+                                p.roll as f64,
+                                p.pitch as f64,
+                                p.gaz as f64,
+                                p.yaw as f64,
+                            ],
+                        );
+                    }
+                    let kind = cmd.name();
+                    if self.last_command.get(kind) != Some(&text) {
+                        self.last_command.insert(kind, text.clone());
+                        texts.push(text);
+                    }
+                }
+            }
+        }
+        for text in texts {
+            // Each its own row, a nanosecond apart, as events are (a query returns one row per time).
+            let key = stamp.link_ns.or(stamp.time_ns).unwrap_or(0);
+            let bumped = self.last_command_ns.map_or(key, |last| key.max(last + 1));
+            self.last_command_ns = Some(bumped);
+            let shift = bumped - key;
+            let stamp = Stamp {
+                time_ns: stamp.time_ns.map(|t| t + shift),
+                link_ns: stamp.link_ns.map(|t| t + shift),
+            };
+            self.set_stamp(stamp);
+            let r = self.rec.log(
+                schema::COMMANDS_AT,
+                &rerun::TextLog::new(text).with_level("DEBUG"),
+            );
+            self.note(r);
+        }
+        if self.commands.len() >= 200 {
+            let r = self.commands.flush(&self.rec);
+            self.note(r);
+        }
+    }
+
+    /// Manual control at `t_ns`: the mode (`control/mode`) and the operator's command as the PCMD values
+    /// sent (`inputs/*`), recorded as they change.
+    pub fn manual(&mut self, t_ns: i64, manual: bool, input: [f64; 4]) {
+        self.flush_columns();
+        self.set_stamp(Stamp::time(t_ns));
+        let r = self.rec.log(
+            schema::CONTROL_MODE.path,
+            &rerun::Scalars::single(if manual { 1.0 } else { 0.0 }),
+        );
+        self.note(r);
+        for (entity, v) in [
+            schema::INPUTS_ROLL,
+            schema::INPUTS_PITCH,
+            schema::INPUTS_VZ,
+            schema::INPUTS_YAW_RATE,
+        ]
+        .iter()
+        .zip(input)
+        {
+            let r = self.rec.log(entity.path, &rerun::Scalars::single(v));
+            self.note(r);
+        }
+    }
+
+    fn push_tick(&mut self, r: &TickRecord, link_ns: Option<i64>) {
+        self.times_ns.push(r.t_ns);
+        if let Some((t, p)) = self.last_power
+            && r.t_ns > t
+        {
+            self.energy_j += p * (r.t_ns - t) as f64 * 1e-9;
+        }
+        self.last_power = Some((r.t_ns, r.power_w));
+        let energy_wh = self.energy_j / 3600.0;
+        let values = SCALARS
+            .iter()
+            .map(|(_, f)| f(r))
+            .chain(std::iter::once(energy_wh));
+        match link_ns {
+            Some(l) => {
+                self.link_ns.push(l);
+                self.scalars.push_linked(r.t_ns, l, values);
+            }
+            None => self.scalars.push(r.t_ns, values),
+        }
+        let stamp = Stamp {
+            time_ns: Some(r.t_ns),
+            link_ns,
+        };
+        if r.t_ns >= self.next_snapshot_ns {
+            self.snapshot(stamp, &r.state);
+        }
+        let (x, z, th) = (
+            r.state[model::X] as f32,
+            r.state[model::Z] as f32,
+            r.state[model::THETA] as f32,
+        );
+        self.translations.push([x, 0.0, z]);
+        // Positive theta tilts the thrust towards +x: a right-handed rotation about +y.
+        self.rotations.push(th);
+        let minute = self.ticks / self.trail_segment_ticks;
+        if minute != self.trail_minute {
+            // A new segment starts where the last one ended, so that the trail has no gap.
+            self.trail_minute = minute;
+            let last = self.trail.last().copied();
+            self.trail.clear();
+            self.trail.extend(last);
+        }
+        if self.ticks.is_multiple_of(Self::TRAIL_EVERY) {
+            self.trail.push([x, 0.0, z]);
+        }
+        if self.ticks.is_multiple_of(Self::TRAIL_ROW_EVERY) {
+            self.trail_rows
+                .push((stamp, self.trail_minute, self.trail.clone()));
+        }
+        self.ticks += 1;
+        if self.times_ns.len() >= self.flush_ticks {
+            self.flush_columns();
+        }
+    }
+}
+
+impl Telemetry {
+    /// The vehicle drawn on the XZ plane at `stamp`, as in Fig. 3(f): its body pitched by theta, with its
+    /// thrust axis; it stays in view for the rest of the flight.
+    fn snapshot(&mut self, stamp: Stamp, state: &model::State) {
+        let k = (stamp.time_ns.unwrap_or(0) as f64 * 1e-9 / Self::SNAPSHOT_EVERY_S).round() as i64;
+        self.next_snapshot_ns = ((k + 1) as f64 * Self::SNAPSHOT_EVERY_S * 1e9) as i64;
+        let (x, z, th) = (state[model::X], state[model::Z], state[model::THETA]);
+        let half = DRONE_SIZE_M[0] as f64 / 2.0;
+        // In the view's coordinates (x, -z): the body along (cos th, sin th), the thrust along (sin th, -cos th).
+        let p = |dx: f64, dz: f64| [(x + dx) as f32, -(z + dz) as f32];
+        let (c, s) = (th.cos(), th.sin());
+        let body = [p(-half * c, half * s), p(half * c, -half * s)];
+        let thrust = [p(0.0, 0.0), p(0.25 * s, 0.25 * c)];
+        self.set_stamp(stamp);
+        let r = self.rec.log(
+            schema::xz_snapshot(k.max(0) as u64),
+            &rerun::LineStrips2D::new([body.to_vec(), thrust.to_vec()])
+                .with_colors([0x404040FF, 0xE04040FF])
+                .with_radii([0.02, 0.01]),
+        );
+        self.note(r);
+    }
+}
+
+/// What a navdata packet outside the mission's ticks records, in the order [`Telemetry::sample`] gives it.
+pub const SAMPLE_ENTITIES: [Entity; 14] = [
+    schema::POSE_X,
+    schema::POSE_Z,
+    schema::POSE_THETA,
+    schema::NAVDATA_BATTERY,
+    schema::NAVDATA_ALTITUDE,
+    schema::NAVDATA_STATE,
+    schema::NAVDATA_CTRL_STATE,
+    schema::LINK_RATE_HZ,
+    schema::LINK_LOSS,
+    schema::LINK_AGE_MS,
+    schema::LINK_DROPPED,
+    schema::UNCONTROLLED_Y,
+    schema::UNCONTROLLED_PHI,
+    schema::UNCONTROLLED_PSI,
+];
+
+/// The PCMD values of every PCMD sent.
+pub const COMMAND_ENTITIES: [Entity; 5] = [
+    schema::COMMANDS_FLAG,
+    schema::COMMANDS_ROLL,
+    schema::COMMANDS_PITCH,
+    schema::COMMANDS_GAZ,
+    schema::COMMANDS_YAW,
+];
+
+impl Telemetry {
+    /// The gains in force from `stamp` on (`gains/*`, and an event).
+    pub fn gains_changed_at(&mut self, stamp: Stamp, gains: &Gains, why: &str, level: Level) {
+        self.flush_columns();
+        self.set_stamp(stamp);
+        let mut text = format!("gains ({why}):");
+        for (l, i, v) in gains.iter() {
+            let r = self.rec.log(schema::gain(l, i), &rerun::Scalars::single(v));
+            self.note(r);
+            text.push_str(&format!(" K{l}{i}={v:.6}"));
+        }
+        // Through `event_at`, so that it cannot hide another event at the same instant.
+        self.event_at(stamp, level, &text);
+    }
+}
+
+impl FlightObserver for Telemetry {
+    fn tick(&mut self, r: &TickRecord) {
+        if !self.extra.names().is_empty() {
+            self.flush_columns();
+            self.extra = ScalarColumns::default();
+        }
+        self.push_tick(r, None);
+    }
+
+    fn gains_changed(&mut self, t_ns: i64, gains: &Gains, why: &str, level: Level) {
+        self.gains_changed_at(Stamp::time(t_ns), gains, why, level);
+    }
+
+    fn event(&mut self, t_ns: i64, level: Level, text: &str) {
+        Telemetry::event(self, t_ns, level, text);
+    }
+
+    fn finish(&mut self) {
+        self.flush_columns();
+        let r = self.rec.flush_blocking();
+        self.note(r);
+    }
+}
