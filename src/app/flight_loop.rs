@@ -122,6 +122,12 @@ pub struct FaultKnobs {
     pub cutout_after_s: Option<f64>,
     /// At the next emulated connection: the drone keeps its own value of this key.
     pub refuse_config: Option<crate::link::config::ConfigKey>,
+    /// At the next emulated connection: the drone is already hovering.
+    pub start_airborne: bool,
+    /// At the next emulated connection: another controller lands the drone this long after take-off, s.
+    pub landed_by_other_after_s: Option<f64>,
+    /// At the next emulated connection: the drone reboots in the air this long after take-off, s.
+    pub reboot_after_s: Option<f64>,
 }
 
 impl Default for FaultKnobs {
@@ -135,6 +141,9 @@ impl Default for FaultKnobs {
             battery_percent: None,
             cutout_after_s: None,
             refuse_config: None,
+            start_airborne: false,
+            landed_by_other_after_s: None,
+            reboot_after_s: None,
         }
     }
 }
@@ -155,6 +164,15 @@ impl FaultKnobs {
                 .filter(|s| s.is_finite() && *s >= 0.0)
                 .or(base.cutout_after_takeoff_s),
             refuse_config: self.refuse_config.or(base.refuse_config),
+            start_airborne: self.start_airborne || base.start_airborne,
+            landed_by_other_after_takeoff_s: self
+                .landed_by_other_after_s
+                .filter(|s| s.is_finite() && *s >= 0.0)
+                .or(base.landed_by_other_after_takeoff_s),
+            reboot_after_takeoff_s: self
+                .reboot_after_s
+                .filter(|s| s.is_finite() && *s >= 0.0)
+                .or(base.reboot_after_takeoff_s),
             ..*base
         }
     }
@@ -828,7 +846,7 @@ impl Loop {
             tick: self.obs.last_tick,
             control_state: link.control_state(),
             battery_percent: link
-                .latest()
+                .latest_pose()
                 .and_then(|n| n.demo)
                 .map(|d| d.battery_percent as f64),
             health: link.health(now),

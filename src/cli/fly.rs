@@ -57,6 +57,10 @@ pub struct FlyArgs {
     /// the pre-flight checks run again.
     #[arg(long)]
     pub reset_emergency: bool,
+    /// A drone found in the air when the station connects flies the mission from its hover (through the
+    /// usual smooth move into it); without this flag it is landed and the flight fails (exit 1).
+    #[arg(long)]
+    pub take_over: bool,
     /// `--model ardrone`: the seed of the simulated Wi-Fi's faults and of the emulator's noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -96,6 +100,7 @@ impl FlyArgs {
             takeoff_timeout_s: 10.0,
             drone_config: None,
             reset_emergency: false,
+            take_over: false,
             seed: 1,
             loss: 0.0,
             motor_fault: false,
@@ -139,6 +144,7 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
         opts.flight.link.full_navdata = a.full_navdata;
         opts.flight.takeoff_timeout = Duration::from_secs_f64(a.takeoff_timeout_s);
         opts.flight.reset_emergency = a.reset_emergency;
+        opts.flight.take_over = a.take_over;
         if let Some(p) = &a.drone_config {
             opts.flight.drone = Some(crate::mission::load_drone_profile(p)?);
         }

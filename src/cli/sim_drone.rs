@@ -58,6 +58,16 @@ pub struct SimDroneArgs {
     /// A motor cuts out this long after take-off: the drone falls, emergency with state bit 22.
     #[arg(long, value_parser = seconds)]
     pub cutout_at_s: Option<f64>,
+    /// The drone is already hovering at its take-off altitude when the station connects.
+    #[arg(long)]
+    pub start_airborne: bool,
+    /// Another controller lands the drone T seconds after its take-off.
+    #[arg(long, value_name = "T", value_parser = seconds)]
+    pub landed_by_other_at_s: Option<f64>,
+    /// The drone's software reboots in the air T seconds after its take-off (bootstrap navdata, its
+    /// configuration back to the boot values).
+    #[arg(long, value_name = "T", value_parser = seconds)]
+    pub reboot_at_s: Option<f64>,
     /// The sonar goes deaf this long after start: altitude frozen, state bit 21.
     #[arg(long, value_parser = seconds)]
     pub sonar_deaf_at_s: Option<f64>,
@@ -160,6 +170,9 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
             angle_limit_rad: a.angle_limit_deg.to_radians(),
             refuse_config: a.refuse_config,
             euler_angle_max_rad: a.euler_angle_max,
+            start_airborne: a.start_airborne,
+            landed_by_other_after_takeoff_s: a.landed_by_other_at_s,
+            reboot_after_takeoff_s: a.reboot_at_s,
             ..Default::default()
         });
         let server = SimDroneServer::bind(opts, drone).await.map_err(|e| {

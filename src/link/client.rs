@@ -47,6 +47,14 @@ pub struct LinkConfig {
     pub drone: Option<DroneConfig>,
     /// How long one CONFIG may wait for its acknowledgement, and the dump for its first bytes (default 3 s).
     pub setup_timeout: Duration,
+    /// The drone's configuration port (TCP; 5559 on an AR.Drone), for messages: the driver that opens the
+    /// channel sets it.
+    #[serde(default = "default_config_port")]
+    pub config_port: u16,
+}
+
+fn default_config_port() -> u16 {
+    5559
 }
 
 impl Default for LinkConfig {
@@ -62,6 +70,7 @@ impl Default for LinkConfig {
             pcmd_on_navdata: true,
             drone: None,
             setup_timeout: Duration::from_secs(3),
+            config_port: default_config_port(),
         }
     }
 }
@@ -139,6 +148,30 @@ pub enum LinkEvent {
     ConfigFailed(ConfigError),
     /// The drone's emergency state was reset (state bit 31 cleared after REF bit 8).
     EmergencyCleared,
+    /// The drone was already in the air when its first packet arrived: the link keeps it flying (REF bit 9
+    /// set from the first command) and hovering.
+    AirborneAtConnect,
+    /// The drone fell back to bootstrap navdata after the link was ready (state bit 11, or 24-byte packets:
+    /// it rebooted): hovering, the mode handshake and the configuration again.
+    Reinitialising {
+        /// The packet's size, bytes.
+        bytes: usize,
+    },
+    /// A control state the protocol does not define (reported once per link).
+    UndefinedControlState {
+        /// The `ctrl_state` word (major state in the high 16 bits).
+        ctrl_state: u32,
+    },
+    /// Two navdata streams answer on the drone's port (one run of sequence numbers far behind another,
+    /// interleaved): the navdata cannot be attributed to one drone.
+    SecondStream {
+        /// Packets far behind the accepted run in the last second.
+        behind: usize,
+        /// Packets accepted in the last second.
+        accepted: usize,
+        /// How far behind the last one was.
+        by: u32,
+    },
 }
 
 /// Where the setting of the drone's configuration is.
@@ -207,7 +240,13 @@ pub struct LinkHealth {
     pub dropped: u64,
     /// Of those, packets with implausible values.
     pub implausible: u64,
+    /// Packets without a pose (no demo option) since the link was ready: read for their state bits, not
+    /// counted as fresh.
+    pub without_pose: u64,
 }
+
+/// A bootstrap packet's size: header, state, sequence, vision flag and the checksum option, nothing else.
+pub const BOOTSTRAP_BYTES: usize = 24;
 
 /// The sans-IO link client.
 #[derive(Debug)]
@@ -218,7 +257,22 @@ pub struct LinkClient {
     phase: Phase,
     last_retry: Option<Duration>,
     last_pcmd: Option<Duration>,
+    /// The last packet with a pose (a demo option): what "fresh" means for the failsafes and the health.
     last_fresh: Option<Duration>,
+    /// The last packet of any kind.
+    last_packet: Option<Duration>,
+    /// The latest packet with a pose.
+    latest_pose: Option<Navdata>,
+    /// The last control state the drone reported that the protocol defines.
+    control: Option<ControlState>,
+    /// An undefined control state was reported (once per link).
+    undefined_reported: bool,
+    /// Packets of a second run far behind the accepted one, in the last second.
+    far_behind: VecDeque<Duration>,
+    /// A second stream was reported.
+    second_stream: bool,
+    /// The last sequence of the run far behind (a run counts up; a replayed packet does not).
+    behind_run: Option<u32>,
     seq: SequenceWindow,
     drops: DropReports,
     arrivals: VecDeque<(Duration, u32)>,
@@ -294,6 +348,13 @@ impl LinkClient {
             last_retry: None,
             last_pcmd: None,
             last_fresh: None,
+            last_packet: None,
+            latest_pose: None,
+            control: None,
+            undefined_reported: false,
+            far_behind: VecDeque::new(),
+            second_stream: false,
+            behind_run: None,
             seq: SequenceWindow::default(),
             drops: DropReports::default(),
             arrivals: VecDeque::new(),
@@ -331,6 +392,11 @@ impl LinkClient {
     /// The configuration.
     pub fn config(&self) -> &LinkConfig {
         &self.cfg
+    }
+
+    /// The drone's configuration port, for messages (the driver that opens the channel knows it).
+    pub fn set_config_port(&mut self, port: u16) {
+        self.cfg.config_port = port;
     }
 
     /// Where the setting of the drone's configuration is.
@@ -461,7 +527,7 @@ impl LinkClient {
                 if now.saturating_sub(since) > limit =>
             {
                 self.setup_failed(ConfigError::Unreadable {
-                    port: 5559,
+                    port: self.cfg.config_port,
                     reason: format!(
                         "no configuration arrived within {} s of AT*CTRL=4",
                         limit.as_secs_f64()
@@ -527,12 +593,15 @@ impl LinkClient {
         self.latest.as_ref()
     }
 
-    /// The major control state of the latest navdata.
+    /// The last control state the drone reported (from packets with a pose; one the protocol does not define
+    /// leaves the last defined one).
     pub fn control_state(&self) -> Option<ControlState> {
-        self.latest
-            .as_ref()
-            .and_then(|n| n.demo)
-            .and_then(|d| d.control_state())
+        self.control
+    }
+
+    /// The latest packet with a pose (a demo option): battery, altitude, angles.
+    pub fn latest_pose(&self) -> Option<&Navdata> {
+        self.latest_pose.as_ref()
     }
 
     /// Whether a failsafe has taken the drone out of the flight loop's hands (stale navdata or battery).
@@ -624,8 +693,9 @@ impl LinkClient {
             age_ms: self
                 .last_fresh
                 .map_or(f64::INFINITY, |t| now.saturating_sub(t).as_secs_f64() * 1e3),
-            dropped: self.drops.totals().iter().sum(),
+            dropped: self.drops.totals()[..5].iter().sum(),
             implausible: self.drops.totals()[4],
+            without_pose: self.drops.totals()[5],
         }
     }
 
@@ -652,6 +722,7 @@ impl LinkClient {
             }
             SequenceVerdict::Stale => {
                 let sequence = nd.sequence;
+                self.second_voice(now, sequence);
                 return self.dropped(now, Dropped::Stale { sequence });
             }
             SequenceVerdict::Unconfirmed => {
@@ -667,30 +738,39 @@ impl LinkClient {
         {
             self.arrivals.pop_front();
         }
-        if self.last_fresh.is_none() {
-            self.events.push_back(LinkEvent::Connected);
-        }
-        self.last_fresh = Some(now);
-        if self.stale_hover && !self.stale_land {
-            self.stale_hover = false;
-            self.events.push_back(LinkEvent::Recovered);
-        }
-        let before = self.control_state();
         let state = nd.state;
-        self.latest = Some(nd.clone());
-        if let Some(to) = self.control_state()
-            && Some(to) != before
-        {
-            self.events
-                .push_back(LinkEvent::StateChanged { from: before, to });
+        let bootstrap = state.get(StateBit::NavdataBootstrap) || bytes.len() <= BOOTSTRAP_BYTES;
+        if self.last_packet.is_none() {
+            self.events.push_back(LinkEvent::Connected);
+            self.first_packet(&nd, bootstrap);
         }
+        self.last_packet = Some(now);
+        if self.phase == Phase::Ready && (bootstrap || nd.demo.is_none()) {
+            // Read for its state bits; the estimate's freshness needs a pose.
+            let sequence = nd.sequence;
+            self.dropped(
+                now,
+                Dropped::Blind {
+                    sequence,
+                    bytes: bytes.len(),
+                },
+            );
+            if bootstrap {
+                self.reinitialise(now, bytes.len());
+            }
+        }
+        let pose = nd.demo.filter(|_| !bootstrap);
+        if let Some(d) = pose {
+            self.fresh_pose(now, &nd, d.ctrl_state);
+        }
+        self.latest = Some(nd.clone());
         if state.get(StateBit::ComWatchdog) && !self.queued.contains(&AtCommand::Comwdg) {
             self.queued.push(AtCommand::Comwdg);
         }
         if state.get(StateBit::Emergency) && self.emergency_pending && self.wish == Wish::Landed {
             self.emergency_pending = false;
         }
-        if self.reset_pending && !state.get(StateBit::Emergency) {
+        if self.reset_pending && !state.get(StateBit::Emergency) && !bootstrap {
             self.reset_pending = false;
             self.events.push_back(LinkEvent::EmergencyCleared);
         }
@@ -712,8 +792,110 @@ impl LinkClient {
                 self.advance_setup(now, &nd);
             }
         }
-        self.pcmd_now |= self.cfg.pcmd_on_navdata && self.phase == Phase::Ready;
+        // The answer to a fresh pose goes out at once (once the handshake is done).
+        self.pcmd_now |= pose.is_some() && self.cfg.pcmd_on_navdata && self.phase == Phase::Ready;
         self.events.push_back(LinkEvent::Navdata(Box::new(nd)));
+    }
+
+    /// The first packet: a drone already in the air (state bit 0, or a flying control state, outside
+    /// bootstrap) is kept flying from the first command on.
+    fn first_packet(&mut self, nd: &Navdata, bootstrap: bool) {
+        let flying_state = nd.demo.and_then(|d| d.control_state()).is_some_and(|c| {
+            matches!(
+                c,
+                ControlState::Flying
+                    | ControlState::Hovering
+                    | ControlState::GoingToFixPoint
+                    | ControlState::TakingOff
+            )
+        });
+        let airborne = !bootstrap && (nd.state.get(StateBit::Flying) || flying_state);
+        if airborne && self.last_pcmd.is_none() && self.wish == Wish::Landed {
+            self.wish = Wish::Flying;
+            self.command = Pcmd::HOVER;
+            self.events.push_back(LinkEvent::AirborneAtConnect);
+        }
+    }
+
+    /// A packet with a pose: fresh navdata for the failsafes, the control state, the PCMD that answers it.
+    fn fresh_pose(&mut self, now: Duration, nd: &Navdata, ctrl_state: u32) {
+        self.last_fresh = Some(now);
+        if self.stale_hover && !self.stale_land {
+            self.stale_hover = false;
+            self.events.push_back(LinkEvent::Recovered);
+        }
+        match ControlState::from_major((ctrl_state >> 16) as u16) {
+            Some(to) if Some(to) != self.control => {
+                let from = self.control.replace(to);
+                self.events.push_back(LinkEvent::StateChanged { from, to });
+            }
+            Some(_) => {}
+            None if !self.undefined_reported => {
+                self.undefined_reported = true;
+                self.events
+                    .push_back(LinkEvent::UndefinedControlState { ctrl_state });
+            }
+            None => {}
+        }
+        self.latest_pose = Some(nd.clone());
+    }
+
+    /// The drone fell back to bootstrap after the link was ready: hover, and the mode handshake and the
+    /// configuration from the start.
+    fn reinitialise(&mut self, now: Duration, bytes: usize) {
+        self.events.push_back(LinkEvent::Reinitialising { bytes });
+        self.command = Pcmd::HOVER;
+        self.phase = Phase::AwaitAck;
+        self.send_config();
+        self.last_retry = Some(now);
+        if let Some(d) = self.cfg.drone {
+            self.setup = Setup::Waiting;
+            self.setup_queue = config::settings(&d).into();
+            self.last_setup_send = None;
+        }
+    }
+
+    /// A packet far behind the accepted run (`sequence`): a second stream when such packets count up on their
+    /// own and are a quarter of the traffic in the last second or more.
+    fn second_voice(&mut self, now: Duration, sequence: u32) {
+        let last = self.seq.last().unwrap_or(0);
+        let by = last.saturating_sub(sequence);
+        if by <= Self::REORDER_SLACK || self.behind_run.is_some_and(|b| sequence <= b) {
+            // Reordering, or a replay of a packet already seen: not a second drone counting on.
+            return;
+        }
+        self.behind_run = Some(sequence);
+        self.far_behind.push_back(now);
+        while self
+            .far_behind
+            .front()
+            .is_some_and(|t| now.saturating_sub(*t) > Duration::from_secs(1))
+        {
+            self.far_behind.pop_front();
+        }
+        let behind = self.far_behind.len();
+        let accepted = self
+            .arrivals
+            .iter()
+            .filter(|(t, _)| now.saturating_sub(*t) <= Duration::from_secs(1))
+            .count();
+        if !self.second_stream && behind >= 5 && 3 * behind >= accepted {
+            self.second_stream = true;
+            self.events.push_back(LinkEvent::SecondStream {
+                behind,
+                accepted,
+                by,
+            });
+        }
+    }
+
+    /// How far behind the last accepted sequence a packet may arrive by reordering alone (0.1 s of the full
+    /// stream).
+    const REORDER_SLACK: u32 = 20;
+
+    /// Whether a second navdata stream was detected.
+    pub fn second_stream(&self) -> bool {
+        self.second_stream
     }
 
     /// Counts a dropped datagram; its kind's report goes out now if one is due.
@@ -795,7 +977,7 @@ impl LinkClient {
         }
         t.set(Timer::Report, self.drops.next_due());
         t.set(Timer::Setup, self.setup_deadline());
-        if self.last_fresh.is_some() {
+        if self.last_packet.is_some() {
             t.set(
                 Timer::Pcmd,
                 Some(
@@ -917,7 +1099,7 @@ impl LinkClient {
         if pcmd_due {
             self.pcmd_now = false;
         }
-        if pcmd_due && self.last_fresh.is_some() {
+        if pcmd_due && self.last_packet.is_some() {
             self.last_pcmd = Some(now);
             let landed = matches!(self.control_state(), Some(ControlState::Landed));
             if self.ftrim_pending && landed {

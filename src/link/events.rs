@@ -66,6 +66,26 @@ pub enum FlightError {
         /// The check and why.
         reason: String,
     },
+    /// The drone landed (or began to land) in flight without the station asking: another controller, or the
+    /// drone itself.
+    LandedElsewhere {
+        /// Who landed it, as far as the state bits tell.
+        by: &'static str,
+    },
+    /// Unattended, the drone was already in the air when the station connected, and `--take-over` was not
+    /// given: it is landed.
+    FoundAirborne,
+    /// The drone rebooted in flight and came back landed.
+    CameBackLanded,
+    /// Two navdata streams answer on the drone's navdata port: the navdata cannot be attributed.
+    SecondStream {
+        /// Packets far behind the accepted run in the last second.
+        behind: usize,
+        /// Packets accepted in the last second.
+        accepted: usize,
+        /// How far behind the last one was.
+        by: u32,
+    },
     /// The drone's emergency state did not clear after the reset.
     ResetFailed {
         /// How long the station sent the reset.
@@ -95,13 +115,33 @@ impl fmt::Display for FlightError {
             }
             Self::NoFlight { within, last } => write!(
                 f,
-                "the drone did not reach flight within {:.1} s of the take-off command: last control state {last:?}, expected Flying or Hovering",
-                within.as_secs_f64()
+                "the drone did not reach flight within {:.1} s of the take-off command: last control state {}, expected Flying or Hovering",
+                within.as_secs_f64(),
+                state_name(*last)
             ),
             Self::NoLanding { within, last } => write!(
                 f,
-                "the drone did not report landed within {:.0} s of the landing command (last state {last:?})",
-                within.as_secs_f64()
+                "the drone did not report landed within {:.0} s of the landing command (last state {})",
+                within.as_secs_f64(),
+                state_name(*last)
+            ),
+            Self::LandedElsewhere { by } => write!(
+                f,
+                "the drone landed in flight without the station asking ({by}); the station stopped asking it to fly: take off again to carry on"
+            ),
+            Self::FoundAirborne => f.write_str(
+                "the drone was already in the air when the station connected: landing it; `fly --take-over` flies the mission from its hover instead",
+            ),
+            Self::CameBackLanded => f.write_str(
+                "the drone rebooted in flight (bootstrap navdata) and came back landed: the flight is over",
+            ),
+            Self::SecondStream {
+                behind,
+                accepted,
+                by,
+            } => write!(
+                f,
+                "two navdata streams answer on the drone's navdata port: {behind} packets in the last second came {by} sequence numbers behind the {accepted} accepted; another sender is on the drone's Wi-Fi and the navdata cannot be attributed to one drone: landing"
             ),
             Self::StaleNavdata { after } => write!(
                 f,
@@ -147,6 +187,24 @@ impl fmt::Display for FlightError {
 }
 
 impl std::error::Error for FlightError {}
+
+/// A control state for people: its name, or `none` before the first.
+pub fn state_name(s: Option<ControlState>) -> String {
+    s.map_or("none".to_owned(), |c| format!("{c:?}"))
+}
+
+/// Who landed a drone that landed in flight without the station asking, as far as its state bits tell.
+pub fn who_landed(state: DroneState) -> &'static str {
+    if state.get(StateBit::UserEmergencyLanding) {
+        "a user emergency landing, state bit 16"
+    } else if state.get(StateBit::BatteryLow) {
+        "the drone itself, on its low battery: state bit 15"
+    } else if state.get(StateBit::CommunicationLost) {
+        "the drone itself, having lost the station: state bit 13"
+    } else {
+        "another controller, such as a phone's app or a second station on the drone's Wi-Fi, or the drone itself: its state bits name no cause"
+    }
+}
 
 /// The causes of an emergency that the drone's state bits name (`ardrone-protocol.md`).
 pub fn emergency_causes(state: DroneState) -> Vec<&'static str> {
@@ -323,6 +381,23 @@ pub enum FlightEvent {
         /// Every key released: PCMD flag 0.
         hover: bool,
     },
+    /// The drone was already in the air when the station connected: hovering.
+    AlreadyAirborne,
+    /// The drone was landing when the station connected: it is left to land.
+    LeftToLand,
+    /// The drone fell back to bootstrap navdata in flight (it rebooted): hovering, the mode handshake and its
+    /// configuration again.
+    Reinitialising {
+        /// The size of its packets, bytes.
+        bytes: usize,
+    },
+    /// The drone is back after a reboot, in the air: the flight goes on from hover.
+    BackFromReboot,
+    /// The drone reported a control state the protocol does not define (once per link).
+    UndefinedState {
+        /// The `ctrl_state` word.
+        ctrl_state: u32,
+    },
     /// Ctrl-C: landing first.
     Interrupted,
     /// The ground station is closing with the drone in the air: landing first.
@@ -367,6 +442,10 @@ impl FlightEvent {
             | Interrupted
             | StationClosing
             | WaypointTimedOut { .. }
+            | AlreadyAirborne
+            | Reinitialising { .. }
+            | BackFromReboot
+            | UndefinedState { .. }
             | ManualMode { on: true } => Level::Warn,
             _ => Level::Info,
         }
@@ -411,6 +490,11 @@ impl FlightEvent {
             FlatTrim => "flat_trim",
             ManualMode { .. } => "manual_mode",
             ManualInput { .. } => "manual_input",
+            AlreadyAirborne => "already_airborne",
+            LeftToLand => "left_to_land",
+            Reinitialising { .. } => "reinitialising",
+            BackFromReboot => "back_from_reboot",
+            UndefinedState { .. } => "undefined_state",
             Interrupted => "interrupted",
             StationClosing => "station_closing",
             Failed(_) => "failed",
@@ -545,6 +629,23 @@ impl fmt::Display for FlightEvent {
             } => write!(
                 f,
                 "manual: roll {roll:+.2}, pitch {pitch:+.2}, gaz {gaz:+.2}, yaw {yaw:+.2}"
+            ),
+            AlreadyAirborne => f.write_str(
+                "already airborne when the station connected: hovering (no flat trim in the air)",
+            ),
+            LeftToLand => f.write_str("the drone was landing when the station connected: left to land"),
+            Reinitialising { bytes } => write!(
+                f,
+                "the drone fell back to bootstrap navdata ({bytes}-byte packets: it rebooted): hovering; the navdata mode and its configuration are set again"
+            ),
+            BackFromReboot => f.write_str(
+                "the drone is back after its reboot, in the air and configured: the flight goes on from hover",
+            ),
+            UndefinedState { ctrl_state } => write!(
+                f,
+                "the drone reported a control state the protocol does not define (major {}, minor {}); the last defined state stands",
+                ctrl_state >> 16,
+                ctrl_state & 0xFFFF
             ),
             Interrupted => f.write_str("interrupted: landing first"),
             StationClosing => f.write_str("the ground station is closing: landing first"),

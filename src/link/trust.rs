@@ -180,6 +180,14 @@ pub enum Dropped {
     },
     /// A value was outside what a drone reports.
     Implausible(Implausible),
+    /// A packet without a pose (no demo option: a bootstrap packet, or a drone that stopped sending it)
+    /// after the link was ready: its state bits are read, but it refreshes nothing of the estimate.
+    Blind {
+        /// Its sequence number.
+        sequence: u32,
+        /// Its size, bytes.
+        bytes: usize,
+    },
 }
 
 impl Dropped {
@@ -191,6 +199,7 @@ impl Dropped {
             Dropped::Stale { .. } => 2,
             Dropped::Unconfirmed { .. } => 3,
             Dropped::Implausible(_) => 4,
+            Dropped::Blind { .. } => 5,
         }
     }
 }
@@ -211,6 +220,10 @@ impl std::fmt::Display for Dropped {
                 "of navdata with an unconfirmed sequence jump (last: sequence {sequence})"
             ),
             Dropped::Implausible(e) => write!(f, "of implausible navdata (last: {e})"),
+            Dropped::Blind { sequence, bytes } => write!(
+                f,
+                "of navdata without a pose (no demo option; last: sequence {sequence}, {bytes} bytes): the estimate is not refreshed"
+            ),
         }
     }
 }
@@ -251,7 +264,7 @@ struct Counter {
 /// Counts dropped datagrams per kind and reports each kind at most once per [`Self::PERIOD`].
 #[derive(Debug, Clone, Default)]
 pub struct DropReports {
-    counters: [Counter; 5],
+    counters: [Counter; 6],
 }
 
 impl DropReports {
@@ -301,8 +314,9 @@ impl DropReports {
             .min()
     }
 
-    /// Datagrams dropped in all, per kind: foreign, malformed, stale, unconfirmed, implausible.
-    pub fn totals(&self) -> [u64; 5] {
+    /// Datagrams dropped in all, per kind: foreign, malformed, stale, unconfirmed, implausible, and packets
+    /// without a pose.
+    pub fn totals(&self) -> [u64; 6] {
         self.counters.each_ref().map(|c| c.total)
     }
 }

@@ -163,6 +163,9 @@ impl UdpLink {
         truth: Option<TruthFn<'_>>,
     ) {
         let now = self.now();
+        if flight.link().config().config_port != self.drone.config_port {
+            flight.set_config_port(self.drone.config_port);
+        }
         if flight.wants_config_channel() {
             let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
             tokio::spawn(read_config(self.drone.config(), tx));

@@ -79,6 +79,18 @@ pub struct EmulatorConfig {
     pub navdata_client: NavdataClient,
     /// Seed of all noise.
     pub seed: u64,
+    /// Fault: the drone is already hovering at its take-off altitude when the station connects (in demo
+    /// mode, as a previous station left it).
+    #[serde(default)]
+    pub start_airborne: bool,
+    /// Fault: this long after take-off another controller lands the drone (as a phone's app would, with
+    /// its own REF): it lands, and a take-off REF after that takes it off again.
+    #[serde(default)]
+    pub landed_by_other_after_takeoff_s: Option<f64>,
+    /// Fault: this long after take-off the drone's software reboots in the air: bootstrap navdata from
+    /// sequence 1, its configuration back to the boot values, the motors still running (it hovers).
+    #[serde(default)]
+    pub reboot_after_takeoff_s: Option<f64>,
 }
 
 impl Default for EmulatorConfig {
@@ -110,6 +122,9 @@ impl Default for EmulatorConfig {
             refuse_config: None,
             navdata_client: NavdataClient::Latest,
             seed: 1,
+            start_airborne: false,
+            landed_by_other_after_takeoff_s: None,
+            reboot_after_takeoff_s: None,
         }
     }
 }
@@ -242,6 +257,12 @@ pub struct EmulatedDrone {
     took_off_at: Option<Duration>,
     /// The sonar's frozen reading, once deaf.
     deaf_altitude_m: Option<f64>,
+    /// The settings it booted with (a reboot returns to them).
+    boot: EmulatorConfig,
+    /// The landing by another controller happened.
+    landed_by_other: bool,
+    /// The reboot in the air happened.
+    rebooted: bool,
 }
 
 /// What the onboard loops are asked for at one step: pitch and roll (rad), vertical speed (m/s), yaw rate
@@ -285,13 +306,43 @@ impl EmulatedDrone {
             dump_requested: false,
             took_off_at: None,
             deaf_altitude_m: None,
+            boot: cfg,
+            landed_by_other: false,
+            rebooted: false,
         }
         .booted()
     }
 
     fn booted(mut self) -> Self {
         self.emergency = self.cause.is_some();
+        if self.cfg.start_airborne && !self.emergency {
+            // As a previous station left it: hovering at the take-off altitude, in demo mode.
+            self.control = ControlState::Hovering;
+            self.truth.pos[2] = self.cfg.takeoff_altitude_m;
+            self.thrust_per_kg = self.cfg.params.gravity_mps2;
+            self.took_off_at = Some(Duration::ZERO);
+            self.bootstrap = false;
+            self.demo = true;
+        }
         self
+    }
+
+    /// The software reboots in the air (the motors keep running under the onboard hover): bootstrap navdata
+    /// from sequence 1, the configuration back to the boot values, the AT sequence reset.
+    fn reboot(&mut self) {
+        let boot = self.boot;
+        self.cfg.euler_angle_max_rad = boot.euler_angle_max_rad;
+        self.cfg.control_vz_max_mmps = boot.control_vz_max_mmps;
+        self.cfg.control_yaw_rad_s = boot.control_yaw_rad_s;
+        self.cfg.altitude_max_mm = boot.altitude_max_mm;
+        self.cfg.outdoor = boot.outdoor;
+        self.cfg.flight_without_shell = boot.flight_without_shell;
+        self.bootstrap = true;
+        self.demo = false;
+        self.ack = false;
+        self.sequence = 0;
+        self.last_seq = 0;
+        self.pcmd = Pcmd::HOVER;
     }
 
     /// Emergency now with `cause`: motors off (the drone falls if it was flying).
@@ -551,8 +602,27 @@ control:flying_mode = 0
         self.bias[1] += walk * self.rng.normal();
     }
 
-    /// Injected faults: a motor cutout after take-off, a deaf sonar, angles out of range.
+    /// Injected faults: a motor cutout after take-off, a deaf sonar, angles out of range, a landing by
+    /// another controller, a reboot in the air.
     fn inject_faults(&mut self, now: Duration) {
+        let since_takeoff = self
+            .took_off_at
+            .map(|t0| now.saturating_sub(t0).as_secs_f64());
+        if let (Some(after), Some(t)) = (self.cfg.landed_by_other_after_takeoff_s, since_takeoff)
+            && t >= after
+            && !self.landed_by_other
+            && matches!(self.control, ControlState::Flying | ControlState::Hovering)
+        {
+            self.landed_by_other = true;
+            self.control = ControlState::Landing;
+        }
+        if let (Some(after), Some(t)) = (self.cfg.reboot_after_takeoff_s, since_takeoff)
+            && t >= after
+            && !self.rebooted
+        {
+            self.rebooted = true;
+            self.reboot();
+        }
         if let (Some(after), Some(t0)) = (self.cfg.cutout_after_takeoff_s, self.took_off_at)
             && now.saturating_sub(t0).as_secs_f64() >= after
             && !self.emergency

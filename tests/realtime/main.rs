@@ -9,6 +9,7 @@ mod support;
 mod ui;
 
 mod drone_ready;
+mod drone_state;
 mod hostile;
 mod loopback;
 mod web_viewer;

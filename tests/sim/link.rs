@@ -417,7 +417,7 @@ fn a_drone_that_cannot_take_off_ends_the_flight_with_a_clear_error_after_a_landi
     );
     assert!(
         err.to_string().contains(
-            "did not reach flight within 10.0 s of the take-off command: last control state Some(Landed), expected Flying or Hovering"
+            "did not reach flight within 10.0 s of the take-off command: last control state Landed, expected Flying or Hovering"
         ),
         "{err}"
     );
@@ -762,11 +762,12 @@ proptest::proptest! {
         )
     ) {
         let m = mission("hover.toml");
-        // This drone answers no CONFIG: the station sets nothing here.
-        let cfg = FlightConfig { configure: false, ..Default::default() };
+        // This drone answers no CONFIG: the station sets nothing here. It is already flying: the
+        // unattended flight takes it over.
+        let cfg = FlightConfig { configure: false, take_over: true, ..Default::default() };
         let mut flight = DroneFlight::new(&m, default_gains(), cfg, drone());
         let ms = Duration::from_millis;
-        // A drone already flying: the unattended flight starts its mission at once.
+        // A drone already flying: the unattended flight (with --take-over) starts its mission at once.
         let hovering = |seq: u32, demo: NavdataDemo, state: DroneState| {
             navdata::encode(&Navdata {
                 header: navdata::HEADER,

@@ -10,6 +10,7 @@ mod arrival;
 mod bad_input;
 mod codecs;
 mod docs;
+mod drone_state;
 mod emulator;
 mod flights;
 mod gains;

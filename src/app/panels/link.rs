@@ -167,20 +167,20 @@ impl LinkPanel {
         let mut changed = false;
         ui.add_enabled_ui(emulator, |ui| {
             ui.label("at the next connection:");
-            let name = |c: Option<EmergencyCause>| {
-                c.and_then(|c| EmergencyCause::ALL.iter().find(|(_, x)| *x == c))
-                    .map_or("none", |(n, _)| n)
-            };
-            egui::ComboBox::from_label("boot in emergency")
-                .selected_text(name(k.boot_emergency))
+            // One row for the staged faults, so that the controls below keep their place.
+            let current = Staged::of(k);
+            egui::ComboBox::from_label("staged fault")
+                .selected_text(current.name())
                 .show_ui(ui, |ui| {
-                    changed |= ui
-                        .selectable_value(&mut k.boot_emergency, None, "none")
-                        .changed();
-                    for (n, c) in EmergencyCause::ALL {
-                        changed |= ui
-                            .selectable_value(&mut k.boot_emergency, Some(c), n)
-                            .changed();
+                    for option in Staged::all() {
+                        if ui
+                            .selectable_label(option == current, option.name())
+                            .clicked()
+                            && option != current
+                        {
+                            option.set(k);
+                            changed = true;
+                        }
                     }
                 });
             let mut battery = k.battery_percent.unwrap_or(100.0);
@@ -263,5 +263,76 @@ fn status_ui(ui: &mut egui::Ui, s: &Snapshot) {
             Check::Fail => (RED, "FAIL"),
         };
         ui.colored_label(color, format!("[{mark}] {}: {}", i.name, i.text));
+    }
+}
+
+/// The faults the emulated drone can stage at the next connection, one at a time: a boot in emergency, or
+/// what it reports of itself in flight (found hovering, landed by another controller or rebooted 10 s after
+/// its take-off).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Staged {
+    None,
+    Emergency(EmergencyCause),
+    Airborne,
+    LandedByOther,
+    Reboot,
+}
+
+impl Staged {
+    /// Seconds after take-off at which a staged landing or reboot happens.
+    const AFTER_S: f64 = 10.0;
+
+    fn all() -> Vec<Staged> {
+        let mut v = vec![Staged::None];
+        v.extend(
+            EmergencyCause::ALL
+                .iter()
+                .map(|(_, c)| Staged::Emergency(*c)),
+        );
+        v.extend([Staged::Airborne, Staged::LandedByOther, Staged::Reboot]);
+        v
+    }
+
+    fn of(k: &FaultKnobs) -> Self {
+        match k.boot_emergency {
+            Some(c) => Staged::Emergency(c),
+            None if k.start_airborne => Staged::Airborne,
+            None if k.landed_by_other_after_s.is_some() => Staged::LandedByOther,
+            None if k.reboot_after_s.is_some() => Staged::Reboot,
+            None => Staged::None,
+        }
+    }
+
+    fn name(self) -> String {
+        match self {
+            Staged::None => "none".into(),
+            Staged::Emergency(c) => {
+                let n = EmergencyCause::ALL
+                    .iter()
+                    .find(|(_, x)| *x == c)
+                    .map_or("?", |(n, _)| n);
+                format!("boots in emergency: {n}")
+            }
+            Staged::Airborne => "already hovering when connected".into(),
+            Staged::LandedByOther => format!(
+                "landed by another controller {:.0} s after take-off",
+                Self::AFTER_S
+            ),
+            Staged::Reboot => format!("reboots in the air {:.0} s after take-off", Self::AFTER_S),
+        }
+    }
+
+    fn set(self, k: &mut FaultKnobs) {
+        k.boot_emergency = None;
+        k.start_airborne = false;
+        k.landed_by_other_after_s = None;
+        k.reboot_after_s = None;
+        match self {
+            Staged::None => {}
+            Staged::Emergency(c) => k.boot_emergency = Some(c),
+            Staged::Airborne => k.start_airborne = true,
+            Staged::LandedByOther => k.landed_by_other_after_s = Some(Self::AFTER_S),
+            Staged::Reboot => k.reboot_after_s = Some(Self::AFTER_S),
+        }
     }
 }

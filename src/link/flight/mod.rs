@@ -9,7 +9,9 @@
 //!
 //! One job a file: this one holds the state machine's data, its queues and the link's events;
 //! [`operator`] the operator's actions, [`preflight`] the checklist, [`timeline`] the mission clock, the
-//! bridges and the queued mission, [`phases`] the phase machine, [`tick`] the control tick.
+//! bridges and the queued mission, [`phases`] the phase machine, [`tick`] the control tick, [`truth`] what
+//! the drone reports of itself overriding what the station believed (an emergency, a landing by someone
+//! else, a reboot in the air).
 
 use std::collections::VecDeque;
 use std::net::SocketAddr;
@@ -30,6 +32,7 @@ mod phases;
 mod preflight;
 mod tick;
 mod timeline;
+mod truth;
 
 pub use operator::{Action, ManualInput};
 pub use preflight::{Check, PreflightCheck, PreflightItem};
@@ -64,6 +67,10 @@ pub struct FlightConfig {
     pub battery_takeoff_min_percent: u32,
     /// How long a reset of the emergency state may take (default 5 s).
     pub reset_timeout: Duration,
+    /// Unattended: a drone found in the air when the station connects flies the mission from its hover
+    /// (`fly --take-over`); without it the drone is landed and the flight fails.
+    #[serde(default)]
+    pub take_over: bool,
 }
 
 impl Default for FlightConfig {
@@ -80,6 +87,7 @@ impl Default for FlightConfig {
             reset_emergency: false,
             battery_takeoff_min_percent: 30,
             reset_timeout: Duration::from_secs(5),
+            take_over: false,
         }
     }
 }
@@ -213,6 +221,10 @@ pub struct DroneFlight {
     paused_at_s: f64,
     /// The tick every flight shares: the gain profile in force and the set-points flown "on arrival".
     mt: MissionTick,
+    /// The drone fell back to bootstrap in flight and is being set up again.
+    rebooted: bool,
+    /// The drone was landing when the station connected: it is left to land first.
+    left_to_land: bool,
 }
 
 impl DroneFlight {
@@ -256,6 +268,8 @@ impl DroneFlight {
             bridge: None,
             paused_at_s: 0.0,
             mt: MissionTick::default(),
+            rebooted: false,
+            left_to_land: false,
         }
     }
 
@@ -336,6 +350,12 @@ impl DroneFlight {
         self.link.wants_config_channel()
     }
 
+    /// The drone's configuration port (TCP), as the driver that opens the channel knows it: for messages.
+    pub fn set_config_port(&mut self, port: u16) {
+        self.cfg.link.config_port = port;
+        self.link.set_config_port(port);
+    }
+
     /// The configuration channel is open.
     pub fn config_channel_open(&mut self, now: Duration) {
         self.link.config_channel_open(now);
@@ -369,11 +389,14 @@ impl DroneFlight {
         while let Some(e) = self.link.poll_event() {
             let event = match e {
                 LinkEvent::Navdata(nd) => {
-                    if let Some(d) = nd.demo {
+                    // Values and alarm bits only from packets past initialisation: a bootstrap packet's bits
+                    // mean nothing yet.
+                    let initialised = !nd.state.get(StateBit::NavdataBootstrap);
+                    if let Some(d) = nd.demo.filter(|_| initialised) {
                         self.est.update_timed(now, &d, nd.time.map(|t| t.secs()));
-                    }
-                    if nd.state.get(StateBit::Emergency) {
-                        self.drone_emergency(now, nd.state);
+                        if nd.state.get(StateBit::Emergency) {
+                            self.drone_emergency(now, nd.state);
+                        }
                     }
                     if !matches!(self.phase, Phase::Mission(_)) {
                         self.sample(now, &nd);
@@ -384,7 +407,32 @@ impl DroneFlight {
                 LinkEvent::Ready { full } => FlightEvent::LinkReady { full },
                 LinkEvent::StateChanged { from, to } => {
                     self.last_state = Some(to);
-                    FlightEvent::DroneState { from, to }
+                    self.event(now, FlightEvent::DroneState { from, to });
+                    self.state_changed(now, to);
+                    continue;
+                }
+                LinkEvent::AirborneAtConnect => FlightEvent::AlreadyAirborne,
+                LinkEvent::Reinitialising { bytes } => {
+                    self.event(now, FlightEvent::Reinitialising { bytes });
+                    self.reinitialising(now);
+                    continue;
+                }
+                LinkEvent::UndefinedControlState { ctrl_state } => {
+                    FlightEvent::UndefinedState { ctrl_state }
+                }
+                LinkEvent::SecondStream {
+                    behind,
+                    accepted,
+                    by,
+                } => {
+                    self.link.hover();
+                    let error = FlightError::SecondStream {
+                        behind,
+                        accepted,
+                        by,
+                    };
+                    self.fail_in_flight(now, error);
+                    continue;
                 }
                 LinkEvent::Failsafe(f) => {
                     self.failsafe(now, f);
@@ -437,31 +485,12 @@ impl DroneFlight {
         });
     }
 
-    /// The drone reports its emergency state (bit 31): in flight (and not at our own emergency command) the
-    /// mission ends at once with an error, whatever the control state says; no take-off REF follows.
-    fn drone_emergency(&mut self, now: Duration, state: super::navdata::DroneState) {
-        if !matches!(
-            self.phase,
-            Phase::TakingOff(_) | Phase::Mission(_) | Phase::Paused(..) | Phase::Holding
-        ) {
-            return;
-        }
-        self.queued = None;
-        self.link.land();
-        self.set_error(now, FlightError::DroneEmergency { state });
-        if self.cfg.auto {
-            self.finish();
-        } else {
-            self.phase = Phase::Idle;
-        }
-    }
-
     /// The event of a failsafe the link fired; the landing ones end the flight with an error.
     fn failsafe(&mut self, now: Duration, f: Failsafe) {
         let cfg = *self.link.config();
         let percent = self
             .link
-            .latest()
+            .latest_pose()
             .and_then(|n| n.demo)
             .map(|d| d.battery_percent);
         let threshold = cfg.battery_land_percent;

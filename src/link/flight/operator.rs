@@ -132,7 +132,7 @@ impl DroneFlight {
     /// Whether the latest navdata has the emergency bit (31) set.
     pub fn drone_reports_emergency(&self) -> bool {
         self.link
-            .latest()
+            .latest_pose()
             .is_some_and(|n| n.state.get(StateBit::Emergency))
     }
 
@@ -240,14 +240,7 @@ impl DroneFlight {
         }
         if !self.manual {
             self.manual = true;
-            if let Phase::Mission(t0) = self.phase {
-                if self.bridge.is_none() {
-                    self.paused_at_s = self.timeline_s(self.mission_time_s(now));
-                }
-                self.bridge = None;
-                self.phase = Phase::Paused(t0, now);
-                self.event(now, FlightEvent::MissionPaused);
-            }
+            self.pause_at_once(now);
             self.event(now, FlightEvent::ManualMode { on: true });
         }
         let i = input.unwrap_or_default();

@@ -38,6 +38,8 @@ impl DroneFlight {
             Phase::Idle | Phase::Holding | Phase::Paused(..) => {
                 if self.link.failsafe_landing() && !matches!(self.phase, Phase::Idle) {
                     self.phase = Phase::Landing(now);
+                } else {
+                    self.after_reboot(now);
                 }
             }
             Phase::Done => {}
@@ -82,7 +84,8 @@ impl DroneFlight {
                     }
                     Some(since) if self.drone_reports_emergency() => {
                         if now.saturating_sub(since) > self.cfg.reset_timeout {
-                            let state = self.link.latest().map(|n| n.state).unwrap_or_default();
+                            let state =
+                                self.link.latest_pose().map(|n| n.state).unwrap_or_default();
                             self.fail(
                                 now,
                                 FlightError::ResetFailed {
@@ -102,10 +105,26 @@ impl DroneFlight {
                 self.trimmed = true;
                 self.event(now, FlightEvent::FlatTrim);
             }
-            let airborne = matches!(
-                self.link.control_state(),
-                Some(ControlState::Flying | ControlState::Hovering)
-            );
+            let state = self.link.control_state();
+            let airborne = matches!(state, Some(ControlState::Flying | ControlState::Hovering));
+            // A drone landing (or taking off) when the station connects is left to finish first.
+            if matches!(state, Some(ControlState::Landing | ControlState::TakingOff)) {
+                if !self.left_to_land && state == Some(ControlState::Landing) {
+                    self.left_to_land = true;
+                    self.event(now, FlightEvent::LeftToLand);
+                }
+                if now.saturating_sub(started) > self.cfg.landing_timeout {
+                    self.fail(
+                        now,
+                        FlightError::NoLanding {
+                            within: self.cfg.landing_timeout,
+                            last: state,
+                        },
+                    );
+                    self.finish();
+                }
+                return;
+            }
             if self.cfg.auto
                 && !airborne
                 && let Some(failed) = self
@@ -116,7 +135,7 @@ impl DroneFlight {
                 return self.refuse_takeoff(now, &failed);
             }
             match (airborne, self.cfg.auto) {
-                (true, true) => self.start_mission(now),
+                (true, true) => self.take_over(now),
                 (true, false) => self.phase = Phase::Holding,
                 (false, false) => self.phase = Phase::Idle,
                 (false, true) => {
@@ -136,6 +155,28 @@ impl DroneFlight {
             );
             self.finish();
         }
+    }
+
+    /// Unattended, with the drone found in the air: the mission from its hover with `--take-over` (after the
+    /// checks that make sense in the air), else a landing and the flight's failure.
+    pub(super) fn take_over(&mut self, now: Duration) {
+        if !self.cfg.take_over {
+            self.set_error(now, FlightError::FoundAirborne);
+            self.link.land();
+            self.event(now, FlightEvent::LandingCommanded);
+            self.phase = Phase::Landing(now);
+            return;
+        }
+        let in_air = [PreflightCheck::Battery, PreflightCheck::Emergency];
+        if let Some(failed) = self
+            .preflight()
+            .into_iter()
+            .find(|i| i.check == Check::Fail && in_air.contains(&i.name))
+        {
+            let reason = format!("{}: {}", failed.name, failed.text);
+            return self.fail(now, FlightError::Preflight { reason });
+        }
+        self.start_mission(now);
     }
 
     /// Take-off commanded at `since`: on to the mission (unattended) or the hover once the drone flies.
@@ -221,11 +262,14 @@ impl DroneFlight {
     /// Landing commanded at `since`: landed (or in emergency), or the landing time-out.
     pub(super) fn landing(&mut self, now: Duration, since: Duration) {
         let state = self.link.control_state();
-        let emergency = self
-            .link
-            .latest()
-            .is_some_and(|n| n.state.get(StateBit::Emergency));
-        if matches!(state, Some(ControlState::Landed)) || emergency {
+        let pose = self.link.latest_pose();
+        let emergency = pose.is_some_and(|n| n.state.get(StateBit::Emergency));
+        // Down by what the drone reports besides its control state: state bit 0 clear and the sonar near
+        // the ground (a drone whose control state is undefined still says so).
+        let down = pose.is_some_and(|n| {
+            !n.state.get(StateBit::Flying) && n.demo.is_some_and(|d| d.altitude_mm < 100)
+        });
+        if matches!(state, Some(ControlState::Landed)) || emergency || down {
             self.event(now, FlightEvent::Landed);
             if self.cfg.auto {
                 self.finish();

@@ -78,6 +78,9 @@ impl DroneFlight {
     /// item fails.
     pub fn preflight(&self) -> Vec<PreflightItem> {
         let nd = self.link.latest();
+        // Alarm bits and values only from packets past initialisation (with a pose): the bootstrap packet's
+        // bits mean nothing yet.
+        let pose = self.link.latest_pose();
         let item = |name, check, text: String| PreflightItem { name, check, text };
         let mode = if self.cfg.link.full_navdata {
             "full (~200 Hz)"
@@ -127,10 +130,13 @@ impl DroneFlight {
             _ => item(
                 PreflightCheck::Configuration,
                 Check::Wait,
-                "reading back the drone's configuration (TCP 5559)".into(),
+                format!(
+                    "reading back the drone's configuration (TCP {})",
+                    self.link.config().config_port
+                ),
             ),
         });
-        items.push(match nd {
+        items.push(match pose {
             Some(n) if n.state.get(StateBit::Emergency) => {
                 let causes = crate::link::events::emergency_causes(n.state);
                 item(
@@ -147,10 +153,14 @@ impl DroneFlight {
                 )
             }
             Some(_) => item(PreflightCheck::Emergency, Check::Pass, "clear (bit 31)".into()),
-            None => item(PreflightCheck::Emergency, Check::Wait, "no navdata yet".into()),
+            None => item(
+                PreflightCheck::Emergency,
+                Check::Wait,
+                "no navdata past initialisation yet".into(),
+            ),
         });
         let min = self.cfg.battery_takeoff_min_percent;
-        items.push(match nd.and_then(|n| n.demo) {
+        items.push(match pose.and_then(|n| n.demo) {
             Some(d) if d.battery_percent < min => item(
                 PreflightCheck::Battery,
                 Check::Fail,

@@ -184,7 +184,7 @@ impl DroneFlight {
             self.link.set_command(f64::NAN, 0.0, 0.0, 0.0);
         }
         let nd = self.link.latest();
-        let demo = nd.and_then(|n| n.demo);
+        let demo = self.link.latest_pose().and_then(|n| n.demo);
         self.tick += 1;
         self.ticks.push_back(DroneTick {
             record,

@@ -104,6 +104,18 @@ fn is_vertical_move(p: &TimedPiece, up: bool) -> bool {
 }
 
 impl DroneFlight {
+    /// A running mission pauses where it is, at once (no smooth stop): the drone's own hover holds it.
+    pub(super) fn pause_at_once(&mut self, now: Duration) {
+        if let Phase::Mission(t0) = self.phase {
+            if self.bridge.is_none() {
+                self.paused_at_s = self.timeline_s(self.mission_time_s(now));
+            }
+            self.bridge = None;
+            self.phase = Phase::Paused(t0, now);
+            self.event(now, FlightEvent::MissionPaused);
+        }
+    }
+
     /// Replaces the mission (when no mission is running).
     pub fn set_mission(&mut self, mission: &Mission) -> Result<(), &'static str> {
         if matches!(self.phase, Phase::Mission(_) | Phase::Paused(..)) {
