@@ -62,6 +62,11 @@ impl std::fmt::Display for PreflightCheck {
     }
 }
 
+/// An item of the checklist.
+fn item(name: PreflightCheck, check: Check, text: String) -> PreflightItem {
+    PreflightItem { name, check, text }
+}
+
 /// One item of the pre-flight checklist.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PreflightItem {
@@ -75,19 +80,25 @@ pub struct PreflightItem {
 
 impl DroneFlight {
     /// The pre-flight checklist from the latest navdata and the link's setup: a take-off is refused while an
-    /// item fails.
+    /// item fails. Alarm bits and values come only from packets past initialisation (with a pose): a bootstrap
+    /// packet's bits mean nothing yet.
     pub fn preflight(&self) -> Vec<PreflightItem> {
-        let nd = self.link.latest();
-        // Alarm bits and values only from packets past initialisation (with a pose): the bootstrap packet's
-        // bits mean nothing yet.
-        let pose = self.link.latest_pose();
-        let item = |name, check, text: String| PreflightItem { name, check, text };
+        vec![
+            self.navdata_item(),
+            self.configuration_item(),
+            self.emergency_item(),
+            self.battery_item(),
+            self.flat_trim_item(),
+        ]
+    }
+
+    fn navdata_item(&self) -> PreflightItem {
         let mode = if self.cfg.link.full_navdata {
             "full (~200 Hz)"
         } else {
             "demo (15 Hz)"
         };
-        let mut items = vec![match (nd, self.link.is_ready()) {
+        match (self.link.latest(), self.link.is_ready()) {
             (None, _) => item(
                 PreflightCheck::Navdata,
                 Check::Fail,
@@ -103,8 +114,11 @@ impl DroneFlight {
                 Check::Pass,
                 format!("flowing in the {mode} mode"),
             ),
-        }];
-        items.push(match self.link.setup() {
+        }
+    }
+
+    fn configuration_item(&self) -> PreflightItem {
+        match self.link.setup() {
             Setup::Off => item(
                 PreflightCheck::Configuration,
                 Check::Wait,
@@ -135,8 +149,11 @@ impl DroneFlight {
                     self.link.config().config_port
                 ),
             ),
-        });
-        items.push(match pose {
+        }
+    }
+
+    fn emergency_item(&self) -> PreflightItem {
+        match self.link.latest_pose() {
             Some(n) if n.state.get(StateBit::Emergency) => {
                 let causes = crate::link::events::emergency_causes(n.state);
                 item(
@@ -152,15 +169,22 @@ impl DroneFlight {
                     ),
                 )
             }
-            Some(_) => item(PreflightCheck::Emergency, Check::Pass, "clear (bit 31)".into()),
+            Some(_) => item(
+                PreflightCheck::Emergency,
+                Check::Pass,
+                "clear (bit 31)".into(),
+            ),
             None => item(
                 PreflightCheck::Emergency,
                 Check::Wait,
                 "no navdata past initialisation yet".into(),
             ),
-        });
+        }
+    }
+
+    fn battery_item(&self) -> PreflightItem {
         let min = self.cfg.battery_takeoff_min_percent;
-        items.push(match pose.and_then(|n| n.demo) {
+        match self.link.latest_pose().and_then(|n| n.demo) {
             Some(d) if d.battery_percent < min => item(
                 PreflightCheck::Battery,
                 Check::Fail,
@@ -187,8 +211,11 @@ impl DroneFlight {
                 Check::Wait,
                 "no demo navdata yet".into(),
             ),
-        });
-        items.push(if self.trimmed {
+        }
+    }
+
+    fn flat_trim_item(&self) -> PreflightItem {
+        if self.trimmed {
             item(
                 PreflightCheck::FlatTrim,
                 Check::Pass,
@@ -200,8 +227,7 @@ impl DroneFlight {
                 Check::Wait,
                 "sent once landed and configured (and again at take-off)".into(),
             )
-        });
-        items
+        }
     }
 
     /// Unattended: a failed pre-flight item ends the flight before any take-off REF.
