@@ -3,6 +3,7 @@
 //! command channel, and reports through snapshots; the loop never waits for the window.
 
 pub mod canvas;
+pub mod fault_knobs;
 pub mod flight_loop;
 pub mod mission_editor;
 pub mod panels;
