@@ -201,6 +201,111 @@ pub struct DroneConfig {
     pub outdoor: bool,
     /// `control:flight_without_shell`: the hull is off (default false).
     pub flight_without_shell: bool,
+    /// `network:owner_mac`, set on the ground only: `pair = true` pairs the drone with this station's network
+    /// interface, `pair = "aa:bb:cc:dd:ee:ff"` with that MAC address, `pair = false` unpairs it (sends
+    /// `00:00:00:00:00:00`); absent, the station leaves it as it is.
+    #[serde(skip_serializing_if = "Pairing::is_leave")]
+    pub pair: Pairing,
+}
+
+/// What the station does with the drone's `network:owner_mac`, the AR.Drone's own protection against a second
+/// client: a paired drone takes commands from that MAC address only.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pairing {
+    /// Leave it as it is (the default).
+    #[default]
+    Leave,
+    /// Pair with this station's interface to the drone.
+    Station,
+    /// Pair with this MAC address.
+    Mac([u8; 6]),
+    /// Unpair: `00:00:00:00:00:00`.
+    Unpair,
+}
+
+impl Pairing {
+    /// The value that means unpaired.
+    pub const UNPAIRED: &'static str = "00:00:00:00:00:00";
+
+    /// Whether the station leaves `network:owner_mac` alone.
+    pub fn is_leave(&self) -> bool {
+        *self == Pairing::Leave
+    }
+
+    /// A MAC address as the drone writes it: six lower-case hex pairs with colons.
+    pub fn mac_text(mac: [u8; 6]) -> String {
+        mac.map(|b| format!("{b:02x}")).join(":")
+    }
+
+    /// Reads `aa:bb:cc:dd:ee:ff` (or with dashes): a unicast address that is not all zeros.
+    pub fn parse_mac(text: &str) -> Result<[u8; 6], String> {
+        let expected = || {
+            format!(
+                "expected a MAC address such as \"02:1a:2b:3c:4d:5e\", true (this station's) or false (unpair), got \"{}\"",
+                crate::text::clip(text)
+            )
+        };
+        let parts: Vec<&str> = text.trim().split([':', '-']).collect();
+        let mut mac = [0u8; 6];
+        if parts.len() != 6 {
+            return Err(expected());
+        }
+        for (m, p) in mac.iter_mut().zip(&parts) {
+            if p.len() != 2 {
+                return Err(expected());
+            }
+            *m = u8::from_str_radix(p, 16).map_err(|_| expected())?;
+        }
+        if mac == [0; 6] {
+            return Err(format!(
+                "{} means unpaired to the drone: write pair = false to unpair",
+                Self::UNPAIRED
+            ));
+        }
+        if mac[0] & 1 == 1 {
+            return Err(format!(
+                "{} is a multicast address, not a station's: expected the MAC of a network interface",
+                Self::mac_text(mac)
+            ));
+        }
+        Ok(mac)
+    }
+}
+
+impl Serialize for Pairing {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Pairing::Leave => s.serialize_none(),
+            Pairing::Station => s.serialize_bool(true),
+            Pairing::Unpair => s.serialize_bool(false),
+            Pairing::Mac(m) => s.serialize_str(&Self::mac_text(*m)),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Pairing {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Pairing;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("true (pair with this station), false (unpair) or a MAC address such as \"02:1a:2b:3c:4d:5e\"")
+            }
+            fn visit_bool<E: serde::de::Error>(self, v: bool) -> Result<Pairing, E> {
+                Ok(if v { Pairing::Station } else { Pairing::Unpair })
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Pairing, E> {
+                Pairing::parse_mac(v).map(Pairing::Mac).map_err(E::custom)
+            }
+            fn visit_unit<E: serde::de::Error>(self) -> Result<Pairing, E> {
+                Ok(Pairing::Leave)
+            }
+            fn visit_none<E: serde::de::Error>(self) -> Result<Pairing, E> {
+                Ok(Pairing::Leave)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl Default for DroneConfig {
@@ -212,6 +317,7 @@ impl Default for DroneConfig {
             altitude_max: 3000.0,
             outdoor: false,
             flight_without_shell: false,
+            pair: Pairing::Leave,
         }
     }
 }

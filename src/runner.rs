@@ -99,8 +99,9 @@ pub enum RunError {
     Flight(FlightError),
     /// The in-process flight had not finished when its simulated time ran out.
     #[error(
-        "flight failed: it did not finish within {:.0} s of simulated time (phase {phase:?})",
-        limit.as_secs_f64()
+        "flight failed: it did not finish within {:.0} s of simulated time (phase: {})",
+        limit.as_secs_f64(),
+        phase.name()
     )]
     SimTimeout {
         /// The limit.

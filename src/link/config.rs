@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::fmt;
 
-use crate::params::DroneConfig;
+use crate::params::{DroneConfig, Pairing};
 
 /// One of the settings the station makes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -22,10 +22,13 @@ pub enum ConfigKey {
     Outdoor,
     /// `control:flight_without_shell`.
     FlightWithoutShell,
+    /// `network:owner_mac`: the MAC address the drone takes commands from (`[drone] pair`).
+    OwnerMac,
 }
 
 impl ConfigKey {
-    /// Every key, in the order they are sent.
+    /// Every `control:` key, in the order they are sent (`network:owner_mac` follows them when pairing is
+    /// asked for).
     pub const ALL: [ConfigKey; 6] = [
         ConfigKey::EulerAngleMax,
         ConfigKey::ControlVzMax,
@@ -44,12 +47,16 @@ impl ConfigKey {
             ConfigKey::AltitudeMax => "control:altitude_max",
             ConfigKey::Outdoor => "control:outdoor",
             ConfigKey::FlightWithoutShell => "control:flight_without_shell",
+            ConfigKey::OwnerMac => "network:owner_mac",
         }
     }
 
-    /// The key as the `[drone]` table names it: `euler_angle_max`, ...
+    /// The key as the `[drone]` table names it: `euler_angle_max`, ..., `pair`.
     pub fn name(self) -> &'static str {
-        &self.drone_key()["control:".len()..]
+        match self {
+            ConfigKey::OwnerMac => "pair",
+            k => &k.drone_key()["control:".len()..],
+        }
     }
 
     /// The value of this key in `c`, as the SDK prints it: floats `%f`, integers `%d`, `TRUE`/`FALSE`.
@@ -62,6 +69,12 @@ impl ConfigKey {
             ConfigKey::AltitudeMax => format!("{}", c.altitude_max.round() as i64),
             ConfigKey::Outdoor => b(c.outdoor),
             ConfigKey::FlightWithoutShell => b(c.flight_without_shell),
+            ConfigKey::OwnerMac => match c.pair {
+                Pairing::Mac(m) => Pairing::mac_text(m),
+                Pairing::Unpair => Pairing::UNPAIRED.to_owned(),
+                // This station's address is the link's to find (see `LinkConfig::station_mac`).
+                Pairing::Station | Pairing::Leave => String::new(),
+            },
         }
     }
 
@@ -69,7 +82,7 @@ impl ConfigKey {
     /// precision (a relative 1e-5), booleans exactly.
     pub fn agrees(self, sent: &str, reported: &str) -> bool {
         match self {
-            ConfigKey::Outdoor | ConfigKey::FlightWithoutShell => {
+            ConfigKey::Outdoor | ConfigKey::FlightWithoutShell | ConfigKey::OwnerMac => {
                 sent.eq_ignore_ascii_case(reported.trim())
             }
             _ => match (sent.parse::<f64>(), reported.trim().parse::<f64>()) {
@@ -104,7 +117,7 @@ impl std::str::FromStr for ConfigKey {
     }
 }
 
-/// The settings of `c` in the order they are sent: (key, value).
+/// The `control:` settings of `c` in the order they are sent: (key, value).
 pub fn settings(c: &DroneConfig) -> Vec<(ConfigKey, String)> {
     ConfigKey::ALL.iter().map(|k| (*k, k.value(c))).collect()
 }
@@ -136,6 +149,19 @@ pub enum ConfigError {
         /// How long the station waited, s.
         within_s: f64,
     },
+    /// The drone acknowledged a CONFIG but kept state bit 6 set after the `AT*CTRL=5` that clears it.
+    #[error(
+        "the drone acknowledged {key} = {value} (state bit 6) but did not clear the acknowledgement after \
+         AT*CTRL=5 within {within_s} s, so the next setting cannot be told apart from this one"
+    )]
+    AckNotCleared {
+        /// The key.
+        key: ConfigKey,
+        /// The value sent.
+        value: String,
+        /// How long the station waited, s.
+        within_s: f64,
+    },
     /// The configuration port could not be reached or read.
     #[error("cannot read the drone's configuration on TCP port {port}: {reason}")]
     Unreadable {
@@ -151,30 +177,74 @@ pub enum ConfigError {
         key: ConfigKey,
         /// What was sent.
         sent: String,
-        /// What the drone reports ("nothing" when the key is missing from its dump).
+        /// What the drone reports (cut to a readable length, [`crate::text::clip`]).
         reported: String,
+    },
+    /// `pair = true`, and this station's MAC address could not be found.
+    #[error(
+        "cannot pair the drone with this station (pair = true): {0}; give the MAC address instead, pair = \"aa:bb:cc:dd:ee:ff\""
+    )]
+    NoStationMac(String),
+    /// The key is not in the dump the station read.
+    #[error("the drone's configuration dump ({read}) does not hold {key} (sent {sent})")]
+    Missing {
+        /// The key.
+        key: ConfigKey,
+        /// What was sent.
+        sent: String,
+        /// What was read: "279 lines, 8123 bytes", and whether the station cut it.
+        read: String,
     },
 }
 
-/// Compares the dump with what was sent: the configuration the drone confirmed, or the first key it did not
-/// take.
-pub fn verify(
-    sent: &DroneConfig,
-    dump: &BTreeMap<String, String>,
-) -> Result<DroneConfig, ConfigError> {
-    for (key, value) in settings(sent) {
-        match dump.get(key.drone_key()) {
+/// What the station read of the drone's configuration dump: its text, and why the reading stopped short
+/// when it did (the size limit, the time limit), else `None`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DumpRead<'a> {
+    /// The text as read.
+    pub text: &'a str,
+    /// Why the station stopped reading before the drone had finished, if it did.
+    pub cut: Option<&'a str>,
+}
+
+impl DumpRead<'_> {
+    /// The dump as a message names it: "279 lines, 8123 bytes" (and ", cut by the station at 1 MiB").
+    pub fn describe(&self) -> String {
+        let mut d = format!(
+            "{} lines, {} bytes",
+            self.text.lines().count(),
+            self.text.len()
+        );
+        if let Some(why) = self.cut {
+            d.push_str(&format!(", cut by the station {why}"));
+        }
+        d
+    }
+}
+
+/// Compares the dump with the settings sent: the first key the drone did not take, if any.
+pub fn verify(sent: &[(ConfigKey, String)], dump: DumpRead<'_>) -> Result<(), ConfigError> {
+    let values = parse_dump(dump.text);
+    for (key, value) in sent.iter().cloned() {
+        match values.get(key.drone_key()) {
             Some(r) if key.agrees(&value, r) => {}
-            r => {
+            Some(r) => {
                 return Err(ConfigError::Refused {
                     key,
                     sent: value,
-                    reported: r.cloned().unwrap_or_else(|| "nothing".into()),
+                    reported: crate::text::clip(r),
+                });
+            }
+            None => {
+                return Err(ConfigError::Missing {
+                    key,
+                    sent: value,
+                    read: dump.describe(),
                 });
             }
         }
     }
-    Ok(*sent)
+    Ok(())
 }
 
 #[cfg(test)]
@@ -192,10 +262,12 @@ mod tests {
                     control:outdoor = FALSE\n\
                     control:flight_without_shell = FALSE\n\
                     garbage line\n";
-        assert_eq!(verify(&c, &parse_dump(dump)), Ok(c));
+        let read = |text| DumpRead { text, cut: None };
+        let c = settings(&c);
+        assert_eq!(verify(&c, read(dump)), Ok(()));
         let kept = dump.replace("2.0940000e-01", "5.2000000e-01");
         assert_eq!(
-            verify(&c, &parse_dump(&kept)),
+            verify(&c, read(&kept)),
             Err(ConfigError::Refused {
                 key: ConfigKey::EulerAngleMax,
                 sent: "0.209400".into(),
@@ -203,10 +275,40 @@ mod tests {
             })
         );
         let missing = dump.replace("control:outdoor = FALSE\n", "");
-        assert!(matches!(
-            verify(&c, &parse_dump(&missing)),
-            Err(ConfigError::Refused { key: ConfigKey::Outdoor, ref reported, .. }) if reported == "nothing"
-        ));
+        let e = verify(&c, read(&missing)).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                ConfigError::Missing {
+                    key: ConfigKey::Outdoor,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "the drone's configuration dump (7 lines, 216 bytes) does not hold control:outdoor (sent FALSE)"
+        );
+        let cut = DumpRead {
+            text: &missing,
+            cut: Some("at 1 MiB"),
+        };
+        assert!(
+            verify(&c, cut)
+                .unwrap_err()
+                .to_string()
+                .contains("cut by the station at 1 MiB")
+        );
+        let huge = dump.replace("5.2000000e-01", "").replace(
+            "control:outdoor = FALSE",
+            &format!("control:outdoor = {}", "Y".repeat(1 << 20)),
+        );
+        let e = verify(&c, read(&huge)).unwrap_err().to_string();
+        assert!(
+            e.len() < 400 && e.ends_with("(1048576 characters in all)"),
+            "{e}"
+        );
         assert_eq!("outdoor".parse::<ConfigKey>(), Ok(ConfigKey::Outdoor));
         assert_eq!(
             "control:euler_angle_max".parse::<ConfigKey>(),

@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use super::navdata::{ControlState, DroneState, StateBit};
 use super::trust::DropReport;
+use super::voice::SecondVoice;
 use crate::record::Level;
 
 /// A duration for people: `300 ms` under a second, else `2 s`, `2.5 s`.
@@ -78,14 +79,7 @@ pub enum FlightError {
     /// The drone rebooted in flight and came back landed.
     CameBackLanded,
     /// Two navdata streams answer on the drone's navdata port: the navdata cannot be attributed.
-    SecondStream {
-        /// Packets far behind the accepted run in the last second.
-        behind: usize,
-        /// Packets accepted in the last second.
-        accepted: usize,
-        /// How far behind the last one was.
-        by: u32,
-    },
+    SecondStream(SecondVoice),
     /// The drone's emergency state did not clear after the reset.
     ResetFailed {
         /// How long the station sent the reset.
@@ -115,7 +109,7 @@ impl fmt::Display for FlightError {
             }
             Self::NoFlight { within, last } => write!(
                 f,
-                "the drone did not reach flight within {:.1} s of the take-off command: last control state {}, expected Flying or Hovering",
+                "the drone did not reach flight within {:.1} s of the take-off command: last control state {}, expected flying or hovering",
                 within.as_secs_f64(),
                 state_name(*last)
             ),
@@ -135,13 +129,9 @@ impl fmt::Display for FlightError {
             Self::CameBackLanded => f.write_str(
                 "the drone rebooted in flight (bootstrap navdata) and came back landed: the flight is over",
             ),
-            Self::SecondStream {
-                behind,
-                accepted,
-                by,
-            } => write!(
+            Self::SecondStream(sign) => write!(
                 f,
-                "two navdata streams answer on the drone's navdata port: {behind} packets in the last second came {by} sequence numbers behind the {accepted} accepted; another sender is on the drone's Wi-Fi and the navdata cannot be attributed to one drone: landing"
+                "two navdata streams answer on the drone's navdata port: {sign}; another sender is on the drone's Wi-Fi and the navdata cannot be attributed to one drone: landing"
             ),
             Self::StaleNavdata { after } => write!(
                 f,
@@ -190,7 +180,7 @@ impl std::error::Error for FlightError {}
 
 /// A control state for people: its name, or `none` before the first.
 pub fn state_name(s: Option<ControlState>) -> String {
-    s.map_or("none".to_owned(), |c| format!("{c:?}"))
+    s.map_or("none".to_owned(), |c| c.name().to_owned())
 }
 
 /// Who landed a drone that landed in flight without the station asking, as far as its state bits tell.
@@ -398,6 +388,8 @@ pub enum FlightEvent {
         /// The `ctrl_state` word.
         ctrl_state: u32,
     },
+    /// `[drone] pair` was not applied: the drone was in the air.
+    PairingSkipped,
     /// Ctrl-C: landing first.
     Interrupted,
     /// The ground station is closing with the drone in the air: landing first.
@@ -446,6 +438,7 @@ impl FlightEvent {
             | Reinitialising { .. }
             | BackFromReboot
             | UndefinedState { .. }
+            | PairingSkipped
             | ManualMode { on: true } => Level::Warn,
             _ => Level::Info,
         }
@@ -495,6 +488,7 @@ impl FlightEvent {
             Reinitialising { .. } => "reinitialising",
             BackFromReboot => "back_from_reboot",
             UndefinedState { .. } => "undefined_state",
+            PairingSkipped => "pairing_skipped",
             Interrupted => "interrupted",
             StationClosing => "station_closing",
             Failed(_) => "failed",
@@ -513,8 +507,8 @@ impl fmt::Display for FlightEvent {
                 if *full { "full" } else { "demo" }
             ),
             DroneState { from, to } => match from {
-                Some(from) => write!(f, "drone state {from:?} -> {to:?}"),
-                None => write!(f, "drone state unknown -> {to:?}"),
+                Some(from) => write!(f, "drone state {from} -> {to}"),
+                None => write!(f, "drone state unknown -> {to}"),
             },
             TakeoffCommanded => f.write_str("take-off commanded"),
             Airborne => f.write_str("airborne: hovering"),
@@ -646,6 +640,9 @@ impl fmt::Display for FlightEvent {
                 "the drone reported a control state the protocol does not define (major {}, minor {}); the last defined state stands",
                 ctrl_state >> 16,
                 ctrl_state & 0xFFFF
+            ),
+            PairingSkipped => f.write_str(
+                "pairing not changed: the drone is in the air, and network:owner_mac is set on the ground only",
             ),
             Interrupted => f.write_str("interrupted: landing first"),
             StationClosing => f.write_str("the ground station is closing: landing first"),

@@ -11,3 +11,4 @@ pub mod flight;
 pub mod navdata;
 pub mod trust;
 pub mod udp;
+pub mod voice;

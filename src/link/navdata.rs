@@ -149,6 +149,29 @@ impl ControlState {
     pub fn ctrl_state(self) -> u32 {
         (self as u32) << 16
     }
+
+    /// The state in words, as the operator reads it: `landed`, `taking off`, ...
+    pub fn name(self) -> &'static str {
+        use ControlState::*;
+        match self {
+            Default => "default",
+            Init => "initialising",
+            Landed => "landed",
+            Flying => "flying",
+            Hovering => "hovering",
+            Test => "test",
+            TakingOff => "taking off",
+            GoingToFixPoint => "going to a fix point",
+            Landing => "landing",
+            Looping => "looping",
+        }
+    }
+}
+
+impl std::fmt::Display for ControlState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// The demo option (tag 0, 148 bytes).

@@ -9,6 +9,7 @@ use tokio::net::UdpSocket;
 use tokio::time::Instant;
 
 use super::client::Dest;
+use super::config::DumpRead;
 use super::events::FlightEvent;
 use super::flight::{DroneFlight, DroneObserver};
 
@@ -55,14 +56,21 @@ impl DroneAddress {
 enum ConfigChannel {
     /// Connected.
     Open,
-    /// What the drone wrote, once it went quiet.
-    Dump(String),
+    /// Bytes arrived: (bytes, lines) so far.
+    Arriving(usize, usize),
+    /// What the drone wrote, once it went quiet or closed the stream, and why the reading stopped short if
+    /// the station stopped it.
+    Dump(String, Option<&'static str>),
     /// It could not connect or read.
     Failed(String),
 }
 
+/// The most of a configuration dump the station reads (a real one is about 10 kB).
+const DUMP_MAX_BYTES: usize = 1 << 20;
+
 /// Connects to the drone's configuration port and reads what it writes until it goes quiet (300 ms after
-/// the last bytes, or the end of the stream; at most 4 s for the first), as the protocol notes advise.
+/// the last bytes, or the end of the stream; at most 4 s for the first), as the protocol notes advise; at
+/// most [`DUMP_MAX_BYTES`] and [`LinkClient::DUMP_LIMIT`](super::client::LinkClient::DUMP_LIMIT) in all.
 async fn read_config(addr: SocketAddr, tx: tokio::sync::mpsc::UnboundedSender<ConfigChannel>) {
     use tokio::io::AsyncReadExt;
     let mut stream =
@@ -86,6 +94,8 @@ async fn read_config(addr: SocketAddr, tx: tokio::sync::mpsc::UnboundedSender<Co
     let _ = tx.send(ConfigChannel::Open);
     let mut text = Vec::new();
     let mut buf = [0u8; 4096];
+    let start = Instant::now();
+    let mut cut = None;
     loop {
         let wait = if text.is_empty() {
             Duration::from_secs(4)
@@ -94,21 +104,86 @@ async fn read_config(addr: SocketAddr, tx: tokio::sync::mpsc::UnboundedSender<Co
         };
         match tokio::time::timeout(wait, stream.read(&mut buf)).await {
             Ok(Ok(0)) | Err(_) => break,
-            Ok(Ok(n)) => text.extend_from_slice(&buf[..n]),
+            Ok(Ok(n)) => {
+                text.extend_from_slice(&buf[..n]);
+                let lines = text.iter().filter(|b| **b == b'\n').count();
+                let _ = tx.send(ConfigChannel::Arriving(text.len(), lines));
+            }
             Ok(Err(e)) => {
                 let _ = tx.send(ConfigChannel::Failed(format!("reading {addr}: {e}")));
                 return;
             }
         }
-        if text.len() > 1 << 20 {
+        if text.len() >= DUMP_MAX_BYTES {
+            text.truncate(DUMP_MAX_BYTES);
+            cut = Some("at 1 MiB");
+            break;
+        }
+        if start.elapsed() >= super::client::LinkClient::DUMP_LIMIT {
+            cut = Some("after 10 s");
             break;
         }
     }
     let _ = tx.send(if text.is_empty() {
         ConfigChannel::Failed(format!("{addr} wrote nothing"))
     } else {
-        ConfigChannel::Dump(String::from_utf8_lossy(&text).into_owned())
+        ConfigChannel::Dump(String::from_utf8_lossy(&text).into_owned(), cut)
     });
+}
+
+/// This station's MAC address on its network interface to `drone` (for `[drone] pair = true`), or why
+/// there is none: the interface is the one the system routes the drone's address through.
+pub fn station_mac(drone: IpAddr) -> Result<[u8; 6], String> {
+    let any: IpAddr = match drone {
+        IpAddr::V4(_) => [0, 0, 0, 0].into(),
+        IpAddr::V6(_) => std::net::Ipv6Addr::UNSPECIFIED.into(),
+    };
+    // A connected UDP socket sends nothing; it only asks the system for the route.
+    let probe = std::net::UdpSocket::bind((any, 0))
+        .and_then(|p| p.connect((drone, 5556)).map(|()| p))
+        .and_then(|p| p.local_addr())
+        .map_err(|e| format!("no route to {drone}: {e}"))?;
+    interface_mac(probe.ip()).and_then(|(name, mac)| {
+        if mac == [0; 6] {
+            Err(format!(
+                "the interface to {drone} is {name} ({}), whose MAC address is {} (the drone would read it as unpaired)",
+                probe.ip(),
+                crate::params::Pairing::UNPAIRED
+            ))
+        } else {
+            Ok(mac)
+        }
+    })
+}
+
+/// The name and MAC address of the interface holding `local`.
+#[cfg(any(target_os = "linux", target_os = "android"))]
+fn interface_mac(local: IpAddr) -> Result<(String, [u8; 6]), String> {
+    let list = || {
+        nix::ifaddrs::getifaddrs().map_err(|e| format!("cannot list the network interfaces: {e}"))
+    };
+    let name = list()?
+        .find(|i| {
+            i.address.as_ref().is_some_and(|a| {
+                a.as_sockaddr_in().map(|s| IpAddr::from(s.ip())) == Some(local)
+                    || a.as_sockaddr_in6().map(|s| IpAddr::from(s.ip())) == Some(local)
+            })
+        })
+        .map(|i| i.interface_name)
+        .ok_or_else(|| format!("no network interface holds {local}"))?;
+    let mac = list()?
+        .filter(|i| i.interface_name == name)
+        .find_map(|i| i.address.as_ref()?.as_link_addr()?.addr())
+        .ok_or_else(|| format!("the interface {name} ({local}) has no MAC address"))?;
+    Ok((name, mac))
+}
+
+/// The name and MAC address of the interface holding `local`.
+#[cfg(not(any(target_os = "linux", target_os = "android")))]
+fn interface_mac(local: IpAddr) -> Result<(String, [u8; 6]), String> {
+    Err(format!(
+        "finding the MAC address of the interface holding {local} is done on Linux only"
+    ))
 }
 
 /// A source of the true pose (x, z, theta), where the emulator runs in this process.
@@ -166,6 +241,9 @@ impl UdpLink {
         if flight.link().config().config_port != self.drone.config_port {
             flight.set_config_port(self.drone.config_port);
         }
+        if flight.link().station_mac().is_none() {
+            flight.set_station_mac(station_mac(self.drone.ip));
+        }
         if flight.wants_config_channel() {
             let (tx, rx) = tokio::sync::mpsc::unbounded_channel();
             tokio::spawn(read_config(self.drone.config(), tx));
@@ -174,7 +252,12 @@ impl UdpLink {
         while let Some(msg) = self.config.as_mut().and_then(|rx| rx.try_recv().ok()) {
             match msg {
                 ConfigChannel::Open => flight.config_channel_open(now),
-                ConfigChannel::Dump(text) => flight.handle_config_dump(now, &text),
+                ConfigChannel::Arriving(bytes, lines) => {
+                    flight.config_dump_arriving(now, bytes, lines)
+                }
+                ConfigChannel::Dump(text, cut) => {
+                    flight.handle_config_dump(now, DumpRead { text: &text, cut })
+                }
                 ConfigChannel::Failed(reason) => {
                     flight.config_channel_failed(now, self.drone.config_port, reason)
                 }

@@ -157,6 +157,14 @@ impl EmergencyCause {
         ("ultrasound", EmergencyCause::Ultrasound),
     ];
 
+    /// Its name, as `sim-drone --boot-emergency` takes it.
+    pub fn name(self) -> &'static str {
+        EmergencyCause::ALL
+            .iter()
+            .find(|(_, c)| *c == self)
+            .map_or("?", |(n, _)| n)
+    }
+
     /// Its state bit.
     pub fn bit(self) -> StateBit {
         match self {
@@ -263,6 +271,15 @@ pub struct EmulatedDrone {
     landed_by_other: bool,
     /// The reboot in the air happened.
     rebooted: bool,
+    /// `network:owner_mac` as set (`00:00:00:00:00:00`: unpaired).
+    owner_mac: String,
+    /// Paired: the address whose AT commands it takes (the emulator's stand-in for the owner's MAC: the
+    /// source of the CONFIG that paired it). Navdata then stays with its client.
+    owner: Option<SocketAddr>,
+    /// AT datagrams ignored because they came from another address than the owner's.
+    ignored_unpaired: u64,
+    /// The source of the AT datagram being applied.
+    at_from: Option<SocketAddr>,
 }
 
 /// What the onboard loops are asked for at one step: pitch and roll (rad), vertical speed (m/s), yaw rate
@@ -292,6 +309,10 @@ impl EmulatedDrone {
             last_at: None,
             com_lost: false,
             client: None,
+            owner_mac: crate::params::Pairing::UNPAIRED.to_owned(),
+            owner: None,
+            ignored_unpaired: 0,
+            at_from: None,
             bootstrap: true,
             demo: false,
             ack: false,
@@ -370,6 +391,7 @@ control:control_yaw = {:.7e}
              control:outdoor = {}
 control:flight_without_shell = {}
 control:flying_mode = 0
+network:owner_mac = {}
 ",
             b(self.demo),
             c.altitude_max_mm.round() as i64,
@@ -378,7 +400,18 @@ control:flying_mode = 0
             c.control_yaw_rad_s,
             b(c.outdoor),
             b(c.flight_without_shell),
+            self.owner_mac,
         )
+    }
+
+    /// `network:owner_mac` as set.
+    pub fn owner_mac(&self) -> &str {
+        &self.owner_mac
+    }
+
+    /// AT datagrams ignored because the drone is paired with another client.
+    pub fn ignored_unpaired(&self) -> u64 {
+        self.ignored_unpaired
     }
 
     /// The configuration dump, once `AT*CTRL=4` has asked for it.
@@ -426,8 +459,28 @@ control:flying_mode = 0
     pub fn handle_navdata_request(&mut self, _now: Duration, from: SocketAddr, _bytes: &[u8]) {
         match (self.cfg.navdata_client, self.client) {
             (NavdataClient::First, Some(_)) => {}
+            // Paired: the stream stays with the owner's station.
+            (_, Some(_)) if self.owner.is_some() => {}
             _ => self.client = Some(from),
         }
+    }
+
+    /// A datagram arrived on the AT port from `from`: ignored whole when the drone is paired with another
+    /// client, else handled as [`Self::handle_at`] does.
+    pub fn handle_at_from(
+        &mut self,
+        now: Duration,
+        from: SocketAddr,
+        bytes: &[u8],
+    ) -> Vec<at::AtError> {
+        if self.owner.is_some_and(|o| o != from) {
+            self.ignored_unpaired += 1;
+            return Vec::new();
+        }
+        self.at_from = Some(from);
+        let errors = self.handle_at(now, bytes);
+        self.at_from = None;
+        errors
     }
 
     /// A datagram arrived on the AT port. Malformed commands are rejected (and returned with their reason);
@@ -520,6 +573,12 @@ control:flying_mode = 0
                         self.cfg.altitude_max_mm = x.clamp(500.0, 100_000.0)
                     }
                     ("control:outdoor", _) => self.cfg.outdoor = flag,
+                    ("network:owner_mac", _) => {
+                        self.owner_mac = v.to_owned();
+                        self.owner = self
+                            .at_from
+                            .filter(|_| v != crate::params::Pairing::UNPAIRED);
+                    }
                     ("control:flight_without_shell", _) => self.cfg.flight_without_shell = flag,
                     _ => {}
                 }
@@ -888,8 +947,8 @@ control:flying_mode = 0
 /// A datagram that reached one of the emulated drone's ports.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum ToDrone {
-    /// On the AT port (5556).
-    At(Vec<u8>),
+    /// On the AT port (5556), from this address.
+    At(SocketAddr, Vec<u8>),
     /// On the navdata port (5554), from this address.
     Navdata(SocketAddr, Vec<u8>),
 }
@@ -930,9 +989,9 @@ impl Drive {
         }
         for datagram in arrived {
             match datagram {
-                ToDrone::At(bytes) => {
+                ToDrone::At(from, bytes) => {
                     // Malformed commands are the drone's to ignore, as the real one does.
-                    let _ = drone.handle_at(now, &bytes);
+                    let _ = drone.handle_at_from(now, from, &bytes);
                 }
                 ToDrone::Navdata(from, bytes) => drone.handle_navdata_request(now, from, &bytes),
             }

@@ -24,8 +24,9 @@ pub enum RunError {
     Flight(FlightError),
     /// The flight was still going when the simulated time ran out.
     #[error(
-        "the flight did not finish within {:.0} s of simulated time (phase {phase:?})",
-        limit.as_secs_f64()
+        "the flight did not finish within {:.0} s of simulated time (phase: {})",
+        limit.as_secs_f64(),
+        phase.name()
     )]
     TimedOut {
         /// The limit.
@@ -95,7 +96,7 @@ impl InProcess {
         let now = self.now;
         let client = self.client_addr;
         let arrived = self.uplink.deliver(now).into_iter().map(|t| match t.dest {
-            Dest::At => ToDrone::At(t.payload),
+            Dest::At => ToDrone::At(client, t.payload),
             Dest::Navdata => ToDrone::Navdata(client, t.payload),
         });
         let downlink = &mut self.downlink;
@@ -123,7 +124,15 @@ impl InProcess {
             && now >= *at
             && let Some((_, text)) = self.dump.take()
         {
-            self.flight.handle_config_dump(now, &text);
+            self.flight
+                .config_dump_arriving(now, text.len(), text.lines().count());
+            self.flight.handle_config_dump(
+                now,
+                crate::link::config::DumpRead {
+                    text: &text,
+                    cut: None,
+                },
+            );
         }
         if self.flight.poll_timeout().is_some_and(|t| now >= t) {
             self.flight.handle_timeout(now);

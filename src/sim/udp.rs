@@ -118,8 +118,8 @@ impl SimDroneServer {
                     }
                 }
                 r = self.at.recv_from(&mut b1) => {
-                    if let Ok((n, _)) = r {
-                        up.send(t0.elapsed(), ToDrone::At(b1[..n].to_vec()));
+                    if let Ok((n, from)) = r {
+                        up.send(t0.elapsed(), ToDrone::At(from, b1[..n].to_vec()));
                     }
                 }
                 r = self.nav.recv_from(&mut b2) => {

@@ -12,12 +12,15 @@ use std::time::Duration;
 use pvtol_station::control::default_gains;
 use pvtol_station::link::at::{self, AtCommand, RefRequest};
 use pvtol_station::link::client::{Dest, LinkClient, LinkConfig, LinkEvent, Transmit};
+use pvtol_station::link::config::DumpRead;
 use pvtol_station::link::events::{FlightError, FlightEvent};
 use pvtol_station::link::flight::{DroneFlight, FlightConfig};
 use pvtol_station::link::navdata::{
     self, ControlState, DroneState, Navdata, NavdataDemo, NavdataTime, StateBit,
 };
+use pvtol_station::link::voice::SecondVoice;
 use pvtol_station::mission::Mission;
+use pvtol_station::params::{DroneConfig, Pairing};
 use pvtol_station::sim::ardrone::EmulatorConfig;
 use pvtol_station::sim::inproc::{InProcess, RunError};
 use pvtol_station::sim::network::Faults;
@@ -421,4 +424,247 @@ fn a_drone_that_reboots_in_the_air_is_set_up_again_and_the_flight_goes_on_from_h
             assert!(p.is_valid(), "{p:?}");
         }
     }
+}
+
+fn paired(pair: Pairing) -> FlightConfig {
+    FlightConfig {
+        drone: Some(DroneConfig {
+            pair,
+            ..Default::default()
+        }),
+        ..Default::default()
+    }
+}
+
+fn owner_mac_sent(r: &InProcess) -> Vec<String> {
+    sent(r)
+        .into_iter()
+        .filter_map(|(_, c)| match c {
+            AtCommand::Config { key, value } if key == "network:owner_mac" => Some(value),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn pairing_is_set_on_the_ground_read_back_and_then_the_drone_ignores_other_clients() {
+    let m = mission("hover.toml");
+    let mac = [0x02, 0x1a, 0x2b, 0x3c, 0x4d, 0x5e];
+    let mut r = rig(&m, EmulatorConfig::default(), paired(Pairing::Mac(mac)));
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    r.run(&mut rec, Duration::from_secs(60)).unwrap();
+    assert_eq!(r.drone.owner_mac(), "02:1a:2b:3c:4d:5e");
+    assert!(owner_mac_sent(&r).iter().all(|v| v == "02:1a:2b:3c:4d:5e"));
+    let configured = event_at(&rec, "drone_configured").expect("configured");
+    let takeoff = refs(&r)
+        .into_iter()
+        .find(|(_, q)| *q == RefRequest::TakeOff)
+        .expect("a take-off")
+        .0;
+    assert!(configured < takeoff, "paired before take-off");
+    // Another client on the Wi-Fi: its take-off is ignored by the paired drone, taken by an unpaired one.
+    let other: SocketAddr = "192.168.1.7:5556".parse().unwrap();
+    let take_off = AtCommand::Ref {
+        input: at::REF_BASE | at::REF_TAKEOFF_BIT,
+    }
+    .encode(7);
+    let now = Duration::from_secs(100);
+    r.drone.handle_at_from(now, other, take_off.as_bytes());
+    assert_eq!(r.drone.ignored_unpaired(), 1);
+    assert_eq!(r.drone.control_state(), ControlState::Landed);
+    let mut unpaired = pvtol_station::sim::ardrone::EmulatedDrone::new(EmulatorConfig::default());
+    unpaired.handle_at_from(now, other, take_off.as_bytes());
+    assert_eq!(unpaired.control_state(), ControlState::TakingOff);
+
+    // pair = false unpairs.
+    let mut r = rig(&m, EmulatorConfig::default(), paired(Pairing::Unpair));
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    r.run(&mut rec, Duration::from_secs(60)).unwrap();
+    assert_eq!(
+        owner_mac_sent(&r).first().map(String::as_str),
+        Some("00:00:00:00:00:00")
+    );
+    assert_eq!(r.drone.owner_mac(), "00:00:00:00:00:00");
+
+    // In the air pairing is left alone, and the operator is told.
+    let emulator = EmulatorConfig {
+        start_airborne: true,
+        ..Default::default()
+    };
+    let cfg = FlightConfig {
+        take_over: true,
+        ..paired(Pairing::Mac(mac))
+    };
+    let mut r = rig(&m, emulator, cfg);
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    r.run(&mut rec, Duration::from_secs(60)).unwrap();
+    assert!(event_at(&rec, "pairing_skipped").is_some());
+    assert!(owner_mac_sent(&r).is_empty());
+    assert_eq!(r.drone.owner_mac(), "00:00:00:00:00:00");
+
+    // pair = true where the station's MAC could not be found: the flight ends before take-off, saying why.
+    let mut r = rig(&m, EmulatorConfig::default(), paired(Pairing::Station));
+    r.flight
+        .set_station_mac(Err("the interface to 127.0.0.1 is lo".into()));
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    let err = r
+        .run(&mut rec, Duration::from_secs(60))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("cannot pair the drone with this station (pair = true): the interface to 127.0.0.1 is lo"),
+        "{err}"
+    );
+    assert!(!refs(&r).iter().any(|(_, q)| *q == RefRequest::TakeOff));
+}
+
+/// A link configured with `drone`, through its handshake and every setting acknowledged and cleared, up to
+/// the read-back; returns the next sequence.
+fn link_at_readback(c: &mut LinkClient) -> u32 {
+    let ms = Duration::from_millis;
+    let landed = ControlState::Landed.ctrl_state();
+    c.handle_timeout(ms(0));
+    c.handle_datagram(ms(1), drone(), &packet(1, &[], Kind::Bootstrap));
+    let mut seq = 2;
+    let mut t = 10;
+    while !c.wants_config_channel() {
+        // Each setting: ACK raised, then cleared after the CTRL 5.
+        for bits in [
+            &[StateBit::CommandAck, StateBit::NavdataDemo][..],
+            &[StateBit::NavdataDemo][..],
+        ] {
+            c.handle_datagram(ms(t), drone(), &packet(seq, bits, Kind::Pose(landed)));
+            c.handle_timeout(ms(t));
+            seq += 1;
+            t += 10;
+        }
+        assert!(seq < 100, "the settings never ended");
+    }
+    c.config_channel_open(ms(t));
+    seq
+}
+
+fn config_failure(c: &mut LinkClient) -> Option<String> {
+    events(c).into_iter().find_map(|e| match e {
+        LinkEvent::ConfigFailed(e) => Some(e.to_string()),
+        _ => None,
+    })
+}
+
+#[test]
+fn configuration_failures_say_what_arrived_and_what_did_not() {
+    let cfg = || LinkConfig {
+        drone: Some(DroneConfig::default()),
+        ..Default::default()
+    };
+    let ms = Duration::from_millis;
+    // A dump that begins and never ends: not "nothing arrived".
+    let mut c = LinkClient::new(cfg(), drone());
+    link_at_readback(&mut c);
+    c.config_dump_arriving(ms(2000), 8123, 279);
+    c.handle_timeout(ms(5000));
+    assert_eq!(config_failure(&mut c), None, "still arriving at 5 s");
+    c.handle_timeout(ms(11_000));
+    let e = config_failure(&mut c).expect("failed");
+    assert!(
+        e.contains("still arriving 10 s after AT*CTRL=4 (279 lines, 8123 bytes so far)"),
+        "{e}"
+    );
+    // Nothing at all.
+    let mut c = LinkClient::new(cfg(), drone());
+    link_at_readback(&mut c);
+    c.handle_timeout(ms(5000));
+    let e = config_failure(&mut c).expect("failed");
+    assert!(e.contains("no configuration arrived within 3 s"), "{e}");
+    // A dump the station cut: says so, and names the key it does not hold.
+    let mut c = LinkClient::new(cfg(), drone());
+    link_at_readback(&mut c);
+    let text = format!("general:x = {}\n", "y".repeat(1 << 20));
+    c.handle_config_dump(
+        ms(900),
+        DumpRead {
+            text: &text,
+            cut: Some("at 1 MiB"),
+        },
+    );
+    let e = config_failure(&mut c).expect("failed");
+    assert!(
+        e.contains("(1 lines, 1048589 bytes, cut by the station at 1 MiB) does not hold control:euler_angle_max"),
+        "{e}"
+    );
+    // A key whose value is a megabyte: quoted in 200 characters with its size.
+    let mut c = LinkClient::new(cfg(), drone());
+    link_at_readback(&mut c);
+    let text = format!("control:euler_angle_max = {}\n", "9".repeat(1 << 20));
+    c.handle_config_dump(
+        ms(900),
+        DumpRead {
+            text: &text,
+            cut: None,
+        },
+    );
+    let e = config_failure(&mut c).expect("failed");
+    assert!(
+        e.len() < 400 && e.ends_with("(1048576 characters in all)"),
+        "{e}"
+    );
+    // A drone that raises the ACK and never clears it.
+    let mut c = LinkClient::new(cfg(), drone());
+    let landed = ControlState::Landed.ctrl_state();
+    c.handle_timeout(ms(0));
+    c.handle_datagram(ms(1), drone(), &packet(1, &[], Kind::Bootstrap));
+    let mut failure = None;
+    for k in 0..100u32 {
+        let t = 10 + u64::from(k) * 66;
+        // The mode handshake's own ACK clears (packet 3); from the first setting on it stays raised.
+        let bits = if k == 1 {
+            vec![StateBit::NavdataDemo]
+        } else {
+            vec![StateBit::CommandAck, StateBit::NavdataDemo]
+        };
+        c.handle_datagram(ms(t), drone(), &packet(2 + k, &bits, Kind::Pose(landed)));
+        c.handle_timeout(ms(t));
+        failure = failure.or_else(|| config_failure(&mut c));
+    }
+    let e = failure.expect("failed");
+    assert!(
+        e.contains("acknowledged control:")
+            && e.contains("did not clear the acknowledgement after AT*CTRL=5"),
+        "{e}"
+    );
+}
+
+#[test]
+fn two_drones_answering_with_close_numbers_are_caught_by_their_poses_within_a_second() {
+    let (mut c, seq) = ready_link();
+    let ms = Duration::from_millis;
+    let flying = ControlState::Flying.ctrl_state();
+    let pose = |seq: u32, altitude_mm: i32| {
+        let p = packet(
+            seq,
+            &[StateBit::NavdataDemo, StateBit::Flying],
+            Kind::Pose(flying),
+        );
+        let mut nd = navdata::parse(&p).unwrap_or_else(|e| panic!("{e}"));
+        if let Some(d) = &mut nd.demo {
+            d.altitude_mm = altitude_mm;
+        }
+        navdata::encode(&nd)
+    };
+    let mut found = None;
+    for k in 0..30u32 {
+        let t = 100 + u64::from(k) * 66;
+        // The drone at 1 m; a second sender at 2.5 m, numbered one ahead of it.
+        c.handle_datagram(ms(t), drone(), &pose(seq + 2 * k, 1000));
+        c.handle_datagram(ms(t + 33), drone(), &pose(seq + 2 * k + 1, 2500));
+        if found.is_none()
+            && events(&mut c)
+                .iter()
+                .any(|e| matches!(e, LinkEvent::SecondStream(SecondVoice::Jumps { .. })))
+        {
+            found = Some(t + 33);
+        }
+    }
+    assert!(found.is_some_and(|t| t <= 1100), "{found:?}");
+    assert!(c.second_stream());
 }

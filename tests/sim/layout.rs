@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 
 /// The modules, lowest first.
-const ORDER: [&str; 18] = [
+const ORDER: [&str; 19] = [
+    "text",
     "files",
     "params",
     "mission",
@@ -92,7 +93,7 @@ fn the_readme_layout_names_the_modules_in_order() {
         .next()
         .unwrap();
     let mut last = 0;
-    for m in &ORDER[..14] {
+    for m in &ORDER[..15] {
         let at = layout
             .find(&format!("`src/{m}"))
             .unwrap_or_else(|| panic!("the layout does not name src/{m}"));

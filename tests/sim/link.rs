@@ -417,7 +417,7 @@ fn a_drone_that_cannot_take_off_ends_the_flight_with_a_clear_error_after_a_landi
     );
     assert!(
         err.to_string().contains(
-            "did not reach flight within 10.0 s of the take-off command: last control state Landed, expected Flying or Hovering"
+            "did not reach flight within 10.0 s of the take-off command: last control state landed, expected flying or hovering"
         ),
         "{err}"
     );

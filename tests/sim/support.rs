@@ -43,7 +43,10 @@ pub fn fly_while(
         let now = drive.sim_time + drive.step;
         let arrived: Vec<ToDrone> = if now >= next_cmd {
             next_cmd = now + Duration::from_millis(30);
-            enc.encode(cmds).into_iter().map(ToDrone::At).collect()
+            enc.encode(cmds)
+                .into_iter()
+                .map(|d| ToDrone::At("192.168.1.2:5556".parse().unwrap(), d))
+                .collect()
         } else {
             Vec::new()
         };

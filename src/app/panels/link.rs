@@ -238,7 +238,7 @@ impl LinkPanel {
 fn status_ui(ui: &mut egui::Ui, s: &Snapshot) {
     let state = s
         .control_state
-        .map_or("unknown".to_owned(), |c| format!("{c:?}"));
+        .map_or("unknown".to_owned(), |c| c.to_string());
     ui.label(format!("State: {state}   phase: {}", phase_name(s.phase)));
     let b = s.battery_percent.unwrap_or(f64::NAN);
     ui.colored_label(level(b, 30.0, 15.0, false), format!("Battery: {b:.0} %"));

@@ -90,16 +90,7 @@ pub(crate) fn level(v: f64, amber: f64, red: f64, higher_is_worse: bool) -> Colo
 
 /// Name of a phase for the operator.
 pub fn phase_name(p: Phase) -> &'static str {
-    match p {
-        Phase::Connecting => "connecting",
-        Phase::Idle => "landed",
-        Phase::Holding => "hovering",
-        Phase::Paused(..) => "mission paused",
-        Phase::TakingOff(_) => "taking off",
-        Phase::Mission(_) => "mission running",
-        Phase::Landing(_) => "landing",
-        Phase::Done => "done",
-    }
+    p.name()
 }
 
 /// The keyboard shortcuts (they work whatever has focus).

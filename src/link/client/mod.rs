@@ -13,9 +13,10 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 use super::at::{AtCommand, AtEncoder, Pcmd};
-use super::config::{self, ConfigError, ConfigKey};
+use super::config::{ConfigError, ConfigKey};
 use super::navdata::{self, ControlState, Navdata, StateBit};
 use super::trust::{self, DropReport, DropReports, Dropped, SequenceVerdict, SequenceWindow};
+use super::voice::{SecondVoice, VoiceWatch};
 use crate::params::DroneConfig;
 
 mod setup;
@@ -166,16 +167,11 @@ pub enum LinkEvent {
         /// The `ctrl_state` word (major state in the high 16 bits).
         ctrl_state: u32,
     },
-    /// Two navdata streams answer on the drone's port (one run of sequence numbers far behind another,
-    /// interleaved): the navdata cannot be attributed to one drone.
-    SecondStream {
-        /// Packets far behind the accepted run in the last second.
-        behind: usize,
-        /// Packets accepted in the last second.
-        accepted: usize,
-        /// How far behind the last one was.
-        by: u32,
-    },
+    /// `[drone] pair` was not applied: the drone is in the air, and pairing is set on the ground only.
+    PairingSkipped,
+    /// Two navdata streams answer on the drone's port (see [`SecondVoice`] for the signs): the navdata
+    /// cannot be attributed to one drone.
+    SecondStream(SecondVoice),
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -233,12 +229,8 @@ pub struct LinkClient {
     control: Option<ControlState>,
     /// An undefined control state was reported (once per link).
     undefined_reported: bool,
-    /// Packets of a second run far behind the accepted one, in the last second.
-    far_behind: VecDeque<Duration>,
-    /// A second stream was reported.
-    second_stream: bool,
-    /// The last sequence of the run far behind (a run counts up; a replayed packet does not).
-    behind_run: Option<u32>,
+    /// The signs of a second sender on the navdata port.
+    voice: VoiceWatch,
     seq: SequenceWindow,
     drops: DropReports,
     arrivals: VecDeque<(Duration, u32)>,
@@ -259,6 +251,11 @@ pub struct LinkClient {
     closed: bool,
     setup: Setup,
     setup_queue: VecDeque<(ConfigKey, String)>,
+    /// Every setting of this round, for the read-back.
+    sent_settings: Vec<(ConfigKey, String)>,
+    /// This station's MAC address on its interface to the drone, for `[drone] pair = true`, or why there is
+    /// none: the driver that owns the sockets finds it.
+    station_mac: Option<Result<[u8; 6], String>>,
     last_setup_send: Option<Duration>,
     reset_pending: bool,
 }
@@ -318,9 +315,7 @@ impl LinkClient {
             latest_pose: None,
             control: None,
             undefined_reported: false,
-            far_behind: VecDeque::new(),
-            second_stream: false,
-            behind_run: None,
+            voice: VoiceWatch::default(),
             seq: SequenceWindow::default(),
             drops: DropReports::default(),
             arrivals: VecDeque::new(),
@@ -344,12 +339,9 @@ impl LinkClient {
             } else {
                 Setup::Off
             },
-            setup_queue: cfg
-                .drone
-                .as_ref()
-                .map(config::settings)
-                .unwrap_or_default()
-                .into(),
+            setup_queue: VecDeque::new(),
+            sent_settings: Vec::new(),
+            station_mac: None,
             last_setup_send: None,
             reset_pending: false,
         }
@@ -521,7 +513,10 @@ impl LinkClient {
             }
             SequenceVerdict::Stale => {
                 let sequence = nd.sequence;
-                self.second_voice(now, sequence);
+                let last = self.seq.last().unwrap_or(0);
+                if let Some(sign) = self.voice.stale(now, sequence, last, bytes) {
+                    self.events.push_back(LinkEvent::SecondStream(sign));
+                }
                 return self.dropped(now, Dropped::Stale { sequence });
             }
             SequenceVerdict::Unconfirmed => {
@@ -529,6 +524,7 @@ impl LinkClient {
                 return self.dropped(now, Dropped::Unconfirmed { sequence });
             }
         };
+        self.voice.accepted(now, nd.sequence, bytes);
         self.arrivals.push_back((now, gap.min(1000)));
         while self
             .arrivals
@@ -560,6 +556,9 @@ impl LinkClient {
         }
         let pose = nd.demo.filter(|_| !bootstrap);
         if let Some(d) = pose {
+            if let Some(sign) = self.voice.pose(now, &d) {
+                self.events.push_back(LinkEvent::SecondStream(sign));
+            }
             self.fresh_pose(now, &nd, d.ctrl_state);
         }
         self.latest = Some(nd.clone());
@@ -614,6 +613,7 @@ impl LinkClient {
             self.command = Pcmd::HOVER;
             self.events.push_back(LinkEvent::AirborneAtConnect);
         }
+        self.queue_settings(airborne);
     }
 
     /// A packet with a pose: fresh navdata for the failsafes, the control state, the PCMD that answers it.
@@ -643,58 +643,21 @@ impl LinkClient {
     /// configuration from the start.
     fn reinitialise(&mut self, now: Duration, bytes: usize) {
         self.events.push_back(LinkEvent::Reinitialising { bytes });
+        self.voice.restart();
         self.command = Pcmd::HOVER;
         self.phase = Phase::AwaitAck;
         self.send_config();
         self.last_retry = Some(now);
-        if let Some(d) = self.cfg.drone {
+        if self.cfg.drone.is_some() {
             self.setup = Setup::Waiting;
-            self.setup_queue = config::settings(&d).into();
             self.last_setup_send = None;
+            self.queue_settings(self.wish == Wish::Flying);
         }
     }
-
-    /// A packet far behind the accepted run (`sequence`): a second stream when such packets count up on their
-    /// own and are a quarter of the traffic in the last second or more.
-    fn second_voice(&mut self, now: Duration, sequence: u32) {
-        let last = self.seq.last().unwrap_or(0);
-        let by = last.saturating_sub(sequence);
-        if by <= Self::REORDER_SLACK || self.behind_run.is_some_and(|b| sequence <= b) {
-            // Reordering, or a replay of a packet already seen: not a second drone counting on.
-            return;
-        }
-        self.behind_run = Some(sequence);
-        self.far_behind.push_back(now);
-        while self
-            .far_behind
-            .front()
-            .is_some_and(|t| now.saturating_sub(*t) > Duration::from_secs(1))
-        {
-            self.far_behind.pop_front();
-        }
-        let behind = self.far_behind.len();
-        let accepted = self
-            .arrivals
-            .iter()
-            .filter(|(t, _)| now.saturating_sub(*t) <= Duration::from_secs(1))
-            .count();
-        if !self.second_stream && behind >= 5 && 3 * behind >= accepted {
-            self.second_stream = true;
-            self.events.push_back(LinkEvent::SecondStream {
-                behind,
-                accepted,
-                by,
-            });
-        }
-    }
-
-    /// How far behind the last accepted sequence a packet may arrive by reordering alone (0.1 s of the full
-    /// stream).
-    const REORDER_SLACK: u32 = 20;
 
     /// Whether a second navdata stream was detected.
     pub fn second_stream(&self) -> bool {
-        self.second_stream
+        self.voice.found()
     }
 
     /// Counts a dropped datagram; its kind's report goes out now if one is due.

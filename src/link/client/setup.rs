@@ -5,9 +5,9 @@ use std::time::Duration;
 
 use super::{LinkClient, LinkEvent};
 use crate::link::at::AtCommand;
-use crate::link::config::{self, ConfigError, ConfigKey};
+use crate::link::config::{self, ConfigError, ConfigKey, DumpRead};
 use crate::link::navdata::{Navdata, StateBit};
-use crate::params::DroneConfig;
+use crate::params::{DroneConfig, Pairing};
 
 /// Where the setting of the drone's configuration is.
 #[derive(Debug, Clone, PartialEq)]
@@ -36,10 +36,12 @@ pub enum Setup {
         /// Since.
         since: Duration,
     },
-    /// The channel is open: `AT*CTRL=4` sent (and repeated), the dump awaited.
+    /// The channel is open: `AT*CTRL=4` sent (and repeated until bytes arrive), the dump awaited.
     Reading {
         /// Since the channel opened.
         since: Duration,
+        /// What has arrived so far: (bytes, lines).
+        arrived: Option<(usize, usize)>,
     },
     /// Confirmed by the drone's dump.
     Done(DroneConfig),
@@ -51,6 +53,16 @@ impl LinkClient {
     /// The drone's configuration port, for messages (the driver that opens the channel knows it).
     pub fn set_config_port(&mut self, port: u16) {
         self.cfg.config_port = port;
+    }
+
+    /// This station's MAC address on its interface to the drone, or why there is none.
+    pub fn set_station_mac(&mut self, mac: Result<[u8; 6], String>) {
+        self.station_mac = Some(mac);
+    }
+
+    /// This station's MAC address as the driver found it, if it has looked.
+    pub fn station_mac(&self) -> Option<&Result<[u8; 6], String>> {
+        self.station_mac.as_ref()
     }
 
     /// Where the setting of the drone's configuration is.
@@ -75,7 +87,10 @@ impl LinkClient {
     pub fn config_channel_open(&mut self, now: Duration) {
         self.now_seen = self.now_seen.max(now);
         if matches!(self.setup, Setup::WantDump { .. }) {
-            self.setup = Setup::Reading { since: now };
+            self.setup = Setup::Reading {
+                since: now,
+                arrived: None,
+            };
             self.queued.push(AtCommand::Ctrl { mode: 4, arg: 0 });
             self.last_setup_send = Some(now);
         }
@@ -89,21 +104,59 @@ impl LinkClient {
         }
     }
 
-    /// The drone's configuration dump (the text it wrote on the channel): compared with what was sent.
-    pub fn handle_config_dump(&mut self, now: Duration, text: &str) {
+    /// The first bytes of the dump have arrived, or more of them (`bytes` and `lines` so far): the dump is
+    /// coming, so `AT*CTRL=4` is no longer repeated and the wait is for its end
+    /// ([`Self::DUMP_LIMIT`]).
+    pub fn config_dump_arriving(&mut self, now: Duration, bytes: usize, lines: usize) {
         self.now_seen = self.now_seen.max(now);
-        let (Setup::Reading { .. } | Setup::WantDump { .. }, Some(sent)) =
+        if let Setup::Reading { arrived, .. } = &mut self.setup {
+            *arrived = Some((bytes, lines));
+        }
+    }
+
+    /// The drone's configuration dump (what the station read on the channel): compared with what was sent.
+    pub fn handle_config_dump(&mut self, now: Duration, dump: DumpRead<'_>) {
+        self.now_seen = self.now_seen.max(now);
+        let (Setup::Reading { .. } | Setup::WantDump { .. }, Some(c)) =
             (&self.setup, self.cfg.drone)
         else {
             return;
         };
-        match config::verify(&sent, &config::parse_dump(text)) {
-            Ok(c) => {
+        match config::verify(&self.sent_settings, dump) {
+            Ok(()) => {
                 self.setup = Setup::Done(c);
                 self.events.push_back(LinkEvent::Configured(c));
             }
             Err(e) => self.setup_failed(e),
         }
+    }
+
+    /// The settings of this round: the `[drone]` table's, and `network:owner_mac` when it asks for pairing
+    /// and the drone is on the ground (pairing is never changed in the air: the event says so).
+    pub(super) fn queue_settings(&mut self, airborne: bool) {
+        let Some(d) = self.cfg.drone else { return };
+        let mut q = config::settings(&d);
+        let mac = match (d.pair, airborne) {
+            (Pairing::Leave, _) => None,
+            (_, true) => {
+                self.events.push_back(LinkEvent::PairingSkipped);
+                None
+            }
+            (Pairing::Mac(m), false) => Some(Pairing::mac_text(m)),
+            (Pairing::Unpair, false) => Some(Pairing::UNPAIRED.to_owned()),
+            (Pairing::Station, false) => match &self.station_mac {
+                Some(Ok(m)) => Some(Pairing::mac_text(*m)),
+                Some(Err(why)) => return self.setup_failed(ConfigError::NoStationMac(why.clone())),
+                None => {
+                    return self.setup_failed(ConfigError::NoStationMac(
+                        "the link was given no network interface to take it from".into(),
+                    ));
+                }
+            },
+        };
+        q.extend(mac.map(|m| (ConfigKey::OwnerMac, m)));
+        self.sent_settings = q.clone();
+        self.setup_queue = q.into();
     }
 
     pub(super) fn setup_failed(&mut self, e: ConfigError) {
@@ -158,12 +211,26 @@ impl LinkClient {
         let limit = self.cfg.setup_timeout;
         match self.setup.clone() {
             Setup::Sending {
-                key, value, since, ..
-            } if now.saturating_sub(since) > limit => self.setup_failed(ConfigError::NoAck {
                 key,
                 value,
-                within_s: limit.as_secs_f64(),
-            }),
+                since,
+                acked,
+            } if now.saturating_sub(since) > limit => {
+                let within_s = limit.as_secs_f64();
+                self.setup_failed(if acked {
+                    ConfigError::AckNotCleared {
+                        key,
+                        value,
+                        within_s,
+                    }
+                } else {
+                    ConfigError::NoAck {
+                        key,
+                        value,
+                        within_s,
+                    }
+                })
+            }
             Setup::Sending {
                 key, value, acked, ..
             } if due => {
@@ -177,18 +244,31 @@ impl LinkClient {
                 });
                 self.last_setup_send = Some(now);
             }
-            Setup::WantDump { since, .. } | Setup::Reading { since }
-                if now.saturating_sub(since) > limit =>
-            {
+            Setup::WantDump { since, .. }
+            | Setup::Reading {
+                since,
+                arrived: None,
+            } if now.saturating_sub(since) > limit => self.setup_failed(ConfigError::Unreadable {
+                port: self.cfg.config_port,
+                reason: format!(
+                    "no configuration arrived within {} s of AT*CTRL=4",
+                    limit.as_secs_f64()
+                ),
+            }),
+            Setup::Reading {
+                since,
+                arrived: Some((bytes, lines)),
+            } if now.saturating_sub(since) > Self::DUMP_LIMIT => {
                 self.setup_failed(ConfigError::Unreadable {
                     port: self.cfg.config_port,
                     reason: format!(
-                        "no configuration arrived within {} s of AT*CTRL=4",
-                        limit.as_secs_f64()
+                        "the dump was still arriving {} s after AT*CTRL=4 ({lines} lines, {bytes} bytes \
+                         so far)",
+                        Self::DUMP_LIMIT.as_secs_f64()
                     ),
                 })
             }
-            Setup::Reading { .. }
+            Setup::Reading { arrived: None, .. }
                 if now.saturating_sub(self.last_setup_send.unwrap_or(now)) >= Self::DUMP_REPEAT =>
             {
                 self.queued.push(AtCommand::Ctrl { mode: 4, arg: 0 });
@@ -197,6 +277,10 @@ impl LinkClient {
             _ => {}
         }
     }
+
+    /// How long a dump that has begun to arrive may take to end, from `AT*CTRL=4` (a real drone writes its
+    /// few hundred lines in well under a second).
+    pub const DUMP_LIMIT: Duration = Duration::from_secs(10);
 
     /// How often `AT*CTRL=4` is repeated while the configuration dump is awaited.
     pub(super) const DUMP_REPEAT: Duration = Duration::from_millis(500);
@@ -210,7 +294,11 @@ impl LinkClient {
                 Some((last + self.cfg.retry_period).min(*since + limit))
             }
             Setup::WantDump { since, .. } => Some(*since + limit),
-            Setup::Reading { since } => Some((last + Self::DUMP_REPEAT).min(*since + limit)),
+            Setup::Reading {
+                since,
+                arrived: None,
+            } => Some((last + Self::DUMP_REPEAT).min(*since + limit)),
+            Setup::Reading { since, .. } => Some(*since + Self::DUMP_LIMIT),
             _ => None,
         }
     }

@@ -113,6 +113,22 @@ pub enum Phase {
     Done,
 }
 
+impl Phase {
+    /// The phase in words, as the operator reads it: `landed`, `mission paused`, ...
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Connecting => "connecting",
+            Phase::Idle => "landed",
+            Phase::Holding => "hovering",
+            Phase::Paused(..) => "mission paused",
+            Phase::TakingOff(_) => "taking off",
+            Phase::Mission(_) => "mission running",
+            Phase::Landing(_) => "landing",
+            Phase::Done => "done",
+        }
+    }
+}
+
 /// One control tick of a flight through the link.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DroneTick {
@@ -356,6 +372,12 @@ impl DroneFlight {
         self.link.set_config_port(port);
     }
 
+    /// This station's MAC address on its interface to the drone (or why there is none), for `[drone] pair =
+    /// true`: the driver that owns the sockets finds it.
+    pub fn set_station_mac(&mut self, mac: Result<[u8; 6], String>) {
+        self.link.set_station_mac(mac);
+    }
+
     /// The configuration channel is open.
     pub fn config_channel_open(&mut self, now: Duration) {
         self.link.config_channel_open(now);
@@ -368,9 +390,14 @@ impl DroneFlight {
         self.drain_link(now);
     }
 
-    /// What the drone wrote on the configuration channel.
-    pub fn handle_config_dump(&mut self, now: Duration, text: &str) {
-        self.link.handle_config_dump(now, text);
+    /// Bytes of the configuration dump have arrived (see [`LinkClient::config_dump_arriving`]).
+    pub fn config_dump_arriving(&mut self, now: Duration, bytes: usize, lines: usize) {
+        self.link.config_dump_arriving(now, bytes, lines);
+    }
+
+    /// What the station read on the configuration channel.
+    pub fn handle_config_dump(&mut self, now: Duration, dump: crate::link::config::DumpRead<'_>) {
+        self.link.handle_config_dump(now, dump);
         self.drain_link(now);
     }
 
@@ -420,17 +447,10 @@ impl DroneFlight {
                 LinkEvent::UndefinedControlState { ctrl_state } => {
                     FlightEvent::UndefinedState { ctrl_state }
                 }
-                LinkEvent::SecondStream {
-                    behind,
-                    accepted,
-                    by,
-                } => {
+                LinkEvent::PairingSkipped => FlightEvent::PairingSkipped,
+                LinkEvent::SecondStream(sign) => {
                     self.link.hover();
-                    let error = FlightError::SecondStream {
-                        behind,
-                        accepted,
-                        by,
-                    };
+                    let error = FlightError::SecondStream(sign);
                     self.fail_in_flight(now, error);
                     continue;
                 }

@@ -37,6 +37,31 @@ pub enum Action {
     ResumeAutopilot,
 }
 
+impl Action {
+    /// The action as its button says it: `Take off`, `Reset emergency`, ...
+    pub fn name(self) -> &'static str {
+        use Action::*;
+        match self {
+            TakeOff => "Take off",
+            Start => "Start mission",
+            Pause => "Pause",
+            Resume => "Resume",
+            Abort => "Abort",
+            Hover => "Hover",
+            Land => "Land",
+            Emergency => "EMERGENCY",
+            ResetEmergency => "Reset emergency",
+            ResumeAutopilot => "Resume autopilot",
+        }
+    }
+}
+
+impl std::fmt::Display for Action {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The operator's manual command, normalized as PCMD's values (the drone's convention: pitch - flies
 /// forward, roll + right, gaz + climbs, yaw + turns clockwise seen from above), each in [-1, 1].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
