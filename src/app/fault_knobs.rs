@@ -35,6 +35,79 @@ pub struct FaultKnobs {
     pub reboot_after_s: Option<f64>,
 }
 
+impl FaultKnobs {
+    /// What changed from `before`, for the log: "loss 0 -> 0.1", "boot emergency none -> cutout", ...
+    pub fn changes(&self, before: &FaultKnobs) -> Vec<String> {
+        fn opt(v: Option<f64>, unit: &str) -> String {
+            v.map_or("none".to_owned(), |v| format!("{v}{unit}"))
+        }
+        let mut out = Vec::new();
+        let mut diff = |name: &str, a: String, b: String| {
+            if a != b {
+                out.push(format!("{name} {a} -> {b}"));
+            }
+        };
+        diff("loss", before.loss.to_string(), self.loss.to_string());
+        diff(
+            "latency",
+            format!("{} ms", before.latency_ms),
+            format!("{} ms", self.latency_ms),
+        );
+        diff(
+            "gust",
+            format!("{} m/s²", before.gust_mps2),
+            format!("{} m/s²", self.gust_mps2),
+        );
+        diff(
+            "noise",
+            format!("x{}", before.noise),
+            format!("x{}", self.noise),
+        );
+        let cause = |c: Option<crate::sim::ardrone::EmergencyCause>| {
+            c.map_or("none".to_owned(), |c| c.name().to_owned())
+        };
+        diff(
+            "boot emergency",
+            cause(before.boot_emergency),
+            cause(self.boot_emergency),
+        );
+        diff(
+            "battery",
+            opt(before.battery_percent, " %"),
+            opt(self.battery_percent, " %"),
+        );
+        diff(
+            "cutout after",
+            opt(before.cutout_after_s, " s"),
+            opt(self.cutout_after_s, " s"),
+        );
+        let key = |k: Option<crate::link::config::ConfigKey>| {
+            k.map_or("none".to_owned(), |k| k.to_string())
+        };
+        diff(
+            "refused key",
+            key(before.refuse_config),
+            key(self.refuse_config),
+        );
+        diff(
+            "start airborne",
+            before.start_airborne.to_string(),
+            self.start_airborne.to_string(),
+        );
+        diff(
+            "landed by another after",
+            opt(before.landed_by_other_after_s, " s"),
+            opt(self.landed_by_other_after_s, " s"),
+        );
+        diff(
+            "reboot after",
+            opt(before.reboot_after_s, " s"),
+            opt(self.reboot_after_s, " s"),
+        );
+        out
+    }
+}
+
 impl Default for FaultKnobs {
     fn default() -> Self {
         Self {

@@ -101,6 +101,9 @@ pub enum Command {
     Faults(FaultKnobs),
     /// Start recording to this new `.rrd` file, or stop (None).
     Record(Option<std::path::PathBuf>),
+    /// An operator's action of the window's own (a declined gain edit, a knob), for the log and the
+    /// recording, with its values.
+    Note(Level, String),
     /// End the loop.
     Quit,
 }
@@ -179,9 +182,41 @@ pub struct FlightHandle {
     /// Snapshots from the loop.
     pub snapshots: Receiver<Snapshot>,
     thread: Option<JoinHandle<()>>,
+    /// Signalled when the loop has ended (taken by [`Self::land_at_exit`]).
+    done: Option<Receiver<()>>,
+}
+
+/// The loop of the window, for a process that ends without the window being dropped: Xlib ends the process
+/// with `exit(1)` when the display connection breaks (`xdotool windowkill`, a display server gone), and
+/// [`land_at_exit`] then lands the drone before the process goes.
+static AT_EXIT: std::sync::Mutex<Option<(Sender<Command>, Receiver<()>)>> =
+    std::sync::Mutex::new(None);
+
+/// Run by the C library's `exit`: if the window's loop is still running, it is told to quit (landing a drone
+/// over UDP in the air first, as a close does) and waited for, at most 30 s.
+pub extern "C" fn land_at_exit() {
+    let Some((commands, done)) = AT_EXIT.lock().ok().and_then(|mut g| g.take()) else {
+        return;
+    };
+    // Not eprintln!, which panics when stderr is gone: nothing here may unwind into the C library.
+    let _ = std::io::Write::write_all(
+        &mut std::io::stderr(),
+        b"the station is ending with its flight loop still running (the display connection was lost?): landing a drone in the air first\n",
+    );
+    if commands.send(Command::Quit).is_ok() {
+        let _ = done.recv_timeout(Duration::from_secs(30));
+    }
 }
 
 impl FlightHandle {
+    /// Makes [`land_at_exit`] act on this loop if the process ends before the handle is dropped (the
+    /// window's; [`crate::app::run_window`] registers the hook with the C library).
+    pub fn land_at_exit(&mut self) {
+        if let (Some(done), Ok(mut g)) = (self.done.take(), AT_EXIT.lock()) {
+            *g = Some((self.commands.clone(), done));
+        }
+    }
+
     /// Sends a command (a loop that has ended ignores it).
     pub fn send(&self, c: Command) {
         let _ = self.commands.send(c);
@@ -189,6 +224,9 @@ impl FlightHandle {
 
     /// Ends the loop and waits for it.
     pub fn quit(&mut self) {
+        if let Ok(mut g) = AT_EXIT.lock() {
+            *g = None;
+        }
         self.send(Command::Quit);
         if let Some(t) = self.thread.take() {
             let _ = t.join();
@@ -328,14 +366,19 @@ impl DroneObserver for Observer {
 pub fn spawn(cfg: LoopConfig) -> FlightHandle {
     let (cmd_tx, cmd_rx) = mpsc::channel();
     let (snap_tx, snap_rx) = mpsc::sync_channel(64);
+    let (done_tx, done_rx) = mpsc::channel();
     let thread = std::thread::Builder::new()
         .name("flight-loop".into())
-        .spawn(move || run(cfg, cmd_rx, snap_tx))
+        .spawn(move || {
+            run(cfg, cmd_rx, snap_tx);
+            let _ = done_tx.send(());
+        })
         .ok();
     FlightHandle {
         commands: cmd_tx,
         snapshots: snap_rx,
         thread,
+        done: Some(done_rx),
     }
 }
 
@@ -573,12 +616,33 @@ impl Loop {
         }
     }
 
+    /// The link's time of the connection, or where the session clock stands while disconnected.
+    fn link_now(&self) -> Duration {
+        self.drone.as_ref().map_or_else(
+            || self.obs.clock.last.saturating_sub(self.obs.clock.offset),
+            Drone::now,
+        )
+    }
+
+    /// An event of the window's own, now.
+    fn note_now(&mut self, level: Level, text: String) {
+        let now = self.link_now();
+        self.obs.note(now, level, text);
+    }
+
     fn record(&mut self, path: Option<std::path::PathBuf>) {
+        let now = self.link_now();
+        if let Some(old) = self.recording.take() {
+            self.obs.note(
+                now,
+                Level::Info,
+                format!("recording stopped: {}", old.display()),
+            );
+        }
         if let Some(t) = &mut self.obs.telemetry {
             crate::record::FlightObserver::finish(t);
         }
         self.obs.telemetry = None;
-        self.recording = None;
         let Some(p) = path else { return };
         match telemetry::open_stream(
             &Targets {
@@ -609,7 +673,10 @@ impl Loop {
                     "gains at the start of the recording",
                     crate::record::Level::Info,
                 );
-                self.obs.telemetry = Some(t.with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS));
+                // A file is written in large chunks, as `fly --save` writes it (the live stream flushes often).
+                self.obs.telemetry = Some(t);
+                self.obs
+                    .note(now, Level::Info, format!("recording to {}", p.display()));
                 self.recording = Some(p);
             }
             Err(e) => self.error = Some(e.to_string()),
@@ -639,10 +706,10 @@ impl Loop {
                 Some(d) => {
                     let now = d.now();
                     if let Err(why) = d.flight_mut().act(now, a) {
-                        self.error = Some(format!("{a:?}: {why}"));
+                        self.error = Some(format!("{a}: {why}"));
                     }
                 }
-                None => self.error = Some(format!("{a:?}: not connected")),
+                None => self.error = Some(format!("{a}: not connected")),
             },
             Command::SetGains { gains, why, level } => {
                 self.gains = gains;
@@ -692,12 +759,20 @@ impl Loop {
                 }
             }
             Command::Faults(k) => {
+                let changes = k.changes(&self.knobs);
+                if !changes.is_empty() {
+                    self.note_now(
+                        Level::Info,
+                        format!("emulator fault knobs: {}", changes.join(", ")),
+                    );
+                }
                 self.knobs = k;
                 if let Some(Drone::Emulated { rig, .. }) = &mut self.drone {
                     k.apply(rig, &self.base);
                 }
             }
             Command::Record(path) => self.record(path),
+            Command::Note(level, text) => self.note_now(level, text),
         }
         true
     }

@@ -292,7 +292,7 @@ impl App {
         }
         match self.closing {
             Closing::Asking if airborne => {
-                egui::Modal::new(egui::Id::new("close-while-flying")).show(ctx, |ui| {
+                close_dialog(ctx, |ui| {
                     ui.heading("The drone is in the air");
                     ui.label("Closing now would leave it without a ground station.");
                     ui.horizontal(|ui| {
@@ -308,7 +308,7 @@ impl App {
             }
             Closing::Asking => {
                 // The drone came down while the question was open (an emergency, a failsafe landing).
-                egui::Modal::new(egui::Id::new("close-while-flying")).show(ctx, |ui| {
+                close_dialog(ctx, |ui| {
                     ui.heading("The drone is on the ground now");
                     ui.label("It landed (or stopped) while this question was open.");
                     ui.horizontal(|ui| {
@@ -333,6 +333,11 @@ impl App {
     /// The whole window's contents.
     pub fn show(&mut self, ui: &mut egui::Ui) {
         let started = Instant::now();
+        if ui.style().spacing.scroll.floating {
+            // Scroll bars that show whenever a panel overflows, not only under the pointer.
+            ui.ctx()
+                .all_styles_mut(|s| s.spacing.scroll = egui::style::ScrollStyle::solid());
+        }
         self.shortcuts(ui.ctx());
         self.manual_keys(ui.ctx());
         self.poll();
@@ -370,7 +375,7 @@ impl App {
                     "shortcuts: {}",
                     SHORTCUTS
                         .iter()
-                        .map(|(k, a)| format!("{k} {a:?}"))
+                        .map(|(k, a)| format!("{k} {a}"))
                         .collect::<Vec<_>>()
                         .join(", ")
                 ));
@@ -379,14 +384,19 @@ impl App {
         egui::Panel::left("left")
             .default_size(300.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    // The flight controls first: the EMERGENCY button stays in view at any height.
-                    self.controls.ui(ui, &sh);
-                    ui.separator();
-                    self.link.ui(ui, &sh);
-                    ui.separator();
-                    self.recording.ui(ui, &sh);
-                });
+                // The scroll bar always shown: its space is kept, so nothing moves when the panel overflows.
+                egui::ScrollArea::vertical()
+                    .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
+                    .show(ui, |ui| {
+                        // The flight controls first: the EMERGENCY button stays in view at any height. The link
+                        // panel last: it is the one that grows and shrinks (connected or not), and nothing below it
+                        // moves when it does.
+                        self.controls.ui(ui, &sh);
+                        ui.separator();
+                        self.recording.ui(ui, &sh);
+                        ui.separator();
+                        self.link.ui(ui, &sh);
+                    });
             });
         egui::Panel::right("right")
             .default_size(330.0)
@@ -608,7 +618,16 @@ pub enum WindowError {
 
 /// Opens the window and runs until it is closed.
 pub fn run_window(opts: WindowOptions) -> Result<(), WindowError> {
-    let app = App::new(opts.app)?;
+    let mut app = App::new(opts.app)?;
+    // Xlib ends the process with exit(1) when the display connection breaks, past every Rust frame: the
+    // C library's exit hook lands a drone in the air first.
+    app.flight.land_at_exit();
+    #[cfg(unix)]
+    // SAFETY: `land_at_exit` is a plain `extern "C" fn()` that never unwinds (it catches nothing and
+    // panics on nothing: its lock and channel errors are ignored).
+    unsafe {
+        libc::atexit(flight_loop::land_at_exit);
+    }
     let result = std::sync::Arc::new(std::sync::Mutex::new(None));
     let window = Window {
         app,
@@ -648,4 +667,15 @@ pub fn run_window(opts: WindowOptions) -> Result<(), WindowError> {
         (_, Some(Err(e))) => Err(WindowError::Screenshot(e)),
         _ => Ok(()),
     }
+}
+
+/// The question asked when the window is closed with the drone in the air: a window in the middle of the
+/// screen, not modal, so that EMERGENCY, Land and Hover stay within reach while it is open.
+fn close_dialog(ctx: &egui::Context, add: impl FnOnce(&mut egui::Ui)) {
+    egui::Window::new("Close the ground station?")
+        .id(egui::Id::new("close-while-flying"))
+        .collapsible(false)
+        .resizable(false)
+        .anchor(egui::Align2::CENTER_CENTER, egui::vec2(0.0, 0.0))
+        .show(ctx, add);
 }

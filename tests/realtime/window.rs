@@ -486,6 +486,12 @@ fn recording_while_flying_never_overwrites_and_reads_back() {
         Duration::from_secs(5),
         |a| a.snapshot.as_ref().is_some_and(|s| s.recording.is_none()),
     );
+    let log = &h.state().log;
+    assert!(
+        log.contains(&format!("recording to {}", fresh.display()))
+            && log.contains(&format!("recording stopped: {}", fresh.display())),
+        "the recording's start and stop are in the log"
+    );
     drop(h);
     assert_eq!(
         std::fs::read(&existing).unwrap(),
@@ -1531,4 +1537,161 @@ fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
         |a| a.snapshot.as_ref().is_some_and(|s| s.gains == want),
     );
     assert!(h.state().log.contains("tuned: aggressive (window)"));
+}
+
+#[test]
+fn emergency_is_one_click_away_whatever_dialog_is_open() {
+    use pvtol_station::app::Closing;
+    // The gain dialog in the air.
+    let mut h = harness(app());
+    take_off(&mut h);
+    type_into(&mut h, "Kz1", "50");
+    assert!(h.state().gains.pending.is_some(), "the dialog is open");
+    assert!(h.query_by_label("Apply in flight").is_some());
+    h.get_by_label("EMERGENCY").click();
+    h.step();
+    wait_for(&mut h, "the emergency", Duration::from_secs(5), |a| {
+        a.log.contains("EMERGENCY commanded")
+    });
+    wait_for(&mut h, "motors off", Duration::from_secs(5), |a| {
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| s.control_state == Some(ControlState::Landed))
+    });
+    drop(h);
+    // The close question in the air; Land works through it as well.
+    let mut h = harness(app());
+    take_off(&mut h);
+    request_close(&mut h);
+    assert_eq!(h.state().closing, Closing::Asking);
+    assert!(h.query_by_label("Land, then close").is_some());
+    h.get_by_label("Land").click();
+    h.step();
+    wait_for(&mut h, "landing", Duration::from_secs(5), |a| {
+        matches!(phase(a), Some(Phase::Landing(_) | Phase::Idle))
+    });
+    take_off(&mut h);
+    request_close(&mut h);
+    h.get_by_label("EMERGENCY").click();
+    h.step();
+    wait_for(&mut h, "the emergency", Duration::from_secs(5), |a| {
+        a.log.contains("EMERGENCY commanded")
+    });
+}
+
+#[test]
+fn a_gain_edit_applies_once_on_enter_or_release_and_each_broken_edit_in_the_air_asks() {
+    let mut h = harness(app());
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    let gain_lines = |a: &App| {
+        a.log
+            .lines
+            .iter()
+            .filter(|l| l.text.contains("gains: Kz1"))
+            .count()
+    };
+    // On the ground one slider drag is one change and one line, whatever it passed on the way.
+    drag_by(&mut h, "Kz1 slider", 120.0);
+    let dragged = h.state().gains.gains.z.k1;
+    assert_ne!(dragged, pvtol_station::control::default_gains().z.k1);
+    wait_for(&mut h, "the log line", Duration::from_secs(5), |a| {
+        gain_lines(a) >= 1
+    });
+    for _ in 0..10 {
+        h.step();
+    }
+    assert_eq!(gain_lines(h.state()), 1, "one drag, one line");
+    // Typed keys change nothing until Enter.
+    h.get_by_label("Kz1").click();
+    h.step();
+    h.get_by_label("Kz1").type_text("3");
+    for _ in 0..5 {
+        h.step();
+    }
+    assert_eq!(
+        h.state().gains.gains.z.k1,
+        dragged,
+        "not applied per keystroke"
+    );
+    h.key_press(egui::Key::Enter);
+    h.step();
+    h.step();
+    assert_eq!(h.state().gains.gains.z.k1, 3.0);
+    // In the air: an edit that breaks a condition asks, and so does the next one on the broken set.
+    take_off(&mut h);
+    type_into(&mut h, "Kz1", "50");
+    assert!(h.state().gains.pending.is_some());
+    h.get_by_label("Apply in flight").click();
+    h.step();
+    h.step();
+    assert_eq!(h.state().gains.gains.z.k1, 50.0);
+    type_into(&mut h, "Kz1", "40");
+    let pending = h.state().gains.pending.clone().expect("asked again");
+    assert_eq!(pending.gains.z.k1, 40.0);
+    h.get_by_label("Keep the current gains").click();
+    h.step();
+    assert_eq!(h.state().gains.gains.z.k1, 50.0);
+    wait_for(
+        &mut h,
+        "the declined edit in the log",
+        Duration::from_secs(5),
+        |a| {
+            a.log
+                .contains("gains: Kz1 50 -> 40 (window): declined in flight")
+        },
+    );
+    // A slider dragged in the air asks once, at the release, with the value it was released at.
+    drag_by(&mut h, "Kz1 slider", -80.0);
+    let pending = h
+        .state()
+        .gains
+        .pending
+        .clone()
+        .expect("asked at the release");
+    assert!(pending.gains.z.k1 < 50.0, "{}", pending.gains.z.k1);
+    assert!(h.state().gains.draft.is_none());
+}
+
+#[test]
+fn emergency_land_and_hover_keep_their_place_whatever_the_flight_does() {
+    let mut h = harness(app());
+    let rects =
+        |h: &Harness<'_, App>| ["EMERGENCY", "Land", "Hover now"].map(|l| h.get_by_label(l).rect());
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    let landed = rects(&h);
+    take_off(&mut h);
+    assert_eq!(rects(&h), landed, "flying");
+    h.get_by_label("Start mission").click();
+    h.step();
+    wait_for(&mut h, "the mission", Duration::from_secs(5), |a| {
+        matches!(phase(a), Some(Phase::Mission(_)))
+    });
+    for _ in 0..10 {
+        h.step();
+    }
+    assert_eq!(rects(&h), landed, "in the mission, its clock running");
+    h.key_down(egui::Key::W);
+    wait_for(&mut h, "manual", Duration::from_secs(2), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.manual)
+    });
+    h.step();
+    assert!(h.query_by_label("MANUAL").is_some());
+    assert_eq!(rects(&h), landed, "manual");
+    assert!(
+        h.query_by_label_contains("paused · ").is_some(),
+        "the mission clock says paused"
+    );
+    h.key_up(egui::Key::W);
+    h.get_by_label("EMERGENCY").click();
+    h.step();
+    wait_for(&mut h, "the banner", Duration::from_secs(5), |a| {
+        !a.controls.banners.is_empty()
+    });
+    h.step();
+    assert!(h.query_by_label_contains("EMERGENCY  (since").is_some());
+    assert_eq!(rects(&h), landed, "with a banner");
 }

@@ -166,13 +166,39 @@ impl ControlsPanel {
         }
     }
 
-    /// Draws the panel.
+    /// Draws the panel. EMERGENCY, Land and Hover come first, under nothing that wraps, appears or goes: they
+    /// keep their place whatever the flight does (banners, the mission clock and manual mode come after).
     pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
         ui.heading("Flight");
         if let Some(s) = sh.snap {
             self.follow(s);
         }
-        self.banners_ui(ui);
+        let e = ui.add_sized(
+            [ui.available_width(), 44.0],
+            egui::Button::new(
+                RichText::new("EMERGENCY")
+                    .size(22.0)
+                    .strong()
+                    .color(Color32::WHITE),
+            )
+            .fill(RED),
+        );
+        if e.clicked() {
+            sh.send(Command::Act(Action::Emergency));
+        }
+        ui.add(
+            egui::Label::new(
+                RichText::new(
+                    SHORTCUTS
+                        .iter()
+                        .map(|(k, a)| format!("{k}: {a}"))
+                        .collect::<Vec<_>>()
+                        .join("   "),
+                )
+                .size(13.0),
+            )
+            .truncate(),
+        );
         let button = |ui: &mut egui::Ui, label: &str, a: Action| {
             let r = gated_button(ui, label, sh.can(a));
             if r.clicked() {
@@ -203,15 +229,33 @@ impl ControlsPanel {
             button(ui, "Resume", Action::Resume);
             button(ui, "Abort mission", Action::Abort);
         });
-        if let Some(p) = sh.snap.and_then(|s| s.progress) {
-            ui.label(RichText::new(mission_clock(&p)).strong());
-            ui.add(
-                egui::ProgressBar::new((p.done_s / p.span_s.max(1e-9)).clamp(0.0, 1.0) as f32)
-                    .text(format!("{:.0} / {:.0} s", p.done_s, p.span_s)),
-            );
-        } else if let Some(s) = sh.snap.filter(|s| s.connection.is_some()) {
-            ui.label(format!("mission clock: stopped ({})", s.mission_name));
-        }
+        // The mission clock: always one line and one bar, so that nothing below moves when it starts.
+        let (clock, done) = match (sh.snap.and_then(|s| s.progress), sh.snap) {
+            (Some(p), Some(s)) => {
+                let paused = matches!(s.phase, crate::link::flight::Phase::Paused(..));
+                (
+                    format!(
+                        "{}{}",
+                        if paused { "paused · " } else { "" },
+                        mission_clock(&p)
+                    ),
+                    Some(p),
+                )
+            }
+            (None, Some(s)) if s.connection.is_some() => {
+                (format!("mission clock: stopped ({})", s.mission_name), None)
+            }
+            _ => ("mission clock: not connected".to_owned(), None),
+        };
+        ui.add(egui::Label::new(RichText::new(clock).strong()).truncate());
+        let (fraction, text) = done.map_or((0.0, String::new()), |p| {
+            (
+                (p.done_s / p.span_s.max(1e-9)).clamp(0.0, 1.0) as f32,
+                format!("{:.0} / {:.0} s", p.done_s, p.span_s),
+            )
+        });
+        ui.add(egui::ProgressBar::new(fraction).text(text));
+        self.banners_ui(ui);
         let manual = sh.snap.is_some_and(|s| s.manual);
         if manual {
             ui.label(RichText::new("MANUAL").size(30.0).strong().color(AMBER));
@@ -238,30 +282,7 @@ impl ControlsPanel {
                     .collect::<Vec<_>>()
                     .join(", ")
             ))
-            .small(),
-        );
-        let e = ui.add_sized(
-            [ui.available_width(), 44.0],
-            egui::Button::new(
-                RichText::new("EMERGENCY")
-                    .size(22.0)
-                    .strong()
-                    .color(Color32::WHITE),
-            )
-            .fill(RED),
-        );
-        if e.clicked() {
-            sh.send(Command::Act(Action::Emergency));
-        }
-        ui.label(
-            RichText::new(
-                SHORTCUTS
-                    .iter()
-                    .map(|(k, a)| format!("{k}: {a:?}"))
-                    .collect::<Vec<_>>()
-                    .join("   "),
-            )
-            .small(),
+            .size(13.0),
         );
     }
 }

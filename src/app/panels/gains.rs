@@ -55,6 +55,8 @@ pub struct GainsPanel {
     pub ranges: [[(f64, f64); 4]; 3],
     /// An edit waiting for the operator's confirmation.
     pub pending: Option<PendingEdit>,
+    /// A gain being dragged, `(loop, i, value)`: shown on the panel, applied once at the release.
+    pub draft: Option<(usize, usize, f64)>,
     /// The Tune section.
     pub tune: super::tune::TuneSection,
 }
@@ -90,6 +92,7 @@ impl GainsPanel {
             conditions: Vec::new(),
             ranges: ranges_for(&vehicle, &gains),
             pending: None,
+            draft: None,
             tune: super::tune::TuneSection::new(),
         }
     }
@@ -118,20 +121,22 @@ impl GainsPanel {
 
     /// An edit from `self.gains` to `candidate`: applied, flagged, or held for confirmation (see the type).
     pub(crate) fn propose(&mut self, sh: &Shared<'_>, candidate: Gains, why: String) {
+        // A new edit: what the last message reported (a refusal, a declined edit) no longer holds.
+        self.message = None;
         let p = self.vehicle.1;
-        let before = design::check(&self.gains, &p, &self.inputs);
         let after = design::check(&candidate, &p, &self.inputs);
-        let newly: Vec<String> = after
+        // Every edit that leaves a condition broken asks in the air, whether or not the set in force already
+        // broke it: each is a deliberate change of its own.
+        let broken: Vec<String> = after
             .iter()
-            .zip(&before)
-            .filter(|(a, b)| !a.holds() && b.holds())
-            .map(|(a, _)| condition_line(a))
+            .filter(|a| !a.holds())
+            .map(condition_line)
             .collect();
-        if Self::airborne(sh) && !newly.is_empty() {
+        if Self::airborne(sh) && !broken.is_empty() {
             self.pending = Some(PendingEdit {
                 gains: candidate,
                 why,
-                broken: newly,
+                broken,
             });
             return;
         }
@@ -174,9 +179,20 @@ impl GainsPanel {
             return;
         };
         let mut decided = None;
-        egui::Modal::new(egui::Id::new("confirm-gains")).show(ctx, |ui| {
+        let airborne = Self::airborne(sh);
+        // Not modal: EMERGENCY, Land and Hover stay within reach while the question is open.
+        egui::Window::new("Confirm the gain change")
+            .id(egui::Id::new("confirm-gains"))
+            .collapsible(false)
+            .resizable(false)
+            .anchor(egui::Align2::CENTER_CENTER, egui::vec2(0.0, 0.0))
+            .show(ctx, |ui| {
             ui.heading("This gain change breaks the section-3.4 design");
-            ui.label(format!("{} while the drone is in the air:", edit.why));
+            ui.label(if airborne {
+                format!("{}, with the drone in the air:", edit.why)
+            } else {
+                format!("{}, asked in the air (the drone is on the ground now):", edit.why)
+            });
             for b in &edit.broken {
                 ui.colored_label(RED, b);
             }
@@ -201,6 +217,13 @@ impl GainsPanel {
             Some(false) => {
                 self.pending = None;
                 self.message = Some((true, format!("not applied: {}", edit.why)));
+                sh.send(Command::Note(
+                    Level::Info,
+                    format!(
+                        "gains: {}: declined in flight, the set in force kept",
+                        edit.why
+                    ),
+                ));
             }
             None => {}
         }
@@ -273,18 +296,24 @@ impl GainsPanel {
         let mut edit = None;
         let (lo, hi) = self.range(l, i);
         let name = format!("K{short}{i}");
+        // While a drag is under way the panel shows its value; the gain changes once, at the release.
+        let shown = match self.draft {
+            Some((dl, di, v)) if (dl, di) == (l, i) => v,
+            _ => before,
+        };
         ui.horizontal(|ui| {
             let label = ui.label(&name);
-            let mut typed = before;
+            let mut typed = shown;
             let r = ui
                 .add(
                     egui::DragValue::new(&mut typed)
                         .speed(before.abs() * 0.005 + 1e-3)
-                        .max_decimals(6),
+                        .max_decimals(6)
+                        .update_while_editing(false),
                 )
                 .labelled_by(label.id)
                 .on_hover_text(format!("{name}: from {lo:.4} to {hi:.4}"));
-            let mut slid = before;
+            let mut slid = shown;
             let s = ui.add(
                 egui::Slider::new(&mut slid, lo..=hi)
                     .show_value(false)
@@ -298,22 +327,46 @@ impl GainsPanel {
                 ui.colored_label(AMBER, "outside its range")
                     .on_hover_text(format!("{name}: from {lo:.4} to {hi:.4}"));
             }
-            let after = if r.changed() && typed != before {
-                if !(typed.is_finite() && (lo..=hi).contains(&typed)) {
-                    self.message = Some((
-                        false,
-                        format!(
-                            "{name} = {typed} refused: its range is {lo:.4} to {hi:.4} (a decade either side of the section-3.4 design for this vehicle)"
-                        ),
-                    ));
+            let held = r.dragged()
+                || s.dragged()
+                || r.is_pointer_button_down_on()
+                || s.is_pointer_button_down_on();
+            let moved = if r.changed() {
+                Some(typed)
+            } else if s.changed() {
+                Some(slid)
+            } else {
+                None
+            };
+            let released = (r.drag_stopped() || s.drag_stopped())
+                .then_some(self.draft)
+                .flatten()
+                .filter(|(dl, di, _)| (*dl, *di) == (l, i))
+                .map(|(_, _, v)| v);
+            let after = match (moved, held) {
+                (Some(v), true) => {
+                    self.draft = Some((l, i, v));
                     return;
                 }
-                typed
-            } else if s.changed() && slid != before {
-                slid
-            } else {
-                return;
+                (Some(v), false) => v,
+                (None, _) => match released {
+                    Some(v) => v,
+                    None => return,
+                },
             };
+            self.draft = None;
+            if after == before {
+                return;
+            }
+            if !(after.is_finite() && (lo..=hi).contains(&after)) {
+                self.message = Some((
+                    false,
+                    format!(
+                        "{name} = {after} refused: its range is {lo:.4} to {hi:.4} (a decade either side of the section-3.4 design for this vehicle)"
+                    ),
+                ));
+                return;
+            }
             let mut g = self.gains;
             if let Some(v) = g.loop_gains_mut(loop_name).and_then(|x| x.get_mut(i)) {
                 *v = after;

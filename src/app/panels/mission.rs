@@ -250,6 +250,13 @@ impl MissionPanel {
                 }
             });
         }
+        // "mission queued" says what the flight's own line says below; once nothing is queued (it took over,
+        // was cancelled, or the mission was aborted), it no longer holds.
+        if sh.snap.is_some_and(|s| s.queued.is_none())
+            && self.message.as_deref() == Some("mission queued")
+        {
+            self.message = None;
+        }
         if let Some((name, at_s)) = sh.snap.and_then(|s| s.queued.as_ref()) {
             ui.horizontal(|ui| {
                 ui.colored_label(
