@@ -334,7 +334,8 @@ impl App {
     pub fn show(&mut self, ui: &mut egui::Ui) {
         let started = Instant::now();
         if ui.style().spacing.scroll.floating {
-            // Scroll bars that show whenever a panel overflows, not only under the pointer.
+            // Solid scroll bars, drawn whenever a panel overflows (the side panels' always, their width kept):
+            // the operator sees there is more below, not only under the pointer.
             ui.ctx()
                 .all_styles_mut(|s| s.spacing.scroll = egui::style::ScrollStyle::solid());
         }
@@ -384,7 +385,7 @@ impl App {
         egui::Panel::left("left")
             .default_size(300.0)
             .show(ui, |ui| {
-                // The scroll bar always shown: its space is kept, so nothing moves when the panel overflows.
+                // The scroll bar always shown: its width is kept, so nothing moves when the panel overflows.
                 egui::ScrollArea::vertical()
                     .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
                     .show(ui, |ui| {
@@ -401,7 +402,9 @@ impl App {
         egui::Panel::right("right")
             .default_size(330.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.gains.ui(ui, &sh));
+                egui::ScrollArea::vertical()
+                    .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
+                    .show(ui, |ui| self.gains.ui(ui, &sh));
             });
         egui::Panel::bottom("events")
             .resizable(true)

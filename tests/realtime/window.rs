@@ -1017,8 +1017,7 @@ fn gain_fields_take_what_is_typed_or_refuse_it_and_sliders_keep_to_their_range()
     wait_for(&mut h, "the log line", Duration::from_secs(5), |a| {
         a.log.lines.iter().any(|l| {
             l.level == pvtol_station::record::Level::Warn
-                && l.text
-                    .contains(&format!("gains: Kz1 {designed} -> 20 (window)"))
+                && l.text.contains("gains: Kz1 5.76636 -> 20 (window)")
                 && l.text.contains("Kz1 + Kz3 <= B_z: 28.3127 vs 14.0791")
         })
     });
@@ -1085,8 +1084,7 @@ fn a_gain_edit_that_breaks_a_bound_in_the_air_waits_for_confirmation() {
     wait_for(&mut h, "the log line", Duration::from_secs(5), |a| {
         a.log.lines.iter().any(|l| {
             l.level == pvtol_station::record::Level::Warn
-                && l.text
-                    .contains(&format!("gains: Kz1 {designed} -> 50 (window)"))
+                && l.text.contains("gains: Kz1 5.76636 -> 50 (window)")
                 && l.text.contains("confirmed in flight")
         })
     });
@@ -1694,4 +1692,47 @@ fn emergency_land_and_hover_keep_their_place_whatever_the_flight_does() {
     h.step();
     assert!(h.query_by_label_contains("EMERGENCY  (since").is_some());
     assert_eq!(rects(&h), landed, "with a banner");
+}
+
+#[test]
+fn loading_a_mission_over_unsaved_edits_asks_first() {
+    let dir = common::scratch("window-load-over-edits");
+    let path = dir.join("two.toml");
+    std::fs::write(
+        &path,
+        "name = \"two\"\n[[segment]]\nkind = \"takeoff\"\naltitude_m = 1.0\n\n[[segment]]\nkind = \"waypoints\"\ntransition_s = 2.0\npoints = [ { x = 0.0, z = 1.0, hold_s = 5.0 }, { x = 1.0, z = 1.5, hold_s = 5.0 } ]\n\n[[segment]]\nkind = \"land\"\n",
+    )
+    .unwrap();
+    let mut h = harness(crate::ui::app_at(&path, 1.0));
+    h.step();
+    // No edits: Load just loads.
+    h.get_by_label("Load mission").click();
+    h.step();
+    assert!(!h.state().mission.confirm_load);
+    // An edit, then Load: asked, and "Keep editing" keeps the edit.
+    h.state_mut().mission.editor.checkpoint();
+    h.state_mut().mission.editor.move_to(1, 2.0, 1.25);
+    h.step();
+    h.get_by_label("Load mission").click();
+    h.step();
+    assert!(h.state().mission.confirm_load);
+    assert!(
+        h.query_by_label_contains("edits that are not saved")
+            .is_some()
+    );
+    h.get_by_label("Keep editing").click();
+    h.step();
+    assert_eq!(h.state().mission.editor.draft.waypoints[1].x, 2.0);
+    // Asked again and confirmed: the file's draft, and Undo brings the edit back.
+    h.get_by_label("Load mission").click();
+    h.step();
+    h.get_by_label("Load, discarding the edits").click();
+    h.step();
+    assert_eq!(h.state().mission.editor.draft.waypoints[1].x, 1.0);
+    // One frame for the panel to settle after the load's message.
+    h.step();
+    h.get_by_label("Undo").click();
+    h.step();
+    assert_eq!(h.state().mission.editor.draft.waypoints[1].x, 2.0);
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -3,7 +3,7 @@
 
 use egui::{Color32, RichText};
 
-use super::{AMBER, RED, SHORTCUTS, Shared, gated_button};
+use super::{AMBER, RED, SHORTCUTS, Shared, gated_button, primary_button};
 use crate::app::flight_loop::{Command, FailsafeInForce, Snapshot};
 use crate::link::flight::{Action, Check, Progress};
 
@@ -217,7 +217,7 @@ impl ControlsPanel {
                 (Some(why), Err(_)) => Err(why.as_str()),
                 (_, c) => c,
             };
-            if gated_button(ui, "Take off", can).clicked() {
+            if primary_button(ui, "Take off", can).clicked() {
                 sh.send(Command::Act(Action::TakeOff));
             }
             button(ui, "Land", Action::Land);

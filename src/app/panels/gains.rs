@@ -371,7 +371,14 @@ impl GainsPanel {
             if let Some(v) = g.loop_gains_mut(loop_name).and_then(|x| x.get_mut(i)) {
                 *v = after;
             }
-            edit = Some((g, format!("{name} {before} -> {after} (window)")));
+            edit = Some((
+                g,
+                format!(
+                    "{name} {} -> {} (window)",
+                    gain_text(before),
+                    gain_text(after)
+                ),
+            ));
         });
         edit
     }
@@ -464,6 +471,20 @@ impl GainsPanel {
 }
 
 /// A condition with both sides, as the log and the confirmation dialog show it: "Kz1 + Kz3 <= B_z: 344.3 vs 14.08".
+/// A gain as people read it: six significant digits, no trailing zeros (5.76636, 20, 0.0417).
+pub fn gain_text(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return v.to_string();
+    }
+    let digits = (5 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let t = format!("{v:.digits$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        t
+    }
+}
+
 fn condition_line(c: &design::Condition) -> String {
     format!("{}: {:.4} vs {:.4}", c.text, c.lhs, c.rhs)
 }
@@ -483,4 +504,18 @@ fn ranges_for(p: &PhysicalParams, fallback: &Gains) -> [[(f64, f64); 4]; 3] {
             .map_or([1.0; 4], |g| g.as_array())
             .map(|v| (v / k, v * k))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::gain_text;
+
+    #[test]
+    fn gains_read_in_six_significant_digits() {
+        assert_eq!(gain_text(5.76635562100953), "5.76636");
+        assert_eq!(gain_text(20.0), "20");
+        assert_eq!(gain_text(0.041666666), "0.0416667");
+        assert_eq!(gain_text(1234567.0), "1234567");
+        assert_eq!(gain_text(f64::NAN), "NaN");
+    }
 }

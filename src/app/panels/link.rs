@@ -184,13 +184,12 @@ impl LinkPanel {
                     }
                 });
             let mut battery = k.battery_percent.unwrap_or(100.0);
-            if ui
-                .add(egui::Slider::new(&mut battery, 0.0..=100.0).text("battery at start (%)"))
-                .changed()
-            {
+            let r =
+                ui.add(egui::Slider::new(&mut battery, 0.0..=100.0).text("battery at start (%)"));
+            if r.changed() {
                 k.battery_percent = Some(battery);
-                changed = true;
             }
+            changed |= released(&r);
             let mut cutout = k.cutout_after_s.is_some();
             ui.horizontal(|ui| {
                 changed |= ui
@@ -202,7 +201,8 @@ impl LinkPanel {
                     .changed();
                 k.cutout_after_s = cutout.then_some(s);
             });
-            egui::ComboBox::from_label("keeps its own value of")
+            ui.label("The drone acknowledges but keeps its own value of:");
+            egui::ComboBox::from_label("refused key")
                 .selected_text(k.refuse_config.map_or("none", ConfigKey::name))
                 .show_ui(ui, |ui| {
                     changed |= ui
@@ -214,19 +214,18 @@ impl LinkPanel {
                             .changed();
                     }
                 });
-            ui.label("now:");
-            changed |= ui
-                .add(egui::Slider::new(&mut k.loss, 0.0..=0.5).text("loss"))
-                .changed();
-            changed |= ui
-                .add(egui::Slider::new(&mut k.latency_ms, 0.0..=300.0).text("latency (ms)"))
-                .changed();
-            changed |= ui
-                .add(egui::Slider::new(&mut k.gust_mps2, 0.0..=2.0).text("wind gust (m/s²)"))
-                .changed();
-            changed |= ui
-                .add(egui::Slider::new(&mut k.noise, 0.0..=10.0).text("sensor noise (x)"))
-                .changed();
+            ui.label("Applied at once, to the flight in progress:");
+            // A slider's change is sent at its release: one change, one line in the log.
+            let done = |r: egui::Response| released(&r);
+            changed |= done(ui.add(egui::Slider::new(&mut k.loss, 0.0..=0.5).text("loss")));
+            changed |= done(
+                ui.add(egui::Slider::new(&mut k.latency_ms, 0.0..=300.0).text("latency (ms)")),
+            );
+            changed |= done(
+                ui.add(egui::Slider::new(&mut k.gust_mps2, 0.0..=2.0).text("wind gust (m/s²)")),
+            );
+            changed |=
+                done(ui.add(egui::Slider::new(&mut k.noise, 0.0..=10.0).text("sensor noise (x)")));
         });
         if changed {
             sh.send(Command::Faults(*k));
@@ -335,4 +334,9 @@ impl Staged {
             Staged::Reboot => k.reboot_after_s = Some(Self::AFTER_S),
         }
     }
+}
+
+/// Whether a slider's edit is over: released after a drag, or changed without one (a click, a key).
+fn released(r: &egui::Response) -> bool {
+    r.drag_stopped() || (r.changed() && !r.dragged() && !r.is_pointer_button_down_on())
 }

@@ -106,6 +106,8 @@ impl LogPanel {
             ui.colored_label(AMBER, format!("{w} WARN"));
             ui.colored_label(RED, format!("{e} ERROR"));
         });
+        // A rule under the header: the scrolled lines start below it, never half under it.
+        ui.separator();
         egui::ScrollArea::vertical()
             .auto_shrink([false, false])
             .stick_to_bottom(true)

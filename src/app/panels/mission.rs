@@ -27,6 +27,8 @@ pub struct MissionPanel {
     pub check: Result<crate::mission::Mission, (DraftField, String)>,
     /// The draft `check` was computed from.
     checked: Option<MissionDraft>,
+    /// "Load mission" was pressed over unsaved edits: the question is open.
+    pub confirm_load: bool,
 }
 
 impl MissionPanel {
@@ -44,6 +46,7 @@ impl MissionPanel {
             path,
             check: Err((DraftField::Mission, "not validated yet".into())),
             checked: None,
+            confirm_load: false,
         }
     }
 
@@ -139,7 +142,7 @@ impl MissionPanel {
         let (color, text, hover) = match self.draft_differs(&s.mission) {
             Some(true) => (
                 AMBER,
-                "● draft differs from the mission flown",
+                "* draft differs from the mission flown",
                 format!(
                     "\"{}\" is flown; \"Use this mission\" sends the draft to the flight",
                     s.mission.name
@@ -169,15 +172,10 @@ impl MissionPanel {
         });
         ui.horizontal(|ui| {
             if ui.button("Load mission").clicked() {
-                match MissionDraft::load(&PathBuf::from(&self.path)) {
-                    Ok(d) => {
-                        self.editor.checkpoint();
-                        self.editor.draft = d;
-                        self.guard.own = Some(PathBuf::from(&self.path));
-                        self.error = None;
-                        self.message = Some(format!("loaded {}", self.path));
-                    }
-                    Err(e) => self.error = Some(e.to_string()),
+                if self.unsaved() {
+                    self.confirm_load = true;
+                } else {
+                    self.load();
                 }
             }
             if ui.button("Save mission").clicked() {
@@ -192,8 +190,50 @@ impl MissionPanel {
                 }
             }
         });
+        if self.confirm_load {
+            ui.colored_label(
+                AMBER,
+                format!(
+                    "The draft has edits that are not saved. Load {} over them? (Undo brings them back.)",
+                    self.path
+                ),
+            );
+            ui.horizontal(|ui| {
+                if ui.button("Load, discarding the edits").clicked() {
+                    self.confirm_load = false;
+                    self.load();
+                }
+                if ui.button("Keep editing").clicked() {
+                    self.confirm_load = false;
+                }
+            });
+        }
         if let Some(p) = self.guard.ui(ui) {
             self.save(&p);
+        }
+    }
+
+    /// Whether the draft differs from the file it was loaded from or last saved as.
+    fn unsaved(&self) -> bool {
+        let d = &self.editor.draft;
+        d.source.as_ref().is_some_and(|l| {
+            let mut bare = d.clone();
+            bare.source = None;
+            bare != l.draft
+        })
+    }
+
+    /// Loads the mission file named in the field into the editor (undoable).
+    fn load(&mut self) {
+        match MissionDraft::load(&PathBuf::from(&self.path)) {
+            Ok(d) => {
+                self.editor.checkpoint();
+                self.editor.draft = d;
+                self.guard.own = Some(PathBuf::from(&self.path));
+                self.error = None;
+                self.message = Some(format!("loaded {}", self.path));
+            }
+            Err(e) => self.error = Some(e.to_string()),
         }
     }
 

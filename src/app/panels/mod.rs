@@ -73,6 +73,26 @@ pub(crate) fn gated_button(
     }
 }
 
+/// The next step's button: like [`gated_button`], filled and bold while it can act, so that the first
+/// action stands out from the disabled buttons around it.
+pub(crate) fn primary_button(
+    ui: &mut egui::Ui,
+    label: &str,
+    can: Result<(), &str>,
+) -> egui::Response {
+    let button = match can {
+        Ok(()) => {
+            egui::Button::new(egui::RichText::new(label).strong().color(Color32::BLACK)).fill(GREEN)
+        }
+        Err(_) => egui::Button::new(label),
+    };
+    let r = ui.add_enabled(can.is_ok(), button);
+    match can {
+        Err(why) => r.on_disabled_hover_text(why),
+        Ok(()) => r,
+    }
+}
+
 pub(crate) fn level(v: f64, amber: f64, red: f64, higher_is_worse: bool) -> Color32 {
     let (a, r) = if higher_is_worse {
         (v >= amber, v >= red)
