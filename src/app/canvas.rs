@@ -77,6 +77,7 @@ impl XzCanvas {
         ui: &mut egui::Ui,
         editor: &mut Editor,
         preview: Option<&Mission>,
+        stale: bool,
         history: &History,
         drone: Option<(f64, f64, f64)>,
     ) {
@@ -93,7 +94,7 @@ impl XzCanvas {
         painter.rect_filled(rect, 4.0, Color32::from_gray(24));
         draw_grid(&painter, v, rect);
         if let Some(m) = preview {
-            draw_plan(&painter, v, rect, m);
+            draw_plan(&painter, v, rect, m, stale);
         }
         draw_flown(&painter, v, rect, editor, history, drone);
         self.interact(ui, &response, editor);
@@ -197,16 +198,34 @@ fn draw_grid(painter: &egui::Painter, v: View, rect: Rect) {
 }
 
 /// The planned path of the draft and the acceptance circle of each set-point flown "on arrival".
-fn draw_plan(painter: &egui::Painter, v: View, rect: Rect, m: &Mission) {
+///
+/// `stale`: the draft has an error, and the path is the last valid draft's, drawn dimmed and dashed and said so.
+fn draw_plan(painter: &egui::Painter, v: View, rect: Rect, m: &Mission, stale: bool) {
     let path: Vec<Pos2> = m
         .path(0.25)
         .into_iter()
         .map(|(x, z)| v.to_screen(rect, x, z))
         .collect();
-    painter.add(egui::Shape::line(
-        path,
-        Stroke::new(1.5, Color32::from_rgb(130, 130, 255)),
-    ));
+    if stale {
+        painter.extend(egui::Shape::dashed_line(
+            &path,
+            Stroke::new(1.0, Color32::from_rgb(90, 90, 150)),
+            6.0,
+            4.0,
+        ));
+        painter.text(
+            rect.left_top() + Vec2::new(8.0, 6.0),
+            egui::Align2::LEFT_TOP,
+            "the path of the last valid draft: the draft has an error (see the mission panel)",
+            egui::FontId::proportional(12.0),
+            Color32::from_rgb(255, 170, 0),
+        );
+    } else {
+        painter.add(egui::Shape::line(
+            path,
+            Stroke::new(1.5, Color32::from_rgb(130, 130, 255)),
+        ));
+    }
     // The acceptance circle of each set-point flown "on arrival", with its radius (drawn at least just
     // outside the set-point's dot, so that a 5 cm circle stays visible).
     for p in &m.pieces {
@@ -246,6 +265,7 @@ fn draw_flown(
             Stroke::new(1.5, Color32::from_rgb(60, 200, 90)),
         ));
     }
+    let mut labels: Vec<Rect> = Vec::new();
     for (i, w) in editor.draft.waypoints.iter().enumerate() {
         let p = v.to_screen(rect, w.x, w.z);
         let selected = editor.selected == Some(i);
@@ -259,13 +279,25 @@ fn draw_flown(
             },
             Stroke::new(1.0, Color32::BLACK),
         );
-        painter.text(
-            p + Vec2::new(8.0, -8.0),
-            egui::Align2::LEFT_BOTTOM,
+        // The number beside its dot, moved round it until it overlaps no number drawn before.
+        let galley = painter.layout_no_wrap(
             format!("{}", i + 1),
             egui::FontId::proportional(12.0),
             Color32::WHITE,
         );
+        let size = galley.size();
+        let spot = [
+            Vec2::new(8.0, -8.0 - size.y),
+            Vec2::new(8.0, 8.0),
+            Vec2::new(-8.0 - size.x, -8.0 - size.y),
+            Vec2::new(-8.0 - size.x, 8.0),
+        ]
+        .into_iter()
+        .map(|o| Rect::from_min_size(p + o, size))
+        .find(|r| !labels.iter().any(|l: &Rect| l.intersects(*r)))
+        .unwrap_or_else(|| Rect::from_min_size(p + Vec2::new(8.0, -8.0 - size.y), size));
+        labels.push(spot);
+        painter.galley(spot.min, galley, Color32::WHITE);
     }
     if let Some((x, z, th)) = drone {
         // The body, 0.52 m long, pitched by theta (positive theta tilts the thrust towards +x).

@@ -416,10 +416,16 @@ impl App {
             let drone = snap
                 .filter(|s| s.connection.is_some())
                 .map(|s| (s.estimate[0], s.estimate[1], s.estimate[2]));
+            // While the draft has an error, the last valid draft's path stays on the canvas, marked stale.
+            let (preview, stale) = match self.mission.check.as_ref() {
+                Ok(m) => (Some(m), false),
+                Err(_) => (self.mission.last_valid.as_ref(), true),
+            };
             self.canvas.ui(
                 ui,
                 &mut self.mission.editor,
-                self.mission.check.as_ref().ok(),
+                preview,
+                stale,
                 &self.history,
                 drone,
             );

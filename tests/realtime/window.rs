@@ -537,11 +537,36 @@ fn validation_errors_show_next_to_the_field_they_concern_and_undo_clears_them() 
         "{:?}",
         h.state().mission.check.as_ref().err()
     );
+    // The canvas keeps the last valid draft's path meanwhile (marked stale), with the three waypoints.
+    let kept = h
+        .state()
+        .mission
+        .last_valid
+        .as_ref()
+        .expect("the last valid draft");
+    assert!(
+        !kept.waypoints.is_empty()
+            && kept
+                .waypoints
+                .iter()
+                .all(|(x, z)| x.is_finite() && z.is_finite()),
+        "{:?}",
+        kept.waypoints
+    );
+    // "Use this mission" on it: refused with the file's line.
+    h.get_by_label("Use this mission").click();
+    h.step();
+    assert!(h.state().mission.error.is_some(), "refused");
     h.get_by_label("Undo").click();
     h.step();
     h.step();
     assert_eq!(h.state().mission.editor.draft.waypoints[2].x, -2.0);
     assert!(h.state().mission.check.is_ok());
+    assert_eq!(
+        h.state().mission.error,
+        None,
+        "the refusal of the draft before is gone with it"
+    );
     // An ellipse that dips below the ground: its error shows under the ellipse's fields.
     h.get_by_label("Ellipse after the waypoints").click();
     h.step();
@@ -1535,6 +1560,55 @@ fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
         |a| a.snapshot.as_ref().is_some_and(|s| s.gains == want),
     );
     assert!(h.state().log.contains("tuned: aggressive (window)"));
+    h.step();
+    // "in use:" names the tuned set; every tuned set of the front is inside the panel's ranges.
+    assert!(
+        h.query_by_label_contains("in use: tuned: aggressive, tuned for \"ellipse")
+            .is_some(),
+        "in use: {}",
+        h.state().gains.source
+    );
+    assert!(h.query_by_label("outside its range").is_none());
+    for &i in &r.front {
+        for (l, name) in pvtol_station::control::gains::LOOPS.iter().enumerate() {
+            let g = r.candidates[i].gains.loop_gains(name).unwrap().as_array();
+            for (k, v) in g.into_iter().enumerate() {
+                let (lo, hi) = h.state().gains.range(l, k + 1);
+                assert!(
+                    (lo..=hi).contains(&v),
+                    "K{name}{} = {v} outside {lo}..{hi}",
+                    k + 1
+                );
+            }
+        }
+    }
+    assert!(
+        h.query_by_label_contains("100 % = the shipped gains:")
+            .is_some()
+    );
+    assert!(
+        h.query_by_label("tuned for \"ellipse (paper Fig. 3)\"")
+            .is_some()
+    );
+    // Another mission loaded: the result says whom it was tuned for and is not applied.
+    let other =
+        pvtol_station::mission::Mission::load(std::path::Path::new("missions/hover.toml")).unwrap();
+    h.state()
+        .flight
+        .send(pvtol_station::app::flight_loop::Command::SetMission(
+            Box::new(other),
+        ));
+    wait_for(&mut h, "the other mission", Duration::from_secs(5), |a| {
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| !s.mission_name.starts_with("ellipse"))
+    });
+    h.step();
+    assert!(
+        h.query_by_label_contains("not the mission loaded")
+            .is_some()
+    );
+    assert!(h.get_by_label("Apply eco").accesskit_node().is_disabled());
 }
 
 #[test]

@@ -57,6 +57,8 @@ pub struct GainsPanel {
     pub pending: Option<PendingEdit>,
     /// A gain being dragged, `(loop, i, value)`: shown on the panel, applied once at the release.
     pub draft: Option<(usize, usize, f64)>,
+    /// What "in use:" names once the edit being proposed is applied (a file, the design, a tuned set).
+    next_source: Option<String>,
     /// The Tune section.
     pub tune: super::tune::TuneSection,
 }
@@ -67,6 +69,9 @@ const LOOP_NAMES: [(&str, &str); 3] = [("z", "z"), ("theta", "t"), ("x", "x")];
 impl GainsPanel {
     /// How far each gain's range reaches either side of the designed value (a factor).
     pub const RANGE_FACTOR: f64 = 10.0;
+
+    /// What "in use:" adds to its source once a gain is edited by hand.
+    pub const EDITED: &str = ", edited in the window";
 
     /// What the file field names when the gains are the built-in defaults.
     pub const BUILT_IN: &str = "built-in defaults (assets/gains.toml, compiled in)";
@@ -93,6 +98,7 @@ impl GainsPanel {
             ranges: ranges_for(&vehicle, &gains),
             pending: None,
             draft: None,
+            next_source: None,
             tune: super::tune::TuneSection::new(),
         }
     }
@@ -170,6 +176,12 @@ impl GainsPanel {
             )
         };
         self.gains = gains;
+        // "in use:" names what is flown now: the edit's own source, or the last one, edited.
+        self.source = match self.next_source.take() {
+            Some(s) => s,
+            None if self.source.ends_with(Self::EDITED) => self.source.clone(),
+            None => format!("{}{}", self.source, Self::EDITED),
+        };
         sh.send(Command::SetGains { gains, why, level });
     }
 
@@ -216,6 +228,7 @@ impl GainsPanel {
             }
             Some(false) => {
                 self.pending = None;
+                self.next_source = None;
                 self.message = Some((true, format!("not applied: {}", edit.why)));
                 sh.send(Command::Note(
                     Level::Info,
@@ -276,6 +289,10 @@ impl GainsPanel {
             .body_returned
             .flatten();
         if let Some(super::tune::TuneAction::Apply(g, why)) = action {
+            self.next_source = Some(format!(
+                "{why}, tuned for \"{}\" in the window",
+                crate::text::clip(&self.tune.for_mission)
+            ));
             self.propose(sh, g, format!("{why} (window)"));
         }
     }
@@ -397,6 +414,7 @@ impl GainsPanel {
             if ui.button("Design").clicked() {
                 match design::design(p, &self.inputs) {
                     Ok(g) => {
+                        self.next_source = Some("the section-3.4 design (window)".into());
                         self.propose(sh, g, "section-3.4 design (window)".into());
                         self.message = Some((true, "designed".into()));
                     }
@@ -404,6 +422,7 @@ impl GainsPanel {
                 }
             }
             if ui.button("Reset to last saved").clicked() {
+                self.next_source = Some(self.source.trim_end_matches(Self::EDITED).to_owned());
                 self.propose(
                     sh,
                     self.saved,
@@ -434,7 +453,7 @@ impl GainsPanel {
                 match crate::control::Gains::load(&PathBuf::from(&self.path)) {
                     Ok(g) => {
                         self.saved = g;
-                        self.source.clone_from(&self.path);
+                        self.next_source = Some(self.path.clone());
                         self.guard.own = Some(PathBuf::from(&self.path));
                         self.propose(sh, g, format!("loaded {} (window)", self.path));
                         self.message = Some((true, format!("loaded {}", self.path)));
@@ -490,7 +509,9 @@ fn condition_line(c: &design::Condition) -> String {
 }
 
 /// The gains' ranges for vehicle `p`: a decade either side of its section-3.4 design with the default inputs
-/// (its own thrust-to-weight ratio), or of `fallback` where the design fails for it.
+/// (its own thrust-to-weight ratio), or of `fallback` where the design fails for it; widened to every set
+/// `gains tune` can propose for it (the corners of its box of free gains and bound fractions: each gain is
+/// monotone in both), so that a tuned set is never "outside its range".
 fn ranges_for(p: &PhysicalParams, fallback: &Gains) -> [[(f64, f64); 4]; 3] {
     let inputs = DesignInputs {
         a: p.thrust_to_weight,
@@ -498,12 +519,37 @@ fn ranges_for(p: &PhysicalParams, fallback: &Gains) -> [[(f64, f64); 4]; 3] {
     };
     let centre = design::design(p, &inputs).unwrap_or(*fallback);
     let k = GainsPanel::RANGE_FACTOR;
-    crate::control::gains::LOOPS.map(|l| {
+    let mut ranges = crate::control::gains::LOOPS.map(|l| {
         centre
             .loop_gains(l)
             .map_or([1.0; 4], |g| g.as_array())
             .map(|v| (v / k, v * k))
-    })
+    });
+    let r = crate::tune::RANGES;
+    for k2 in [0, 1].map(|c| [r[0], r[1], r[2]].map(|(_, lo, hi)| if c == 0 { lo } else { hi })) {
+        for f in [0, 1].map(|c| [r[3], r[4], r[5]].map(|(_, lo, hi)| if c == 0 { lo } else { hi }))
+        {
+            let d = DesignInputs {
+                kz2: k2[0],
+                kt2: k2[1],
+                kx2: k2[2],
+                ..inputs
+            };
+            let Ok(g) = design::design_within(p, &d, f) else {
+                continue;
+            };
+            for (l, name) in crate::control::gains::LOOPS.iter().enumerate() {
+                if let Some(v) = g.loop_gains(name).map(|x| x.as_array()) {
+                    for (i, v) in v.into_iter().enumerate() {
+                        let (lo, hi) = &mut ranges[l][i];
+                        *lo = lo.min(v);
+                        *hi = hi.max(v);
+                    }
+                }
+            }
+        }
+    }
+    ranges
 }
 
 #[cfg(test)]

@@ -29,6 +29,8 @@ pub struct MissionPanel {
     checked: Option<MissionDraft>,
     /// "Load mission" was pressed over unsaved edits: the question is open.
     pub confirm_load: bool,
+    /// The last draft that passed, as a mission (the canvas keeps its path while the draft has an error).
+    pub last_valid: Option<crate::mission::Mission>,
 }
 
 impl MissionPanel {
@@ -47,6 +49,7 @@ impl MissionPanel {
             check: Err((DraftField::Mission, "not validated yet".into())),
             checked: None,
             confirm_load: false,
+            last_valid: None,
         }
     }
 
@@ -91,6 +94,14 @@ impl MissionPanel {
             .draft
             .validate(std::path::Path::new(&self.path))
             .map_err(|(f, e)| (f, e.message));
+        // The draft changed: an error about the one before (a Save's or "Use this mission"'s, with its file
+        // and line) no longer describes it once the new one passes.
+        if self.checked.is_some() && self.check.is_ok() {
+            self.error = None;
+        }
+        if let Ok(m) = &self.check {
+            self.last_valid = Some(m.clone());
+        }
         self.checked = Some(self.editor.draft.clone());
     }
 

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::thread::JoinHandle;
 
-use egui_plot::{Plot, PlotPoints, Points};
+use egui_plot::{Legend, MarkerShape, Plot, PlotPoints, Points};
 
 use crate::control::Gains;
 use crate::mission::Mission;
@@ -36,8 +36,10 @@ pub struct TuneSection {
     /// Fly the candidates on the emulated AR.Drone (else the ideal model).
     pub emulator: bool,
     job: Option<Job>,
-    /// The last result.
+    /// The last result, and the name of the mission it was tuned for.
     pub result: Option<Arc<TuneResult>>,
+    /// The mission the result (or the running tune) is for.
+    pub for_mission: String,
     /// The candidate picked on the plot.
     pub selected: Option<usize>,
     /// Where "Save as profile" writes.
@@ -53,6 +55,7 @@ impl Clone for TuneSection {
             emulator: self.emulator,
             job: None,
             result: self.result.clone(),
+            for_mission: self.for_mission.clone(),
             selected: self.selected,
             profile_path: self.profile_path.clone(),
             message: self.message.clone(),
@@ -97,6 +100,7 @@ impl TuneSection {
             .ok();
         self.message = None;
         self.selected = None;
+        self.for_mission.clone_from(&mission.name);
         self.job = Some(Job {
             progress,
             cancel,
@@ -174,34 +178,58 @@ impl TuneSection {
         let Some(r) = self.result.clone() else {
             return action;
         };
+        // A result belongs to the mission it was tuned for: for another, it is shown but not applied.
+        let current = mission.is_none_or(|m| m.name == self.for_mission);
+        if current {
+            ui.label(format!(
+                "tuned for \"{}\"",
+                crate::text::clip(&self.for_mission)
+            ));
+        } else {
+            ui.colored_label(
+                super::AMBER,
+                format!(
+                    "tuned for \"{}\", not the mission loaded: start a tune for this one to apply a set",
+                    crate::text::clip(&self.for_mission)
+                ),
+            );
+        }
         self.front_ui(ui, &r);
-        ui.horizontal(|ui| {
-            for (name, i) in [
-                ("eco", r.eco),
-                ("balanced", r.balanced),
-                ("aggressive", r.aggressive),
-            ] {
-                if ui.button(format!("Apply {name}")).clicked() {
+        ui.add_enabled_ui(current, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                for (name, i) in [
+                    ("eco", r.eco),
+                    ("balanced", r.balanced),
+                    ("aggressive", r.aggressive),
+                ] {
+                    if ui.button(format!("Apply {name}")).clicked() {
+                        action = Some(TuneAction::Apply(
+                            r.candidates[i].gains,
+                            format!("tuned: {name}"),
+                        ));
+                    }
+                }
+                if let Some(i) = self.selected
+                    && ui.button("Apply selected").clicked()
+                {
                     action = Some(TuneAction::Apply(
                         r.candidates[i].gains,
-                        format!("tuned: {name}"),
+                        "tuned: picked on the front".into(),
                     ));
                 }
-            }
-            if let Some(i) = self.selected
-                && ui.button("Apply selected").clicked()
-            {
-                action = Some(TuneAction::Apply(
-                    r.candidates[i].gains,
-                    "tuned: picked on the front".into(),
-                ));
-            }
+            })
         });
         if let Some(i) = self.selected {
+            // The file field on a row of its own and the button under it: nothing is cut at the panel's edge.
             ui.horizontal(|ui| {
                 let label = ui.label("profile file");
-                ui.text_edit_singleline(&mut self.profile_path)
-                    .labelled_by(label.id);
+                ui.add(
+                    egui::TextEdit::singleline(&mut self.profile_path)
+                        .desired_width(ui.available_width()),
+                )
+                .labelled_by(label.id);
+            });
+            ui.horizontal(|ui| {
                 if ui.button("Save as profile").clicked() {
                     let c = &r.candidates[i];
                     let text = format!(
@@ -222,10 +250,17 @@ impl TuneSection {
         action
     }
 
-    /// The front as a scatter of energy against RMS error: the front member nearest the pointer shows its
-    /// scores on hover and is picked on a click.
+    /// The front as a scatter of energy against RMS error, each as a percentage of the shipped gains' own
+    /// score on the same flights (the shipped set at 100 %, 100 %), so that a spread of a few mWh reads as what
+    /// it is; the three profiles and the shipped set marked and named in the legend. The front member nearest
+    /// the pointer shows its scores on hover and is picked on a click.
     fn front_ui(&mut self, ui: &mut egui::Ui, r: &tune::TuneResult) {
-        let point = |c: &tune::Candidate| [c.mean.energy_wh, c.mean.error_m];
+        let (e0, x0) = (
+            r.baseline.mean.energy_wh.max(1e-12),
+            r.baseline.mean.error_m.max(1e-6),
+        );
+        let point =
+            |c: &tune::Candidate| [100.0 * c.mean.energy_wh / e0, 100.0 * c.mean.error_m / x0];
         let all: Vec<[f64; 2]> = r
             .candidates
             .iter()
@@ -234,26 +269,62 @@ impl TuneSection {
             .collect();
         let front: Vec<[f64; 2]> = r.front.iter().map(|&i| point(&r.candidates[i])).collect();
         let plot = Plot::new("tune-front")
-            .height(150.0)
-            .x_axis_label("energy (Wh)")
-            .y_axis_label("RMS error (m)")
+            .height(170.0)
+            .x_axis_label("energy, % of the shipped gains'")
+            .y_axis_label("RMS error, %")
+            .legend(Legend::default())
             .allow_scroll(false)
             .show(ui, |p| {
                 p.points(Points::new("candidates", PlotPoints::from(all)).radius(1.5));
                 p.points(
-                    Points::new("front", PlotPoints::from(front))
+                    Points::new("Pareto front", PlotPoints::from(front))
                         .radius(3.5)
                         .color(egui::Color32::from_rgb(255, 170, 0)),
                 );
+                p.points(
+                    Points::new("shipped gains", PlotPoints::from(vec![point(&r.baseline)]))
+                        .shape(MarkerShape::Cross)
+                        .radius(6.0)
+                        .color(egui::Color32::WHITE),
+                );
+                for (name, i, color) in [
+                    ("eco", r.eco, egui::Color32::from_rgb(80, 200, 120)),
+                    (
+                        "balanced",
+                        r.balanced,
+                        egui::Color32::from_rgb(90, 160, 255),
+                    ),
+                    (
+                        "aggressive",
+                        r.aggressive,
+                        egui::Color32::from_rgb(230, 80, 70),
+                    ),
+                ] {
+                    p.points(
+                        Points::new(name, PlotPoints::from(vec![point(&r.candidates[i])]))
+                            .shape(MarkerShape::Diamond)
+                            .radius(5.0)
+                            .color(color),
+                    );
+                }
                 if let Some(i) = self.selected {
                     p.points(
                         Points::new("selected", PlotPoints::from(vec![point(&r.candidates[i])]))
-                            .radius(6.0)
+                            .shape(MarkerShape::Circle)
+                            .filled(false)
+                            .radius(7.0)
                             .color(egui::Color32::from_rgb(60, 200, 90)),
                     );
                 }
                 p.pointer_coordinate()
             });
+        let (e0_wh, x0_m) = (r.baseline.mean.energy_wh, r.baseline.mean.error_m);
+        ui.label(
+            egui::RichText::new(format!(
+                "100 % = the shipped gains: {e0_wh:.4} Wh, RMS error {x0_m:.4} m"
+            ))
+            .size(12.0),
+        );
         // The front member nearest the pointer: its scores on hover, picked on a click.
         let nearest = plot.inner.and_then(|at| {
             let bounds = plot.transform.bounds();
