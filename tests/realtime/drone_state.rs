@@ -187,6 +187,10 @@ fn a_paired_drone_over_udp_ignores_a_second_client_and_pair_true_on_loopback_is_
     );
     let d = sim.drone.lock().unwrap();
     assert_eq!(d.owner_mac(), "02:1a:2b:3c:4d:5e");
+    eprintln!(
+        "the paired drone ignored {} of the intruder's datagrams",
+        d.ignored_unpaired()
+    );
     assert!(d.ignored_unpaired() > 50, "{}", d.ignored_unpaired());
     drop(d);
     // Loopback has no MAC address: pair = true stops the flight before take-off and says why.

@@ -665,6 +665,7 @@ fn two_drones_answering_with_close_numbers_are_caught_by_their_poses_within_a_se
             found = Some(t + 33);
         }
     }
+    eprintln!("a second sender caught by its poses at {found:?} ms (interleaving from 100 ms)");
     assert!(found.is_some_and(|t| t <= 1100), "{found:?}");
     assert!(c.second_stream());
 }
