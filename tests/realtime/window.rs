@@ -1583,7 +1583,7 @@ fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
         }
     }
     assert!(
-        h.query_by_label_contains("100 % = the shipped gains:")
+        h.query_by_label_contains("the shipped gains (x = 0):")
             .is_some()
     );
     assert!(

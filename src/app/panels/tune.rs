@@ -250,17 +250,18 @@ impl TuneSection {
         action
     }
 
-    /// The front as a scatter of energy against RMS error, each as a percentage of the shipped gains' own
-    /// score on the same flights (the shipped set at 100 %, 100 %), so that a spread of a few mWh reads as what
-    /// it is; the three profiles and the shipped set marked and named in the legend. The front member nearest
-    /// the pointer shows its scores on hover and is picked on a click.
+    /// The front as a scatter of energy against RMS error where they spread: the energy above the shipped
+    /// gains' own on the same flights (mWh), against the RMS error on a logarithmic scale (mm); the shipped set
+    /// (at 0 mWh) and the three profiles marked and named in the legend. The front member nearest the pointer
+    /// shows its scores on hover and is picked on a click.
     fn front_ui(&mut self, ui: &mut egui::Ui, r: &tune::TuneResult) {
-        let (e0, x0) = (
-            r.baseline.mean.energy_wh.max(1e-12),
-            r.baseline.mean.error_m.max(1e-6),
-        );
-        let point =
-            |c: &tune::Candidate| [100.0 * c.mean.energy_wh / e0, 100.0 * c.mean.error_m / x0];
+        let e0 = r.baseline.mean.energy_wh;
+        let point = |c: &tune::Candidate| {
+            [
+                1e3 * (c.mean.energy_wh - e0),
+                (1e3 * c.mean.error_m).max(1e-6).log10(),
+            ]
+        };
         let all: Vec<[f64; 2]> = r
             .candidates
             .iter()
@@ -270,9 +271,17 @@ impl TuneSection {
         let front: Vec<[f64; 2]> = r.front.iter().map(|&i| point(&r.candidates[i])).collect();
         let plot = Plot::new("tune-front")
             .height(170.0)
-            .x_axis_label("energy, % of the shipped gains'")
-            .y_axis_label("RMS error, %")
-            .legend(Legend::default())
+            .x_axis_label("energy above the shipped gains' (mWh)")
+            .y_axis_label("RMS error (mm, log scale)")
+            .y_axis_formatter(|mark, _| {
+                let mm = 10f64.powf(mark.value);
+                if mm >= 1.0 {
+                    format!("{mm:.0}")
+                } else {
+                    format!("{mm:.2}")
+                }
+            })
+            .legend(Legend::default().position(egui_plot::Corner::RightBottom))
             .allow_scroll(false)
             .show(ui, |p| {
                 p.points(Points::new("candidates", PlotPoints::from(all)).radius(1.5));
@@ -318,10 +327,10 @@ impl TuneSection {
                 }
                 p.pointer_coordinate()
             });
-        let (e0_wh, x0_m) = (r.baseline.mean.energy_wh, r.baseline.mean.error_m);
+        let x0_mm = 1e3 * r.baseline.mean.error_m;
         ui.label(
             egui::RichText::new(format!(
-                "100 % = the shipped gains: {e0_wh:.4} Wh, RMS error {x0_m:.4} m"
+                "the shipped gains (x = 0): {e0:.4} Wh, RMS error {x0_mm:.2} mm"
             ))
             .size(12.0),
         );
