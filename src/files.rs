@@ -56,11 +56,61 @@ pub struct Source {
     pub text: String,
 }
 
+/// The largest text file read (a mission, gains, a profile): 4 MiB, far beyond any hand-written one.
+pub const MAX_TEXT_BYTES: u64 = 4 << 20;
+
+/// What a path that is not a regular file is, in words.
+fn file_kind(meta: &std::fs::Metadata) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt as _;
+        let t = meta.file_type();
+        if t.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    if meta.is_dir() {
+        "a directory"
+    } else {
+        "something other than a file"
+    }
+}
+
 impl Source {
     /// Reads a file; an unreadable or non-UTF-8 file is a [`FileError`].
     pub fn read(path: &Path) -> Result<Self, FileError> {
-        let bytes =
-            std::fs::read(path).map_err(|e| FileError::whole(path, format!("cannot read: {e}")))?;
+        use std::io::Read as _;
+        // A FIFO or a device would block or never end: only regular files (or links to them) are read, and
+        // no more of them than a text file of the user's can hold.
+        let meta = std::fs::metadata(path)
+            .map_err(|e| FileError::whole(path, format!("cannot read: {e}")))?;
+        if !meta.is_file() {
+            return Err(FileError::whole(
+                path,
+                format!("expected a regular file, found {}", file_kind(&meta)),
+            ));
+        }
+        let file = std::fs::File::open(path)
+            .map_err(|e| FileError::whole(path, format!("cannot read: {e}")))?;
+        let mut bytes = Vec::new();
+        file.take(MAX_TEXT_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| FileError::whole(path, format!("cannot read: {e}")))?;
+        if bytes.len() as u64 > MAX_TEXT_BYTES {
+            return Err(FileError::whole(
+                path,
+                format!(
+                    "{} bytes: expected a text file of at most {MAX_TEXT_BYTES} bytes",
+                    meta.len()
+                ),
+            ));
+        }
         let text = String::from_utf8(bytes).map_err(|e| {
             let offset = e.utf8_error().valid_up_to();
             let text = String::from_utf8_lossy(&e.into_bytes()[..offset]).into_owned();
@@ -258,12 +308,20 @@ fn dir_of(path: &Path) -> &Path {
     }
 }
 
-fn temp_beside(path: &Path, text: &str) -> std::io::Result<tempfile::NamedTempFile> {
+fn temp_beside(path: &Path, bytes: &[u8]) -> std::io::Result<tempfile::NamedTempFile> {
     use std::io::Write as _;
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".pvtol-saving-")
-        .tempfile_in(dir_of(path))?;
-    tmp.write_all(text.as_bytes())?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".pvtol-saving-");
+    // A temporary file is private (0600); what is saved is not: a new file gets what the user's umask
+    // leaves of 0666 (applied by the system at creation), a replaced one keeps its own mode.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        let mode = std::fs::metadata(path).map_or(0o666, |m| m.permissions().mode() & 0o7777);
+        builder.permissions(std::fs::Permissions::from_mode(mode));
+    }
+    let mut tmp = builder.tempfile_in(dir_of(path))?;
+    tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     Ok(tmp)
 }
@@ -272,7 +330,12 @@ fn temp_beside(path: &Path, text: &str) -> std::io::Result<tempfile::NamedTempFi
 /// so that nothing half-written is ever left and a file that exists (even one created meanwhile) is never
 /// replaced (`ErrorKind::AlreadyExists`).
 pub fn write_new(path: &Path, text: &str) -> std::io::Result<()> {
-    temp_beside(path, text)?
+    write_new_bytes(path, text.as_bytes())
+}
+
+/// [`write_new`] for bytes (an image).
+pub fn write_new_bytes(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    temp_beside(path, bytes)?
         .persist_noclobber(path)
         .map(|_| ())
         .map_err(|e| e.error)
@@ -281,7 +344,7 @@ pub fn write_new(path: &Path, text: &str) -> std::io::Result<()> {
 /// Replaces the file at `path` (or creates it) with `text` atomically: through a temporary file beside it and
 /// a rename, so that a failed save leaves the file on disk as it was.
 pub fn replace(path: &Path, text: &str) -> std::io::Result<()> {
-    temp_beside(path, text)?
+    temp_beside(path, text.as_bytes())?
         .persist(path)
         .map(|_| ())
         .map_err(|e| e.error)

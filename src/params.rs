@@ -68,11 +68,42 @@ impl PhysicalParams {
         ]
     }
 
-    /// Checks that every parameter is finite and positive, and that the thrust bound exceeds the weight.
+    /// The range each field may take, as `fields` orders them: rotorcraft from a 10 g toy to a 100 kg
+    /// lifter, gravity from a small moon's to beyond Jupiter's (24.8 m/s^2), thrust up to 20 weights.
+    pub const RANGES: [(f64, f64); 8] = [
+        (0.01, 100.0),
+        (0.1, 100.0),
+        (1e-3, 10.0),
+        (1e-3, 10.0),
+        (1e-7, 100.0),
+        (1e-7, 100.0),
+        (1e-7, 100.0),
+        (1.0, 20.0),
+    ];
+
+    /// Checks that every parameter is finite and within [`Self::RANGES`], and that the thrust bound exceeds
+    /// the weight.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        for (name, v) in self.fields() {
+        for ((name, v), (lo, hi)) in self.fields().into_iter().zip(Self::RANGES) {
             if !v.is_finite() || v <= 0.0 {
-                return Err((name, format!("expected a finite number > 0, got {v}")));
+                return Err((
+                    name,
+                    format!(
+                        "expected a finite number > 0, got {}",
+                        crate::text::number(v)
+                    ),
+                ));
+            }
+            if v < lo || v > hi {
+                return Err((
+                    name,
+                    format!(
+                        "expected a number from {} to {}, got {}",
+                        crate::text::number(lo),
+                        crate::text::number(hi),
+                        crate::text::number(v)
+                    ),
+                ));
             }
         }
         if self.thrust_to_weight <= 1.0 {
@@ -121,6 +152,11 @@ impl Default for ControlSettings {
 }
 
 impl ControlSettings {
+    /// The control rates a mission may ask, Hz: from 20 (the drone's own attitude loop needs commands at
+    /// least this often; navdata demo comes at 15 Hz, full at 200 Hz) to 1000 (five times the navdata rate:
+    /// beyond it a tick has no new measurement and the recording grows for nothing).
+    pub const RATE_HZ: (f64, f64) = (20.0, 1000.0);
+
     /// Bound on theta_d, rad.
     pub fn theta_max_rad(&self) -> f64 {
         self.theta_max_deg.to_radians()
@@ -149,7 +185,13 @@ impl ControlSettings {
         ];
         for (name, v) in all {
             if !v.is_finite() || v <= 0.0 {
-                return Err((name, format!("expected a finite number > 0, got {v}")));
+                return Err((
+                    name,
+                    format!(
+                        "expected a finite number > 0, got {}",
+                        crate::text::number(v)
+                    ),
+                ));
             }
         }
         if self.theta_max_deg >= 90.0 {
@@ -161,11 +203,34 @@ impl ControlSettings {
                 ),
             ));
         }
-        if self.rate_hz > 10_000.0 {
+        if !(Self::RATE_HZ.0..=Self::RATE_HZ.1).contains(&self.rate_hz) {
             return Err((
                 "rate_hz",
-                format!("expected at most 10000 Hz, got {}", self.rate_hz),
+                format!(
+                    "expected a control rate from {} to {} Hz, got {}",
+                    Self::RATE_HZ.0,
+                    Self::RATE_HZ.1,
+                    crate::text::number(self.rate_hz)
+                ),
             ));
+        }
+        // Each rate below caps what the filtered reference pitch can ask; a bound beyond the physical is a
+        // typo that would make the filter and its limits mean nothing.
+        for (name, v, hi) in [
+            ("pitch_filter_rad_s", self.pitch_filter_rad_s, 1e4),
+            ("thetadot_d_max_rad_s", self.thetadot_d_max_rad_s, 1e4),
+            ("thetaddot_d_max_rad_s2", self.thetaddot_d_max_rad_s2, 1e6),
+        ] {
+            if v > hi {
+                return Err((
+                    name,
+                    format!(
+                        "expected at most {}, got {}",
+                        crate::text::number(hi),
+                        crate::text::number(v)
+                    ),
+                ));
+            }
         }
         if self.physics_step_ns() < 1_000 || self.physics_step_ns() > self.control_period_ns() {
             return Err((
@@ -323,6 +388,10 @@ impl Default for DroneConfig {
 }
 
 impl DroneConfig {
+    /// The least `control:euler_angle_max` accepted, rad: 0.001 (0.06 deg) is the smallest that its
+    /// six-decimal text carries to 0.1 %.
+    pub const EULER_ANGLE_MIN_RAD: f64 = 0.001;
+
     /// The numeric settings with the ranges the drone accepts: (key, value, lowest, highest).
     pub fn ranges(&self) -> [(&'static str, f64, f64, f64); 4] {
         [
@@ -338,15 +407,23 @@ impl DroneConfig {
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         for (key, v, lo, hi) in self.ranges() {
             if !v.is_finite() || v < lo || v > hi {
-                return Err((key, format!("expected a number from {lo} to {hi}, got {v}")));
+                return Err((
+                    key,
+                    format!(
+                        "expected a number from {lo} to {hi}, got {}",
+                        crate::text::number(v)
+                    ),
+                ));
             }
         }
-        if self.euler_angle_max <= 0.0 {
+        if self.euler_angle_max < Self::EULER_ANGLE_MIN_RAD {
             return Err((
                 "euler_angle_max",
                 format!(
-                    "expected a tilt limit above 0 rad (the input conversion divides by it), got {}",
-                    self.euler_angle_max
+                    "expected a tilt limit of at least {} rad (the input conversion divides by it, and it is \
+                     sent with six decimals), got {}",
+                    Self::EULER_ANGLE_MIN_RAD,
+                    crate::text::number(self.euler_angle_max)
                 ),
             ));
         }

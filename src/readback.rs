@@ -54,8 +54,15 @@ fn err(path: &Path, msg: impl Into<String>) -> FileError {
 
 /// Opens an `.rrd` file and reads the first recording in it.
 pub fn read(path: &Path) -> Result<Recording, FileError> {
-    if !path.exists() {
-        return Err(err(path, "no such recording"));
+    match std::fs::metadata(path) {
+        Err(_) => return Err(err(path, "no such recording")),
+        Ok(m) if !m.is_file() => {
+            return Err(err(
+                path,
+                "expected a regular file (a recording), found something else (a FIFO, a device or a directory)",
+            ));
+        }
+        Ok(_) => {}
     }
     let engines = QueryEngine::from_rrd_filepath(&rerun::ChunkStoreConfig::DEFAULT, path)
         .map_err(|e| err(path, format!("not a readable Rerun recording: {e:#}")))?;
@@ -112,6 +119,32 @@ pub fn read(path: &Path) -> Result<Recording, FileError> {
         out.static_entities.push(name);
     }
     Ok(out)
+}
+
+/// How the file is laid out as written: the data chunks it holds and its size (before a store or viewer
+/// compacts anything). Few large chunks are what the stock viewer plays whole.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FileLayout {
+    /// Arrow messages (one chunk each).
+    pub chunks: usize,
+    /// Bytes on disk.
+    pub bytes: u64,
+}
+
+/// Reads the layout of an `.rrd` file message by message.
+pub fn layout(path: &Path) -> Result<FileLayout, FileError> {
+    use rerun::external::re_log_encoding::Decoder;
+    use rerun::external::re_log_types::LogMsg;
+    let file = std::fs::File::open(path).map_err(|e| err(path, format!("cannot open: {e}")))?;
+    let bytes = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let mut chunks = 0;
+    for msg in Decoder::<LogMsg>::decode_lazy(std::io::BufReader::new(file)) {
+        let msg = msg.map_err(|e| err(path, format!("not a readable Rerun recording: {e}")))?;
+        if matches!(msg, LogMsg::ArrowMsg(..)) {
+            chunks += 1;
+        }
+    }
+    Ok(FileLayout { chunks, bytes })
 }
 
 fn read_series(

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use serde::Serialize;
 
-use crate::control::{Gains, default_gains};
+use crate::control::{Gains, default_gains, design};
 use crate::files::FileError;
 use crate::link::events::{FlightError, FlightEvent};
 use crate::link::flight::{DroneFlight, FlightConfig, Phase};
@@ -121,6 +121,98 @@ pub enum RunError {
     /// A file the flight needs (a gain profile) could not be read.
     #[error(transparent)]
     File(#[from] FileError),
+    /// A gain set given to the flight is not certified (a recording's profile).
+    #[error("{0}")]
+    Uncertified(String),
+    /// The operator stopped the flight (Ctrl-C) before the mission's end; it landed (through the link) or
+    /// stopped (the ideal model), and its recording says so.
+    #[error("{}", stopped_text(*at_s, *of_s))]
+    Stopped {
+        /// Mission time at the stop, s.
+        at_s: f64,
+        /// The mission's length, s.
+        of_s: f64,
+    },
+}
+
+/// "stopped by the operator at 940 s of 3018 s", as the error and `recording/end` say it.
+pub fn stopped_text(at_s: f64, of_s: f64) -> String {
+    format!(
+        "stopped by the operator at {} s of {} s",
+        crate::text::number(at_s.max(0.0)),
+        crate::text::number(of_s)
+    )
+}
+
+/// Set by Ctrl-C once [`stop_on_ctrl_c`] listens: a flight in simulated time lands (or, on the ideal model,
+/// ends) at its next step, as a flight over UDP does.
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether the operator asked the flights of this process to stop.
+pub fn stop_requested() -> bool {
+    STOP.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Listens for Ctrl-C on a thread of its own: the first asks the flight to stop ([`stop_requested`]), which
+/// finishes its recording marked as stopped; a second ends the process at once (status 130).
+pub fn stop_on_ctrl_c() {
+    let _ = on_ctrl_c(|| {
+        STOP.store(true, std::sync::atomic::Ordering::Relaxed);
+        crate::errln!(
+            "Ctrl-C: stopping the flight; its recording is finished and marked as stopped (Ctrl-C again ends at once)"
+        );
+    });
+}
+
+/// Calls `first` at the first Ctrl-C, on a thread of its own; a second Ctrl-C ends the process at once
+/// (status 130, as a shell reports an interrupted program). An error if the thread cannot start.
+pub fn on_ctrl_c(first: impl Fn() + Send + 'static) -> std::io::Result<()> {
+    std::thread::Builder::new()
+        .name("ctrl-c".into())
+        .spawn(move || {
+            let Ok(rt) = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+            else {
+                return;
+            };
+            rt.block_on(async {
+                if tokio::signal::ctrl_c().await.is_err() {
+                    return;
+                }
+                first();
+                if tokio::signal::ctrl_c().await.is_ok() {
+                    crate::errln!("interrupted twice: exiting now");
+                    std::process::exit(130);
+                }
+            });
+        })
+        .map(|_| ())
+}
+
+/// The error of a recording that failed while flying (the flight went on): what the SDK said, and, for a
+/// file, how much of it is on disk and what became of it.
+fn recording_failed(targets: Option<&Targets>, sdk: String) -> RunError {
+    match targets.and_then(|t| t.save.as_deref()) {
+        Some(path) => {
+            let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+            RunError::Recording(format!(
+                "{}: writing stopped after {bytes} bytes ({sdk}; a full disk, or the file became \
+                 unwritable): the file is kept as far as it got, and `check` reports it incomplete",
+                path.display()
+            ))
+        }
+        None => RunError::Recording(sdk),
+    }
+}
+
+/// What `recording/end` says of a flight that ended with `result` at mission time `at_s`.
+fn end_text(result: &Result<(), RunError>) -> String {
+    match result {
+        Ok(()) => crate::telemetry::schema::END_COMPLETE.into(),
+        Err(e @ RunError::Stopped { .. }) => e.to_string(),
+        Err(e) => format!("failed: {e}"),
+    }
 }
 
 /// A run that failed, with the report of the flight where there was one (a failed flight still lands and
@@ -202,9 +294,36 @@ impl<'a> GainSchedule<'a> {
     }
 }
 
-/// Loads the gains of the mission's `[profiles]`, in its order.
+/// Loads the gains of the mission's `[profiles]`, in its order, each certified on its own for the
+/// mission's vehicle and theta_max ([`design::certify`]): a profile that is not is refused, named.
 pub fn load_profiles(m: &Mission) -> Result<Vec<Gains>, FileError> {
-    m.profiles.iter().map(|(_, p)| Gains::load(p)).collect()
+    m.profiles
+        .iter()
+        .map(|(name, p)| {
+            let g = Gains::load(p)?;
+            certify_profile(m, name, &g).map_err(|why| FileError::whole(p, why))?;
+            Ok(g)
+        })
+        .collect()
+}
+
+/// Whether the profile `name` of `m` (its gains `g`) is certified for the flight: else why, in words.
+pub fn certify_profile(m: &Mission, name: &str, g: &Gains) -> Result<(), String> {
+    design::certify(g, &m.params, &design::inputs_for(m)).map_err(|why| {
+        format!(
+            "gain profile `{}` of mission `{}` is not certified for its vehicle: {why}",
+            crate::text::clip(name),
+            crate::text::clip(&m.name)
+        )
+    })
+}
+
+/// Checks profiles carried by a recording (re-flown without their files) as [`load_profiles`] checks files.
+pub fn certify_profiles(m: &Mission, profiles: &[Gains]) -> Result<(), String> {
+    m.profiles
+        .iter()
+        .zip(profiles)
+        .try_for_each(|((name, _), g)| certify_profile(m, name, g))
 }
 
 /// The profiles' gains by name, for the recording.
@@ -227,7 +346,10 @@ pub fn fly_ideal(
 ) -> Result<FlyReport, RunError> {
     let start = Instant::now();
     let profiles = match &opts.profiles {
-        Some(p) => p.clone(),
+        Some(p) => {
+            certify_profiles(m, p).map_err(RunError::Uncertified)?;
+            p.clone()
+        }
         None => load_profiles(m)?,
     };
     let source = opts
@@ -245,13 +367,26 @@ pub fn fly_ideal(
     let mut events = Vec::new();
     observers.gains_changed(0, &gains, "initial gains", Level::Info);
     let mut schedule = GainSchedule::new(&opts.gain_changes);
+    let mut result = Ok(());
     while let Some(r) = {
         while let Some((at_s, g)) = schedule.due(flight.next_tick_s()) {
             let t_ns = (at_s * 1e9).round() as i64;
             observers.gains_changed(t_ns, g, "re-flown gain change", Level::Info);
             flight.set_gains(*g);
         }
-        flight.step()
+        if stop_requested() {
+            let at_s = flight.next_tick_s();
+            let e = RunError::Stopped {
+                at_s,
+                of_s: m.duration_s(),
+            };
+            let t_ns = (at_s * 1e9).round() as i64;
+            observers.event(t_ns, Level::Warn, &e.to_string());
+            result = Err(e);
+            None
+        } else {
+            flight.step()
+        }
     } {
         observers.tick(&r);
         for (t_ns, e) in flight.take_events() {
@@ -262,11 +397,15 @@ pub fn fly_ideal(
             events.push(EventRecord::new(t_ns as f64 * 1e-9, f64::NAN, &e));
         }
     }
+    if let Some(t) = &mut (observers.0).1 {
+        t.set_end(end_text(&result));
+    }
     observers.finish();
     let ((metrics, telemetry), _) = observers;
     if let Some(e) = telemetry.as_ref().and_then(|t| t.last_error.clone()) {
-        return Err(RunError::Recording(e));
+        return Err(recording_failed(targets, e));
     }
+    result?;
     Ok(FlyReport {
         mission: m.name.clone(),
         summary: metrics.summary(),
@@ -354,6 +493,7 @@ fn fly_over_udp(
         Ok(rt) => rt,
         Err(e) => return (Err(RunError::Io(e)), 0),
     };
+    let interrupted = std::cell::Cell::new(false);
     let io = rt.block_on(crate::link::udp::fly(
         &mut flight,
         drone,
@@ -361,12 +501,25 @@ fn fly_over_udp(
         None,
         async {
             let _ = tokio::signal::ctrl_c().await;
+            interrupted.set(true);
         },
     ));
-    let result = match (io, flight.error()) {
-        (Err(e), _) => Err(RunError::Io(e)),
-        (Ok(()), Some(e)) => Err(RunError::Flight(e.clone())),
-        (Ok(()), None) => Ok(()),
+    // The mission time of the stop: the Interrupted event's (0 before the mission started).
+    let stopped_at = interrupted.get().then(|| {
+        recorder
+            .events
+            .iter()
+            .rfind(|(_, e)| matches!(e, FlightEvent::Interrupted))
+            .map_or(0.0, |(t, _)| if t.is_finite() { *t } else { 0.0 })
+    });
+    let result = match (io, flight.error(), stopped_at) {
+        (Err(e), _, _) => Err(RunError::Io(e)),
+        (Ok(()), Some(e), _) => Err(RunError::Flight(e.clone())),
+        (Ok(()), None, Some(at_s)) => Err(RunError::Stopped {
+            at_s,
+            of_s: flight.mission().duration_s(),
+        }),
+        (Ok(()), None, None) => Ok(()),
     };
     (result, flight.ticks_without_estimate())
 }
@@ -381,6 +534,7 @@ fn fly_in_process(
     let mut rig = InProcess::new(flight, opts.emulator, opts.faults, opts.link_seed);
     let limit = Duration::from_secs_f64(m.duration_s() + 120.0);
     let mut schedule = GainSchedule::new(&opts.gain_changes);
+    let mut stopped_at = None;
     let r = rig.run_with(recorder, limit, |flight, now, obs| {
         let t_s = flight.event_time_s(now);
         while let Some((at_s, g)) = schedule.due(t_s) {
@@ -388,11 +542,24 @@ fn fly_in_process(
             obs.gains_changed(now, t_s, g, &why, Level::Info);
             flight.controller_mut().set_gains(*g);
         }
+        // Ctrl-C: land, as a flight over UDP does.
+        if stopped_at.is_none() && stop_requested() {
+            stopped_at = Some(if t_s.is_finite() { t_s } else { 0.0 });
+            obs.event(now, t_s, &FlightEvent::Interrupted);
+            flight.land(now);
+        }
     });
-    let result = r.map_err(|e| match e {
-        inproc::RunError::Flight(e) => RunError::Flight(e),
-        inproc::RunError::TimedOut { limit, phase } => RunError::SimTimeout { limit, phase },
-    });
+    let result = match (r, stopped_at) {
+        (Err(inproc::RunError::Flight(e)), _) => Err(RunError::Flight(e)),
+        (Err(inproc::RunError::TimedOut { limit, phase }), _) => {
+            Err(RunError::SimTimeout { limit, phase })
+        }
+        (Ok(()), Some(at_s)) => Err(RunError::Stopped {
+            at_s,
+            of_s: m.duration_s(),
+        }),
+        (Ok(()), None) => Ok(()),
+    };
     (result, rig.flight.ticks_without_estimate())
 }
 
@@ -415,7 +582,10 @@ pub fn fly_link(
         .as_deref()
         .unwrap_or("given by the caller");
     let profiles = match &opts.profiles {
-        Some(p) => p.clone(),
+        Some(p) => {
+            certify_profiles(m, p).map_err(RunError::Uncertified)?;
+            p.clone()
+        }
         None => load_profiles(m).map_err(RunError::File)?,
     };
     let mut info = FlightInfo::new(m, &gains, source, link_model(opts));
@@ -445,6 +615,9 @@ pub fn fly_link(
             fly_in_process(m, flight, opts, &mut recorder)
         }
     };
+    if let Some(t) = &mut recorder.telemetry {
+        t.set_end(end_text(&result));
+    }
     recorder.finish();
     link_report(
         m,
@@ -491,7 +664,7 @@ fn link_report(
         .as_ref()
         .and_then(|t| t.last_error.clone());
     let error = match (recording_error, result) {
-        (Some(e), _) => RunError::Recording(e),
+        (Some(e), _) => recording_failed(targets, e),
         (None, Err(e)) => e,
         (None, Ok(())) if ticks_without_estimate > 0 => RunError::NoEstimate {
             ticks: ticks_without_estimate,

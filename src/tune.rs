@@ -196,7 +196,15 @@ pub fn score(m: &Mission, gains: Gains, s: &TuneSettings) -> Result<(Scores, Sco
     };
     let all: Vec<Scores> = summaries.iter().map(Scores::of).collect();
     if let Some(bad) = all.iter().find(|s| !s.finite()) {
-        return Err(format!("a flight gave non-finite scores: {bad:?}"));
+        use crate::text::number;
+        return Err(format!(
+            "a flight gave scores that are not numbers: RMS error {} m, time {} s, energy {} Wh, peak {} W \
+             (no control tick after the settle time?)",
+            number(bad.error_m),
+            number(bad.time_s),
+            number(bad.energy_wh),
+            number(bad.peak_w)
+        ));
     }
     let n = all.len() as f64;
     let fold = |f: fn(&Scores) -> f64, pick: fn(f64, f64) -> f64, init: f64| {
@@ -290,6 +298,23 @@ pub fn tune_cancellable(
     progress: &(dyn Fn(usize) + Sync),
     cancel: &AtomicBool,
 ) -> Result<TuneResult, String> {
+    // A tuned set replaces the mission's base gains; segments that name profiles would fly those instead,
+    // and every candidate would score the same.
+    if m.segment_profiles.iter().any(Option::is_some) {
+        let mut flown: Vec<usize> = m.segment_profiles.iter().flatten().copied().collect();
+        flown.sort_unstable();
+        flown.dedup();
+        let names: Vec<String> = flown
+            .iter()
+            .filter_map(|&k| m.profiles.get(k))
+            .map(|(n, _)| format!("`{}`", crate::text::clip(n)))
+            .collect();
+        return Err(format!(
+            "the mission's segments fly their own gain profiles ({}), which a tuned set would not change: \
+             tune a copy of the mission without the segments' `gains = ...`",
+            names.join(", ")
+        ));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(s.jobs)
         .build()
@@ -483,7 +508,8 @@ pub fn profile_toml(name: &str, c: &Candidate, m: &Mission, s: &TuneSettings) ->
          # Section 3.4 with a = {}, theta_max = {} deg and the design's default reference accelerations: \
          Kz2 = {kz2}, Kt2 = {kt2}, Kx2 = {kx2}, K1 + K3 at {fz:.4} B_z, {ft:.4} B_t, {fx:.4} B_x.\n\
          # Certified: `pvtol-station gains check` passes (every bound holds with room, every equality holds).\n{}",
-        m.name,
+        // A comment holds one line: the name's control characters (a newline) are escaped.
+        crate::text::clip(&m.name),
         match s.model {
             TuneModel::Ideal => "ideal",
             TuneModel::Emulator => "emulated AR.Drone",

@@ -199,13 +199,18 @@ pub extern "C" fn land_at_exit() {
         return;
     };
     // Not eprintln!, which panics when stderr is gone: nothing here may unwind into the C library.
-    let _ = std::io::Write::write_all(
-        &mut std::io::stderr(),
-        b"the station is ending with its flight loop still running (the display connection was lost?): landing a drone in the air first\n",
+    say(
+        "the station is ending with its flight loop still running (the display connection was lost?): landing a drone in the air first",
     );
     if commands.send(Command::Quit).is_ok() {
         let _ = done.recv_timeout(Duration::from_secs(30));
     }
+}
+
+/// A line on stderr that never panics (`eprintln!` does when stderr is closed).
+fn say(line: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{line}");
 }
 
 impl FlightHandle {
@@ -583,12 +588,10 @@ impl Loop {
             &FlightEvent::StationClosing,
         );
         flight.land(now);
-        // The window may be gone already: the terminal hears what happens.
-        eprintln!(
-            "{}: {}",
-            Connection::Drone(link.drone()),
-            FlightEvent::StationClosing
-        );
+        // The window may be gone already: the terminal hears what happens (if it is gone too, the landing
+        // goes on: `say` never panics).
+        let drone = Connection::Drone(link.drone());
+        say(&format!("{drone}: {}", FlightEvent::StationClosing));
         let until = now + Duration::from_secs(20);
         while !flight.on_ground() && link.now() < until {
             if let Some(rt) = &self.rt {
@@ -598,12 +601,11 @@ impl Loop {
             }
         }
         if flight.on_ground() {
-            eprintln!("{}: landed", Connection::Drone(link.drone()));
+            say(&format!("{drone}: landed"));
         } else {
-            eprintln!(
-                "{}: still airborne 20 s after the landing command: land it by hand",
-                Connection::Drone(link.drone())
-            );
+            say(&format!(
+                "{drone}: still airborne 20 s after the landing command: land it by hand"
+            ));
         }
     }
 

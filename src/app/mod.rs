@@ -502,52 +502,42 @@ impl eframe::App for Window {
 impl Drop for Window {
     fn drop(&mut self) {
         if self.app.frames.frames > 0 {
-            eprintln!("window: {}", self.app.frames.report());
+            crate::errln!("window: {}", self.app.frames.report());
         }
     }
 }
 
+/// Encodes the screenshot in memory, then writes it as a new file: never over an existing one, and never
+/// a partial file (a full disk leaves nothing behind).
 fn save_png(path: &Path, image: &egui::ColorImage) -> Result<(), String> {
-    let file = std::fs::File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let [w, h] = image.size;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w as u32, h as u32);
-    enc.set_color(png::ColorType::Rgba);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-    let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
-    writer.write_image_data(&bytes).map_err(|e| e.to_string())
+    let mut png_bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png_bytes, w as u32, h as u32);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(|e| e.to_string())?;
+        let bytes: Vec<u8> = image.pixels.iter().flat_map(|c| c.to_array()).collect();
+        writer.write_image_data(&bytes).map_err(|e| e.to_string())?;
+    }
+    crate::files::write_new_bytes(path, &png_bytes).map_err(|e| match e.kind() {
+        std::io::ErrorKind::AlreadyExists => {
+            format!("{}: already exists; not overwritten", path.display())
+        }
+        _ => format!("{}: cannot write the screenshot: {e}", path.display()),
+    })
 }
 
 /// Ctrl-C in the terminal: the first asks the window to land (if airborne) and close, as "Land, then close"
 /// does; a second one ends the process at once.
 fn watch_interrupts(flag: std::sync::Arc<std::sync::atomic::AtomicBool>, ctx: egui::Context) {
-    let spawned = std::thread::Builder::new()
-        .name("signals".into())
-        .spawn(move || {
-            let Ok(rt) = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-            else {
-                return;
-            };
-            rt.block_on(async {
-                let mut count = 0;
-                while tokio::signal::ctrl_c().await.is_ok() {
-                    count += 1;
-                    flag.store(true, std::sync::atomic::Ordering::SeqCst);
-                    if count > 1 {
-                        eprintln!("interrupted twice: exiting now");
-                        std::process::exit(130);
-                    }
-                    eprintln!(
-                        "interrupted: landing if airborne, then closing (Ctrl-C again to exit now)"
-                    );
-                    ctx.request_repaint();
-                }
-            });
-        });
+    let spawned = crate::runner::on_ctrl_c(move || {
+        flag.store(true, std::sync::atomic::Ordering::SeqCst);
+        crate::errln!("interrupted: landing if airborne, then closing (Ctrl-C again to exit now)");
+        ctx.request_repaint();
+    });
     if let Err(e) = spawned {
-        eprintln!("Ctrl-C will end the window at once: {e}");
+        crate::errln!("Ctrl-C will end the window at once: {e}");
     }
 }
 
@@ -575,7 +565,7 @@ fn survive_destroyed_window<T>(run: impl FnOnce() -> T) -> Result<T, WindowError
     std::panic::set_hook(Box::new(move |info| {
         let text = panic_text(info.payload());
         if is_destroyed_window(&text) {
-            eprintln!("window: destroyed by the display server ({text}); closing as if closed");
+            crate::errln!("window: destroyed by the display server ({text}); closing as if closed");
         } else {
             chained(info);
         }
@@ -625,11 +615,10 @@ pub enum WindowError {
     Destroyed,
 }
 
-/// Opens the window and runs until it is closed.
-pub fn run_window(opts: WindowOptions) -> Result<(), WindowError> {
-    let mut app = App::new(opts.app)?;
-    // Xlib ends the process with exit(1) when the display connection breaks, past every Rust frame: the
-    // C library's exit hook lands a drone in the air first.
+/// Makes the end of the process, however it comes, land a drone in the air first: Xlib ends the process
+/// with `exit(1)` when the display connection breaks, past every Rust frame, so the C library's exit hook
+/// ends this window's flight loop (which lands) before the process goes. [`run_window`] calls it.
+pub fn land_on_process_exit(app: &mut App) {
     app.flight.land_at_exit();
     #[cfg(unix)]
     // SAFETY: `land_at_exit` is a plain `extern "C" fn()` that never unwinds (it catches nothing and
@@ -637,6 +626,12 @@ pub fn run_window(opts: WindowOptions) -> Result<(), WindowError> {
     unsafe {
         libc::atexit(flight_loop::land_at_exit);
     }
+}
+
+/// Opens the window and runs until it is closed.
+pub fn run_window(opts: WindowOptions) -> Result<(), WindowError> {
+    let mut app = App::new(opts.app)?;
+    land_on_process_exit(&mut app);
     let result = std::sync::Arc::new(std::sync::Mutex::new(None));
     let window = Window {
         app,

@@ -167,7 +167,7 @@ pub fn start(choice: Option<ViewerChoice>, name: &str) -> Result<Live, ViewerErr
         None
     };
     if let Some(v) = on_path.as_deref().filter(|v| !version_matches(v)) {
-        eprintln!(
+        crate::errln!(
             "the rerun on the PATH is {v}, which cannot read this program's {} stream: serving the web viewer instead",
             sdk_version()
         );

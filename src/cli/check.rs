@@ -18,16 +18,16 @@ pub struct CheckArgs {
     /// A recording saved by `fly --save` (or by the window).
     pub file: PathBuf,
     /// Fail if the RMS position error after the settle time exceeds this, m.
-    #[arg(long)]
+    #[arg(long, value_parser = bound)]
     pub max_rms_m: Option<f64>,
     /// Fail if |theta| ever exceeds this, degrees.
-    #[arg(long)]
+    #[arg(long, value_parser = bound)]
     pub max_theta_deg: Option<f64>,
     /// Fail if the fraction of ticks with a bound active exceeds this.
-    #[arg(long)]
+    #[arg(long, value_parser = bound)]
     pub max_saturation: Option<f64>,
     /// Settle time, s (default: the one recorded with the mission).
-    #[arg(long)]
+    #[arg(long, value_parser = bound)]
     pub settle_s: Option<f64>,
     /// Print the metrics as one JSON object.
     #[arg(long)]
@@ -37,8 +37,8 @@ pub struct CheckArgs {
     #[arg(long)]
     pub refly: bool,
     /// With `--refly`: the largest deviation allowed, in each signal's own unit (m for positions).
-    #[arg(long, default_value_t = 1e-9, value_parser = tolerance)]
-    pub tol_m: f64,
+    #[arg(long, value_parser = tolerance, requires = "refly")]
+    pub tol_m: Option<f64>,
     /// With `--refly`, for a flight that cannot be re-flown exactly (a drone over UDP, the window): fly the
     /// same mission with the same gains on this model and compare the metrics side by side.
     #[arg(long, value_enum, requires = "refly")]
@@ -51,6 +51,21 @@ pub struct CheckArgs {
     #[arg(long, conflicts_with = "refly")]
     pub against: Option<PathBuf>,
 }
+
+/// A bound or a time: a finite number >= 0 (NaN would make every comparison pass).
+fn bound(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("expected a number, got `{s}`"))?;
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("expected a finite number >= 0, got {v}"))
+    }
+}
+
+/// `--tol-m` when none is given: bit-for-bit up to rounding.
+const DEFAULT_TOL_M: f64 = 1e-9;
 
 fn tolerance(s: &str) -> Result<f64, String> {
     let v: f64 = s
@@ -72,6 +87,12 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
             format!("{}: the mission never started: {reason}", a.file.display()),
         ));
     }
+    if let Some(why) = unfinished(&rec, &a.file) {
+        return Err(Failure::new(
+            ExitCode::Failed,
+            format!("{}: {why}", a.file.display()),
+        ));
+    }
     if a.refly {
         return match a.on {
             Some(m) => fly_on(a, &rec, m),
@@ -84,11 +105,19 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
     let s = rec.summary(&a.file, a.settle_s)?;
     if a.json {
         match serde_json::to_string(&s) {
-            Ok(line) => println!("{line}"),
-            Err(e) => eprintln!("error: the metrics cannot be written as JSON: {e}"),
+            Ok(line) => crate::outln!("{line}"),
+            Err(e) => crate::errln!("error: the metrics cannot be written as JSON: {e}"),
         }
     } else {
-        println!("recording: {}", a.file.display());
+        match readback::layout(&a.file) {
+            Ok(l) => crate::outln!(
+                "recording: {} ({} chunks, {:.1} MB)",
+                a.file.display(),
+                l.chunks,
+                l.bytes as f64 / 1e6
+            ),
+            Err(_) => crate::outln!("recording: {}", a.file.display()),
+        }
         print_summary(&s);
     }
     let mut failed = Vec::new();
@@ -121,7 +150,7 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
     }
     if failed.is_empty() {
         if !a.json {
-            println!("all bounds hold");
+            crate::outln!("all bounds hold");
         }
         Ok(())
     } else {
@@ -129,6 +158,50 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
             ExitCode::Failed,
             format!("{}: {}", a.file.display(), failed.join("; ")),
         ))
+    }
+}
+
+/// Why a recording does not hold a whole flight, if it does not: cut off (no `recording/end` where its
+/// writer promised one), stopped by the operator, or failed. Recordings made before the end mark are
+/// taken as they are.
+pub(crate) fn unfinished(rec: &Recording, path: &Path) -> Option<String> {
+    use crate::telemetry::schema;
+    let info = rec.info(path).ok()?;
+    if !info.end_marked {
+        return None;
+    }
+    match rec
+        .static_texts
+        .get(schema::RECORDING_END)
+        .map(String::as_str)
+    {
+        Some(schema::END_COMPLETE | schema::END_ENDED) => None,
+        Some(how) => Some(format!(
+            "the flight did not run to its end: {}; its metrics would describe part of a flight",
+            crate::text::clip(how)
+        )),
+        None => {
+            let last_s = rec
+                .temporal
+                .values()
+                .filter_map(|s| s.t_ns.last())
+                .max()
+                .map_or(0.0, |t| *t as f64 * 1e-9);
+            let of = rec
+                .mission(path)
+                .map(|m| {
+                    format!(
+                        " of the mission's {} s",
+                        crate::text::number(m.duration_s())
+                    )
+                })
+                .unwrap_or_default();
+            Some(format!(
+                "incomplete: the recording ends at {} s{of} without its end mark (the program writing it \
+                 crashed, was killed or ran out of disk)",
+                crate::text::number(last_s)
+            ))
+        }
     }
 }
 
@@ -154,11 +227,11 @@ fn refly(a: &CheckArgs, rec: &Recording) -> Result<(), Failure> {
     let gains = a.gains.as_deref().map(Gains::load).transpose()?;
     let r = refly::refly(rec, &a.file, gains).map_err(refly_failure)?;
     let recorded = Signals::of_recording(rec);
-    let devs = refly::compare(&recorded, &r.signals, a.tol_m);
-    println!(
+    let devs = refly::compare(&recorded, &r.signals, a.tol_m.unwrap_or(DEFAULT_TOL_M));
+    crate::outln!(
         "re-flew {}: mission `{}` ({}) on {}, {} gains, {} gain change(s)",
         a.file.display(),
-        r.info.mission_name,
+        crate::text::clip(&r.info.mission_name),
         r.info.mission_path,
         r.info.model.describe(),
         if a.gains.is_some() {
@@ -168,7 +241,7 @@ fn refly(a: &CheckArgs, rec: &Recording) -> Result<(), Failure> {
         },
         r.changes.len()
     );
-    println!(
+    crate::outln!(
         "  ticks: {} recorded, {} re-flown",
         recorded.t_ns.len(),
         r.signals.t_ns.len()
@@ -176,10 +249,10 @@ fn refly(a: &CheckArgs, rec: &Recording) -> Result<(), Failure> {
     print_deviations(&devs);
     match refly::first_departure(&devs) {
         None => {
-            println!(
+            crate::outln!(
                 "all {} signals within {} of the recording",
                 devs.len(),
-                a.tol_m
+                a.tol_m.unwrap_or(DEFAULT_TOL_M)
             );
             Ok(())
         }
@@ -209,12 +282,17 @@ fn fmt_dev(v: f64) -> String {
 }
 
 fn print_deviations(devs: &[Deviation]) {
-    println!(
+    crate::outln!(
         "  {:<22} {:>8} {:>8} {:>12} {:>9} {:>14}",
-        "signal", "unit", "samples", "max |diff|", "at (s)", "beyond tol (s)"
+        "signal",
+        "unit",
+        "samples",
+        "max |diff|",
+        "at (s)",
+        "beyond tol (s)"
     );
     for d in devs {
-        println!(
+        crate::outln!(
             "  {:<22} {:>8} {:>8} {:>12} {:>9} {:>14}",
             d.entity.path,
             d.entity.unit,
@@ -235,7 +313,7 @@ fn fly_on(a: &CheckArgs, rec: &Recording, m: Model) -> Result<(), Failure> {
     let (recorded, report) =
         refly::fly_on(rec, &a.file, m == Model::Ardrone).map_err(refly_failure)?;
     let info = rec.info(&a.file)?;
-    println!(
+    crate::outln!(
         "{} was flown on {}; the same mission and gains flown on {}:",
         a.file.display(),
         info.model.describe(),
@@ -246,7 +324,7 @@ fn fly_on(a: &CheckArgs, rec: &Recording, m: Model) -> Result<(), Failure> {
     );
     print_table(("recorded", &recorded), ("re-flown", &report.summary));
     if let Some(e) = &report.error {
-        println!("  the new flight failed: {e}");
+        crate::outln!("  the new flight failed: {e}");
     }
     Ok(())
 }
@@ -269,12 +347,16 @@ fn metric_rows(s: &Summary) -> [(&'static str, &'static str, f64); 11] {
 
 /// Two metric tables side by side, with B - A.
 fn print_table(a: (&str, &Summary), b: (&str, &Summary)) {
-    println!(
+    crate::outln!(
         "  {:<24} {:>5} {:>14} {:>14} {:>14}",
-        "metric", "unit", a.0, b.0, "delta"
+        "metric",
+        "unit",
+        a.0,
+        b.0,
+        "delta"
     );
     for ((name, unit, x), (_, _, y)) in metric_rows(a.1).into_iter().zip(metric_rows(b.1)) {
-        println!(
+        crate::outln!(
             "  {:<24} {:>5} {:>14.6} {:>14.6} {:>+14.6}",
             name,
             unit,
@@ -293,10 +375,16 @@ fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {
             format!("{}: the mission never started: {reason}", b.display()),
         ));
     }
+    if let Some(why) = unfinished(&rb, b) {
+        return Err(Failure::new(
+            ExitCode::Failed,
+            format!("{}: {why}", b.display()),
+        ));
+    }
     let sa = ra.summary(&a.file, a.settle_s)?;
     let sb = rb.summary(b, a.settle_s)?;
-    println!("A: {}", a.file.display());
-    println!("B: {}", b.display());
+    crate::outln!("A: {}", a.file.display());
+    crate::outln!("B: {}", b.display());
     print_table(("A", &sa), ("B", &sb));
     // The gains: from what each recording carries, else from its first `gains/*`.
     let gains_of = |r: &Recording, p: &Path| -> Option<Gains> { r.info(p).ok().map(|i| i.gains) };
@@ -309,12 +397,12 @@ fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {
                 .map(|((l, i, x), (_, _, y))| format!("K{l}{i} {x} -> {y}"))
                 .collect();
             if differ.is_empty() {
-                println!("  gains at the start: the same");
+                crate::outln!("  gains at the start: the same");
             } else {
-                println!("  gains at the start that differ: {}", differ.join(", "));
+                crate::outln!("  gains at the start that differ: {}", differ.join(", "));
             }
         }
-        _ => println!("  gains: not carried by both recordings"),
+        _ => crate::outln!("  gains: not carried by both recordings"),
     }
     let devs = refly::compare(&Signals::of_recording(ra), &Signals::of_recording(&rb), 0.0);
     let mut sorted: Vec<&Deviation> = devs.iter().collect();
@@ -323,13 +411,17 @@ fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {
             .partial_cmp(&x.max_abs)
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    println!("  largest signal deviations (B against A, on A's ticks):");
-    println!(
+    crate::outln!("  largest signal deviations (B against A, on A's ticks):");
+    crate::outln!(
         "  {:<22} {:>8} {:>12} {:>9} {:>16}",
-        "signal", "unit", "max |diff|", "at (s)", "first differs (s)"
+        "signal",
+        "unit",
+        "max |diff|",
+        "at (s)",
+        "first differs (s)"
     );
     for d in sorted.iter().take(8) {
-        println!(
+        crate::outln!(
             "  {:<22} {:>8} {:>12} {:>9.3} {:>16}",
             d.entity.path,
             d.entity.unit,
@@ -341,7 +433,7 @@ fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {
     }
     if a.json {
         let json = serde_json::json!({ "a": sa, "b": sb });
-        println!("{json}");
+        crate::outln!("{json}");
     }
     Ok(())
 }

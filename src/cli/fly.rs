@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use clap::Args;
 
-use super::{DroneArgs, Failure};
+use super::{DroneArgs, Failure, bad_input};
 use crate::metrics::Summary;
 use crate::mission::Mission;
 use crate::runner::{self, FlyReport, IdealOptions, LinkOptions};
@@ -47,9 +47,9 @@ pub struct FlyArgs {
     /// Ask for the full ~200 Hz navdata stream instead of the 15 Hz demo stream.
     #[arg(long)]
     pub full_navdata: bool,
-    /// Seconds the drone has to reach flight after the take-off command.
-    #[arg(long, default_value_t = 10.0, value_parser = positive_seconds)]
-    pub takeoff_timeout_s: f64,
+    /// Seconds the drone has to reach flight after the take-off command (default 10).
+    #[arg(long, value_parser = positive_seconds)]
+    pub takeoff_timeout_s: Option<f64>,
     /// A drone profile: a `[drone]` table to set on the drone instead of the mission's.
     #[arg(long)]
     pub drone_config: Option<PathBuf>,
@@ -61,12 +61,12 @@ pub struct FlyArgs {
     /// usual smooth move into it); without this flag it is landed and the flight fails (exit 1).
     #[arg(long)]
     pub take_over: bool,
-    /// `--model ardrone`: the seed of the simulated Wi-Fi's faults and of the emulator's noise.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// `--model ardrone`: the probability that a datagram is lost, each way (0 to 0.9).
-    #[arg(long, default_value_t = 0.0, value_parser = loss_fraction)]
-    pub loss: f64,
+    /// `--model ardrone`: the seed of the simulated Wi-Fi's faults and of the emulator's noise (default 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// `--model ardrone`: the probability that a datagram is lost, each way (0 to 0.9; default 0).
+    #[arg(long, value_parser = loss_fraction)]
+    pub loss: Option<f64>,
     /// `--model ardrone`: the emulated drone's motors do not start (state bit 12), so it never takes off.
     #[arg(long)]
     pub motor_fault: bool,
@@ -97,12 +97,12 @@ impl FlyArgs {
             model: Model::Ideal,
             link: DroneArgs::default(),
             full_navdata: false,
-            takeoff_timeout_s: 10.0,
+            takeoff_timeout_s: None,
             drone_config: None,
             reset_emergency: false,
             take_over: false,
-            seed: 1,
-            loss: 0.0,
+            seed: None,
+            loss: None,
             motor_fault: false,
         }
     }
@@ -121,8 +121,60 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A drone profile (`--drone-config`) loaded and cross-checked against the mission it will fly.
+pub fn drone_profile_for(
+    p: &std::path::Path,
+    m: &Mission,
+) -> Result<crate::params::DroneConfig, Failure> {
+    let d = crate::mission::load_drone_profile(p)?;
+    m.check_drone(&d).map_err(|(key, msg)| {
+        bad_input(format!(
+            "{}: [drone] {key}: {msg} (for the mission {})",
+            p.display(),
+            m.path.display()
+        ))
+    })?;
+    Ok(d)
+}
+
+/// The flags given that do not apply to the vehicle chosen, each with the reason.
+fn flags_that_do_not_apply(a: &FlyArgs) -> Vec<String> {
+    let link = "it applies to a flight through the link (--model ardrone or --drone)";
+    let emulator = "it applies to the emulated drone (--model ardrone), not to one over UDP";
+    let mut out = Vec::new();
+    let mut refuse = |given: bool, flag: &str, why: &str| {
+        if given {
+            out.push(format!("{flag}: {why}"));
+        }
+    };
+    if a.link.drone.is_none() && a.model == Model::Ideal {
+        refuse(a.drone_config.is_some(), "--drone-config", link);
+        refuse(a.full_navdata, "--full-navdata", link);
+        refuse(a.takeoff_timeout_s.is_some(), "--takeoff-timeout-s", link);
+        refuse(a.reset_emergency, "--reset-emergency", link);
+        refuse(a.take_over, "--take-over", link);
+        refuse(a.seed.is_some(), "--seed", link);
+        refuse(a.loss.is_some(), "--loss", link);
+        refuse(a.motor_fault, "--motor-fault", link);
+    }
+    if a.link.drone.is_some() {
+        refuse(
+            a.model == Model::Ardrone,
+            "--model ardrone",
+            "--drone flies the drone at that address",
+        );
+        refuse(a.seed.is_some(), "--seed", emulator);
+        refuse(a.loss.is_some(), "--loss", emulator);
+        refuse(a.motor_fault, "--motor-fault", emulator);
+    }
+    out
+}
+
 /// Flies the mission of `a` and prints its report; returns it.
 pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
+    if let Some(why) = flags_that_do_not_apply(a).first() {
+        return Err(bad_input(format!("{why}; not flown")));
+    }
     let m = Mission::load(&a.mission)?;
     let gains = runner::resolve_gains(&m, a.gains.as_deref())?;
     let targets = Targets {
@@ -130,23 +182,27 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
         connect: a.connect.clone(),
     };
     let recording = targets.save.is_some() || targets.connect.is_some();
+    if a.link.drone.is_none() {
+        // Over UDP, Ctrl-C lands the drone (the link listens itself); here it stops the simulated flight.
+        runner::stop_on_ctrl_c();
+    }
     let targets = recording.then_some(&targets);
     let result = if a.link.drone.is_some() || a.model == Model::Ardrone {
         let mut opts = LinkOptions {
             drone: a.link.address(),
-            link_seed: a.seed,
+            link_seed: a.seed.unwrap_or(1),
             gains_source: Some(runner::gains_source(&m, a.gains.as_deref())),
             ..Default::default()
         };
-        opts.faults.loss = a.loss;
-        opts.emulator.seed = a.seed;
+        opts.faults.loss = a.loss.unwrap_or(0.0);
+        opts.emulator.seed = a.seed.unwrap_or(1);
         opts.emulator.motor_fault = a.motor_fault;
         opts.flight.link.full_navdata = a.full_navdata;
-        opts.flight.takeoff_timeout = Duration::from_secs_f64(a.takeoff_timeout_s);
+        opts.flight.takeoff_timeout = Duration::from_secs_f64(a.takeoff_timeout_s.unwrap_or(10.0));
         opts.flight.reset_emergency = a.reset_emergency;
         opts.flight.take_over = a.take_over;
         if let Some(p) = &a.drone_config {
-            opts.flight.drone = Some(crate::mission::load_drone_profile(p)?);
+            opts.flight.drone = Some(drone_profile_for(p, &m)?);
         }
         runner::fly_link(&m, gains, &opts, targets).map_err(|f| (f.error, f.report))
     } else {
@@ -177,8 +233,8 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
 fn print(json: bool, r: &FlyReport) {
     if json {
         match serde_json::to_string(r) {
-            Ok(line) => println!("{line}"),
-            Err(e) => eprintln!("error: the report cannot be written as JSON: {e}"),
+            Ok(line) => crate::outln!("{line}"),
+            Err(e) => crate::errln!("error: the report cannot be written as JSON: {e}"),
         }
     } else {
         print_report(r);
@@ -187,69 +243,75 @@ fn print(json: bool, r: &FlyReport) {
 
 /// Prints a summary as the terminal shows it (a metric without ticks to compute it from as `n/a`).
 pub fn print_summary(s: &Summary) {
-    println!("  ticks                         {}", s.ticks);
+    crate::outln!("  ticks                         {}", s.ticks);
     if s.ticks == 0 {
-        println!("  metrics                       n/a: no control tick was flown");
+        crate::outln!("  metrics                       n/a: no control tick was flown");
         return;
     }
-    println!("  mission time                  {:.3} s", s.mission_time_s);
-    println!(
+    crate::outln!("  mission time                  {:.3} s", s.mission_time_s);
+    crate::outln!(
         "  RMS position error (t >= {:.1} s) {:.6} m",
-        s.settle_time_s, s.rms_position_error_m
+        s.settle_time_s,
+        s.rms_position_error_m
     );
-    println!(
+    crate::outln!(
         "  max position error (t >= {:.1} s) {:.6} m",
-        s.settle_time_s, s.max_position_error_m
+        s.settle_time_s,
+        s.max_position_error_m
     );
-    println!(
+    crate::outln!(
         "  RMS / max position error (all) {:.6} / {:.6} m",
-        s.rms_position_error_all_m, s.max_position_error_all_m
+        s.rms_position_error_all_m,
+        s.max_position_error_all_m
     );
-    println!(
+    crate::outln!(
         "  final position error          {:.6} m",
         s.final_position_error_m
     );
-    println!(
+    crate::outln!(
         "  max |theta|                   {:.3} deg",
         s.max_abs_theta_deg
     );
-    println!("  max u                         {:.4} N", s.max_u_n);
-    println!(
+    crate::outln!("  max u                         {:.4} N", s.max_u_n);
+    crate::outln!(
         "  ticks with a bound active     {:.2} % (thrust {:.2} %, pitch {:.2} %)",
         100.0 * s.saturation_fraction,
         100.0 * s.thrust_saturation_fraction,
         100.0 * s.pitch_saturation_fraction
     );
-    println!(
+    crate::outln!(
         "  thrust impulse (int u dt)     {:.3} N s",
         s.thrust_impulse_ns
     );
-    println!(
+    crate::outln!(
         "  energy (power model)          {:.4} Wh over {:.1} s: mean {:.1} W, peak {:.1} W",
-        s.energy_wh, s.mission_time_s, s.mean_power_w, s.peak_power_w
+        s.energy_wh,
+        s.mission_time_s,
+        s.mean_power_w,
+        s.peak_power_w
     );
 }
 
 fn print_report(r: &FlyReport) {
-    println!("mission: {}", r.mission);
+    crate::outln!("mission: {}", crate::text::clip(&r.mission));
     for e in &r.events {
         if e.t_s.is_finite() {
-            println!("  event {:8.3} s {} {}", e.t_s, e.level, e.text);
+            crate::outln!("  event {:8.3} s {} {}", e.t_s, e.level, e.text);
         } else {
             // Before the mission clock: the link's time.
-            println!("  event  link {:.3} s {} {}", e.link_s, e.level, e.text);
+            crate::outln!("  event  link {:.3} s {} {}", e.link_s, e.level, e.text);
         }
     }
     print_summary(&r.summary);
     if let Some(t) = &r.truth {
-        println!("  true pose (emulator):");
+        crate::outln!("  true pose (emulator):");
         print_summary(t);
     }
-    println!("  wall time                     {:.3} s", r.wall_time_s);
+    crate::outln!("  wall time                     {:.3} s", r.wall_time_s);
     if let Some(p) = &r.recording {
-        println!("  recording                     {}", p.display());
+        crate::outln!("  recording                     {}", p.display());
     }
     if let Some(e) = &r.error {
-        println!("  failed                        {e}");
+        crate::outln!("  failed                        {e}");
     }
 }

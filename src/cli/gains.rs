@@ -47,13 +47,13 @@ pub struct TuneArgs {
     /// With `--model ardrone`: emulator seeds per candidate (scored by the mean; the worst is kept).
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=64))]
     pub seeds: u32,
-    /// Candidates to fly.
-    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(10..=100_000))]
+    /// Candidates to fly, at most (at least 20: five weightings of the objectives, each a population of 4).
+    #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(20..=100_000))]
     pub budget: u64,
     /// Seed of the search (the same seed and job count give the same result).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Threads (default: one per core).
+    /// Threads (default: one per core; more than the cores are capped at the cores).
     #[arg(long, default_value_t = 0)]
     pub jobs: usize,
     /// Directory for front.csv, tune.rrd, eco.toml, balanced.toml and aggressive.toml (created if
@@ -136,6 +136,17 @@ pub fn run(c: &GainsCommand) -> Result<(), Failure> {
     }
 }
 
+/// `--jobs`, capped at the machine's cores (0: one per core), said when capped.
+fn jobs(asked: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if asked > cores {
+        crate::errln!("--jobs {asked}: capped at this machine's {cores} cores");
+        cores
+    } else {
+        asked
+    }
+}
+
 fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
     use crate::tune::{self, TuneModel, TuneSettings};
     let m = Mission::load(&a.mission)?;
@@ -152,6 +163,7 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
             a.out_dir.join(n).display()
         )));
     }
+    let created = !a.out_dir.exists();
     std::fs::create_dir_all(&a.out_dir).map_err(|e| {
         Failure::new(
             ExitCode::System,
@@ -166,7 +178,7 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
         seeds: a.seeds,
         budget: a.budget as usize,
         seed: a.seed,
-        jobs: a.jobs,
+        jobs: jobs(a.jobs),
         ..Default::default()
     };
     let bar = indicatif::ProgressBar::new(a.budget);
@@ -176,10 +188,16 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    bar.set_message(format!("tuning {}", m.name));
+    bar.set_message(format!("tuning {}", crate::text::clip(&m.name)));
     let started = std::time::Instant::now();
-    let r = tune::tune(&m, &s, &|n| bar.set_position(n as u64))
-        .map_err(|e| Failure::new(ExitCode::Failed, format!("gains tune: {e}")))?;
+    let r = tune::tune(&m, &s, &|n| bar.set_position(n as u64)).map_err(|e| {
+        bar.finish_and_clear();
+        // Nothing was written: an out-dir made for this run goes again (remove_dir leaves a non-empty one).
+        if created {
+            let _ = std::fs::remove_dir(&a.out_dir);
+        }
+        Failure::new(ExitCode::Failed, format!("gains tune: {e}"))
+    })?;
     bar.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
     write_new(&a.out_dir.join("front.csv"), &tune::front_csv(&r))?;
@@ -206,19 +224,23 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
             "aggressive": r.candidates[r.aggressive].mean,
             "front": r.front.iter().map(|&i| &r.candidates[i]).collect::<Vec<_>>(),
         });
-        println!("{json}");
+        crate::outln!("{json}");
         return Ok(());
     }
-    println!(
+    crate::outln!(
         "tuned {}: {} candidates flown in {wall_s:.1} s ({failed} failed), {} on the front; written to {}",
-        m.name,
+        crate::text::clip(&m.name),
         r.candidates.len(),
         r.front.len(),
         a.out_dir.display()
     );
-    println!(
+    crate::outln!(
         "  {:<11} {:>12} {:>12} {:>12} {:>10}",
-        "profile", "RMS err (m)", "time (s)", "energy (Wh)", "peak (W)"
+        "profile",
+        "RMS err (m)",
+        "time (s)",
+        "energy (Wh)",
+        "peak (W)"
     );
     for (name, c) in [
         ("shipped", &r.baseline),
@@ -226,9 +248,13 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
         ("balanced", &r.candidates[r.balanced]),
         ("aggressive", &r.candidates[r.aggressive]),
     ] {
-        println!(
+        crate::outln!(
             "  {:<11} {:>12.4} {:>12.2} {:>12.4} {:>10.1}",
-            name, c.mean.error_m, c.mean.time_s, c.mean.energy_wh, c.mean.peak_w
+            name,
+            c.mean.error_m,
+            c.mean.time_s,
+            c.mean.energy_wh,
+            c.mean.peak_w
         );
     }
     Ok(())
@@ -257,7 +283,7 @@ fn design_gains(args: &DesignArgs, out: Option<&Path>) -> Result<(), Failure> {
         b.b_x,
         g.to_toml()
     );
-    print!("{text}");
+    crate::outln!("{}", text.trim_end_matches('\n'));
     if let Some(path) = out {
         write_new(path, &text)?;
     }
@@ -270,9 +296,9 @@ fn check_gains(file: &Path, args: &DesignArgs) -> Result<(), Failure> {
     let d = args.inputs(&p);
     d.validate().map_err(bad_input)?;
     let conditions = design::check(&g, &p, &d);
-    println!("section-3.4 conditions for {}, {vehicle}:", file.display());
+    crate::outln!("section-3.4 conditions for {}, {vehicle}:", file.display());
     for c in &conditions {
-        println!("  {}", c.describe());
+        crate::outln!("  {}", c.describe());
     }
     let violated: Vec<_> = conditions
         .iter()
@@ -280,7 +306,7 @@ fn check_gains(file: &Path, args: &DesignArgs) -> Result<(), Failure> {
         .map(|c| c.text)
         .collect();
     if violated.is_empty() {
-        println!("all bounds hold");
+        crate::outln!("all bounds hold");
         Ok(())
     } else {
         Err(Failure::new(

@@ -7,7 +7,7 @@ use crate::mission::{BUILTIN, Mission};
 
 /// Prints each built-in mission: its name, duration and what it is (the file's first comment line).
 pub fn run() -> Result<(), Failure> {
-    println!("built-in missions (fly NAME, or a mission file's path):");
+    crate::outln!("built-in missions (fly NAME, or a mission file's path):");
     for (name, text) in BUILTIN {
         let m = Mission::load(Path::new(name))?;
         let what = text
@@ -15,7 +15,7 @@ pub fn run() -> Result<(), Failure> {
             .find_map(|l| l.strip_prefix('#'))
             .map(str::trim)
             .unwrap_or("");
-        println!("  {name:<12} {:>6.1} s  {what}", m.duration_s());
+        crate::outln!("  {name:<12} {:>6.1} s  {what}", m.duration_s());
     }
     Ok(())
 }

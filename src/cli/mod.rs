@@ -131,13 +131,16 @@ impl From<FileError> for Failure {
 impl From<RunError> for Failure {
     fn from(e: RunError) -> Self {
         let code = match &e {
-            RunError::Open(TelemetryError::Exists(_)) | RunError::File(_) => ExitCode::BadInput,
-            RunError::Open(TelemetryError::Rerun(_)) | RunError::Recording(_) | RunError::Io(_) => {
-                ExitCode::System
-            }
-            RunError::Flight(_) | RunError::SimTimeout { .. } | RunError::NoEstimate { .. } => {
-                ExitCode::Failed
-            }
+            RunError::Open(TelemetryError::Exists(_) | TelemetryError::BadUrl(_))
+            | RunError::File(_)
+            | RunError::Uncertified(_) => ExitCode::BadInput,
+            RunError::Open(TelemetryError::Rerun(_) | TelemetryError::NoViewer(_))
+            | RunError::Recording(_)
+            | RunError::Io(_) => ExitCode::System,
+            RunError::Flight(_)
+            | RunError::SimTimeout { .. }
+            | RunError::NoEstimate { .. }
+            | RunError::Stopped { .. } => ExitCode::Failed,
         };
         Self::new(code, e.to_string())
     }
@@ -150,7 +153,7 @@ pub(crate) fn bad_input(message: impl Into<String>) -> Failure {
 /// Runs the command line; returns the exit code.
 pub fn main_with(cli: Cli) -> i32 {
     let result = match cli.command {
-        None if cli.window.headless => window::fly_default(),
+        None if cli.window.headless => window::headless(&cli.window),
         None => window::run(&cli.window),
         Some(Command::Fly(a)) => fly::run(&a).map(|_| ()),
         Some(Command::Gains(g)) => gains::run(&g),
@@ -158,14 +161,27 @@ pub fn main_with(cli: Cli) -> i32 {
         Some(Command::SimDrone(a)) => sim_drone::run(&a),
         Some(Command::Missions) => missions::run(),
     };
-    match result {
-        Ok(()) => 0,
-        Err(f) => {
-            eprintln!("error: {}", f.message);
+    match (result, crate::text::stdout_failure()) {
+        (Err(f), _) => {
+            crate::errln!("error: {}", f.message);
             f.code as i32
+        }
+        (Ok(()), None) => 0,
+        // The reader went away (`| head`): quiet, with the status a shell gives `cat` killed by SIGPIPE.
+        (Ok(()), Some(std::io::ErrorKind::BrokenPipe)) => STATUS_PIPE_CLOSED,
+        (Ok(()), Some(kind)) => {
+            crate::errln!(
+                "error: cannot write to stdout ({}): the output above is incomplete",
+                std::io::Error::from(kind)
+            );
+            ExitCode::System as i32
         }
     }
 }
+
+/// The exit status when stdout's reader went away before the output ended: 128 + SIGPIPE, what a shell
+/// reports for `cat` in the same place.
+pub const STATUS_PIPE_CLOSED: i32 = 141;
 
 /// Writes a new file, atomically: refuses a path that exists (never overwritten), and writes through a
 /// temporary file that is persisted without clobbering, so that a failed write leaves nothing behind and a
@@ -184,7 +200,8 @@ pub fn write_new(path: &Path, text: &str) -> Result<(), Failure> {
     }
 }
 
-/// The default recording of `--headless`: `ellipse.rrd`, or the next free name.
-pub(crate) fn default_recording() -> PathBuf {
-    crate::telemetry::fresh_path(Path::new("."), "ellipse")
+/// The recording of `--headless`: `STEM.rrd` in the working directory (`ellipse.rrd` for the default
+/// mission), or the next free name.
+pub(crate) fn default_recording(stem: &str) -> PathBuf {
+    crate::telemetry::fresh_path(Path::new("."), stem)
 }

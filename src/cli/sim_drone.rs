@@ -150,8 +150,10 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
                 "sim-drone",
             )
             .map_err(|e| match e {
-                TelemetryError::Exists(_) => super::bad_input(e.to_string()),
-                TelemetryError::Rerun(_) => system(e.to_string()),
+                TelemetryError::Exists(_) | TelemetryError::BadUrl(_) => {
+                    super::bad_input(e.to_string())
+                }
+                TelemetryError::Rerun(_) | TelemetryError::NoViewer(_) => system(e.to_string()),
             })?,
         ),
         None => None,
@@ -183,7 +185,9 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
         })?;
         let (at, nav) = server.local_addrs().map_err(|e| system(e.to_string()))?;
         let config = server.config_addr().map_err(|e| system(e.to_string()))?;
-        println!("sim-drone: AT commands on {at}, navdata on {nav}, configuration on {config}");
+        crate::outln!(
+            "sim-drone: AT commands on {at}, navdata on {nav}, configuration on {config}"
+        );
         use std::io::Write as _;
         let _ = std::io::stdout().flush();
         let mut truth = telemetry::TruthRecorder::new(rec);

@@ -42,7 +42,8 @@ impl std::str::FromStr for WindowSize {
 /// The window's options (the command line without a subcommand).
 #[derive(Debug, Args)]
 pub struct WindowArgs {
-    /// Fly missions/ellipse.toml headless and save ellipse.rrd instead of opening the window.
+    /// Fly the mission (--mission) headless on the ideal model and save it to a new .rrd named after it
+    /// instead of opening the window.
     #[arg(long)]
     pub headless: bool,
     /// Open the window, fly for a few seconds, save a screenshot here and close.
@@ -76,6 +77,14 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
              (sim-drone), not the one at --drone {ip}"
         )));
     }
+    if let Some(p) = &w.screenshot_to
+        && p.exists()
+    {
+        return Err(bad_input(format!(
+            "{}: already exists; not overwritten (--screenshot-to writes a new file)",
+            p.display()
+        )));
+    }
     let m = Mission::load(&w.mission)?;
     let gains = runner::resolve_gains(&m, None)?;
     // A screenshot is for the docs: no viewer unless one is asked for.
@@ -88,7 +97,7 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
         ViewerError::Failed(m) => Failure::new(ExitCode::System, m),
     })?;
     if let Some(web) = &live.web {
-        println!("web viewer: {}", web.url);
+        crate::outln!("web viewer: {}", web.url);
     }
     let opts = WindowOptions {
         app: crate::app::AppConfig {
@@ -96,7 +105,7 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
             gains,
             gains_path: m.gains_path.clone(),
             drone: match &w.drone_config {
-                Some(p) => Some(crate::mission::load_drone_profile(p)?),
+                Some(p) => Some(super::fly::drone_profile_for(p, &m)?),
                 None => None,
             },
             live: live.stream.clone(),
@@ -117,35 +126,63 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
     match result {
         Ok(()) => Ok(()),
         Err(WindowError::NoDisplay(e)) if w.screenshot_to.is_none() && w.link.drone.is_none() => {
-            eprintln!(
+            crate::errln!(
                 "cannot open the window: {e}\n(no display? flying headless instead; `--headless` skips the window)"
             );
-            fly_default()
+            fly_headless(&w.mission)
         }
         Err(e @ WindowError::Mission(_)) => Err(bad_input(e.to_string())),
         Err(e @ WindowError::Destroyed) => {
-            eprintln!("{e}");
+            crate::errln!("{e}");
             Ok(())
         }
         Err(e) => Err(Failure::new(ExitCode::System, e.to_string())),
     }
 }
 
-/// `--headless`: flies missions/ellipse.toml on the ideal model, saves it to a new `.rrd` and says how to
-/// open and check it.
-pub fn fly_default() -> Result<(), Failure> {
-    let save = default_recording();
-    let mut args = FlyArgs::new(PathBuf::from("missions/ellipse.toml"));
+/// `--headless` from the command line: the window's flags that mean nothing without a window are refused.
+pub fn headless(w: &WindowArgs) -> Result<(), Failure> {
+    let unused = [
+        (
+            w.screenshot_to.is_some(),
+            "--screenshot-to (a screenshot of the window)",
+        ),
+        (w.viewer.is_some(), "--viewer (the window's live viewer)"),
+        (
+            w.link.drone.is_some(),
+            "--drone (--headless flies the ideal model)",
+        ),
+        (
+            w.drone_config.is_some(),
+            "--drone-config (--headless flies the ideal model)",
+        ),
+    ];
+    if let Some((_, flag)) = unused.iter().find(|(given, _)| *given) {
+        return Err(bad_input(format!(
+            "--headless opens no window, so it does not take {flag}; `fly` has the options of a headless flight"
+        )));
+    }
+    fly_headless(&w.mission)
+}
+
+/// `--headless`: flies `mission` on the ideal model, saves it to a new `.rrd` named after the mission file
+/// and says how to open and check it.
+pub fn fly_headless(mission: &std::path::Path) -> Result<(), Failure> {
+    let stem = mission
+        .file_stem()
+        .map_or("flight".into(), |s| s.to_string_lossy().into_owned());
+    let save = default_recording(&stem);
+    let mut args = FlyArgs::new(mission.to_owned());
     args.save = Some(save.clone());
     super::fly::run(&args)?;
-    println!();
-    println!("Open the recording in the Rerun viewer of the matching version:");
-    println!(
+    crate::outln!();
+    crate::outln!("Open the recording in the Rerun viewer of the matching version:");
+    crate::outln!(
         "  pip install rerun-sdk==0.36.3 && rerun {}",
         save.display()
     );
-    println!("Check it as a regression test:");
-    println!(
+    crate::outln!("Check it as a regression test:");
+    crate::outln!(
         "  cargo run --release -- check {} --max-rms-m 0.01",
         save.display()
     );

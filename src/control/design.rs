@@ -164,14 +164,26 @@ pub fn design_within(
     for (name, v) in [("B_z", b.b_z), ("B_t", b.b_t), ("B_x", b.b_x)] {
         if !(v.is_finite() && v > 0.0) {
             return Err(format!(
-                "{name} = {v} is not positive: no gains can avoid saturation (raise a, lower theta_max or the reference accelerations)"
+                "{name} = {} is not positive: no gains can avoid saturation (raise a, lower theta_max or the reference accelerations)",
+                crate::text::number(v)
             ));
         }
     }
     let z = design_loop(fz * b.b_z, d.kz2, LoopForm::Tanh);
     let theta = design_loop(ft * b.b_t, d.kt2, LoopForm::Tanh);
     let x = design_loop(fx * b.b_x, d.kx2, LoopForm::Horizontal);
-    Ok(Gains { z, theta, x })
+    let g = Gains { z, theta, x };
+    // Inputs at the edge of the floats (a bound of 1e308) overflow the closed form.
+    g.validate().map_err(|(k, why)| {
+        format!(
+            "the design overflows for these inputs ({k}: {why}; B_z = {}, B_t = {}, B_x = {}): choose reference \
+             accelerations and gains of physical size",
+            crate::text::number(b.b_z),
+            crate::text::number(b.b_t),
+            crate::text::number(b.b_x)
+        )
+    })?;
+    Ok(g)
 }
 
 /// Whether a condition is an equality (a design choice: damping) or a bound (no actuator saturation).
@@ -317,6 +329,39 @@ pub fn check(g: &Gains, p: &PhysicalParams, d: &DesignInputs) -> Vec<Condition> 
         ],
     ));
     out
+}
+
+/// The design inputs of the flight a mission makes: its vehicle's thrust-to-weight ratio and its
+/// controller's theta_max, the references' default bounds otherwise (what the window and `gains tune` use).
+pub fn inputs_for(m: &crate::mission::Mission) -> DesignInputs {
+    DesignInputs {
+        a: m.params.thrust_to_weight,
+        theta_max_rad: m.control.theta_max_rad(),
+        ..DesignInputs::default()
+    }
+}
+
+/// Whether `g` is certified for the vehicle `p` and design inputs `d`: every gain finite and > 0 (the
+/// Lyapunov functions of eq. 5 need it) and every section-3.4 bound held (no actuator saturation). The
+/// critical-damping equalities are the design's choice, not a condition of stability, and are not asked.
+/// The error names the first gain or condition that fails, with both sides.
+pub fn certify(g: &Gains, p: &PhysicalParams, d: &DesignInputs) -> Result<(), String> {
+    g.validate().map_err(|(k, why)| format!("{k}: {why}"))?;
+    match check(g, p, d)
+        .into_iter()
+        .find(|c| c.is_bound() && !c.holds())
+    {
+        None => Ok(()),
+        Some(c) => Err(format!(
+            "{} does not hold ({} > {}: {}) for a = {}, theta_max = {} deg",
+            c.text,
+            crate::text::number(c.lhs),
+            crate::text::number(c.rhs),
+            c.meaning,
+            crate::text::number(d.a),
+            crate::text::number(d.theta_max_rad.to_degrees()),
+        )),
+    }
 }
 
 #[cfg(test)]

@@ -399,6 +399,19 @@ fn land(c: &Compiler, tl: &mut Timeline, s: &LandSpec) -> Result<(), FileError> 
     Ok(())
 }
 
+/// The earliest time segment `segment` can start, s: every piece before it as short as it can be (an
+/// on-arrival point ends once the drone has held within its radius for `hold_s`, which can be at once).
+fn earliest_start(pieces: &[TimedPiece], segment: usize) -> f64 {
+    pieces
+        .iter()
+        .take_while(|p| p.segment < segment)
+        .map(|p| {
+            p.arrival
+                .map_or(p.duration_s, |a| a.hold_s.min(p.duration_s))
+        })
+        .sum()
+}
+
 /// The `[profiles]` of a mission and the profile each segment names, with the dwell time between switches
 /// checked on the timeline.
 type Profiles = (Vec<(String, PathBuf)>, Vec<Option<usize>>);
@@ -438,17 +451,16 @@ fn profiles(
                 }
             )));
         };
-        let t0 = pieces
-            .iter()
-            .find(|p| p.segment == i)
-            .map_or(0.0, |p| p.t0_s);
+        let t0 = earliest_start(pieces, i);
         if let Some((t_prev, prev)) = last_switch
             && prev != k
             && t0 - t_prev < PROFILE_MIN_DWELL_S
         {
+            // Rounded down: a dwell just short of the limit never reads as the limit.
+            let dwell_ms = ((t0 - t_prev) * 1000.0).floor() / 1000.0;
             return Err(at_err(format!(
-                "switches to `{name}` {:.2} s after the last switch: at least {PROFILE_MIN_DWELL_S} s between switches",
-                t0 - t_prev
+                "switches to `{name}` as soon as {dwell_ms:.3} s after the last switch (an on-arrival point can end \
+                 after its hold_s): at least {PROFILE_MIN_DWELL_S} s between switches"
             )));
         }
         if last_switch.is_none_or(|(_, prev)| prev != k) {
@@ -495,7 +507,20 @@ pub(super) fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileEr
         ));
     }
     let (profiles, segment_profiles) = profiles(src, &spec, &tl.pieces)?;
-    Ok(Mission {
+    let total_s = tl.pieces.last().map_or(0.0, TimedPiece::t1_s);
+    // NaN or beyond: refused.
+    if total_s.is_nan() || total_s > Mission::MAX_DURATION_S {
+        return Err(src.error(
+            None,
+            format!(
+                "the mission lasts {} s: expected at most {} s (an hour, five batteries of 12 minutes; a run's \
+                 memory and recording grow with its length)",
+                crate::text::number(total_s),
+                Mission::MAX_DURATION_S
+            ),
+        ));
+    }
+    let m = Mission {
         name: spec.name.unwrap_or_else(|| {
             src.path
                 .file_stem()
@@ -514,5 +539,12 @@ pub(super) fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileEr
         segment_profiles,
         pieces: tl.pieces,
         waypoints: tl.waypoints,
-    })
+    };
+    m.check_drone(&m.drone).map_err(|(key, msg)| {
+        src.error(
+            src.locate_key(Some("drone"), key),
+            format!("[drone] {key}: {msg}"),
+        )
+    })?;
+    Ok(m)
 }

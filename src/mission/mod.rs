@@ -265,6 +265,59 @@ impl Mission {
             .find_map(|p| *p)
     }
 
+    /// The longest mission accepted, s: an hour (five of the AR.Drone's 12-minute batteries), which keeps a
+    /// run's memory and its recording (about 7 MB a minute) finite.
+    pub const MAX_DURATION_S: f64 = 3600.0;
+
+    /// The highest altitude the reference asks, m (an ellipse counted at its top).
+    pub fn highest_z_m(&self) -> f64 {
+        self.pieces
+            .iter()
+            .map(|p| match p.piece {
+                Piece::Hold { z, .. } => z,
+                Piece::Move { from, to } => from.1.max(to.1),
+                Piece::Ellipse {
+                    center, semi_axes, ..
+                } => center.1 + semi_axes.1.abs(),
+            })
+            .fold(self.start.1, f64::max)
+    }
+
+    /// Cross-checks of the drone's settings `d` against this mission: the tilt limit must let the
+    /// controller's theta_max through, and the ceiling must be above the highest reference. On failure, the
+    /// `[drone]` key and why.
+    pub fn check_drone(&self, d: &DroneConfig) -> Result<(), (&'static str, String)> {
+        let theta_max_rad = self.control.theta_max_rad();
+        // To 0.1 %: the drone's own default, 0.2094 rad, is its 12 degrees rounded.
+        if d.euler_angle_max < theta_max_rad * (1.0 - 1e-3) {
+            return Err((
+                "euler_angle_max",
+                format!(
+                    "{} rad ({} deg) is below the controller's theta_max ([control] theta_max_deg = {}): the \
+                     drone would cap every pitch the controller asks beyond it; expected at least {} rad",
+                    crate::text::number(d.euler_angle_max),
+                    crate::text::number(d.euler_angle_max.to_degrees()),
+                    crate::text::number(self.control.theta_max_deg),
+                    crate::text::number(theta_max_rad),
+                ),
+            ));
+        }
+        let top_mm = self.highest_z_m() * 1000.0;
+        if d.altitude_max <= top_mm {
+            return Err((
+                "altitude_max",
+                format!(
+                    "{} mm is not above the mission's highest reference, z = {} m: the drone would stop \
+                     climbing under it; expected more than {} mm",
+                    crate::text::number(d.altitude_max),
+                    crate::text::number(top_mm / 1000.0),
+                    crate::text::number(top_mm),
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Total duration, s.
     pub fn duration_s(&self) -> f64 {
         self.pieces.last().map_or(0.0, TimedPiece::t1_s)

@@ -109,6 +109,10 @@ pub struct FlightInfo {
     /// The gains of the mission's `[profiles]`, by name (a segment switches to one at its start).
     #[serde(default)]
     pub profiles: std::collections::BTreeMap<String, Gains>,
+    /// Whether the writer ends the recording with `recording/end` (false in recordings made before it
+    /// did): one that says so and lacks it was cut off.
+    #[serde(default)]
+    pub end_marked: bool,
 }
 
 impl FlightInfo {
@@ -127,6 +131,7 @@ impl FlightInfo {
             control: m.control,
             model,
             profiles: Default::default(),
+            end_marked: true,
         }
     }
 
@@ -156,7 +161,25 @@ impl FlightInfo {
             }
             Some(_) => {}
         }
-        toml::from_str(text).map_err(|e| format!("recording/info: {}", e.message().trim()))
+        let info: Self =
+            toml::from_str(text).map_err(|e| format!("recording/info: {}", e.message().trim()))?;
+        // What a recording says is checked as a file from the user is: it may come from anywhere.
+        let gains = std::iter::once(("gains".to_owned(), &info.gains)).chain(
+            info.profiles
+                .iter()
+                .map(|(n, g)| (format!("profile `{}`", crate::text::clip(n)), g)),
+        );
+        for (what, g) in gains {
+            g.validate()
+                .map_err(|(k, why)| format!("recording/info: {what}: {k}: {why}"))?;
+        }
+        info.params
+            .validate()
+            .map_err(|(k, why)| format!("recording/info: [params] {k}: {why}"))?;
+        info.control
+            .validate()
+            .map_err(|(k, why)| format!("recording/info: [control] {k}: {why}"))?;
+        Ok(info)
     }
 }
 

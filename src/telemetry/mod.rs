@@ -51,6 +51,12 @@ pub enum TelemetryError {
     /// The Rerun SDK refused.
     #[error("recording: {0}")]
     Rerun(String),
+    /// `--connect` found no viewer.
+    #[error("{0}")]
+    NoViewer(String),
+    /// `--connect` was given something that is not a viewer's URL.
+    #[error("{0}")]
+    BadUrl(String),
 }
 
 pub(crate) fn rr<E: std::fmt::Display>(e: E) -> TelemetryError {
@@ -67,6 +73,9 @@ pub fn open_stream(
         && p.exists()
     {
         return Err(TelemetryError::Exists(p.clone()));
+    }
+    if let Some(url) = &targets.connect {
+        probe_viewer(url)?;
     }
     let rec = match (&targets.save, &targets.connect) {
         (Some(path), None) => builder.save(path).map_err(rr)?,
@@ -85,6 +94,49 @@ pub fn open_stream(
         (None, None) => builder.buffered().map_err(rr)?,
     };
     Ok(rec)
+}
+
+/// How long a viewer has to accept the connection before `--connect` gives up.
+pub const VIEWER_CONNECT_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(3);
+
+/// Whether a viewer listens at `url` (a TCP connection to its host and port within
+/// [`VIEWER_CONNECT_TIMEOUT`]): the SDK itself would buffer and retry without a word, and its last flush
+/// would wait on a viewer that never comes.
+fn probe_viewer(url: &str) -> Result<(), TelemetryError> {
+    use std::net::ToSocketAddrs as _;
+    let rerun::external::re_uri::RedapUri::Proxy(uri) = url.parse().map_err(|e| {
+        TelemetryError::BadUrl(format!(
+            "--connect {}: {e}; expected a viewer proxy URL like {DEFAULT_CONNECT_URL}",
+            crate::text::clip(url)
+        ))
+    })?
+    else {
+        return Err(TelemetryError::BadUrl(format!(
+            "--connect {}: expected a viewer proxy URL like {DEFAULT_CONNECT_URL}",
+            crate::text::clip(url)
+        )));
+    };
+    let host = uri.origin.format_host();
+    let target = format!("{}:{}", host.trim_matches(['[', ']']), uri.origin.port);
+    let addrs: Vec<_> = target
+        .to_socket_addrs()
+        .map_err(|e| {
+            TelemetryError::Rerun(format!("--connect {url}: cannot resolve {target}: {e}"))
+        })?
+        .collect();
+    let mut last = None;
+    for a in &addrs {
+        match std::net::TcpStream::connect_timeout(a, VIEWER_CONNECT_TIMEOUT) {
+            Ok(_) => return Ok(()),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(TelemetryError::NoViewer(format!(
+        "--connect {url}: no Rerun viewer answers at {target} within {} s ({}); start one (`rerun`, version \
+         0.36.3) or fly without --connect",
+        VIEWER_CONNECT_TIMEOUT.as_secs(),
+        last.map_or("no address".into(), |e| e.to_string())
+    )))
 }
 
 /// A file name that does not exist yet: `stem.rrd`, else `stem-2.rrd`, `stem-3.rrd`, ...

@@ -123,6 +123,14 @@ pub const COMMANDS_YAW: Entity = e("commands/yaw", "1");
 pub const COMMANDS_AT: &str = "commands/at";
 /// What the recording says about its flight (static TOML text: [`super::info::FlightInfo`]).
 pub const RECORDING_INFO: &str = "recording/info";
+/// How the recording ended (static text, written last): [`END_COMPLETE`], or why not. A recording whose
+/// `recording/info` says `end_marked` and that lacks it was cut off (a crash, a kill, a full disk).
+pub const RECORDING_END: &str = "recording/end";
+/// `recording/end` of a flight that ran to its end.
+pub const END_COMPLETE: &str = "complete";
+/// `recording/end` of a recording its writer ended without a word on the flight (the window's Stop
+/// recording, a viewer's stream).
+pub const END_ENDED: &str = "ended";
 /// The mission file's full text (static).
 pub const MISSION_TEXT: &str = "mission/text";
 /// The XZ plane as a flat 2-D view (x right, z up: points are logged as (x, -z)).

@@ -84,6 +84,8 @@ pub struct Telemetry {
     ticks: u64,
     /// Last error from the SDK, if any (telemetry never stops a flight).
     pub last_error: Option<String>,
+    /// What `recording/end` will say ([`schema::END_ENDED`] unless told otherwise).
+    end: Option<String>,
 }
 
 impl Telemetry {
@@ -175,6 +177,12 @@ impl Telemetry {
             &rerun::TextDocument::new(mission.path.display().to_string()),
         )
         .map_err(rr)?;
+        // On disk before the first tick: a recording cut off later (a crash, a kill, a full disk) still
+        // says what it holds, and `check` can tell it is incomplete.
+        match rec.flush_with_timeout(std::time::Duration::from_secs(5)) {
+            Ok(()) | Err(rerun::sink::SinkFlushError::Timeout) => {}
+            Err(e) => return Err(rr(e)),
+        }
         Ok(Self {
             rec,
             times_ns: Vec::with_capacity(Self::FLUSH_TICKS),
@@ -204,6 +212,7 @@ impl Telemetry {
             flush_ticks: Self::FLUSH_TICKS,
             ticks: 0,
             last_error: None,
+            end: None,
         })
     }
 
@@ -223,6 +232,12 @@ impl Telemetry {
     /// Trail points sent so far, over all rows (each row repeats its segment so far).
     pub fn trail_points_sent(&self) -> u64 {
         self.trail_points
+    }
+
+    /// Says how the flight ended, for `recording/end` (written by [`FlightObserver::finish`]):
+    /// [`schema::END_COMPLETE`], "failed: ...", "stopped by the operator at ...".
+    pub fn set_end(&mut self, how: impl Into<String>) {
+        self.end = Some(how.into());
     }
 
     /// The underlying stream.
@@ -678,6 +693,12 @@ impl FlightObserver for Telemetry {
 
     fn finish(&mut self) {
         self.flush_columns();
+        // Last, so that a recording that has it holds everything before it.
+        let end = self.end.take().unwrap_or_else(|| schema::END_ENDED.into());
+        let r = self
+            .rec
+            .log_static(schema::RECORDING_END, &rerun::TextDocument::new(end));
+        self.note(r);
         let r = self.rec.flush_blocking();
         self.note(r);
     }

@@ -8,6 +8,7 @@ mod sim_drone;
 mod support;
 mod ui;
 
+mod display_lost;
 mod drone_ready;
 mod drone_state;
 mod hostile;

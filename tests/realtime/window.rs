@@ -507,6 +507,19 @@ fn recording_while_flying_never_overwrites_and_reads_back() {
         x.t_ns.len()
     );
     assert!(rec.temporal.contains_key("gains/z/k1"));
+    // Written in large chunks as `fly --save` writes them (10 s of flight per chunk): a few chunks per
+    // entity, not one per tick (8 147 chunks for 32 s before), so that the stock viewer plays it whole.
+    let layout = pvtol_station::readback::layout(&fresh).unwrap();
+    let entities = rec.temporal.len() + rec.link.len() + rec.static_entities.len();
+    eprintln!(
+        "window recording: {} chunks, {} bytes, {entities} entities, {span_s:.1} s of flight",
+        layout.chunks, layout.bytes
+    );
+    assert!(
+        layout.chunks <= 3 * entities,
+        "{} chunks for {entities} entities",
+        layout.chunks
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

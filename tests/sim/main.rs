@@ -19,6 +19,7 @@ mod link;
 mod lyapunov;
 mod power;
 mod profiles;
+mod promises;
 mod recording;
 mod records;
 mod tune;

@@ -112,7 +112,7 @@ fn profile_switches_keep_their_dwell_time_and_name_known_profiles() {
         &MISSION
             .replace("DURATION", "10.0")
             .replace("hold_s = 10.0", "hold_s = 1.0"),
-        "segment 2 (hover) gains: switches to `stiff` 1.00 s after the last switch: at least 2 s between switches",
+        "segment 2 (hover) gains: switches to `stiff` as soon as 1.000 s after the last switch",
     );
     check(
         &MISSION

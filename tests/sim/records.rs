@@ -309,6 +309,9 @@ fn partial_recording(path: &Path, info: Option<&str>, mission: Option<&str>) {
         rec.log_static("mission/text", &rerun::TextDocument::new(m))
             .unwrap();
     }
+    // Ended as this program ends its recordings: only the parts named are missing.
+    rec.log_static("recording/end", &rerun::TextDocument::new("complete"))
+        .unwrap();
     rec.flush_blocking().unwrap();
 }
 

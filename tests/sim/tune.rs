@@ -121,7 +121,7 @@ fn the_command_writes_certified_profiles_and_the_same_seed_gives_the_same_front(
     // Nothing is overwritten.
     let o = common::bin()
         .current_dir(&dir)
-        .args(["gains", "tune", "hover", "--budget", "10", "--out-dir", "a"])
+        .args(["gains", "tune", "hover", "--budget", "20", "--out-dir", "a"])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));

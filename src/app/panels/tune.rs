@@ -139,7 +139,8 @@ impl TuneSection {
     pub fn ui(&mut self, ui: &mut egui::Ui, mission: Option<&Mission>) -> Option<TuneAction> {
         self.poll();
         let mut action = None;
-        ui.horizontal(|ui| {
+        // Wrapped: the panel's width is the operator's, not this row's.
+        ui.horizontal_wrapped(|ui| {
             let label = ui.label("budget");
             ui.add(egui::DragValue::new(&mut self.budget).range(10..=5000))
                 .labelled_by(label.id);
