@@ -543,6 +543,13 @@ pub fn record(r: &TuneResult, m: &Mission, path: &std::path::Path) -> Result<(),
     let ok: Vec<&Candidate> = r.candidates.iter().filter(|c| c.failed.is_none()).collect();
     let e = |x: rerun::RecordingStreamResult<()>| x.map_err(|e| e.to_string());
     e(rec.log_static(
+        crate::telemetry::schema::RECORDING_KIND,
+        &rerun::TextDocument::new(format!(
+            "`gains tune`'s candidates for mission `{}` (scores, not a flight)",
+            crate::text::clip(&m.name)
+        )),
+    ))?;
+    e(rec.log_static(
         "tune/candidates",
         &rerun::Points2D::new(ok.iter().map(|c| point(c)))
             .with_colors([0x8080A0FF])

@@ -60,7 +60,10 @@ fn bound(s: &str) -> Result<f64, String> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(format!("expected a finite number >= 0, got {v}"))
+        Err(format!(
+            "expected a finite number >= 0, got {}",
+            crate::text::number(v)
+        ))
     }
 }
 
@@ -74,13 +77,26 @@ fn tolerance(s: &str) -> Result<f64, String> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(format!("expected a finite tolerance >= 0, got {v}"))
+        Err(format!(
+            "expected a finite tolerance >= 0, got {}",
+            crate::text::number(v)
+        ))
     }
 }
 
 /// Reads the recording, prints its metrics and checks the bounds (or re-flies it, or compares two).
 pub fn run(a: &CheckArgs) -> Result<(), Failure> {
     let rec = readback::read(&a.file)?;
+    if let Some(kind) = rec
+        .static_texts
+        .get(crate::telemetry::schema::RECORDING_KIND)
+    {
+        return Err(super::bad_input(format!(
+            "{}: this is {}: `check` reads flights saved by `fly --save` or the window",
+            a.file.display(),
+            crate::text::clip(kind)
+        )));
+    }
     if let Some(reason) = never_started(&rec, &a.file) {
         return Err(Failure::new(
             ExitCode::Failed,

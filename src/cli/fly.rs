@@ -187,7 +187,23 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
         runner::stop_on_ctrl_c();
     }
     let targets = recording.then_some(&targets);
-    let result = if a.link.drone.is_some() || a.model == Model::Ardrone {
+    let through_link = a.link.drone.is_some() || a.model == Model::Ardrone;
+    if through_link {
+        use crate::params::PowerParams;
+        // What a full battery gives in hover: the drone's own failsafe lands it at the end of it.
+        let endurance_s = PowerParams::BATTERY_WH / PowerParams::HOVER_W * 3600.0;
+        if m.duration_s() > endurance_s {
+            crate::errln!(
+                "warning: the mission lasts {} s; a full battery lasts about {} s in hover ({} Wh at {} W), so \
+                 the drone's battery failsafe will land it before the end",
+                crate::text::number(m.duration_s()),
+                endurance_s.round(),
+                PowerParams::BATTERY_WH,
+                PowerParams::HOVER_W
+            );
+        }
+    }
+    let result = if through_link {
         let mut opts = LinkOptions {
             drone: a.link.address(),
             link_seed: a.seed.unwrap_or(1),

@@ -158,6 +158,15 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
         ),
         None => None,
     };
+    if let Some(r) = &rec {
+        r.log_static(
+            crate::telemetry::schema::RECORDING_KIND,
+            &rerun::TextDocument::new(
+                "`sim-drone --save`'s recording of the emulated drone's own truth (not the station's flight)",
+            ),
+        )
+        .map_err(|e| system(format!("recording: {e}")))?;
+    }
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()

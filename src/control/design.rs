@@ -68,7 +68,10 @@ impl DesignInputs {
         ];
         for (n, v) in positive {
             if !v.is_finite() || v <= 0.0 {
-                return Err(format!("{n}: expected a finite number > 0, got {v}"));
+                return Err(format!(
+                    "{n}: expected a finite number > 0, got {}",
+                    crate::text::number(v)
+                ));
             }
         }
         for (n, v) in [
@@ -77,7 +80,10 @@ impl DesignInputs {
             ("thetaddot-max", self.thetaddot_d_max),
         ] {
             if !v.is_finite() || v < 0.0 {
-                return Err(format!("{n}: expected a finite number >= 0, got {v}"));
+                return Err(format!(
+                    "{n}: expected a finite number >= 0, got {}",
+                    crate::text::number(v)
+                ));
             }
         }
         if self.theta_max_rad >= std::f64::consts::FRAC_PI_2 {
@@ -157,7 +163,10 @@ pub fn design_within(
         .iter()
         .find(|f| !(f.is_finite() && **f > 0.0 && **f <= 1.0))
     {
-        return Err(format!("a bound fraction must be in (0, 1], got {f}"));
+        return Err(format!(
+            "a bound fraction must be in (0, 1], got {}",
+            crate::text::number(*f)
+        ));
     }
     let [fz, ft, fx] = fractions;
     let b = bounds(p, d);

@@ -104,7 +104,7 @@ impl Gains {
             if !v.is_finite() || v <= 0.0 {
                 return Err((
                     format!("[{l}] k{i}"),
-                    format!("expected a finite gain > 0, got {v}"),
+                    format!("expected a finite gain > 0, got {}", crate::text::number(v)),
                 ));
             }
         }
@@ -133,7 +133,10 @@ impl Gains {
                 let key = format!("k{i}");
                 return Err(src.error(
                     src.locate_key(Some(l), &key),
-                    format!("[{l}] {key}: expected a finite gain > 0, got {v}"),
+                    format!(
+                        "[{l}] {key}: expected a finite gain > 0, got {}",
+                        crate::text::number(v)
+                    ),
                 ));
             }
         }

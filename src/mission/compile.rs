@@ -38,7 +38,10 @@ impl Compiler<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.err(Some(key), format!("expected a finite number, got {v}")))
+            Err(self.err(
+                Some(key),
+                format!("expected a finite number, got {}", crate::text::number(v)),
+            ))
         }
     }
 
@@ -49,7 +52,10 @@ impl Compiler<'_> {
         } else {
             Err(self.err(
                 Some(key),
-                format!("expected a duration or size > 0, got {v}"),
+                format!(
+                    "expected a duration or size > 0, got {}",
+                    crate::text::number(v)
+                ),
             ))
         }
     }
@@ -59,7 +65,10 @@ impl Compiler<'_> {
         if v >= 0.0 {
             Ok(v)
         } else {
-            Err(self.err(Some(key), format!("expected a number >= 0, got {v}")))
+            Err(self.err(
+                Some(key),
+                format!("expected a number >= 0, got {}", crate::text::number(v)),
+            ))
         }
     }
 
@@ -70,7 +79,10 @@ impl Compiler<'_> {
         } else {
             Err(self.err(
                 Some(key),
-                format!("expected z >= 0 (the ground is at z = 0), got {v}"),
+                format!(
+                    "expected z >= 0 (the ground is at z = 0), got {}",
+                    crate::text::number(v)
+                ),
             ))
         }
     }
@@ -174,7 +186,10 @@ fn settings(src: &Source, spec: &MissionSpec) -> Result<Settings, FileError> {
     if !settle_time_s.is_finite() || settle_time_s < 0.0 {
         return Err(src.error(
             src.locate_key(None, "settle_time_s"),
-            format!("settle_time_s: expected a finite time >= 0 s, got {settle_time_s}"),
+            format!(
+                "settle_time_s: expected a finite time >= 0 s, got {}",
+                crate::text::number(settle_time_s)
+            ),
         ));
     }
     let params = spec.params.unwrap_or_default();
@@ -196,7 +211,7 @@ fn settings(src: &Source, spec: &MissionSpec) -> Result<Settings, FileError> {
                     return Err(table(
                         "start",
                         k,
-                        format!("expected a finite number, got {v}"),
+                        format!("expected a finite number, got {}", crate::text::number(v)),
                     ));
                 }
             }

@@ -123,6 +123,9 @@ pub const COMMANDS_YAW: Entity = e("commands/yaw", "1");
 pub const COMMANDS_AT: &str = "commands/at";
 /// What the recording says about its flight (static TOML text: [`super::info::FlightInfo`]).
 pub const RECORDING_INFO: &str = "recording/info";
+/// What a recording that holds no flight of the station is (static text): `gains tune`'s candidates,
+/// `sim-drone`'s truth. `check` names it instead of looking for a flight in it.
+pub const RECORDING_KIND: &str = "recording/kind";
 /// How the recording ended (static text, written last): [`END_COMPLETE`], or why not. A recording whose
 /// `recording/info` says `end_marked` and that lacks it was cut off (a crash, a kill, a full disk).
 pub const RECORDING_END: &str = "recording/end";

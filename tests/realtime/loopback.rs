@@ -119,6 +119,18 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
         "climbed to {peak} m, ended at {:?}",
         z.last()
     );
+    // `check` names what the truth recording is instead of looking for a flight in it.
+    let o = crate::common::bin()
+        .arg("check")
+        .arg(&truth_rrd)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("this is `sim-drone --save`'s recording"),
+        "{err}"
+    );
     assert!(
         out.status.success(),
         "{}\n{}",

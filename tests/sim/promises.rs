@@ -418,6 +418,41 @@ fn check_refuses_a_recording_cut_off_stopped_or_carrying_bad_gains() {
     let (code, _, err) = run_in(&dir, &["check", "nan.rrd", "--refly"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("expected a finite gain > 0, got NaN"), "{err}");
+    // A recording whose embedded mission would run for 30 million years is refused, never allocated for.
+    let info = pvtol_station::telemetry::info::FlightInfo::new(
+        &m,
+        &pvtol_station::control::default_gains(),
+        "a test",
+        pvtol_station::telemetry::info::ModelInfo::Ideal,
+    )
+    .to_toml()
+    .unwrap();
+    let rec = rerun::RecordingStreamBuilder::new("pvtol-station")
+        .save(dir.join("eon.rrd"))
+        .unwrap();
+    for (entity, text) in [
+        ("recording/info", info),
+        (
+            "mission/text",
+            "[[segment]]\nkind = \"hover\"\nz = 1.0\nduration_s = 1e15\n".into(),
+        ),
+        ("recording/end", "complete".into()),
+    ] {
+        rec.log_static(entity, &rerun::TextDocument::new(text))
+            .unwrap();
+    }
+    // A few ticks of pose, so that it reads as a flight that started.
+    for k in 0..10 {
+        rec.set_time("time", rerun::TimeCell::from_duration_nanos(k * 5_000_000));
+        for e in pvtol_station::telemetry::schema::METRIC_INPUTS {
+            rec.log(e.path, &rerun::Scalars::single(0.0)).unwrap();
+        }
+    }
+    rec.flush_blocking().unwrap();
+    drop(rec);
+    let (code, _, err) = run_in(&dir, &["check", "eon.rrd", "--refly"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("expected at most 3600 s"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -461,6 +496,13 @@ fn ctrl_c_ends_a_simulated_flight_as_stopped_and_check_says_so() {
     let mut err = String::new();
     std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
     assert_eq!(status.code(), Some(1), "{err}");
+    // Said before the flight: an hour is five batteries.
+    assert!(
+        err.contains(
+            "warning: the mission lasts 3600 s; a full battery lasts about 727 s in hover"
+        ),
+        "{err}"
+    );
     assert!(err.contains("stopped by the operator at"), "{err}");
     let (code, _, err) = run_in(&dir, &["check", "long.rrd"]);
     assert_eq!(code, Some(1), "{err}");

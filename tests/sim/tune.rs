@@ -116,6 +116,18 @@ fn the_command_writes_certified_profiles_and_the_same_seed_gives_the_same_front(
         assert_eq!(read("a", f), read("b", f), "{f} differs for the same seed");
         assert_eq!(read("a", f), read("c", f), "{f} differs with one thread");
     }
+    // `check` names tune.rrd for what it is, not as an older program's flight.
+    let o = common::bin()
+        .current_dir(&dir)
+        .args(["check", "a/tune.rrd"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("this is `gains tune`'s candidates for mission `hover`"),
+        "{err}"
+    );
     let front = read("a", "front.csv");
     assert!(front.lines().count() >= 3, "{front}");
     // Nothing is overwritten.
