@@ -159,6 +159,21 @@ fn a_profile_is_certified_on_its_own_and_switches_keep_their_dwell_even_on_arriv
         &["fly", "m.toml", "--model", "ardrone"],
         &["gain profile `hot`"],
     );
+    // The same set as a mission's gains is legal to fly, flagged.
+    let (code, _, err) = run_in(
+        &dir,
+        &[
+            "fly",
+            &format!("{}/missions/hover.toml", env!("CARGO_MANIFEST_DIR")),
+            "--gains",
+            "hot.toml",
+        ],
+    );
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        err.contains("warning: the gains (hot.toml) are not certified for this mission's vehicle: Kz1 + Kz3 <= B_z"),
+        "{err}"
+    );
     // On arrival, a point can end as soon as its hold: the dwell counts that, not its time-out.
     std::fs::write(
         dir.join("arrive.toml"),
