@@ -3,7 +3,7 @@
 //! controller applied to a rotorcraft machine".
 //!
 //! The modules follow the data, and each imports only those before it in this order (a test checks it):
-//! [`text`] (foreign text made readable) -> [`files`] and [`params`] (the user's files, the vehicle's parameters) -> [`mission`] (what should happen)
+//! [`text`] (text for people, the terminal) -> [`files`] and [`params`] (the user's files, the vehicle's parameters) -> [`mission`] (what should happen)
 //! -> [`model`] (the plant) -> [`control`] (the paper's laws, gains and design) -> [`record`] (a flight's
 //! record and observers) -> [`link`] (the AR.Drone protocol, sans-IO, and its UDP edge) -> [`sim`] (the ideal
 //! model and the emulated AR.Drone, in process or on UDP) -> [`metrics`] -> [`telemetry`] (Rerun) ->

@@ -1,5 +1,7 @@
 //! Text for people: what came from outside (a drone's dump, a file's value, a mission's name) cut to a
-//! readable length and stripped of control characters before it reaches a terminal, a log or a recording.
+//! readable length and stripped of control characters before it reaches a terminal, a log or a recording;
+//! numbers rounded to what they mean ([`number`]); and the terminal itself, written to without ever
+//! panicking ([`crate::outln!`], [`crate::errln!`]).
 
 /// The most characters of foreign text a message quotes ([`clip`]).
 pub const QUOTE_CHARS: usize = 200;
