@@ -443,7 +443,8 @@ fn profiles(
         .map(|(name, file)| (name.clone(), relative_to(&src.path, file)))
         .collect();
     let mut segment_profiles = Vec::with_capacity(spec.segment.len());
-    let mut last_switch: Option<(f64, usize)> = None;
+    // (earliest time, profile, segment) of the last switch.
+    let mut last_switch: Option<(f64, usize, usize)> = None;
     for (i, seg) in spec.segment.iter().enumerate() {
         let Some(name) = seg.profile() else {
             segment_profiles.push(None);
@@ -467,19 +468,27 @@ fn profiles(
             )));
         };
         let t0 = earliest_start(pieces, i);
-        if let Some((t_prev, prev)) = last_switch
+        if let Some((t_prev, prev, prev_segment)) = last_switch
             && prev != k
             && t0 - t_prev < PROFILE_MIN_DWELL_S
         {
             // Rounded down: a dwell just short of the limit never reads as the limit.
             let dwell_ms = ((t0 - t_prev) * 1000.0).floor() / 1000.0;
+            let on_arrival = pieces
+                .iter()
+                .any(|p| (prev_segment..i).contains(&p.segment) && p.arrival.is_some());
+            let why = if on_arrival {
+                " (an on-arrival point can end once its hold_s has passed)"
+            } else {
+                ""
+            };
             return Err(at_err(format!(
-                "switches to `{name}` as soon as {dwell_ms:.3} s after the last switch (an on-arrival point can end \
-                 after its hold_s): at least {PROFILE_MIN_DWELL_S} s between switches"
+                "switches to `{name}` as soon as {dwell_ms:.3} s after the last switch{why}: at least \
+                 {PROFILE_MIN_DWELL_S} s between switches"
             )));
         }
-        if last_switch.is_none_or(|(_, prev)| prev != k) {
-            last_switch = Some((t0, k));
+        if last_switch.is_none_or(|(_, prev, _)| prev != k) {
+            last_switch = Some((t0, k, i));
         }
         segment_profiles.push(Some(k));
     }

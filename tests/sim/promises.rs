@@ -187,8 +187,8 @@ fn a_profile_is_certified_on_its_own_and_switches_keep_their_dwell_even_on_arriv
         &dir,
         &["fly", "arrive.toml"],
         &[
-            "switches to `same` as soon as 0.500 s after the last switch",
-            "at least 2 s",
+            "switches to `same` as soon as 0.500 s after the last switch (an on-arrival point can end once its \
+             hold_s has passed): at least 2 s",
         ],
     );
     // A dwell just short of the limit is never printed as the limit.
