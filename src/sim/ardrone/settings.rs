@@ -1,0 +1,193 @@
+//! The emulated AR.Drone's settings: its vehicle, inner-loop limits, noise, and the faults it plays on
+//! request (`sim-drone`'s flags), with the emergency causes it can report.
+
+use crate::link::config::ConfigKey;
+use crate::link::navdata::StateBit;
+use crate::params::PhysicalParams;
+
+/// Settings of the emulated drone.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EmulatorConfig {
+    /// Mass and inertia (Table 1).
+    pub params: PhysicalParams,
+    /// `control:euler_angle_max`, rad.
+    pub euler_angle_max_rad: f64,
+    /// `control:control_vz_max`, mm/s.
+    pub control_vz_max_mmps: f64,
+    /// `control:control_yaw`, rad/s.
+    pub control_yaw_rad_s: f64,
+    /// `control:altitude_max`, mm.
+    pub altitude_max_mm: f64,
+    /// Tilt time constant of the onboard attitude loop, s.
+    pub tilt_time_constant_s: f64,
+    /// Time constant of the onboard vertical-speed loop, s.
+    pub vz_time_constant_s: f64,
+    /// Linear horizontal drag, 1/s.
+    pub drag_per_s: f64,
+    /// Altitude the take-off climbs to, m.
+    pub takeoff_altitude_m: f64,
+    /// Battery at start, percent.
+    pub battery_start_percent: f64,
+    /// The power model and the battery: the battery drains by the electrical energy drawn (the rotors'
+    /// power under the thrust flown, and the avionics' on the ground too).
+    pub power: crate::params::PowerParams,
+    /// Sonar noise (1 sigma), m.
+    pub sonar_noise_m: f64,
+    /// Body-velocity noise (1 sigma), m/s.
+    pub velocity_noise_mps: f64,
+    /// Random walk of the body-velocity bias (IMU drift), m/s per sqrt(s).
+    pub velocity_bias_walk: f64,
+    /// Pitch/roll measurement noise (1 sigma), rad.
+    pub attitude_noise_rad: f64,
+    /// Horizontal wind gust acceleration amplitude, m/s^2 (0: calm).
+    pub gust_mps2: f64,
+    /// Fault: the motors do not start (state bit 12), so the drone never takes off.
+    pub motor_fault: bool,
+    /// `control:outdoor`.
+    pub outdoor: bool,
+    /// `control:flight_without_shell`.
+    pub flight_without_shell: bool,
+    /// Fault: the drone boots in emergency with this cause.
+    pub boot_emergency: Option<EmergencyCause>,
+    /// Fault: a motor cuts out this long after take-off (emergency, state bit 22; the drone falls).
+    pub cutout_after_takeoff_s: Option<f64>,
+    /// Fault: the sonar goes deaf this long after boot (altitude frozen, state bit 21).
+    pub sonar_deaf_at_s: Option<f64>,
+    /// Emergency (state bit 19) when |pitch| or |roll| exceeds this, rad (a gust, a crash).
+    pub angle_limit_rad: f64,
+    /// Fault: the drone acknowledges this key's CONFIG but keeps its own value.
+    pub refuse_config: Option<ConfigKey>,
+    /// Where navdata goes when a second host writes to the navdata port.
+    pub navdata_client: NavdataClient,
+    /// Seed of all noise.
+    pub seed: u64,
+    /// Fault: the drone is already hovering at its take-off altitude when the station connects (in demo
+    /// mode, as a previous station left it).
+    #[serde(default)]
+    pub start_airborne: bool,
+    /// Fault: this long after take-off another controller lands the drone (as a phone's app would, with
+    /// its own REF): it lands, and a take-off REF after that takes it off again.
+    #[serde(default)]
+    pub landed_by_other_after_takeoff_s: Option<f64>,
+    /// Fault: this long after take-off the drone's software reboots in the air: bootstrap navdata from
+    /// sequence 1, its configuration back to the boot values, the motors still running (it hovers).
+    #[serde(default)]
+    pub reboot_after_takeoff_s: Option<f64>,
+}
+
+impl Default for EmulatorConfig {
+    fn default() -> Self {
+        Self {
+            params: PhysicalParams::default(),
+            euler_angle_max_rad: 0.2094,
+            control_vz_max_mmps: 700.0,
+            control_yaw_rad_s: 1.745,
+            altitude_max_mm: 3000.0,
+            tilt_time_constant_s: 0.1,
+            vz_time_constant_s: 1.0 / 1.4,
+            drag_per_s: 0.58,
+            takeoff_altitude_m: 1.0,
+            battery_start_percent: 100.0,
+            power: crate::params::PowerParams::default(),
+            sonar_noise_m: 0.003,
+            velocity_noise_mps: 0.005,
+            velocity_bias_walk: 0.00003,
+            attitude_noise_rad: 0.001,
+            gust_mps2: 0.0,
+            motor_fault: false,
+            outdoor: false,
+            flight_without_shell: false,
+            boot_emergency: None,
+            cutout_after_takeoff_s: None,
+            sonar_deaf_at_s: None,
+            angle_limit_rad: 60f64.to_radians(),
+            refuse_config: None,
+            navdata_client: NavdataClient::Latest,
+            seed: 1,
+            start_airborne: false,
+            landed_by_other_after_takeoff_s: None,
+            reboot_after_takeoff_s: None,
+        }
+    }
+}
+
+/// Why the emulated drone is in emergency: the state bit it raises with bit 31.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum EmergencyCause {
+    /// User emergency landing (bit 16).
+    User,
+    /// Motor cutout detected (bit 22).
+    Cutout,
+    /// Motors problem (bit 12).
+    Motors,
+    /// Angles out of range (bit 19).
+    Angles,
+    /// Too much wind (bit 20).
+    Wind,
+    /// Ultrasound deaf (bit 21).
+    Ultrasound,
+}
+
+impl EmergencyCause {
+    /// Every cause, as `sim-drone --boot-emergency` names them.
+    pub const ALL: [(&'static str, EmergencyCause); 6] = [
+        ("user", EmergencyCause::User),
+        ("cutout", EmergencyCause::Cutout),
+        ("motors", EmergencyCause::Motors),
+        ("angles", EmergencyCause::Angles),
+        ("wind", EmergencyCause::Wind),
+        ("ultrasound", EmergencyCause::Ultrasound),
+    ];
+
+    /// Its name, as `sim-drone --boot-emergency` takes it.
+    pub fn name(self) -> &'static str {
+        EmergencyCause::ALL
+            .iter()
+            .find(|(_, c)| *c == self)
+            .map_or("?", |(n, _)| n)
+    }
+
+    /// Its state bit.
+    pub fn bit(self) -> StateBit {
+        match self {
+            EmergencyCause::User => StateBit::UserEmergencyLanding,
+            EmergencyCause::Cutout => StateBit::CutoutDetected,
+            EmergencyCause::Motors => StateBit::MotorsProblem,
+            EmergencyCause::Angles => StateBit::AnglesOutOfRange,
+            EmergencyCause::Wind => StateBit::TooMuchWind,
+            EmergencyCause::Ultrasound => StateBit::UltrasoundDeaf,
+        }
+    }
+}
+
+impl std::str::FromStr for EmergencyCause {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        EmergencyCause::ALL
+            .iter()
+            .find(|(n, _)| *n == s.trim())
+            .map(|(_, c)| *c)
+            .ok_or_else(|| {
+                format!(
+                    "expected one of {}, got {s:?}",
+                    EmergencyCause::ALL.map(|(n, _)| n).join(", ")
+                )
+            })
+    }
+}
+
+/// Who the emulated drone streams navdata to.
+///
+/// The protocol notes say only that the drone answers to the address and port the request came from; the SDK
+/// and node-ar-drone each send one request per session and say nothing of a second client. The emulator
+/// follows the latest request by default, so that a station that restarts on a new port gets its stream
+/// back; a station never relies on it, since it ignores every datagram that is not from the drone's own
+/// navdata address.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum NavdataClient {
+    /// The host that wrote to the navdata port last (the default).
+    #[default]
+    Latest,
+    /// The first host that wrote to it; later requests from others are ignored.
+    First,
+}
