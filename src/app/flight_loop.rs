@@ -199,18 +199,12 @@ pub extern "C" fn land_at_exit() {
         return;
     };
     // Not eprintln!, which panics when stderr is gone: nothing here may unwind into the C library.
-    say(
-        "the station is ending with its flight loop still running (the display connection was lost?): landing a drone in the air first",
+    crate::errln!(
+        "the station is ending with its flight loop still running (the display connection was lost?): landing a drone in the air first"
     );
     if commands.send(Command::Quit).is_ok() {
         let _ = done.recv_timeout(Duration::from_secs(30));
     }
-}
-
-/// A line on stderr that never panics (`eprintln!` does when stderr is closed).
-fn say(line: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{line}");
 }
 
 impl FlightHandle {
@@ -589,9 +583,9 @@ impl Loop {
         );
         flight.land(now);
         // The window may be gone already: the terminal hears what happens (if it is gone too, the landing
-        // goes on: `say` never panics).
+        // goes on: `errln!` never panics).
         let drone = Connection::Drone(link.drone());
-        say(&format!("{drone}: {}", FlightEvent::StationClosing));
+        crate::errln!("{drone}: {}", FlightEvent::StationClosing);
         let until = now + Duration::from_secs(20);
         while !flight.on_ground() && link.now() < until {
             if let Some(rt) = &self.rt {
@@ -601,11 +595,11 @@ impl Loop {
             }
         }
         if flight.on_ground() {
-            say(&format!("{drone}: landed"));
+            crate::errln!("{drone}: landed");
         } else {
-            say(&format!(
+            crate::errln!(
                 "{drone}: still airborne 20 s after the landing command: land it by hand"
-            ));
+            );
         }
     }
 

@@ -37,7 +37,7 @@ pub struct CheckArgs {
     #[arg(long)]
     pub refly: bool,
     /// With `--refly`: the largest deviation allowed, in each signal's own unit (m for positions).
-    #[arg(long, value_parser = tolerance, requires = "refly")]
+    #[arg(long, value_parser = bound, requires = "refly")]
     pub tol_m: Option<f64>,
     /// With `--refly`, for a flight that cannot be re-flown exactly (a drone over UDP, the window): fly the
     /// same mission with the same gains on this model and compare the metrics side by side.
@@ -52,7 +52,7 @@ pub struct CheckArgs {
     pub against: Option<PathBuf>,
 }
 
-/// A bound or a time: a finite number >= 0 (NaN would make every comparison pass).
+/// A bound, a time or a tolerance: a finite number >= 0 (NaN would make every comparison pass).
 fn bound(s: &str) -> Result<f64, String> {
     let v: f64 = s
         .parse()
@@ -69,20 +69,6 @@ fn bound(s: &str) -> Result<f64, String> {
 
 /// `--tol-m` when none is given: bit-for-bit up to rounding.
 const DEFAULT_TOL_M: f64 = 1e-9;
-
-fn tolerance(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .parse()
-        .map_err(|_| format!("expected a tolerance, got `{s}`"))?;
-    if v.is_finite() && v >= 0.0 {
-        Ok(v)
-    } else {
-        Err(format!(
-            "expected a finite tolerance >= 0, got {}",
-            crate::text::number(v)
-        ))
-    }
-}
 
 /// Reads the recording, prints its metrics and checks the bounds (or re-flies it, or compares two).
 pub fn run(a: &CheckArgs) -> Result<(), Failure> {

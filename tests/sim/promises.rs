@@ -384,6 +384,25 @@ fn flags_mean_what_they_say_or_are_refused_with_the_reason() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A recording as another program (or a tamperer) could write it: these static texts, then ten ticks of
+/// pose, so that it reads as a flight that started.
+fn crafted_recording(path: &Path, statics: &[(&str, String)]) {
+    let rec = rerun::RecordingStreamBuilder::new("pvtol-station")
+        .save(path)
+        .unwrap();
+    for (entity, text) in statics {
+        rec.log_static(*entity, &rerun::TextDocument::new(text.as_str()))
+            .unwrap();
+    }
+    for k in 0..10 {
+        rec.set_time("time", rerun::TimeCell::from_duration_nanos(k * 5_000_000));
+        for e in pvtol_station::telemetry::schema::METRIC_INPUTS {
+            rec.log(e.path, &rerun::Scalars::single(0.0)).unwrap();
+        }
+    }
+    rec.flush_blocking().unwrap();
+}
+
 #[test]
 fn check_refuses_a_recording_cut_off_stopped_or_carrying_bad_gains() {
     let dir = scratch("promises-check");
@@ -410,30 +429,6 @@ fn check_refuses_a_recording_cut_off_stopped_or_carrying_bad_gains() {
     assert!(!err.contains("older"), "{err}");
     // A recording whose recording/info carries a NaN gain is not re-flown with it.
     let m = common::mission("hover.toml");
-    let mut info = pvtol_station::telemetry::info::FlightInfo::new(
-        &m,
-        &pvtol_station::control::default_gains(),
-        "a test",
-        pvtol_station::telemetry::info::ModelInfo::Ideal,
-    )
-    .to_toml()
-    .unwrap();
-    let k1 = info.find("k1 = ").unwrap();
-    let end = k1 + info[k1..].find('\n').unwrap();
-    info.replace_range(k1..end, "k1 = nan");
-    let rec = rerun::RecordingStreamBuilder::new("pvtol-station")
-        .save(dir.join("nan.rrd"))
-        .unwrap();
-    rec.log_static("recording/info", &rerun::TextDocument::new(info))
-        .unwrap();
-    rec.log_static("mission/text", &rerun::TextDocument::new(m.source.clone()))
-        .unwrap();
-    rec.flush_blocking().unwrap();
-    drop(rec);
-    let (code, _, err) = run_in(&dir, &["check", "nan.rrd", "--refly"]);
-    assert_eq!(code, Some(2), "{err}");
-    assert!(err.contains("expected a finite gain > 0, got NaN"), "{err}");
-    // A recording whose embedded mission would run for 30 million years is refused, never allocated for.
     let info = pvtol_station::telemetry::info::FlightInfo::new(
         &m,
         &pvtol_station::control::default_gains(),
@@ -442,29 +437,31 @@ fn check_refuses_a_recording_cut_off_stopped_or_carrying_bad_gains() {
     )
     .to_toml()
     .unwrap();
-    let rec = rerun::RecordingStreamBuilder::new("pvtol-station")
-        .save(dir.join("eon.rrd"))
-        .unwrap();
-    for (entity, text) in [
-        ("recording/info", info),
-        (
-            "mission/text",
-            "[[segment]]\nkind = \"hover\"\nz = 1.0\nduration_s = 1e15\n".into(),
-        ),
-        ("recording/end", "complete".into()),
-    ] {
-        rec.log_static(entity, &rerun::TextDocument::new(text))
-            .unwrap();
-    }
-    // A few ticks of pose, so that it reads as a flight that started.
-    for k in 0..10 {
-        rec.set_time("time", rerun::TimeCell::from_duration_nanos(k * 5_000_000));
-        for e in pvtol_station::telemetry::schema::METRIC_INPUTS {
-            rec.log(e.path, &rerun::Scalars::single(0.0)).unwrap();
-        }
-    }
-    rec.flush_blocking().unwrap();
-    drop(rec);
+    let k1 = info.find("k1 = ").unwrap();
+    let mut nan_info = info.clone();
+    nan_info.replace_range(k1..k1 + info[k1..].find('\n').unwrap(), "k1 = nan");
+    crafted_recording(
+        &dir.join("nan.rrd"),
+        &[
+            ("recording/info", nan_info),
+            ("mission/text", m.source.clone()),
+        ],
+    );
+    let (code, _, err) = run_in(&dir, &["check", "nan.rrd", "--refly"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("expected a finite gain > 0, got NaN"), "{err}");
+    // A recording whose embedded mission would run for 30 million years is refused, never allocated for.
+    crafted_recording(
+        &dir.join("eon.rrd"),
+        &[
+            ("recording/info", info),
+            (
+                "mission/text",
+                "[[segment]]\nkind = \"hover\"\nz = 1.0\nduration_s = 1e15\n".into(),
+            ),
+            ("recording/end", "complete".into()),
+        ],
+    );
     let (code, _, err) = run_in(&dir, &["check", "eon.rrd", "--refly"]);
     assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("expected at most 3600 s"), "{err}");
