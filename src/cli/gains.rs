@@ -59,8 +59,8 @@ pub struct TuneArgs {
     #[arg(long, default_value_t = 0)]
     pub jobs: usize,
     /// What to minimise, comma-separated, 2 to 4 of: arrival, overshoot, hold, tracking, tracking_max,
-    /// energy, peak_power, time (default: arrival,overshoot,energy for set-point missions,
-    /// tracking,energy for missions with a trajectory).
+    /// energy, peak_power, time, cross_track (default: arrival,overshoot,energy for set-point missions,
+    /// tracking,energy for missions with a trajectory; a 3-D mission adds cross_track before energy).
     #[arg(long, value_parser = parse_objectives)]
     pub objectives: Option<ObjectiveList>,
     /// The largest overshoot the `fast` profile may have, m.
@@ -113,9 +113,23 @@ pub struct DesignArgs {
     /// Free gain Kx2 (horizontal linear zone).
     #[arg(long, default_value_t = DesignInputs::default().kx2)]
     pub kx2: f64,
-    /// Design for (or check against) the vehicle of this mission's `[params]` instead of Table 1's.
+    /// Design for (or check against) the vehicle of this mission's `[params]` instead of Table 1's (and, for
+    /// the 3-D loops, its `[drone]`'s `control_yaw`).
     #[arg(long)]
     pub mission: Option<PathBuf>,
+    /// `gains design`: also design the 3-D loops `[y]`, `[phi]`, `[psi]` (cross-track, roll, yaw) for the
+    /// mission's `control_yaw` (else the AR.Drone's default), so that the file flies them as written.
+    #[arg(long)]
+    pub with_3d: bool,
+    /// Free gain Kp2 of the yaw loop (its linear-zone speed; with `--with-3d`).
+    #[arg(long, default_value_t = crate::control::heading::HeadingDesignInputs::default().kp2)]
+    pub kp2: f64,
+    /// Free gain Ky2 of the cross-track loop (with `--with-3d`).
+    #[arg(long, default_value_t = crate::control::heading::HeadingDesignInputs::default().ky2)]
+    pub ky2: f64,
+    /// Free gain Kf2 of the roll loop (with `--with-3d`).
+    #[arg(long, default_value_t = crate::control::heading::HeadingDesignInputs::default().kf2)]
+    pub kf2: f64,
 }
 
 impl DesignArgs {
@@ -144,6 +158,22 @@ impl DesignArgs {
             kz2: self.kz2,
             kt2: self.kt2,
             kx2: self.kx2,
+        }
+    }
+}
+
+impl DesignArgs {
+    /// The 3-D loops' design inputs: the mission's `control_yaw` (else the AR.Drone's default) and the free
+    /// gains given.
+    pub fn heading_inputs(
+        &self,
+        mission: Option<&Mission>,
+    ) -> crate::control::heading::HeadingDesignInputs {
+        crate::control::heading::HeadingDesignInputs {
+            kp2: self.kp2,
+            ky2: self.ky2,
+            kf2: self.kf2,
+            ..crate::control::heading::HeadingDesignInputs::for_control_yaw(control_yaw_of(mission))
         }
     }
 }
@@ -244,6 +274,9 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
     tune::record(&r, &m, &a.out_dir.join("tune.rrd"))
         .map_err(|e| Failure::new(ExitCode::System, format!("tune.rrd: {e}")))?;
     let failed = r.candidates.iter().filter(|c| c.failed.is_some()).count();
+    // Why the first of them failed: a failed candidate is scored as worse than any, and the operator should
+    // know why it could not fly.
+    let first_failure = r.candidates.iter().find_map(|c| c.failed.clone());
     let objectives: Vec<&str> = r.objectives.iter().map(|o| o.name()).collect();
     if a.json {
         let profiles: serde_json::Map<String, serde_json::Value> = r
@@ -268,6 +301,7 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
             "objectives": objectives,
             "candidates": r.candidates.len(),
             "failed": failed,
+            "first_failure": first_failure,
             "wall_time_s": wall_s,
             "search_s": r.search_s,
             "heldout_s": r.heldout_s,
@@ -291,6 +325,9 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
         r.front.len(),
         a.out_dir.display()
     );
+    if let Some(why) = &first_failure {
+        crate::outln!("  the first failed candidate: {why}");
+    }
     if r.baseline.heldout.is_some() {
         crate::outln!(
             "  the front and the profiles flown again on held-out seeds (gust x{}): {:.1} s",
@@ -354,13 +391,36 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
 fn design_gains(args: &DesignArgs, out: Option<&Path>) -> Result<(), Failure> {
     let (p, vehicle) = args.vehicle()?;
     let d = args.inputs(&p);
-    let g = design::design(&p, &d).map_err(bad_input)?;
+    let mut g = design::design(&p, &d).map_err(bad_input)?;
     let b = design::bounds(&p, &d);
+    let mut three_d = String::new();
+    if args.with_3d {
+        let mission = args.mission.as_deref().map(Mission::load).transpose()?;
+        let hd = args.heading_inputs(mission.as_ref());
+        let h =
+            crate::control::heading::design_heading(&p, &hd, d.theta_max_rad).map_err(bad_input)?;
+        let hb = crate::control::heading::heading_bounds(&p, &hd, d.theta_max_rad);
+        g = g.with_heading(Some(h));
+        three_d = format!(
+            "# 3-D loops: yaw model psidd = {} ({} u - psid) (control_yaw = {} rad/s), |psid|max = {} rad/s,\n\
+             # Kp2 = {}, Ky2 = {}, Kf2 = {}; bounds: B_y = {}, B_phi = {}, B_psi = {}.\n",
+            hd.yaw.a_per_s,
+            hd.yaw.b_rad_s,
+            hd.yaw.b_rad_s,
+            hd.psid_max_rad_s,
+            hd.kp2,
+            hd.ky2,
+            hd.kf2,
+            hb.b_y,
+            hb.b_phi,
+            hb.b_psi
+        );
+    }
     let text = format!(
         "# Gains of the section-3.4 design (pvtol-station gains design), for {vehicle}.\n\
          # Inputs: a = {}, theta_max = {} deg, |zddot_d|max = {} m/s^2, |xddot_d|max = {} m/s^2,\n\
          # |thetaddot_d|max = {} rad/s^2, Kz2 = {}, Kt2 = {}, Kx2 = {}.\n\
-         # Bounds: B_z = {}, B_t = {}, B_x = {}.\n{}",
+         # Bounds: B_z = {}, B_t = {}, B_x = {}.\n{three_d}{}",
         d.a,
         args.theta_max_deg,
         d.zddot_d_max,
@@ -392,15 +452,22 @@ fn check_gains(file: &Path, args: &DesignArgs) -> Result<(), Failure> {
         crate::outln!("  {}", c.describe());
     }
     let mission = args.mission.as_deref().map(Mission::load).transpose()?;
-    // The 3-D gains designed for this vehicle, tilt and the mission's `control_yaw`.
-    let h = crate::control::heading::heading_gains_for(
+    // The file's 3-D gains, else those designed for this vehicle, tilt and the mission's `control_yaw`.
+    let h = crate::control::heading::gains_for_flight(
+        &g,
         &p,
         control_yaw_of(mission.as_ref()),
         d.theta_max_rad,
     );
     let conditions: Vec<design::Condition> = conditions
         .into_iter()
-        .chain(print_3d_loops(&p, &d, mission.as_ref(), &h))
+        .chain(print_3d_loops(
+            &p,
+            &d,
+            mission.as_ref(),
+            &h,
+            g.heading().is_some(),
+        ))
         .collect();
     print_certificate(&g, &h, mission.as_ref())?;
     let violated: Vec<_> = conditions
@@ -437,14 +504,20 @@ fn print_3d_loops(
     d: &DesignInputs,
     mission: Option<&Mission>,
     h: &crate::control::HeadingGains,
+    from_file: bool,
 ) -> Vec<design::Condition> {
     use crate::control::heading;
     let control_yaw = control_yaw_of(mission);
     let hd = heading::HeadingDesignInputs::for_control_yaw(control_yaw);
     let b = heading::heading_bounds(p, &hd, d.theta_max_rad);
     crate::outln!(
-        "3-D loops (their design: yaw model psidd = {} ({} u - psid), control_yaw = {} rad/s, |psid|max = {} \
+        "3-D loops ({}; yaw model psidd = {} ({} u - psid), control_yaw = {} rad/s, |psid|max = {} \
          rad/s; B_y = {:.4}, B_phi = {:.4}, B_psi = {:.4}):",
+        if from_file {
+            "the file's [y], [phi], [psi]"
+        } else {
+            "not in the file: designed for the drone at take-off"
+        },
         hd.yaw.a_per_s,
         hd.yaw.b_rad_s,
         control_yaw,
@@ -484,12 +557,21 @@ fn print_certificate(
         return Ok(());
     };
     let profiles = crate::runner::load_profiles(m).map_err(|e| bad_input(e.to_string()))?;
-    let mut sets: Vec<(String, Gains)> = vec![("these gains".into(), *g)];
-    sets.extend(m.profiles.iter().map(|(n, _)| n.clone()).zip(profiles));
-    for (i, (na, a)) in sets.iter().enumerate() {
-        for (nb, b) in sets.iter().skip(i + 1) {
-            let mu = mu_between((a, h), (b, h)).max(mu_between((b, h), (a, h)));
-            let l = l0.min(lambda0(a, h)).min(lambda0(b, h));
+    // Each set with its own 3-D loops where its file sets them, else this file's (a profile switch changes
+    // only what the profile's file sets).
+    let mut sets: Vec<(String, Gains, crate::control::HeadingGains)> =
+        vec![("these gains".into(), *g, *h)];
+    sets.extend(
+        m.profiles
+            .iter()
+            .map(|(n, _)| n.clone())
+            .zip(profiles)
+            .map(|(n, p)| (n, p, p.heading().unwrap_or(*h))),
+    );
+    for (i, (na, a, ha)) in sets.iter().enumerate() {
+        for (nb, b, hb) in sets.iter().skip(i + 1) {
+            let mu = mu_between((a, ha), (b, hb)).max(mu_between((b, hb), (a, ha)));
+            let l = l0.min(lambda0(a, ha)).min(lambda0(b, hb));
             let tau = dwell_time_bound_s(mu, l);
             let verdict = if tau <= crate::mission::PROFILE_MIN_DWELL_S {
                 "held by"

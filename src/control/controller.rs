@@ -208,8 +208,8 @@ impl Controller {
             yaw_bias_rad_s: 0.0,
             prev_psid: None,
         };
-        c.set_gains(gains);
         c.set_heading_gains(c.heading);
+        c.set_gains(gains);
         c
     }
 
@@ -257,8 +257,11 @@ impl Controller {
         &self.gains
     }
 
-    /// Replaces the gains; they take effect at the next tick.
+    /// Replaces the gains, and the 3-D loops' where `gains` sets them; they take effect at the next tick.
     pub fn set_gains(&mut self, gains: Gains) {
+        if let Some(h) = gains.heading() {
+            self.set_heading_gains(h);
+        }
         self.gains = gains;
         let a = lyapunov::x_error_matrix(&gains.x);
         self.p_x = lyapunov::solve_lyapunov(&a).unwrap_or_else(Matrix2::identity);

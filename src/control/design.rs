@@ -159,15 +159,7 @@ pub fn design_within(
     fractions: [f64; 3],
 ) -> Result<Gains, String> {
     d.validate()?;
-    if let Some(f) = fractions
-        .iter()
-        .find(|f| !(f.is_finite() && **f > 0.0 && **f <= 1.0))
-    {
-        return Err(format!(
-            "a bound fraction must be in (0, 1], got {}",
-            crate::text::number(*f)
-        ));
-    }
+    check_fractions(&fractions)?;
     let [fz, ft, fx] = fractions;
     let b = bounds(p, d);
     for (name, v) in [("B_z", b.b_z), ("B_t", b.b_t), ("B_x", b.b_x)] {
@@ -181,7 +173,7 @@ pub fn design_within(
     let z = design_loop(fz * b.b_z, d.kz2, LoopForm::Tanh);
     let theta = design_loop(ft * b.b_t, d.kt2, LoopForm::Tanh);
     let x = design_loop(fx * b.b_x, d.kx2, LoopForm::Horizontal);
-    let g = Gains { z, theta, x };
+    let g = Gains::planar(z, theta, x);
     // Inputs at the edge of the floats (a bound of 1e308) overflow the closed form.
     g.validate().map_err(|(k, why)| {
         format!(
@@ -193,6 +185,20 @@ pub fn design_within(
         )
     })?;
     Ok(g)
+}
+
+/// Each bound fraction of [`design_within`] (and of the 3-D loops' design) must be in (0, 1].
+pub(crate) fn check_fractions(fractions: &[f64]) -> Result<(), String> {
+    match fractions
+        .iter()
+        .find(|f| !(f.is_finite() && **f > 0.0 && **f <= 1.0))
+    {
+        Some(f) => Err(format!(
+            "a bound fraction must be in (0, 1], got {}",
+            crate::text::number(*f)
+        )),
+        None => Ok(()),
+    }
 }
 
 /// Whether a condition is an equality (a design choice: damping) or a bound (no actuator saturation).

@@ -1,9 +1,12 @@
-//! The twelve K gains of the controller, one table per loop, and their TOML form.
+//! The twelve K gains of the controller, one table per loop, and their TOML form; a 3-D flight's gains file
+//! may add the three 3-D loops (`[y]`, `[phi]`, `[psi]`: cross-track, roll and yaw, all three or none),
+//! which otherwise are designed for the drone's `control_yaw` at take-off.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::heading::HeadingGains;
 use crate::files::{FileError, Source};
 
 /// The default gain set: the output of `gains design` with its defaults (the suite checks that it still is).
@@ -51,7 +54,8 @@ impl LoopGains {
     }
 }
 
-/// The controller's gains: `[z]` (eqs. 7-8), `[theta]` (eqs. 12-13) and `[x]` (eq. 18).
+/// The controller's gains: `[z]` (eqs. 7-8), `[theta]` (eqs. 12-13) and `[x]` (eq. 18), and optionally a
+/// 3-D flight's `[y]`, `[phi]` and `[psi]` ([`HeadingGains`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Gains {
@@ -61,35 +65,90 @@ pub struct Gains {
     pub theta: LoopGains,
     /// Horizontal loop, eq. 18.
     pub x: LoopGains,
+    /// Cross-track loop (eq. 18's form), if the file sets the 3-D loops.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<LoopGains>,
+    /// Roll loop (eq. 13's form), if the file sets the 3-D loops.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phi: Option<LoopGains>,
+    /// Yaw loop (eq. 9's form), if the file sets the 3-D loops.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub psi: Option<LoopGains>,
 }
 
-/// The three loops, in file order.
+/// The three XZ loops, in file order.
 pub const LOOPS: [&str; 3] = ["z", "theta", "x"];
 
+/// The 3-D loops a gains file may add, in file order.
+pub const HEADING_LOOPS: [&str; 3] = ["y", "phi", "psi"];
+
 impl Gains {
-    /// The gains of the loop named `z`, `theta` or `x`.
+    /// The XZ gains `z`, `theta`, `x`, without 3-D loops.
+    pub fn planar(z: LoopGains, theta: LoopGains, x: LoopGains) -> Self {
+        Self {
+            z,
+            theta,
+            x,
+            y: None,
+            phi: None,
+            psi: None,
+        }
+    }
+
+    /// The 3-D loops' gains, if all three are set.
+    pub fn heading(&self) -> Option<HeadingGains> {
+        Some(HeadingGains {
+            y: self.y?,
+            phi: self.phi?,
+            psi: self.psi?,
+        })
+    }
+
+    /// These gains with the 3-D loops `h` (or without any).
+    pub fn with_heading(mut self, h: Option<HeadingGains>) -> Self {
+        self.y = h.map(|h| h.y);
+        self.phi = h.map(|h| h.phi);
+        self.psi = h.map(|h| h.psi);
+        self
+    }
+
+    /// The gains of the loop named `z`, `theta`, `x`, or (when set) `y`, `phi`, `psi`.
     pub fn loop_gains(&self, name: &str) -> Option<&LoopGains> {
         match name {
             "z" => Some(&self.z),
             "theta" => Some(&self.theta),
             "x" => Some(&self.x),
+            "y" => self.y.as_ref(),
+            "phi" => self.phi.as_ref(),
+            "psi" => self.psi.as_ref(),
             _ => None,
         }
     }
 
-    /// Mutable gains of the loop named `z`, `theta` or `x`.
+    /// Mutable gains of the loop named as in [`Self::loop_gains`].
     pub fn loop_gains_mut(&mut self, name: &str) -> Option<&mut LoopGains> {
         match name {
             "z" => Some(&mut self.z),
             "theta" => Some(&mut self.theta),
             "x" => Some(&mut self.x),
+            "y" => self.y.as_mut(),
+            "phi" => self.phi.as_mut(),
+            "psi" => self.psi.as_mut(),
             _ => None,
         }
     }
 
-    /// All twelve gains as `(loop, index, value)`, e.g. `("z", 1, Kz1)`.
+    /// The loops set, in file order: the three XZ loops, then the 3-D loops that are set.
+    pub fn loops(&self) -> impl Iterator<Item = &'static str> + '_ {
+        LOOPS
+            .into_iter()
+            .chain(HEADING_LOOPS)
+            .filter(move |l| self.loop_gains(l).is_some())
+    }
+
+    /// Every gain set as `(loop, index, value)`, e.g. `("z", 1, Kz1)`: twelve, or 24 with the 3-D loops.
     pub fn iter(&self) -> impl Iterator<Item = (&'static str, usize, f64)> + '_ {
-        LOOPS.into_iter().flat_map(move |l| {
+        self.loops().flat_map(move |l| {
             let g = self
                 .loop_gains(l)
                 .map(LoopGains::as_array)
@@ -125,9 +184,33 @@ impl Gains {
     }
 
     /// Parses and validates gains from TOML text; a gain that is not finite and positive is an error at its
-    /// line.
+    /// line, and so are 3-D loops set only in part.
     pub fn from_source(src: &Source) -> Result<Self, FileError> {
         let g: Gains = src.parse()?;
+        let set: Vec<&str> = HEADING_LOOPS
+            .into_iter()
+            .filter(|l| g.loop_gains(l).is_some())
+            .collect();
+        if !set.is_empty() && set.len() < HEADING_LOOPS.len() {
+            let missing: Vec<String> = HEADING_LOOPS
+                .into_iter()
+                .filter(|l| !set.contains(l))
+                .map(|l| format!("[{l}]"))
+                .collect();
+            return Err(src.error(
+                src.locate_key(None, set[0]),
+                format!(
+                    "[{}] sets a 3-D loop, but {} missing: expected all three of [y], [phi], [psi] \
+                     (cross-track, roll, yaw) or none (then they are designed for the drone's control_yaw)",
+                    set[0],
+                    if missing.len() == 1 {
+                        format!("{} is", missing[0])
+                    } else {
+                        format!("{} are", missing.join(" and "))
+                    }
+                ),
+            ));
+        }
         for (l, i, v) in g.iter() {
             if !v.is_finite() || v <= 0.0 {
                 let key = format!("k{i}");

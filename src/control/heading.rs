@@ -11,7 +11,7 @@ use nalgebra::Matrix2;
 use serde::{Deserialize, Serialize};
 
 use super::design::{Condition, LoopForm, check_loop, design_loop};
-use super::gains::LoopGains;
+use super::gains::{Gains, LoopGains};
 use super::{laws, lyapunov};
 use crate::params::PhysicalParams;
 
@@ -158,6 +158,17 @@ pub fn design_heading(
     d: &HeadingDesignInputs,
     tilt_max_rad: f64,
 ) -> Result<HeadingGains, String> {
+    design_heading_within(p, d, tilt_max_rad, [1.0; 3])
+}
+
+/// Section 3.4 for the 3-D loops with each loop's `K1 + K3` at a fraction of its bound (y, phi, psi; each in
+/// (0, 1]), as [`super::design::design_within`] for the XZ loops: every such set meets [`check_heading`].
+pub fn design_heading_within(
+    p: &PhysicalParams,
+    d: &HeadingDesignInputs,
+    tilt_max_rad: f64,
+    fractions: [f64; 3],
+) -> Result<HeadingGains, String> {
     let b = heading_bounds(p, d, tilt_max_rad);
     for (name, v) in [("B_y", b.b_y), ("B_phi", b.b_phi), ("B_psi", b.b_psi)] {
         if !(v.is_finite() && v > 0.0) {
@@ -176,14 +187,16 @@ pub fn design_heading(
             ));
         }
     }
+    super::design::check_fractions(&fractions)?;
+    let [fy, fphi, fpsi] = fractions;
     // The roll loop is designed on the pitch loop's bound where that is the smaller (Ixx < Iyy on the
     // AR.Drone): it then asks the drone's symmetric attitude loops for what the pitch loop asks, and its own
     // bound B_phi holds with room.
     let b_t = p.tau_max_nm() / p.iyy_kgm2;
     Ok(HeadingGains {
-        y: design_loop(b.b_y, d.ky2, LoopForm::Horizontal),
-        phi: design_loop(b.b_phi.min(b_t), d.kf2, LoopForm::Tanh),
-        psi: design_loop(b.b_psi, d.kp2, LoopForm::Tanh),
+        y: design_loop(fy * b.b_y, d.ky2, LoopForm::Horizontal),
+        phi: design_loop(fphi * b.b_phi.min(b_t), d.kf2, LoopForm::Tanh),
+        psi: design_loop(fpsi * b.b_psi, d.kp2, LoopForm::Tanh),
     })
 }
 
@@ -214,11 +227,30 @@ pub fn heading_gains_for(
     .unwrap_or_else(|_| default_heading_gains())
 }
 
-/// The 3-D gains a flight of mission `m` flies: [`heading_gains_for`] its vehicle, its `[drone]`'s
-/// `control_yaw` and its tilt bound (the one place the ideal flights, the metrics' certificate and the
-/// window's panel take them from; a link flight with another drone profile designs for that profile's).
-pub fn gains_for_mission(m: &crate::mission::Mission) -> HeadingGains {
-    heading_gains_for(&m.params, m.drone.control_yaw, m.control.theta_max_rad())
+/// The 3-D gains a flight with `gains` flies on a drone whose full yaw command turns at `control_yaw_rad_s`:
+/// the gains file's `[y]`, `[phi]`, `[psi]` where it sets them, else [`heading_gains_for`] the vehicle, that
+/// `control_yaw` and the tilt bound.
+pub fn gains_for_flight(
+    gains: &Gains,
+    p: &PhysicalParams,
+    control_yaw_rad_s: f64,
+    tilt_max_rad: f64,
+) -> HeadingGains {
+    gains
+        .heading()
+        .unwrap_or_else(|| heading_gains_for(p, control_yaw_rad_s, tilt_max_rad))
+}
+
+/// The 3-D gains a flight of mission `m` with `gains` flies: [`gains_for_flight`] for its vehicle, its
+/// `[drone]`'s `control_yaw` and its tilt bound (the one place the ideal flights, the metrics' certificate and
+/// the window's panel take them from; a link flight with another drone profile designs for that profile's).
+pub fn gains_for_mission(m: &crate::mission::Mission, gains: &Gains) -> HeadingGains {
+    gains_for_flight(
+        gains,
+        &m.params,
+        m.drone.control_yaw,
+        m.control.theta_max_rad(),
+    )
 }
 
 /// Every section-3.4 condition on the 3-D loops.

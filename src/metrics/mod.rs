@@ -121,7 +121,10 @@ pub struct Summary {
 /// The decay rate lambda0 of mission `m` flown with `gains` and its 3-D gains
 /// ([`crate::control::heading::gains_for_mission`]), for the dwell-time bound.
 pub fn lambda0_for(m: &crate::mission::Mission, gains: &crate::control::Gains) -> f64 {
-    crate::control::certificate::lambda0(gains, &crate::control::heading::gains_for_mission(m))
+    crate::control::certificate::lambda0(
+        gains,
+        &crate::control::heading::gains_for_mission(m, gains),
+    )
 }
 
 /// Accumulates [`MetricSample`]s into a [`Summary`].
@@ -188,8 +191,12 @@ impl MetricsAccumulator {
     /// Adds one tick.
     pub fn add(&mut self, s: MetricSample) {
         if self.spatial {
-            self.set_points
-                .add_3d(s.t_ns, (s.x_d, s.z_d, s.y_d), (s.x, s.z, s.y));
+            self.set_points.add_3d(
+                s.t_ns,
+                (s.x_d, s.z_d, s.y_d),
+                (s.x, s.z, s.y),
+                s.switch.align,
+            );
         } else {
             self.set_points.add(s.t_ns, (s.x_d, s.z_d), (s.x, s.z));
         }

@@ -13,6 +13,10 @@
 //!   at the approach's start to the point (0 if the drone never passes the point; none for a point
 //!   already under the drone, closer than 1 mm);
 //! - hold error: the RMS of `e` from the arrival to the run's end.
+//!
+//! In a 3-D flight the ticks in ALIGN (the supervisor turning the drone towards the next point, the
+//! reference's position held) are the next point's approach, not a set-point of their own: a corner's hold is
+//! its hold, and the turn after it counts in the next corner's arrival time, as an operator waits for it.
 
 use serde::Serialize;
 
@@ -49,6 +53,8 @@ struct Tick {
     /// (x, z, y).
     reference: (f64, f64, f64),
     pos: (f64, f64, f64),
+    /// In ALIGN: part of the next point's approach whatever the reference's distance.
+    turning: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -148,21 +154,35 @@ impl SetPoints {
 
     /// Adds one tick: the reference (x_d, z_d) and the position (x, z).
     pub fn add(&mut self, t_ns: i64, reference: (f64, f64), pos: (f64, f64)) {
-        self.add_3d(t_ns, (reference.0, reference.1, 0.0), (pos.0, pos.1, 0.0));
+        self.add_3d(
+            t_ns,
+            (reference.0, reference.1, 0.0),
+            (pos.0, pos.1, 0.0),
+            false,
+        );
     }
 
-    /// Adds one tick of a 3-D flight: the reference (x_d, z_d, y_d) and the position (x, z, y).
-    pub fn add_3d(&mut self, t_ns: i64, reference: (f64, f64, f64), pos: (f64, f64, f64)) {
+    /// Adds one tick of a 3-D flight: the reference (x_d, z_d, y_d), the position (x, z, y) and whether the
+    /// supervisor was turning (ALIGN: the tick belongs to the next point's approach).
+    pub fn add_3d(
+        &mut self,
+        t_ns: i64,
+        reference: (f64, f64, f64),
+        pos: (f64, f64, f64),
+        turning: bool,
+    ) {
         let tick = Tick {
             t_ns,
             reference,
             pos,
+            turning,
         };
-        let same = self.prev.is_some_and(|p| {
-            p.reference.0.to_bits() == reference.0.to_bits()
-                && p.reference.1.to_bits() == reference.1.to_bits()
-                && p.reference.2.to_bits() == reference.2.to_bits()
-        });
+        let same = !turning
+            && self.prev.is_some_and(|p| {
+                p.reference.0.to_bits() == reference.0.to_bits()
+                    && p.reference.1.to_bits() == reference.1.to_bits()
+                    && p.reference.2.to_bits() == reference.2.to_bits()
+            });
         if same {
             if self.run.is_none() {
                 self.open_run();
@@ -195,9 +215,11 @@ impl SetPoints {
                 .hypot(t.reference.2 - target.2)
         };
         // Back from the run while the reference's distance to the point does not shrink going back in time
-        // (it never grew going forward).
+        // (it never grew going forward), and through a turn (ALIGN) before the move.
         let mut k = self.stretch.len() - 1;
-        while k > 0 && dist(&self.stretch[k - 1]) >= dist(&self.stretch[k]) {
+        while k > 0
+            && (self.stretch[k - 1].turning || dist(&self.stretch[k - 1]) >= dist(&self.stretch[k]))
+        {
             k -= 1;
         }
         let go = self.stretch[k];
@@ -370,5 +392,48 @@ mod tests {
         let t = SetPointTotals::of(&p);
         assert_eq!(t.points_missed, 1);
         assert!((t.arrival_time_s - p[1].span_s).abs() < 1e-12, "{t:?}");
+    }
+
+    #[test]
+    fn a_turn_in_align_is_the_next_points_approach_not_a_point_of_its_own() {
+        // 0-2 s on (0, 1, 0); 2-5 s turning there (ALIGN); 5-6 s a move to (1, 1, 1); then 3 s held there.
+        let mut sp = SetPoints::new(0.05);
+        for k in 0..=1800 {
+            let t = k as f64 * 0.005;
+            let (reference, turning) = if t < 2.0 {
+                ((0.0, 1.0, 0.0), false)
+            } else if t < 5.0 {
+                // The held position computed another way: a last-bit difference, as the supervisor's is.
+                ((1e-12, 1.0, 0.0), true)
+            } else if t < 6.0 {
+                ((t - 5.0, 1.0, t - 5.0), false)
+            } else {
+                ((1.0, 1.0, 1.0), false)
+            };
+            sp.add_3d(k * 5_000_000, reference, reference, turning);
+        }
+        let p = sp.points();
+        assert_eq!(p.len(), 2, "{p:?}");
+        // The second point's approach starts when the turn starts: its arrival counts the turn and the move.
+        assert!((p[1].approach_start_s - 2.0).abs() < 0.01, "{:?}", p[1]);
+        assert!((p[1].arrival_s - 4.0).abs() < 0.01, "{:?}", p[1]);
+        // The first point's hold ends where the turn begins.
+        assert!((p[0].held_s - 2.0).abs() < 0.01, "{:?}", p[0]);
+        // Not turning, the same ticks make the turn's hold a point of its own.
+        let mut sp = SetPoints::new(0.05);
+        for k in 0..=1800 {
+            let t = k as f64 * 0.005;
+            let r = if t < 2.0 {
+                (0.0, 1.0, 0.0)
+            } else if t < 5.0 {
+                (1e-12, 1.0, 0.0)
+            } else if t < 6.0 {
+                (t - 5.0, 1.0, t - 5.0)
+            } else {
+                (1.0, 1.0, 1.0)
+            };
+            sp.add_3d(k * 5_000_000, r, r, false);
+        }
+        assert_eq!(sp.points().len(), 3);
     }
 }

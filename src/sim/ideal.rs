@@ -38,7 +38,7 @@ impl IdealFlight {
     /// A flight starting from a given state.
     pub fn with_state(mission: &Mission, gains: Gains, state: State) -> Self {
         let mut controller = Controller::new(gains, mission.params, mission.control);
-        controller.set_heading_gains(crate::control::heading::gains_for_mission(mission));
+        controller.set_heading_gains(crate::control::heading::gains_for_mission(mission, &gains));
         let period_ns = mission.control.control_period_ns();
         let last_tick = ((mission.duration_s() * 1e9) / period_ns as f64).round() as u64;
         Self {

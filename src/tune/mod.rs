@@ -7,7 +7,11 @@
 //! ranges) and, per loop, the fraction of its saturation bound that `K1 + K3` takes (`design_within`); the
 //! other gains follow the critical-damping equalities, so every candidate passes `gains check` (each is
 //! checked, and a failure is an error, not a score). The pitch bound theta_max stays the mission's: a gains
-//! file cannot carry it, and the bounds are certified for the theta_max flown.
+//! file cannot carry it, and the bounds are certified for the theta_max flown. On a 3-D mission (one with
+//! `[switching]`) a candidate has four numbers more, the 3-D loops' ([`RANGES_3D`]): the free gains Ky2
+//! (cross-track) and Kp2 (yaw) and their bound fractions, designed by section 3.4 for the mission's
+//! `control_yaw`; the roll loop follows the pitch loop's choices (Kf2 = Kt2, the same fraction), as the
+//! drone's attitude loops are symmetric. The candidate's gains file then carries `[y]`, `[phi]`, `[psi]`.
 //!
 //! The search is CMA-ES (the `cmaes` crate) on weighted sums of the objectives, each normalized by the
 //! shipped gains' score: one run per weight vector (each objective alone, then all together), every
@@ -102,11 +106,46 @@ pub const RANGES: [(&str, f64, f64); 6] = [
     ("fraction_x", 0.2, 1.0),
 ];
 
+/// The 3-D loops' ranges searched on a 3-D mission, after [`RANGES`]: Ky2, Kp2 (log scale), then the
+/// cross-track and yaw loops' bound fractions.
+pub const RANGES_3D: [(&str, f64, f64); 4] = [
+    ("ky2", 0.2, 4.0),
+    ("kp2", 0.5, 16.0),
+    ("fraction_y", 0.2, 1.0),
+    ("fraction_psi", 0.2, 1.0),
+];
+
+/// Whether a tune of mission `m` searches the 3-D loops too (a mission with `[switching]`).
+pub fn searches_3d(m: &Mission) -> bool {
+    m.switching.is_some()
+}
+
+/// The ranges searched for mission `m`: [`RANGES`], and [`RANGES_3D`] on a 3-D mission.
+pub fn ranges(m: &Mission) -> Vec<(&'static str, f64, f64)> {
+    let mut r = RANGES.to_vec();
+    if searches_3d(m) {
+        r.extend(RANGES_3D);
+    }
+    r
+}
+
+/// The gains a tune of mission `m` measures the candidates against: the shipped gains, with the 3-D loops a
+/// flight of `m` designs for itself written out on a 3-D mission (so that every row carries the same gains).
+pub fn shipped_gains(m: &Mission) -> Gains {
+    let g = default_gains();
+    if searches_3d(m) {
+        g.with_heading(Some(crate::control::heading::gains_for_mission(m, &g)))
+    } else {
+        g
+    }
+}
+
 /// One candidate gain set and how it flew.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Candidate {
-    /// Kz2, Kt2, Kx2 and the three bound fractions.
-    pub inputs: [f64; 6],
+    /// The design inputs searched, in the order of [`ranges`]: Kz2, Kt2, Kx2 and the three bound fractions,
+    /// then on a 3-D mission Ky2, Kp2 and their fractions.
+    pub inputs: Vec<f64>,
     /// The gains.
     #[serde(skip)]
     pub gains: Gains,
@@ -139,6 +178,8 @@ pub struct Profile {
 /// What a tune found.
 #[derive(Debug, Clone)]
 pub struct TuneResult {
+    /// The design inputs searched, as [`ranges`] for the mission (name, low, high).
+    pub ranges: Vec<(&'static str, f64, f64)>,
     /// The objectives minimised.
     pub objectives: Vec<Objective>,
     /// The shipped gains, flown the same way.
@@ -170,17 +211,21 @@ impl TuneResult {
     }
 }
 
-/// The design inputs and gains of a point of the unit cube.
-pub fn candidate_gains(m: &Mission, x: &[f64]) -> Result<(DesignInputs, [f64; 6], Gains), String> {
-    let mut v = [0.0; 6];
-    for (k, (_, lo, hi)) in RANGES.iter().enumerate() {
-        let u = x.get(k).copied().unwrap_or(0.5).clamp(0.0, 1.0);
-        v[k] = if k < 3 {
-            (lo.ln() + u * (hi.ln() - lo.ln())).exp()
-        } else {
-            lo + u * (hi - lo)
-        };
-    }
+/// The design inputs and gains of a point of the unit cube (of [`ranges`]'s dimension for `m`).
+pub fn candidate_gains(m: &Mission, x: &[f64]) -> Result<(DesignInputs, Vec<f64>, Gains), String> {
+    let v: Vec<f64> = ranges(m)
+        .iter()
+        .enumerate()
+        .map(|(k, (name, lo, hi))| {
+            let u = x.get(k).copied().unwrap_or(0.5).clamp(0.0, 1.0);
+            // The free gains on a log scale, the fractions linear.
+            if name.starts_with('k') {
+                (lo.ln() + u * (hi.ln() - lo.ln())).exp()
+            } else {
+                lo + u * (hi - lo)
+            }
+        })
+        .collect();
     let d = DesignInputs {
         a: m.params.thrust_to_weight,
         theta_max_rad: m.control.theta_max_rad(),
@@ -189,13 +234,34 @@ pub fn candidate_gains(m: &Mission, x: &[f64]) -> Result<(DesignInputs, [f64; 6]
         kx2: v[2],
         ..DesignInputs::default()
     };
-    let g = design::design_within(&m.params, &d, [v[3], v[4], v[5]])?;
+    let mut g = design::design_within(&m.params, &d, [v[3], v[4], v[5]])?;
     // Certified by construction; checked all the same.
     if let Some(c) = design::check(&g, &m.params, &d)
         .into_iter()
         .find(|c| !c.holds())
     {
         return Err(format!("candidate fails section 3.4: {}", c.describe()));
+    }
+    if searches_3d(m) {
+        use crate::control::heading;
+        let hd = heading::HeadingDesignInputs {
+            ky2: v[6],
+            kp2: v[7],
+            kf2: d.kt2,
+            ..heading::HeadingDesignInputs::for_control_yaw(m.drone.control_yaw)
+        };
+        let tilt = m.control.theta_max_rad();
+        let h = heading::design_heading_within(&m.params, &hd, tilt, [v[8], v[4], v[9]])?;
+        if let Some(c) = heading::check_heading(&h, &m.params, &hd, tilt)
+            .into_iter()
+            .find(|c| !c.holds())
+        {
+            return Err(format!(
+                "candidate fails section 3.4 (3-D loops): {}",
+                c.describe()
+            ));
+        }
+        g = g.with_heading(Some(h));
     }
     Ok((d, v, g))
 }
@@ -338,7 +404,14 @@ fn run(
     cancel: &AtomicBool,
 ) -> Result<TuneResult, String> {
     let objectives = s.objectives.for_mission(m);
-    let shipped = default_gains();
+    if objectives.contains(&Objective::CrossTrack) && !searches_3d(m) {
+        return Err(
+            "objective `cross_track` needs a 3-D mission (one with `[switching]`): a planar flight has no \
+             cross-track error"
+                .into(),
+        );
+    }
+    let shipped = shipped_gains(m);
     let (mean, worst) = score(m, shipped, s).map_err(|e| format!("the shipped gains: {e}"))?;
     if let Some(o) = objectives.iter().find(|o| !o.of(&mean).is_finite()) {
         return Err(format!(
@@ -352,7 +425,7 @@ fn run(
         ));
     }
     let baseline = Candidate {
-        inputs: [f64::NAN; 6],
+        inputs: vec![f64::NAN; ranges(m).len()],
         gains: shipped,
         mean,
         worst,
@@ -365,6 +438,7 @@ fn run(
     let candidates = search(m, s, &objectives, &norm, progress, cancel)?;
     let search_s = started.elapsed().as_secs_f64();
     let mut r = choose_profiles(baseline.clone(), candidates, &objectives, s.overshoot_cap_m)?;
+    r.ranges = ranges(m);
     r.search_s = search_s;
     r.hypervolume = normalised_hypervolume(
         r.front.iter().map(|&i| &r.candidates[i].mean),
@@ -404,7 +478,7 @@ fn run(
         let started = std::time::Instant::now();
         let mut rng = crate::sim::rng::Rng::new(s.seed.wrapping_mul(0x5851_F42D_4C95_7F2D));
         let points: Vec<Vec<f64>> = (0..r.candidates.len().max(1))
-            .map(|_| (0..RANGES.len()).map(|_| rng.uniform()).collect())
+            .map(|_| (0..ranges(m).len()).map(|_| rng.uniform()).collect())
             .collect();
         use rayon::prelude::*;
         let random: Vec<Candidate> = points
@@ -490,7 +564,7 @@ fn search(
             progress(flown.fetch_add(1, Ordering::Relaxed) + 1);
             j + 10.0 * outside
         };
-        let mut state = cmaes::CMAESOptions::new(vec![0.5; RANGES.len()], 0.25)
+        let mut state = cmaes::CMAESOptions::new(vec![0.5; ranges(m).len()], 0.25)
             .population_size(population)
             .max_generations(generations)
             .seed(s.seed.wrapping_mul(31).wrapping_add(r as u64))
@@ -619,6 +693,7 @@ fn choose_profiles(
         verdict: String::new(),
     });
     Ok(TuneResult {
+        ranges: Vec::new(),
         objectives: objectives.to_vec(),
         baseline,
         candidates,

@@ -26,6 +26,8 @@ pub struct Scores {
     pub hold_m: f64,
     /// Set-points never reached.
     pub missed: f64,
+    /// A 3-D flight: the RMS cross-track error after the settle time, m (0 on a planar flight).
+    pub cross_track_m: f64,
 }
 
 impl Scores {
@@ -43,6 +45,7 @@ impl Scores {
             overshoot_m: t.max_overshoot_m,
             hold_m: t.hold_rms_m,
             missed: t.points_missed as f64,
+            cross_track_m: s.switching.cross_track_rms_m,
         }
     }
 
@@ -67,6 +70,7 @@ impl Scores {
             overshoot_m: get(|s| s.overshoot_m),
             hold_m: get(|s| s.hold_m),
             missed: get(|s| s.missed),
+            cross_track_m: get(|s| s.cross_track_m),
         }
     }
 
@@ -83,6 +87,7 @@ impl Scores {
             overshoot_m: f64::INFINITY,
             hold_m: f64::INFINITY,
             missed: f64::INFINITY,
+            cross_track_m: f64::INFINITY,
         }
     }
 
@@ -112,11 +117,13 @@ pub enum Objective {
     PeakPower,
     /// Mission time.
     Time,
+    /// 3-D missions: the RMS cross-track error after the settle time.
+    CrossTrack,
 }
 
 impl Objective {
     /// Every objective.
-    pub const ALL: [Objective; 8] = [
+    pub const ALL: [Objective; 9] = [
         Self::Arrival,
         Self::Overshoot,
         Self::Hold,
@@ -125,6 +132,7 @@ impl Objective {
         Self::Energy,
         Self::PeakPower,
         Self::Time,
+        Self::CrossTrack,
     ];
 
     /// Its name on the command line and in `front.csv`.
@@ -138,6 +146,7 @@ impl Objective {
             Self::Energy => "energy",
             Self::PeakPower => "peak_power",
             Self::Time => "time",
+            Self::CrossTrack => "cross_track",
         }
     }
 
@@ -145,7 +154,11 @@ impl Objective {
     pub fn unit(self) -> &'static str {
         match self {
             Self::Arrival | Self::Time => "s",
-            Self::Overshoot | Self::Hold | Self::Tracking | Self::TrackingMax => "m",
+            Self::Overshoot
+            | Self::Hold
+            | Self::Tracking
+            | Self::TrackingMax
+            | Self::CrossTrack => "m",
             Self::Energy => "Wh",
             Self::PeakPower => "W",
         }
@@ -162,6 +175,7 @@ impl Objective {
             Self::Energy => s.energy_wh,
             Self::PeakPower => s.peak_w,
             Self::Time => s.time_s,
+            Self::CrossTrack => s.cross_track_m,
         }
     }
 
@@ -171,7 +185,7 @@ impl Objective {
         match self {
             Self::Arrival | Self::Time => 0.1,
             Self::Overshoot => 0.01,
-            Self::Hold | Self::Tracking | Self::TrackingMax => 1e-3,
+            Self::Hold | Self::Tracking | Self::TrackingMax | Self::CrossTrack => 1e-3,
             Self::Energy => 1e-6,
             Self::PeakPower => 1.0,
         }
@@ -220,13 +234,18 @@ impl Objective {
     }
 
     /// The objectives of a mission by its kind: arrival time, overshoot and energy for set-points;
-    /// tracking RMS and energy for a mission with a trajectory (an ellipse).
+    /// tracking RMS and energy for a mission with a trajectory (an ellipse); a 3-D mission adds the
+    /// cross-track RMS (what its lateral and yaw loops are for).
     pub fn defaults(m: &Mission) -> Vec<Objective> {
-        if m.has_trajectory() {
+        let mut o = if m.has_trajectory() {
             vec![Self::Tracking, Self::Energy]
         } else {
             vec![Self::Arrival, Self::Overshoot, Self::Energy]
+        };
+        if m.switching.is_some() {
+            o.insert(o.len() - 1, Self::CrossTrack);
         }
+        o
     }
 }
 

@@ -8,7 +8,7 @@ use crate::runner::{self, IdealOptions};
 type ScoreColumn = (&'static str, fn(&Scores) -> f64);
 
 /// The scores in `front.csv`, in order.
-const SCORE_COLUMNS: [ScoreColumn; 10] = [
+const SCORE_COLUMNS: [ScoreColumn; 11] = [
     ("arrival_s", |s| s.arrival_s),
     ("overshoot_m", |s| s.overshoot_m),
     ("hold_m", |s| s.hold_m),
@@ -19,6 +19,7 @@ const SCORE_COLUMNS: [ScoreColumn; 10] = [
     ("energy_wh", |s| s.energy_wh),
     ("peak_w", |s| s.peak_w),
     ("saturation", |s| s.saturation),
+    ("cross_track_rms_m", |s| s.cross_track_m),
 ];
 
 /// The Pareto front as CSV: the shipped gains, every front member and, where run, random search's front;
@@ -31,7 +32,9 @@ pub fn front_csv(r: &TuneResult) -> String {
             out.push_str(&format!(",{prefix}{c}"));
         }
     }
-    out.push_str(",kz2,kt2,kx2,fraction_z,fraction_theta,fraction_x");
+    for (name, _, _) in &r.ranges {
+        out.push_str(&format!(",{name}"));
+    }
     for (l, i, _) in r.baseline.gains.iter() {
         out.push_str(&format!(",k{l}{i}"));
     }
@@ -49,7 +52,7 @@ pub fn front_csv(r: &TuneResult) -> String {
         scores(&mut line, Some(&c.mean));
         scores(&mut line, Some(&c.worst));
         scores(&mut line, c.heldout.as_ref());
-        for v in c.inputs {
+        for v in &c.inputs {
             line.push_str(&format!(",{v}"));
         }
         for (_, _, v) in c.gains.iter() {
@@ -83,7 +86,7 @@ pub fn front_csv(r: &TuneResult) -> String {
         scores(&mut line, Some(s));
         scores(&mut line, None);
         scores(&mut line, None);
-        line.push_str(&",".repeat(6 + r.baseline.gains.iter().count()));
+        line.push_str(&",".repeat(r.baseline.inputs.len() + r.baseline.gains.iter().count()));
         out.push_str(&line);
         out.push('\n');
     }
@@ -94,7 +97,8 @@ pub fn front_csv(r: &TuneResult) -> String {
 /// it was designed, as comments, then the gains.
 pub fn profile_toml(p: &Profile, r: &TuneResult, m: &Mission, s: &TuneSettings) -> String {
     let c = &r.candidates[p.index];
-    let [kz2, kt2, kx2, fz, ft, fx] = c.inputs;
+    let (kz2, kt2, kx2) = (c.inputs[0], c.inputs[1], c.inputs[2]);
+    let (fz, ft, fx) = (c.inputs[3], c.inputs[4], c.inputs[5]);
     let line = |what: &str, sc: &Scores| {
         let mut out = format!("# {what}:");
         for o in &r.objectives {
@@ -143,9 +147,17 @@ pub fn profile_toml(p: &Profile, r: &TuneResult, m: &Mission, s: &TuneSettings) 
     text.push_str(&format!(
         "# Section 3.4 with a = {}, theta_max = {} deg and the design's default reference accelerations: \
          Kz2 = {kz2}, Kt2 = {kt2}, Kx2 = {kx2}, K1 + K3 at {fz:.4} B_z, {ft:.4} B_t, {fx:.4} B_x.\n\
-         # Certified: `pvtol-station gains check` passes (every bound holds with room, every equality holds).\n{}",
+         {}# Certified: `pvtol-station gains check` passes (every bound holds with room, every equality holds).\n{}",
         m.params.thrust_to_weight,
         m.control.theta_max_deg,
+        match c.inputs.get(6..10) {
+            Some(&[ky2, kp2, fy, fpsi]) => format!(
+                "# 3-D loops for control_yaw = {} rad/s: Ky2 = {ky2}, Kp2 = {kp2}, Kf2 = Kt2, K1 + K3 at {fy:.4} B_y, \
+                 {ft:.4} of the roll bound, {fpsi:.4} B_psi.\n",
+                m.drone.control_yaw
+            ),
+            _ => String::new(),
+        },
         c.gains.to_toml()
     ));
     text

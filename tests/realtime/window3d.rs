@@ -77,3 +77,67 @@ fn the_window_flies_square3d_from_take_off_to_landing_in_align_and_translate() {
         "{texts:?}"
     );
 }
+
+#[test]
+fn the_gains_panel_edits_the_3d_loops_and_the_controller_flies_the_edit() {
+    use crate::ui::wait_for;
+    use pvtol_station::control::heading;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/square3d.toml");
+    let m = pvtol_station::mission::Mission::load(&path).unwrap();
+    let mut h = harness(app_on(&path, 1.0, EmulatorConfig::default()));
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.connection.is_some())
+    });
+    h.step();
+    // The panel shows the 3-D loops the flight flies: designed for the mission's control_yaw.
+    let designed = heading::gains_for_mission(&m, &pvtol_station::control::default_gains());
+    assert_eq!(h.state().gains.gains.heading(), Some(designed));
+    assert!(
+        h.query_by_label("Kp1 + Kp3 <= B_psi: 8.7250 vs 8.7250")
+            .is_some()
+    );
+    // Below the XZ loops: scrolled to first.
+    h.get_by_label("Kp2").scroll_to_me();
+    for _ in 0..5 {
+        h.step();
+    }
+    h.get_by_label("Kp2").click();
+    h.step();
+    h.get_by_label("Kp2").type_text("8");
+    h.step();
+    h.key_press(egui::Key::Enter);
+    h.step();
+    h.step();
+    let edited = h.state().gains.gains;
+    assert_eq!(
+        edited.psi.map(|g| g.k2),
+        Some(8.0),
+        "{:?}",
+        h.state().gains.message
+    );
+    wait_for(
+        &mut h,
+        "the loop's controller",
+        Duration::from_secs(5),
+        |a| {
+            a.snapshot
+                .as_ref()
+                .is_some_and(|s| s.gains.heading() == edited.heading())
+        },
+    );
+    // The linear-zone damping condition of the yaw loop no longer holds, and the panel says so with both
+    // sides.
+    let hd = heading::HeadingDesignInputs::for_control_yaw(m.drone.control_yaw);
+    let broken = heading::check_heading(
+        &edited.heading().unwrap(),
+        &m.params,
+        &hd,
+        m.control.theta_max_rad(),
+    )
+    .into_iter()
+    .find(|c| !c.holds())
+    .expect("Kp2 = 8 breaks the design's damping");
+    assert_eq!(broken.text, "Kp3^2 / Kp4 = (Kp1^2 / Kp2)^2 / 4");
+    let line = format!("{}: {:.4} vs {:.4}", broken.text, broken.lhs, broken.rhs);
+    assert!(h.query_by_label(&line).is_some(), "{line}");
+}

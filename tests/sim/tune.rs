@@ -217,3 +217,75 @@ fn cma_es_finds_a_larger_hypervolume_than_random_search_at_the_same_budget() {
     );
     assert!(r.hypervolume > random, "{} <= {random}", r.hypervolume);
 }
+
+#[test]
+fn a_3d_tune_searches_the_yaw_and_lateral_loops_and_its_profiles_fly_what_was_scored() {
+    use pvtol_station::control::Gains;
+    use pvtol_station::control::heading::{self, HeadingDesignInputs};
+    use pvtol_station::files::Source;
+    let m = pvtol_station::mission::Mission::load(std::path::Path::new("square3d")).unwrap();
+    let s = TuneSettings {
+        model: TuneModel::Ideal,
+        budget: 40,
+        seed: 2,
+        jobs: 2,
+        random_baseline: false,
+        ..Default::default()
+    };
+    let r = tune::tune(&m, &s, &|_| {}).unwrap();
+    let names: Vec<&str> = r.ranges.iter().map(|(n, _, _)| *n).collect();
+    assert_eq!(&names[6..], ["ky2", "kp2", "fraction_y", "fraction_psi"]);
+    use tune::Objective::*;
+    assert_eq!(r.objectives, [Arrival, Overshoot, CrossTrack, Energy]);
+    let tilt = m.control.theta_max_rad();
+    for c in &r.candidates {
+        let h = c
+            .gains
+            .heading()
+            .expect("a 3-D candidate carries its 3-D loops");
+        let hd = HeadingDesignInputs {
+            ky2: c.inputs[6],
+            kp2: c.inputs[7],
+            kf2: c.inputs[1],
+            ..HeadingDesignInputs::for_control_yaw(m.drone.control_yaw)
+        };
+        for cond in design::check(&c.gains, &m.params, &inputs_of(&m, c))
+            .into_iter()
+            .chain(heading::check_heading(&h, &m.params, &hd, tilt))
+        {
+            assert!(cond.holds(), "{:?}: {}", c.inputs, cond.describe());
+        }
+        assert_eq!(h.psi.k2, c.inputs[7]);
+    }
+    // The search moves the yaw loop, and the yaw loop moves the arrival time (the turn before each leg
+    // counts in the next corner's arrival).
+    let spread = |f: &dyn Fn(&tune::Candidate) -> f64| {
+        let v = r.candidates.iter().map(f);
+        v.clone().fold(f64::MIN, f64::max) - v.fold(f64::MAX, f64::min)
+    };
+    assert!(spread(&|c| c.inputs[7].ln()) > 0.3, "Kp2 hardly searched");
+    assert!(
+        spread(&|c| c.mean.arrival_s) > 0.5,
+        "the arrival time does not depend on the gains searched"
+    );
+    // A profile's file carries the 3-D loops, and flying it gives the scores it was chosen on.
+    let p = r.profile("balanced").unwrap();
+    let c = &r.candidates[p.index];
+    let text = tune::profile_toml(p, &r, &m, &s);
+    let g = Gains::from_source(&Source::from_text("balanced.toml", &text)).unwrap();
+    assert_eq!(g.heading(), c.gains.heading());
+    let (mean, _) = tune::score(&m, g, &s).unwrap();
+    assert_eq!(mean, c.mean);
+    // The cross-track objective on a planar mission is refused, saying why.
+    let planar = common::mission("hover.toml");
+    let e = tune::tune(
+        &planar,
+        &TuneSettings {
+            objectives: tune::Objectives::new(&[Arrival, CrossTrack]),
+            ..s
+        },
+        &|_| {},
+    )
+    .unwrap_err();
+    assert!(e.contains("needs a 3-D mission"), "{e}");
+}

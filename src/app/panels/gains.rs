@@ -51,8 +51,11 @@ pub struct GainsPanel {
     pub vehicle: (String, PhysicalParams),
     /// The conditions as last shown (for the vehicle above).
     pub conditions: Vec<design::Condition>,
-    /// Each gain's range, `[loop][i - 1]` in the order z, theta, x: (lowest, highest).
-    pub ranges: [[(f64, f64); 4]; 3],
+    /// Each gain's range, `[loop][i - 1]` in the order z, theta, x, y, phi, psi: (lowest, highest).
+    pub ranges: [[(f64, f64); 4]; 6],
+    /// The 3-D loops' design inputs for the drone of the mission flown (its `control_yaw`), while the mission
+    /// is a 3-D one (its `[switching]`): the panel then shows and edits `[y]`, `[phi]`, `[psi]` too.
+    pub heading_inputs: Option<crate::control::heading::HeadingDesignInputs>,
     /// An edit waiting for the operator's confirmation.
     pub pending: Option<PendingEdit>,
     /// A gain being dragged, `(loop, i, value)`: shown on the panel, applied once at the release.
@@ -63,8 +66,16 @@ pub struct GainsPanel {
     pub tune: super::tune::TuneSection,
 }
 
-/// The loops as the panel shows them: (file name, the letter in the gains' names).
-const LOOP_NAMES: [(&str, &str); 3] = [("z", "z"), ("theta", "t"), ("x", "x")];
+/// The loops as the panel shows them: (file name, the letter in the gains' names); the last three only for a
+/// 3-D mission.
+const LOOP_NAMES: [(&str, &str); 6] = [
+    ("z", "z"),
+    ("theta", "t"),
+    ("x", "x"),
+    ("y", "y"),
+    ("phi", "f"),
+    ("psi", "p"),
+];
 
 impl GainsPanel {
     /// How far each gain's range reaches either side of the designed value (a factor).
@@ -95,7 +106,8 @@ impl GainsPanel {
             guard,
             vehicle: (String::new(), vehicle),
             conditions: Vec::new(),
-            ranges: ranges_for(&vehicle, &gains),
+            ranges: ranges_for(&vehicle, &gains, None),
+            heading_inputs: None,
             pending: None,
             draft: None,
             next_source: None,
@@ -104,17 +116,59 @@ impl GainsPanel {
     }
 
     /// Follows the vehicle of the mission flown: a new one also sets the design's thrust-to-weight ratio a
-    /// and the gains' ranges.
+    /// and the gains' ranges; a 3-D mission's drone also the 3-D loops' design (and the set in force shows
+    /// the 3-D loops the flight flies: its own, else those designed for the drone).
     fn follow_vehicle(&mut self, sh: &Shared<'_>) {
         let Some(s) = sh.snap else { return };
-        if self.vehicle.0 != s.mission_name || self.vehicle.1 != s.vehicle {
+        let heading_inputs = s.mission.switching.is_some().then(|| {
+            crate::control::heading::HeadingDesignInputs::for_control_yaw(
+                s.mission.drone.control_yaw,
+            )
+        });
+        if self.vehicle.0 != s.mission_name
+            || self.vehicle.1 != s.vehicle
+            || self.heading_inputs != heading_inputs
+        {
             self.vehicle = (s.mission_name.clone(), s.vehicle);
             self.inputs.a = s.vehicle.thrust_to_weight;
-            self.ranges = ranges_for(&s.vehicle, &self.gains);
+            self.heading_inputs = heading_inputs;
+            self.ranges = ranges_for(&s.vehicle, &self.gains, heading_inputs.as_ref());
+        }
+        self.gains = self.with_flown_heading(self.gains);
+        self.saved = self.with_flown_heading(self.saved);
+    }
+
+    /// `g` with the 3-D loops a flight of the mission flies when `g` sets none (designed for its drone's
+    /// `control_yaw`); `g` itself on a planar mission.
+    fn with_flown_heading(&self, g: Gains) -> Gains {
+        match self.heading_inputs {
+            Some(hd) if g.heading().is_none() => {
+                g.with_heading(Some(crate::control::heading::heading_gains_for(
+                    &self.vehicle.1,
+                    hd.yaw.b_rad_s,
+                    self.inputs.theta_max_rad,
+                )))
+            }
+            _ => g,
         }
     }
 
-    /// The range of gain `i` (1-based) of loop `l` (0 z, 1 theta, 2 x).
+    /// Every section-3.4 condition of `g` for the vehicle flown: the XZ loops', and the 3-D loops' where `g`
+    /// sets them and the mission is a 3-D one.
+    pub fn conditions_of(&self, g: &Gains) -> Vec<design::Condition> {
+        let mut c = design::check(g, &self.vehicle.1, &self.inputs);
+        if let (Some(hd), Some(h)) = (self.heading_inputs, g.heading()) {
+            c.extend(crate::control::heading::check_heading(
+                &h,
+                &self.vehicle.1,
+                &hd,
+                self.inputs.theta_max_rad,
+            ));
+        }
+        c
+    }
+
+    /// The range of gain `i` (1-based) of loop `l` (0 z, 1 theta, 2 x, 3 y, 4 phi, 5 psi).
     pub fn range(&self, l: usize, i: usize) -> (f64, f64) {
         self.ranges[l][i - 1]
     }
@@ -129,8 +183,9 @@ impl GainsPanel {
     pub(crate) fn propose(&mut self, sh: &Shared<'_>, candidate: Gains, why: String) {
         // A new edit: what the last message reported (a refusal, a declined edit) no longer holds.
         self.message = None;
-        let p = self.vehicle.1;
-        let after = design::check(&candidate, &p, &self.inputs);
+        // A set without 3-D loops flies the designed ones on a 3-D mission: the panel says which.
+        let candidate = self.with_flown_heading(candidate);
+        let after = self.conditions_of(&candidate);
         // Every edit that leaves a condition broken asks in the air, whether or not the set in force already
         // broke it: each is a deliberate change of its own.
         let broken: Vec<String> = after
@@ -223,7 +278,7 @@ impl GainsPanel {
         match decided {
             Some(true) => {
                 self.pending = None;
-                let after = design::check(&edit.gains, &self.vehicle.1, &self.inputs);
+                let after = self.conditions_of(&edit.gains);
                 self.apply(sh, edit.gains, edit.why, &after, true);
             }
             Some(false) => {
@@ -258,10 +313,16 @@ impl GainsPanel {
             p.k1_m,
             p.thrust_to_weight
         ));
-        let conditions = design::check(&self.gains, &p, &self.inputs);
+        let conditions = self.conditions_of(&self.gains);
         self.conditions.clone_from(&conditions);
         let mut edit: Option<(Gains, String)> = None;
         for (l, (loop_name, short)) in LOOP_NAMES.into_iter().enumerate() {
+            if self.gains.loop_gains(loop_name).is_none() {
+                continue;
+            }
+            if loop_name == "y" {
+                self.three_d_heading_ui(ui);
+            }
             ui.label(RichText::new(format!("[{loop_name}]")).strong());
             for i in 1..=4 {
                 if let Some(e) = self.gain_row(ui, l, loop_name, short, i) {
@@ -283,7 +344,6 @@ impl GainsPanel {
         self.design_ui(ui, sh, &p);
         self.file_ui(ui, sh);
         let mission = sh.snap.map(|s| &*s.mission);
-        three_d_loops_ui(ui, &p, &self.inputs, mission);
         let action = egui::CollapsingHeader::new("Tune (certified gain sets)")
             .default_open(false)
             .show(ui, |ui| self.tune.ui(ui, mission))
@@ -295,6 +355,20 @@ impl GainsPanel {
                 crate::text::clip(&self.tune.for_mission)
             ));
             self.propose(sh, g, format!("{why} (window)"));
+        }
+    }
+
+    /// The heading of the 3-D loops' rows: what they are and what they are designed for.
+    fn three_d_heading_ui(&self, ui: &mut egui::Ui) {
+        ui.separator();
+        ui.label(RichText::new("3-D loops: cross-track, roll, yaw").strong());
+        if let Some(hd) = self.heading_inputs {
+            ui.label(format!(
+                "[y] eq. 18's form on the cross-track error, [phi] eq. 13's, [psi] eq. 9's on the yaw model \
+                 psidd = {} ({} u - psid) (control_yaw = {} rad/s, 0.1 s delay); section 3.4 designs them with \
+                 Kf2 = {}, Kp2 = {}, Ky2 = {}",
+                hd.yaw.a_per_s, hd.yaw.b_rad_s, hd.yaw.b_rad_s, hd.kf2, hd.kp2, hd.ky2
+            ));
         }
     }
 
@@ -413,7 +487,17 @@ impl GainsPanel {
         ui.add(egui::Slider::new(&mut self.inputs.kx2, 0.1..=10.0).text("Kx2"));
         ui.horizontal(|ui| {
             if ui.button("Design").clicked() {
-                match design::design(p, &self.inputs) {
+                let designed =
+                    design::design(p, &self.inputs).and_then(|g| match self.heading_inputs {
+                        Some(hd) => crate::control::heading::design_heading(
+                            p,
+                            &hd,
+                            self.inputs.theta_max_rad,
+                        )
+                        .map(|h| g.with_heading(Some(h))),
+                        None => Ok(g),
+                    });
+                match designed {
                     Ok(g) => {
                         self.next_source = Some("the section-3.4 design (window)".into());
                         self.propose(sh, g, "section-3.4 design (window)".into());
@@ -513,14 +597,18 @@ fn condition_line(c: &design::Condition) -> String {
 /// (its own thrust-to-weight ratio), or of `fallback` where the design fails for it; widened to every set
 /// `gains tune` can propose for it (the corners of its box of free gains and bound fractions: each gain is
 /// monotone in both), so that a tuned set is never "outside its range".
-fn ranges_for(p: &PhysicalParams, fallback: &Gains) -> [[(f64, f64); 4]; 3] {
+fn ranges_for(
+    p: &PhysicalParams,
+    fallback: &Gains,
+    heading_inputs: Option<&crate::control::heading::HeadingDesignInputs>,
+) -> [[(f64, f64); 4]; 6] {
     let inputs = DesignInputs {
         a: p.thrust_to_weight,
         ..DesignInputs::default()
     };
     let centre = design::design(p, &inputs).unwrap_or(*fallback);
     let k = GainsPanel::RANGE_FACTOR;
-    let mut ranges = crate::control::gains::LOOPS.map(|l| {
+    let mut ranges = LOOP_NAMES.map(|(l, _)| {
         centre
             .loop_gains(l)
             .map_or([1.0; 4], |g| g.as_array())
@@ -539,56 +627,76 @@ fn ranges_for(p: &PhysicalParams, fallback: &Gains) -> [[(f64, f64); 4]; 3] {
             let Ok(g) = design::design_within(p, &d, f) else {
                 continue;
             };
-            for (l, name) in crate::control::gains::LOOPS.iter().enumerate() {
-                if let Some(v) = g.loop_gains(name).map(|x| x.as_array()) {
-                    for (i, v) in v.into_iter().enumerate() {
-                        let (lo, hi) = &mut ranges[l][i];
-                        *lo = lo.min(v);
-                        *hi = hi.max(v);
-                    }
-                }
-            }
+            widen(&mut ranges, &g);
         }
+    }
+    if let Some(hd) = heading_inputs {
+        heading_ranges(p, hd, &inputs, &mut ranges);
     }
     ranges
 }
 
-/// The 3-D loops (yaw, cross-track, roll) a 3-D mission flies beside the XZ laws: their gains, designed by
-/// section 3.4 for the mission's `control_yaw`, and the conditions (read-only here: `gains check` prints the
-/// same).
-fn three_d_loops_ui(
-    ui: &mut egui::Ui,
+/// Widens `ranges` to take in every gain of `g`.
+fn widen(ranges: &mut [[(f64, f64); 4]; 6], g: &Gains) {
+    for (l, (name, _)) in LOOP_NAMES.iter().enumerate() {
+        if let Some(v) = g.loop_gains(name) {
+            widen_loop(&mut ranges[l], v);
+        }
+    }
+}
+
+/// Widens the 3-D loops' `ranges` to take in every gain of `h`.
+fn widen_heading(ranges: &mut [[(f64, f64); 4]; 6], h: &crate::control::HeadingGains) {
+    for (l, g) in [(3, &h.y), (4, &h.phi), (5, &h.psi)] {
+        widen_loop(&mut ranges[l], g);
+    }
+}
+
+fn widen_loop(range: &mut [(f64, f64); 4], g: &crate::control::gains::LoopGains) {
+    for (i, v) in g.as_array().into_iter().enumerate() {
+        let (lo, hi) = &mut range[i];
+        *lo = lo.min(v);
+        *hi = hi.max(v);
+    }
+}
+
+/// The 3-D loops' ranges: a decade either side of their design for the drone (`hd`), widened to every set
+/// `gains tune` can propose for them (the corners of [`crate::tune::RANGES_3D`] and of the pitch loop's
+/// ranges, which the roll loop follows).
+fn heading_ranges(
     p: &PhysicalParams,
-    inputs: &design::DesignInputs,
-    mission: Option<&crate::mission::Mission>,
+    hd: &crate::control::heading::HeadingDesignInputs,
+    inputs: &DesignInputs,
+    ranges: &mut [[(f64, f64); 4]; 6],
 ) {
     use crate::control::heading;
-    let control_yaw = mission.map_or(crate::params::DroneConfig::default().control_yaw, |m| {
-        m.drone.control_yaw
-    });
-    let open = mission.is_some_and(|m| m.switching.is_some());
-    egui::CollapsingHeader::new("3-D loops: yaw, cross-track, roll")
-        .default_open(open)
-        .show(ui, |ui| {
-            let hd = heading::HeadingDesignInputs::for_control_yaw(control_yaw);
-            let g = heading::heading_gains_for(p, control_yaw, inputs.theta_max_rad);
-            ui.label(format!(
-                "designed for control_yaw = {control_yaw} rad/s (yaw model psidd = {} ({control_yaw} u - psid), \
-                 0.1 s delay)",
-                hd.yaw.a_per_s
-            ));
-            for (name, l) in [("psi", g.psi), ("y", g.y), ("phi", g.phi)] {
-                ui.label(format!(
-                    "[{name}] K1 {:.4}  K2 {:.4}  K3 {:.4}  K4 {:.4}",
-                    l.k1, l.k2, l.k3, l.k4
-                ));
-            }
-            for c in heading::check_heading(&g, p, &hd, inputs.theta_max_rad) {
-                let color = if c.holds() { GREEN } else { RED };
-                ui.colored_label(color, format!("{}: {:.4} vs {:.4}", c.text, c.lhs, c.rhs))
-                    .on_hover_text(c.meaning);
-            }
-        });
+    let tilt = inputs.theta_max_rad;
+    let k = GainsPanel::RANGE_FACTOR;
+    let Ok(centre) = heading::design_heading(p, hd, tilt) else {
+        return;
+    };
+    for (l, g) in [(3, centre.y), (4, centre.phi), (5, centre.psi)] {
+        ranges[l] = g.as_array().map(|v| (v / k, v * k));
+    }
+    let (r, r3) = (crate::tune::RANGES, crate::tune::RANGES_3D);
+    let corner = |c: usize, (_, lo, hi): (&str, f64, f64)| if c == 0 { lo } else { hi };
+    for c in 0..32usize {
+        let bit = |b: usize| (c >> b) & 1;
+        let d = heading::HeadingDesignInputs {
+            ky2: corner(bit(0), r3[0]),
+            kp2: corner(bit(1), r3[1]),
+            kf2: corner(bit(2), r[1]),
+            ..*hd
+        };
+        let f = [
+            corner(bit(3), r3[2]),
+            corner(bit(4), r[4]),
+            corner(bit(3), r3[3]),
+        ];
+        if let Ok(h) = heading::design_heading_within(p, &d, tilt, f) {
+            widen_heading(ranges, &h);
+        }
+    }
 }
 
 #[cfg(test)]

@@ -587,7 +587,8 @@ pub(crate) fn link_controller(
         b_rad_s: drone.control_yaw,
         ..crate::control::YawModel::default()
     });
-    c.set_heading_gains(crate::control::heading::heading_gains_for(
+    c.set_heading_gains(crate::control::heading::gains_for_flight(
+        &gains,
         &mission.params,
         drone.control_yaw,
         mission.control.theta_max_rad(),
