@@ -14,6 +14,9 @@ const SEG: &str = "[[segment]]\nkind = \"hover\"\nduration_s = 5.0\n";
 
 const GAINS_OK: &str = "[z]\nk1 = 5.0\nk2 = 8.0\nk3 = 6.25\nk4 = 16.0\n[theta]\nk1 = 11.0\nk2 = 6.0\nk3 = 30.25\nk4 = 9.0\n[x]\nk1 = 1.5\nk2 = 1.0\nk3 = 0.5625\nk4 = 1.9\n";
 
+/// One loop's valid gains, for the 3-D loops' tables.
+const LOOP_OK: &str = "k1 = 1.5\nk2 = 1.0\nk3 = 0.5625\nk4 = 1.9\n";
+
 /// (file name, contents, command, expected fragments of stderr).
 fn cases() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
     vec![
@@ -81,6 +84,8 @@ fn cases() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
         ),
         ("negative_gain.toml", GAINS_OK.replace("k3 = 30.25", "k3 = -30.25"), "gains check", vec!["negative_gain.toml:9:1", "[theta] k3", "expected a finite gain > 0, got -30.25"]),
         ("missing_gain.toml", GAINS_OK.replace("k4 = 1.9\n", ""), "gains check", vec!["missing_gain.toml:", "missing field `k4`"]),
+        ("partial_3d.toml", format!("{GAINS_OK}[psi]\nk1 = 4.2\nk2 = 4.0\nk3 = 4.41\nk4 = 4.0\n"), "gains check", vec!["partial_3d.toml:16:2", "[psi] sets a 3-D loop, but [y] and [phi] are missing", "all three of [y], [phi], [psi]"]),
+        ("negative_3d_gain.toml", format!("{GAINS_OK}[y]\n{LOOP_OK}[phi]\n{LOOP_OK}[psi]\n{}", LOOP_OK.replace("k3 = 0.5625", "k3 = -0.5")), "gains check", vec!["negative_3d_gain.toml:29:1", "[psi] k3", "expected a finite gain > 0, got -0.5"]),
         ("missing_loop.toml", GAINS_OK.split("[x]").next().unwrap().to_owned(), "gains check", vec!["missing_loop.toml", "missing field `x`"]),
         ("gains_unknown_key.toml", GAINS_OK.replace("k2 = 8.0", "k5 = 8.0"), "gains check", vec!["gains_unknown_key.toml:3:1", "unknown field `k5`", "expected one of `k1`, `k2`, `k3`, `k4`"]),
         ("not_utf8.toml", String::from_utf8_lossy(b"name = \"a\"\n").into_owned() + "\u{0}", "fly", vec!["not_utf8.toml"]),
