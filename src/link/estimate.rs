@@ -33,6 +33,8 @@ pub struct Estimator {
     psidot: f64,
     psi0: Option<f64>,
     drone_t: Option<f64>,
+    /// The next heading is a jump of the drone's reference, not a turn: no yaw rate from it.
+    heading_jumped: bool,
 }
 
 /// The paper's uncontrolled variables.
@@ -101,8 +103,10 @@ impl Estimator {
                 self.zdot += a * ((z - self.z) / dt - self.zdot);
                 self.thetadot += a * ((theta - self.theta) / dt - self.thetadot);
                 self.phidot += a * ((phi - self.phi) / dt - self.phidot);
-                let turn = crate::model::wrap_pi(psi - self.psi);
-                self.psidot += a * (turn / dt - self.psidot);
+                if !std::mem::take(&mut self.heading_jumped) {
+                    let turn = crate::model::wrap_pi(psi - self.psi);
+                    self.psidot += a * (turn / dt - self.psidot);
+                }
                 self.z = z;
                 self.theta = theta;
                 self.xdot = vx;
@@ -112,6 +116,12 @@ impl Estimator {
         }
         self.phi = phi;
         self.psi = psi;
+    }
+
+    /// The drone's heading jumped (its reference moved, confirmed by the link): the next packet's heading is
+    /// taken as it is, with no yaw rate from the jump.
+    pub fn heading_jumped(&mut self) {
+        self.heading_jumped = true;
     }
 
     /// Whether a packet has been seen.

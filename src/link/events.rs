@@ -355,6 +355,14 @@ pub enum FlightEvent {
     /// Datagrams were dropped: from strangers, malformed, stale or replayed, with an unconfirmed sequence
     /// jump, or with implausible values (at most one report per kind a second).
     Dropped(DropReport),
+    /// The drone's heading jumped, confirmed by consecutive packets: the estimate's heading follows it (a
+    /// 3-D flight re-aligns if it must).
+    HeadingJump {
+        /// The last accepted heading before, degrees (the drone's, clockwise).
+        from_deg: f64,
+        /// The new one, degrees.
+        to_deg: f64,
+    },
     /// The drone's sequence numbers restarted (confirmed by consecutive packets).
     SequenceRestart {
         /// The last accepted before.
@@ -452,6 +460,7 @@ impl FlightEvent {
             | NonFiniteCommand
             | Dropped(_)
             | SequenceRestart { .. }
+            | HeadingJump { .. }
             | NoEstimate { .. }
             | Interrupted
             | StationClosing
@@ -501,6 +510,7 @@ impl FlightEvent {
             Recovered => "recovered",
             Dropped(_) => "dropped",
             SequenceRestart { .. } => "sequence_restart",
+            HeadingJump { .. } => "heading_jump",
             NoEstimate { .. } => "no_estimate",
             DroneConfigured(_) => "drone_configured",
             ResettingEmergency => "resetting_emergency",
@@ -644,6 +654,11 @@ impl fmt::Display for FlightEvent {
             SequenceRestart { from, to } => write!(
                 f,
                 "navdata sequence restarted: {from} -> {to}, confirmed by consecutive packets"
+            ),
+            HeadingJump { from_deg, to_deg } => write!(
+                f,
+                "the drone's heading jumped from {from_deg:.1} to {to_deg:.1} deg, confirmed by consecutive \
+                 packets: the estimate follows it"
             ),
             NoEstimate { ticks } => write!(
                 f,

@@ -1,5 +1,6 @@
 //! What the link trusts of a navdata packet before anything acts on it: values within physical ranges
-//! ([`check_demo`]), a sequence number within a window of the last one ([`SequenceWindow`]), and for what is
+//! ([`check_demo`]), a sequence number within a window of the last one ([`SequenceWindow`]), a heading that
+//! turned no faster than a drone turns ([`YawContinuity`]), and for what is
 //! dropped, counts reported at most once a second per kind ([`DropReports`]), so that a flood of datagrams
 //! can neither take over the flight nor grow the event log.
 
@@ -27,6 +28,19 @@ pub enum Implausible {
         field: &'static str,
         /// What it held.
         value: f32,
+    },
+    /// A heading that moved faster than a drone turns since the last accepted packet.
+    #[error(
+        "psi jumped from {from_deg:.1} to {to_deg:.1} deg in {dt_ms:.0} ms, faster than a drone turns \
+         (unconfirmed)"
+    )]
+    YawJump {
+        /// The last accepted heading, degrees (the drone's, clockwise).
+        from_deg: f64,
+        /// This packet's, degrees.
+        to_deg: f64,
+        /// Since the last accepted packet, ms.
+        dt_ms: f64,
     },
     /// A value outside its range.
     #[error("{field} = {value} is outside [{min}, {max}]")]
@@ -82,6 +96,85 @@ pub fn check_demo(d: &NavdataDemo) -> Result<(), Implausible> {
         });
     }
     Ok(())
+}
+
+/// What [`YawContinuity::accept`] decides of a packet's heading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum YawVerdict {
+    /// Within what a drone can turn since the last accepted heading.
+    Continuous,
+    /// Too far from the last accepted heading: dropped unless the next packets confirm it.
+    Jump(Implausible),
+    /// The new heading was confirmed by consecutive packets (the drone's heading reference moved, or it was
+    /// turned faster than it flies): accepted from here on.
+    Confirmed {
+        /// The last accepted heading before, degrees.
+        from_deg: f64,
+        /// The new one, degrees.
+        to_deg: f64,
+    },
+}
+
+/// The heading navdata reports, held to what a drone can turn: a packet whose psi moved from the last
+/// accepted one by more than [`Self::MAX_RATE_DEG_S`] times the time between them plus [`Self::SLACK_DEG`] is
+/// a jump, dropped (a single bad packet would otherwise re-align a 3-D flight, and turn its dead reckoning);
+/// [`Self::CONFIRMATIONS`] consecutive packets consistent with one another confirm the new heading.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct YawContinuity {
+    last: Option<(Duration, f64)>,
+    candidate: Option<(Duration, f64, u32)>,
+}
+
+impl YawContinuity {
+    /// The fastest turn believed, deg/s: twice the largest `control:control_yaw` (6.11 rad/s, 350 deg/s).
+    pub const MAX_RATE_DEG_S: f64 = 700.0;
+    /// Allowed on top, deg: arrival jitter (packets bunched after a Wi-Fi stall).
+    pub const SLACK_DEG: f64 = 15.0;
+    /// Consecutive packets that confirm a new heading.
+    pub const CONFIRMATIONS: u32 = 3;
+
+    fn allowed_deg(dt: Duration) -> f64 {
+        Self::MAX_RATE_DEG_S * dt.as_secs_f64() + Self::SLACK_DEG
+    }
+
+    /// Judges the heading `psi_deg` of a packet that arrived at `now`.
+    pub fn accept(&mut self, now: Duration, psi_deg: f64) -> YawVerdict {
+        let turned = |from: f64| (psi_deg - from + 180.0).rem_euclid(360.0) - 180.0;
+        let Some((t0, p0)) = self.last else {
+            self.last = Some((now, psi_deg));
+            return YawVerdict::Continuous;
+        };
+        if turned(p0).abs() <= Self::allowed_deg(now.saturating_sub(t0)) {
+            self.last = Some((now, psi_deg));
+            self.candidate = None;
+            return YawVerdict::Continuous;
+        }
+        let n = match self.candidate {
+            Some((tc, pc, n)) if turned(pc).abs() <= Self::allowed_deg(now.saturating_sub(tc)) => {
+                n + 1
+            }
+            _ => 1,
+        };
+        if n >= Self::CONFIRMATIONS {
+            self.last = Some((now, psi_deg));
+            self.candidate = None;
+            return YawVerdict::Confirmed {
+                from_deg: p0,
+                to_deg: psi_deg,
+            };
+        }
+        self.candidate = Some((now, psi_deg, n));
+        YawVerdict::Jump(Implausible::YawJump {
+            from_deg: p0,
+            to_deg: psi_deg,
+            dt_ms: now.saturating_sub(t0).as_secs_f64() * 1e3,
+        })
+    }
+
+    /// Forgets the last heading (the drone rebooted: its heading reference is new).
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
 }
 
 /// What [`SequenceWindow::accept`] decides of a sequence number.
@@ -324,6 +417,49 @@ impl DropReports {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_heading_that_jumps_is_dropped_until_three_packets_confirm_it() {
+        let ms = |k: u64| Duration::from_millis(k);
+        let mut y = YawContinuity::default();
+        // A fast turn (300 deg/s at 15 Hz, through +-180) is continuous.
+        let mut psi = 150.0;
+        for k in 0..20 {
+            assert_eq!(y.accept(ms(67 * k), psi), YawVerdict::Continuous, "{psi}");
+            psi = (psi + 20.0 + 180.0f64).rem_euclid(360.0) - 180.0;
+        }
+        let t = 67 * 20;
+        let last = (psi - 20.0 + 180.0f64).rem_euclid(360.0) - 180.0;
+        // One packet 90 deg off: dropped, and the stream goes on from the last good heading.
+        let YawVerdict::Jump(e) = y.accept(ms(t), last + 90.0) else {
+            panic!("a 90 deg jump in 67 ms was taken")
+        };
+        assert!(e.to_string().contains("faster than a drone turns"), "{e}");
+        assert_eq!(y.accept(ms(t + 67), last), YawVerdict::Continuous);
+        // Packets bunched after a stall: 5 deg apart within a millisecond is jitter, not a jump.
+        assert_eq!(y.accept(ms(t + 68), last + 5.0), YawVerdict::Continuous);
+        // A new heading held for three packets: the third confirms it.
+        let new = last + 170.0;
+        assert!(matches!(y.accept(ms(t + 135), new), YawVerdict::Jump(_)));
+        assert!(matches!(
+            y.accept(ms(t + 202), new + 1.0),
+            YawVerdict::Jump(_)
+        ));
+        assert!(matches!(
+            y.accept(ms(t + 269), new + 2.0),
+            YawVerdict::Confirmed { .. }
+        ));
+        assert_eq!(y.accept(ms(t + 336), new + 3.0), YawVerdict::Continuous);
+        // Two bad packets that disagree with each other confirm nothing.
+        let mut y = YawContinuity::default();
+        y.accept(ms(0), 0.0);
+        for (k, p) in [120.0, -120.0].into_iter().enumerate() {
+            assert!(matches!(
+                y.accept(ms(67 * (k as u64 + 1)), p),
+                YawVerdict::Jump(_)
+            ));
+        }
+    }
 
     #[test]
     fn a_far_jump_needs_confirmations_and_replays_are_stale() {

@@ -1,7 +1,8 @@
 //! A drone that misbehaves on purpose, on real UDP loopback: the emulated drone (`SimDrone`) behind a proxy
 //! that rewrites, injects or floods navdata on its way to `pvtol-station fly --drone`, and records every AT
 //! command the station sends. Each scenario flies `missions/hover.toml` (the drone's take-off, a 10 s hold,
-//! its landing) in a process of its own; the scenarios run side by side.
+//! its landing), or a short 3-D mission (a quarter turn and a leg), in a process of its own; the scenarios
+//! run side by side.
 
 use crate::common;
 use crate::sim_drone::SimDrone;
@@ -198,12 +199,17 @@ fn rss_kib(pid: u32) -> Option<u64> {
 /// Flies hover.toml through a proxy applying `mutate`; `also` runs beside the flight with the proxy (for a
 /// flood); the station's resident memory is sampled every half second.
 fn fly(mutate: Mutator, also: impl FnOnce(&Proxy) + Send) -> Outcome {
+    fly_mission("missions/hover.toml", mutate, also)
+}
+
+/// [`fly`] with the mission `mission`.
+fn fly_mission(mission: &str, mutate: Mutator, also: impl FnOnce(&Proxy) + Send) -> Outcome {
     let sim = SimDrone::start();
     let proxy = Proxy::start(&sim, mutate);
     let mut child = bin()
         .args([
             "fly",
-            "missions/hover.toml",
+            mission,
             "--drone",
             "127.0.0.1",
             "--json",
@@ -511,4 +517,78 @@ fn the_drones_emergency_ends_the_flight_and_floods_stay_bounded() {
         eprintln!("flood: resident memory {before} KiB before, at most {during} KiB during");
         assert!(during <= before + 1024, "{before} -> {during} KiB");
     });
+}
+
+/// A short 3-D mission: a quarter turn towards +y (ALIGN), a 1 m leg along it (TRANSLATE), a hold.
+const TURN_AND_LEG: &str = "name = \"turn and leg\"\n[switching]\n[[segment]]\nkind = \"waypoints\"\n\
+    transition_s = 4.0\npoints = [{ x = 0.0, y = 0.0, z = 1.0, hold_s = 3.0 }, \
+    { x = 0.0, y = 1.0, z = 1.0, hold_s = 3.0 }]\n";
+
+#[test]
+fn a_3d_flight_drops_heading_jumps_and_non_finite_headings_and_flies_its_leg_once() {
+    let dir = common::scratch("hostile-3d");
+    let mission = dir.join("turn.toml");
+    std::fs::write(&mission, TURN_AND_LEG).unwrap();
+    let mission = mission.display().to_string();
+    std::thread::scope(|s| {
+        // A single packet's heading 90 deg off, every 1.5 s from 3 s on (in the take-off, the turn, the leg
+        // and the hold), alternately either way; one packet's heading NaN at 8 s.
+        let spikes = s.spawn(|| {
+            let (mut next, mut sign, mut nan_sent) = (3.0, 1.0f32, false);
+            fly_mission(
+                &mission,
+                Box::new(move |t, mut nd| {
+                    if let Some(d) = &mut nd.demo {
+                        if t >= next {
+                            next += 1.5;
+                            sign = -sign;
+                            d.psi_mdeg = (d.psi_mdeg + sign * 90_000.0 + 180_000.0)
+                                .rem_euclid(360_000.0)
+                                - 180_000.0;
+                        } else if t >= 8.0 && !nan_sent {
+                            nan_sent = true;
+                            d.psi_mdeg = f32::NAN;
+                        }
+                    }
+                    vec![nd]
+                }),
+                |_| {},
+            )
+        });
+        let o = spikes.join().unwrap();
+        assert_eq!(o.exit, Some(0), "{}", o.describe());
+        let r = &o.report;
+        // Every point reached; the leg aligned once and was never re-aligned by a packet's heading.
+        assert_eq!(r["points_missed"].as_u64(), Some(0), "{}", o.describe());
+        assert_eq!(r["realignments"].as_u64(), Some(0), "{}", o.describe());
+        assert!(
+            r["max_heading_error_deg"]
+                .as_f64()
+                .is_some_and(|e| e < 10.0),
+            "{}",
+            o.describe()
+        );
+        let events = o.events();
+        let switches = events.iter().filter(|(k, _)| k == "mode_switched").count();
+        assert!(switches <= 2, "{switches} mode switches\n{}", o.describe());
+        assert!(
+            events
+                .iter()
+                .any(|(k, t)| k == "dropped" && t.contains("psi jumped from")),
+            "{events:?}"
+        );
+        assert!(
+            events
+                .iter()
+                .any(|(k, t)| k == "dropped" && t.contains("psi_mdeg is not finite")),
+            "{events:?}"
+        );
+        // No jump was taken for the drone's own: none lasted three packets.
+        assert!(
+            !events.iter().any(|(k, _)| k == "heading_jump"),
+            "{events:?}"
+        );
+        assert_eq!(r["ticks_without_estimate"].as_u64(), Some(0));
+    });
+    let _ = std::fs::remove_dir_all(&dir);
 }

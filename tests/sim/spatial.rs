@@ -331,3 +331,93 @@ fn check_recomputes_a_3d_recordings_certificate_and_refly_matches_it_at_zero_tol
     assert!(text.contains("pose/psi"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A quarter turn towards +y (ALIGN), a 1 m leg along it (TRANSLATE), a hold.
+const TURN_AND_LEG: &str = "name = \"turn and leg\"\n[switching]\n[[segment]]\nkind = \"waypoints\"\n\
+    transition_s = 4.0\npoints = [{ x = 0.0, y = 0.0, z = 1.0, hold_s = 3.0 }, \
+    { x = 0.0, y = 1.0, z = 1.0, hold_s = 3.0 }]\n";
+
+#[test]
+fn the_smooth_moves_out_of_and_back_into_a_3d_mission_keep_the_heading_the_supervisor_chose() {
+    use pvtol_station::link::flight::{Action, DroneFlight, FlightConfig, Phase};
+    use pvtol_station::sim::inproc::InProcess;
+    use pvtol_station::sim::network::Faults;
+    use pvtol_station::telemetry::DroneRecorder;
+    use std::time::Duration;
+    let m = Mission::from_source(&Source::from_text("turn.toml", TURN_AND_LEG)).unwrap();
+    let flight = DroneFlight::new(
+        &m,
+        default_gains(),
+        FlightConfig::default(),
+        InProcess::drone_navdata_addr(),
+    );
+    let mut r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), 7);
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    rec.ticks = Some(Vec::new());
+    // Paused 1 s into the last point's hold (a piece whose own heading is the line of sight, which a hold
+    // does not have), resumed 3 s later: both smooth moves from and back to it.
+    let (mut paused, mut resumed) = (false, false);
+    r.run_with(&mut rec, Duration::from_secs(120), |f, now, _| {
+        let holding_for_s = f
+            .progress(now)
+            .filter(|p| p.what == "set-point" && p.of_kind.0 == p.of_kind.1 && p.bridge.is_none())
+            .map_or(0.0, |p| p.in_piece_s.0);
+        match f.phase() {
+            Phase::Mission(_) if !paused && holding_for_s > 1.0 => {
+                paused = f.act(now, Action::Pause).is_ok();
+            }
+            Phase::Paused(_, since)
+                if !resumed && now.saturating_sub(since).as_secs_f64() > 3.0 =>
+            {
+                resumed = f.act(now, Action::Resume).is_ok();
+            }
+            _ => {}
+        }
+    })
+    .unwrap();
+    assert!(paused && resumed);
+    let kinds: Vec<&str> = rec.events.iter().map(|(_, e)| e.kind()).collect();
+    assert!(kinds.contains(&"mission_resumed"), "{kinds:?}");
+    // The mission ends at rest on its point, heading and all: no smooth move to a stop at the end.
+    let texts: Vec<String> = rec.events.iter().map(|(_, e)| e.to_string()).collect();
+    assert!(
+        !texts.iter().any(|t| t.contains("to a stop at the end")),
+        "{texts:#?}"
+    );
+    // One alignment: none after the pause or the resume.
+    assert_eq!(
+        texts.iter().filter(|t| t.contains("-> ALIGN")).count(),
+        1,
+        "{texts:#?}"
+    );
+    // From the end of the turn to the landing, the heading flown stays on the leg's (+y: 90 deg), through the
+    // pause's stop, the hover, the way back and the end.
+    let ticks = rec.ticks.as_ref().unwrap();
+    let aligned = ticks
+        .iter()
+        .position(|t| t.record.mode == Mode::Align)
+        .expect("the turn was flown");
+    let turned = aligned
+        + ticks[aligned..]
+            .iter()
+            .position(|t| t.record.mode == Mode::Translate)
+            .expect("the leg was flown");
+    let worst = ticks[turned..]
+        .iter()
+        .map(|t| wrap_pi(t.record.reference.psi - std::f64::consts::FRAC_PI_2).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst.to_degrees() < 3.0,
+        "the reference turned {:.1} deg away",
+        worst.to_degrees()
+    );
+    let last = ticks.last().unwrap();
+    assert!(
+        wrap_pi(last.record.lateral[PSI] - std::f64::consts::FRAC_PI_2)
+            .abs()
+            .to_degrees()
+            < 3.0,
+        "ended at {:.1} deg",
+        last.record.lateral[PSI].to_degrees()
+    );
+}

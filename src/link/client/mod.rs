@@ -140,6 +140,13 @@ pub enum LinkEvent {
     /// Datagrams were dropped (from strangers, malformed, stale, with an unconfirmed sequence jump, or with
     /// implausible values): at most one report per kind a second.
     Dropped(DropReport),
+    /// The drone's heading jumped, confirmed by consecutive packets (its heading reference moved).
+    HeadingJump {
+        /// The last accepted heading before, degrees (the drone's, clockwise).
+        from_deg: f64,
+        /// The new one, degrees.
+        to_deg: f64,
+    },
     /// The drone's sequence numbers restarted (or jumped), confirmed by consecutive packets.
     SequenceRestart {
         /// The last accepted before.
@@ -232,6 +239,7 @@ pub struct LinkClient {
     /// The signs of a second sender on the navdata port.
     voice: VoiceWatch,
     seq: SequenceWindow,
+    yaw: trust::YawContinuity,
     drops: DropReports,
     arrivals: VecDeque<(Duration, u32)>,
     latest: Option<Navdata>,
@@ -317,6 +325,7 @@ impl LinkClient {
             undefined_reported: false,
             voice: VoiceWatch::default(),
             seq: SequenceWindow::default(),
+            yaw: trust::YawContinuity::default(),
             drops: DropReports::default(),
             arrivals: VecDeque::new(),
             latest: None,
@@ -524,6 +533,18 @@ impl LinkClient {
                 return self.dropped(now, Dropped::Unconfirmed { sequence });
             }
         };
+        // The heading held to what a drone can turn (a pose only: bootstrap packets carry none).
+        if let Some(d) = nd.demo.as_ref()
+            && bytes.len() > BOOTSTRAP_BYTES
+        {
+            match self.yaw.accept(now, d.psi_mdeg as f64 * 1e-3) {
+                trust::YawVerdict::Continuous => {}
+                trust::YawVerdict::Jump(e) => return self.dropped(now, Dropped::Implausible(e)),
+                trust::YawVerdict::Confirmed { from_deg, to_deg } => self
+                    .events
+                    .push_back(LinkEvent::HeadingJump { from_deg, to_deg }),
+            }
+        }
         self.voice.accepted(now, nd.sequence, bytes);
         self.arrivals.push_back((now, gap.min(1000)));
         while self
@@ -644,6 +665,7 @@ impl LinkClient {
     fn reinitialise(&mut self, now: Duration, bytes: usize) {
         self.events.push_back(LinkEvent::Reinitialising { bytes });
         self.voice.restart();
+        self.yaw.reset();
         self.command = Pcmd::HOVER;
         self.phase = Phase::AwaitAck;
         self.send_config();

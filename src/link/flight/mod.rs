@@ -237,6 +237,10 @@ pub struct DroneFlight {
     bridge: Option<ActiveBridge>,
     /// Where on the mission's timeline the last pause began, s.
     paused_at_s: f64,
+    /// The heading of the last reference flown (a 3-D mission's supervisor's), rad: where the smooth moves
+    /// out of and back into the mission keep the heading, instead of the timeline's own (0 on a leg flown
+    /// along its line of sight).
+    flown_psi: Option<f64>,
     /// The tick every flight shares: the gain profile in force and the set-points flown "on arrival".
     mt: MissionTick,
     /// The drone fell back to bootstrap in flight and is being set up again.
@@ -285,6 +289,7 @@ impl DroneFlight {
             offset_s: 0.0,
             bridge: None,
             paused_at_s: 0.0,
+            flown_psi: None,
             mt: MissionTick::default(),
             rebooted: false,
             left_to_land: false,
@@ -469,6 +474,11 @@ impl DroneFlight {
                 LinkEvent::Dropped(r) => FlightEvent::Dropped(r),
                 LinkEvent::SequenceRestart { from, to } => {
                     FlightEvent::SequenceRestart { from, to }
+                }
+                LinkEvent::HeadingJump { from_deg, to_deg } => {
+                    // The jump is the drone's reference moving, not a turn: no yaw rate from it.
+                    self.est.heading_jumped();
+                    FlightEvent::HeadingJump { from_deg, to_deg }
                 }
                 LinkEvent::Configured(c) => {
                     // The input conversion divides by what the drone confirmed.

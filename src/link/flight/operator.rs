@@ -175,7 +175,7 @@ impl DroneFlight {
                 // The reference comes to a stop smoothly from where the mission is; the drone's own hover
                 // takes over once it has stopped (see `flying_mission`).
                 let t_s = self.mission_time_s(now);
-                let from = self.reference_at(t_s);
+                let from = self.with_flown_heading(self.reference_at(t_s));
                 if self.bridge.is_none() {
                     self.paused_at_s = self.timeline_s(t_s);
                 }
@@ -209,7 +209,7 @@ impl DroneFlight {
                     self.event(now, FlightEvent::MissionResumed);
                     // Back from where the drone hovers to the reference where the mission paused.
                     let t_s = self.mission_time_s(now);
-                    let to = self.mission.reference(self.paused_at_s);
+                    let to = self.with_flown_heading(self.mission.reference(self.paused_at_s));
                     let from = self.estimate_as_reference(now);
                     if !Bridge::needless(&from, &to) {
                         let b = Bridge::between(from, to);

@@ -235,8 +235,13 @@ impl DroneFlight {
             if self.bridge.is_none() && self.timeline_s(tick_s) > self.mission_end_s + 1e-9 {
                 // Past the last piece: to a stop first if the mission ends in motion.
                 let end_s = self.mission_end_s - self.mission_begin_s + self.offset_s;
-                let from = self.mission.reference_ending_at(self.mission_end_s);
-                let rest = Reference::hold(from.x, from.z);
+                let from =
+                    self.with_flown_heading(self.mission.reference_ending_at(self.mission_end_s));
+                let rest = Reference {
+                    y: from.y,
+                    psi: from.psi,
+                    ..Reference::hold(from.x, from.z)
+                };
                 if Bridge::needless(&from, &rest) {
                     self.complete(now);
                     return;
@@ -309,6 +314,14 @@ impl DroneFlight {
         // From where the drone is (its horizontal origin, its altitude) into the mission's first reference.
         let from = self.estimate_as_reference(now);
         let to = self.mission.reference(self.mission_begin_s);
+        // A 3-D mission keeps the drone's heading into the mission: its supervisor turns it (ALIGN).
+        let to = match self.mission.switching {
+            Some(_) => Reference {
+                psi: from.psi,
+                ..to
+            },
+            None => to,
+        };
         if !Bridge::needless(&from, &to) {
             let b = Bridge::between(from, to);
             self.offset_s = b.duration_s;

@@ -261,6 +261,7 @@ impl DroneFlight {
             self.event(now, e);
         }
         let record = out.record;
+        self.flown_psi = Some(record.reference.psi);
         let (state, control) = (record.state, record.control);
         let p = self.mission.params;
         let inp = inputs::real_inputs_3d(

@@ -209,6 +209,19 @@ impl DroneFlight {
         }
     }
 
+    /// `r` with the heading last flown, on a 3-D mission (its supervisor chose it: the timeline's own is 0 on
+    /// a leg flown along its line of sight), at rest in yaw; `r` itself on a planar mission.
+    pub(super) fn with_flown_heading(&self, r: Reference) -> Reference {
+        match (self.mission.switching, self.flown_psi) {
+            (Some(_), Some(psi)) => Reference {
+                psi,
+                psidot: 0.0,
+                ..r
+            },
+            _ => r,
+        }
+    }
+
     /// The drone's position and velocity, estimated at `now`, as a reference at rest in acceleration.
     pub(super) fn estimate_as_reference(&self, now: Duration) -> Reference {
         let s = self.est.state(now);
