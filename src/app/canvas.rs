@@ -64,7 +64,54 @@ pub struct XzCanvas {
     pub view: View,
     /// The rectangle it last drew in (tests use it to place clicks).
     pub rect: Option<Rect>,
+    grab: Grab,
+}
+
+/// A waypoint grabbed by a drag, in a view that draws the draft's waypoints (the side view, the top view).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Grab {
     dragging: Option<usize>,
+}
+
+impl Grab {
+    /// The waypoint drawn nearest `pos`, within [`XzCanvas::GRAB`]; `on_screen` is where each was drawn.
+    pub(crate) fn nearest(on_screen: &[Pos2], pos: Pos2) -> Option<usize> {
+        on_screen
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (i, p.distance(pos)))
+            .filter(|(_, d)| *d <= XzCanvas::GRAB)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    }
+
+    /// A drag grabs the waypoint under the point where the button went down (one undo step, the waypoint
+    /// selected): while it lasts, the waypoint and where the pointer is.
+    pub(crate) fn drag(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        on_screen: &[Pos2],
+        editor: &mut Editor,
+    ) -> Option<(usize, Pos2)> {
+        let press_origin = ui.input(|i| i.pointer.press_origin());
+        if response.drag_started()
+            && let Some(pos) = press_origin.or(response.interact_pointer_pos())
+            && let Some(i) = Self::nearest(on_screen, pos)
+        {
+            editor.checkpoint();
+            editor.selected = Some(i);
+            self.dragging = Some(i);
+        }
+        let moved = match (self.dragging, response.interact_pointer_pos()) {
+            (Some(i), Some(pos)) if response.dragged() => Some((i, pos)),
+            _ => None,
+        };
+        if response.drag_stopped() {
+            self.dragging = None;
+        }
+        moved
+    }
 }
 
 impl XzCanvas {
@@ -97,48 +144,39 @@ impl XzCanvas {
             draw_plan(&painter, v, rect, m, stale);
         }
         draw_flown(&painter, v, rect, editor, history, drone);
-        self.interact(ui, &response, editor);
+        let three_d = preview.is_some_and(|m| m.switching.is_some());
+        self.interact(ui, &response, editor, three_d);
     }
 
-    /// Clicks and drags: a drag grabs the waypoint under the point where the button went down and moves it;
-    /// a click selects the waypoint under it, or adds one there (to the decimetre).
-    fn interact(&mut self, ui: &egui::Ui, response: &egui::Response, editor: &mut Editor) {
+    /// Clicks and drags: a drag grabs the waypoint under the point where the button went down and moves it
+    /// (in a 3-D mission only in z: x and y are the top view's); a click selects the waypoint under it, or
+    /// adds one there (to the decimetre).
+    fn interact(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        editor: &mut Editor,
+        three_d: bool,
+    ) {
         let (v, rect) = (self.view, response.rect);
-        // Interaction.
-        let nearest = |editor: &Editor, pos: Pos2| {
-            editor
-                .draft
-                .waypoints
-                .iter()
-                .enumerate()
-                .map(|(i, w)| (i, v.to_screen(rect, w.x, w.z).distance(pos)))
-                .filter(|(_, d)| *d <= Self::GRAB)
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(i, _)| i)
-        };
-        // A drag grabs the waypoint under the point where the button went down.
-        let press_origin = ui.input(|i| i.pointer.press_origin());
-        if response.drag_started()
-            && let Some(pos) = press_origin.or(response.interact_pointer_pos())
-            && let Some(i) = nearest(editor, pos)
-        {
-            editor.checkpoint();
-            editor.selected = Some(i);
-            self.dragging = Some(i);
-        }
-        if let (Some(i), Some(pos)) = (self.dragging, response.interact_pointer_pos())
-            && response.dragged()
-        {
+        let on_screen: Vec<Pos2> = editor
+            .draft
+            .waypoints
+            .iter()
+            .map(|w| v.to_screen(rect, w.x, w.z))
+            .collect();
+        if let Some((i, pos)) = self.grab.drag(ui, response, &on_screen, editor) {
             let (x, z) = v.to_world(rect, pos);
-            editor.move_to(i, x, z);
-        }
-        if response.drag_stopped() {
-            self.dragging = None;
+            if three_d {
+                editor.move_z(i, z);
+            } else {
+                editor.move_to(i, x, z);
+            }
         }
         if response.clicked()
             && let Some(pos) = response.interact_pointer_pos()
         {
-            match nearest(editor, pos) {
+            match Grab::nearest(&on_screen, pos) {
                 Some(i) => editor.selected = Some(i),
                 None => {
                     let (x, z) = v.to_world(rect, pos);

@@ -14,6 +14,8 @@ pub struct Waypoint {
     pub x: f64,
     /// z, m.
     pub z: f64,
+    /// y, m (a 3-D mission's; 0 in the XZ plane, and then not written).
+    pub y: f64,
     /// Hold time, s.
     pub hold_s: f64,
 }
@@ -123,9 +125,15 @@ impl MissionDraft {
             );
             put("points = [".into(), DraftField::Waypoints);
             for (i, w) in self.waypoints.iter().enumerate() {
+                // y only where it is not the plane's 0: a planar draft's text is as before 3-D.
+                let y = if w.y != 0.0 {
+                    format!(" y = {:?},", w.y)
+                } else {
+                    String::new()
+                };
                 put(
                     format!(
-                        "  {{ x = {:?}, z = {:?}, hold_s = {:?} }},",
+                        "  {{ x = {:?},{y} z = {:?}, hold_s = {:?} }},",
                         w.x, w.z, w.hold_s
                     ),
                     DraftField::Waypoint(i),
@@ -194,6 +202,7 @@ impl MissionDraft {
             ..Default::default()
         };
         let mut at = spec.start.map(|p| (p.x, p.z)).unwrap_or((0.0, 0.0));
+        let mut at_y = spec.start.and_then(|p| p.y).unwrap_or(0.0);
         for seg in spec.segment {
             match seg {
                 SegmentSpec::Hover(h) => {
@@ -201,15 +210,18 @@ impl MissionDraft {
                     d.waypoints.push(Waypoint {
                         x: at.0,
                         z: at.1,
+                        y: at_y,
                         hold_s: h.duration_s,
                     });
                 }
                 SegmentSpec::Waypoints(w) => {
                     d.transition_s = w.transition_s.unwrap_or(0.0);
                     for p in w.points {
+                        at_y = p.y.unwrap_or(0.0);
                         d.waypoints.push(Waypoint {
                             x: p.x,
                             z: p.z,
+                            y: at_y,
                             hold_s: p.hold_s,
                         });
                         at = (p.x, p.z);
@@ -307,6 +319,7 @@ impl MissionDraft {
                             old.waypoints.get(k),
                         ) {
                             set_number(p, "x", was.x, new.x);
+                            set_number(p, "y", was.y, new.y);
                             set_number(p, "z", was.z, new.z);
                             set_number(p, "hold_s", was.hold_s, new.hold_s);
                         }
@@ -340,6 +353,9 @@ impl MissionDraft {
             for w in &self.waypoints {
                 let mut p = toml_edit::InlineTable::new();
                 p.insert("x", w.x.into());
+                if w.y != 0.0 {
+                    p.insert("y", w.y.into());
+                }
                 p.insert("z", w.z.into());
                 p.insert("hold_s", w.hold_s.into());
                 points.push(p);
@@ -525,22 +541,39 @@ impl Editor {
         }
     }
 
-    /// Adds a waypoint (20 s hold) and selects it.
+    /// Adds a waypoint (20 s hold) and selects it; its y is the last waypoint's (the side view shows no y).
     pub fn add(&mut self, x: f64, z: f64) {
         self.checkpoint();
+        let y = self.draft.waypoints.last().map_or(0.0, |w| w.y);
         self.draft.waypoints.push(Waypoint {
             x,
             z: z.max(0.0),
+            y,
             hold_s: 20.0,
         });
         self.selected = Some(self.draft.waypoints.len() - 1);
     }
 
-    /// Moves waypoint `i` (no checkpoint: call [`Self::checkpoint`] when the drag starts).
+    /// Moves waypoint `i` in the XZ plane (no checkpoint: call [`Self::checkpoint`] when the drag starts).
     pub fn move_to(&mut self, i: usize, x: f64, z: f64) {
         if let Some(w) = self.draft.waypoints.get_mut(i) {
             w.x = x;
             w.z = z.max(0.0);
+        }
+    }
+
+    /// Moves waypoint `i` in z only (the side view of a 3-D mission: x and y are the top view's).
+    pub fn move_z(&mut self, i: usize, z: f64) {
+        if let Some(w) = self.draft.waypoints.get_mut(i) {
+            w.z = z.max(0.0);
+        }
+    }
+
+    /// Moves waypoint `i` horizontally, to (x, y) (the top view; no checkpoint, as [`Self::move_to`]).
+    pub fn move_xy(&mut self, i: usize, x: f64, y: f64) {
+        if let Some(w) = self.draft.waypoints.get_mut(i) {
+            w.x = x;
+            w.y = y;
         }
     }
 

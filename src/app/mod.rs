@@ -183,7 +183,7 @@ impl App {
             gains: GainsPanel::new(cfg.gains, cfg.gains_path.as_deref()),
             mission: MissionPanel::new(draft, cfg.mission_path.display().to_string()),
             canvas: XzCanvas::default(),
-            top_view: top_view::TopView,
+            top_view: top_view::TopView::default(),
             plots: PlotsPanel,
             recording: RecordingPanel::default(),
             frames: FrameStats::default(),
@@ -444,8 +444,14 @@ impl App {
                         drone,
                     );
                     let h = self.canvas.rect.map_or(200.0, |r| r.height());
-                    self.top_view
-                        .ui(&mut cols[1], preview, &self.history, drone_top, h);
+                    self.top_view.ui(
+                        &mut cols[1],
+                        &mut self.mission.editor,
+                        preview,
+                        &self.history,
+                        drone_top,
+                        h,
+                    );
                 });
             } else {
                 self.canvas.ui(

@@ -1,16 +1,26 @@
 //! The top view of a 3-D mission (x right, y up, seen from above), beside the XZ canvas: the planned path,
 //! each set-point with its acceptance circle and the heading it is flown with, the path flown and the drone
-//! with its heading.
+//! with its heading. Drag a waypoint to move it in x and y (the side view moves it in z), click one to
+//! select it.
 
-use egui::Color32;
-use egui_plot::{Arrows, Line, Plot, PlotPoints, Points};
+use egui::{Color32, Pos2};
+use egui_plot::{Arrows, Line, Plot, PlotPoint, PlotPoints, Points};
 
+use super::canvas::Grab;
+use super::mission_editor::Editor;
 use super::panels::History;
 use crate::mission::{Mission, Piece};
 
-/// The top view. It draws; the set-points are edited in the XZ canvas and the mission's text.
+/// The top view and its interaction state.
 #[derive(Debug, Clone, Default)]
-pub struct TopView;
+pub struct TopView {
+    grab: Grab,
+    /// Where each of the draft's waypoints was drawn last, on the screen (tests use it to place drags).
+    pub waypoints_on_screen: Vec<Pos2>,
+}
+
+/// The selected waypoint's colour.
+const SELECTED: Color32 = Color32::from_rgb(255, 255, 255);
 
 /// The planned path's colour.
 const PLAN: Color32 = Color32::from_rgb(136, 136, 255);
@@ -20,22 +30,38 @@ const POINT: Color32 = Color32::from_rgb(255, 170, 0);
 const FLOWN: Color32 = Color32::from_rgb(48, 192, 80);
 
 impl TopView {
-    /// Draws the view: `preview` the mission being edited (compiled), `drone` the estimate `(x, y, psi)`.
+    /// Grab radius of a waypoint, points (as the side view's).
+    pub const GRAB: f32 = super::canvas::XzCanvas::GRAB;
+
+    /// Draws the view: `preview` the mission being edited (compiled), `drone` the estimate `(x, y, psi)`;
+    /// drags and clicks edit `editor`'s draft.
     pub fn ui(
         &mut self,
         ui: &mut egui::Ui,
+        editor: &mut Editor,
         preview: Option<&Mission>,
         history: &History,
         drone: Option<(f64, f64, f64)>,
         height: f32,
     ) {
-        Plot::new("top view")
+        let draft: Vec<[f64; 2]> = editor.draft.waypoints.iter().map(|w| [w.x, w.y]).collect();
+        let selected = editor.selected.and_then(|i| draft.get(i).copied());
+        let response = Plot::new("top view")
             .height(height)
             .data_aspect(1.0)
             .x_axis_label("x (m)")
             .y_axis_label("y (m)")
             .allow_scroll(false)
+            // A drag moves a waypoint, not the view (a double click still resets it).
+            .allow_drag(false)
             .show(ui, |p| {
+                if let Some(s) = selected {
+                    p.points(
+                        Points::new("selected", PlotPoints::from(vec![s]))
+                            .radius(6.0)
+                            .color(SELECTED),
+                    );
+                }
                 if let Some(m) = preview {
                     let path: Vec<[f64; 2]> =
                         m.path_3d(0.1).into_iter().map(|(x, y, _)| [x, y]).collect();
@@ -94,6 +120,36 @@ impl TopView {
                     );
                 }
             });
+        let t = response.transform;
+        self.waypoints_on_screen = draft
+            .iter()
+            .map(|&[x, y]| t.position_from_point(&PlotPoint::new(x, y)))
+            .collect();
+        self.interact(ui, &response.response, &t, editor);
+    }
+
+    /// A drag grabs the waypoint under the point where the button went down and moves it in x and y; a click
+    /// selects the waypoint under it.
+    fn interact(
+        &mut self,
+        ui: &egui::Ui,
+        response: &egui::Response,
+        t: &egui_plot::PlotTransform,
+        editor: &mut Editor,
+    ) {
+        if let Some((i, pos)) = self
+            .grab
+            .drag(ui, response, &self.waypoints_on_screen, editor)
+        {
+            let p = t.value_from_position(pos);
+            editor.move_xy(i, p.x, p.y);
+        }
+        if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+            && let Some(i) = Grab::nearest(&self.waypoints_on_screen, pos)
+        {
+            editor.selected = Some(i);
+        }
     }
 }
 

@@ -48,6 +48,19 @@ pub fn harness(app: App) -> Harness<'static, App> {
         .build_ui_state(|ui, app: &mut App| app.show(ui), app)
 }
 
+/// Drags the pointer from `from` to `to` in ten steps, a frame each, and drops it there.
+pub fn drag(h: &mut Harness<'_, App>, from: egui::Pos2, to: egui::Pos2) {
+    h.hover_at(from);
+    h.drag_at(from);
+    h.step();
+    for k in 1..=10 {
+        h.hover_at(from + (to - from) * (k as f32 / 10.0));
+        h.step();
+    }
+    h.drop_at(to);
+    h.step();
+}
+
 /// Steps the window until `done` holds of the app (the flight runs in real time behind it).
 pub fn wait_for(
     h: &mut Harness<'_, App>,

@@ -141,3 +141,50 @@ fn the_gains_panel_edits_the_3d_loops_and_the_controller_flies_the_edit() {
     let line = format!("{}: {:.4} vs {:.4}", broken.text, broken.lhs, broken.rhs);
     assert!(h.query_by_label(&line).is_some(), "{line}");
 }
+
+#[test]
+fn the_top_view_moves_a_waypoint_in_x_and_y_and_the_side_view_in_z_only() {
+    use crate::ui::wait_for;
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/square3d.toml");
+    let mut h = harness(app_on(&path, 1.0, EmulatorConfig::default()));
+    wait_for(&mut h, "the top view", Duration::from_secs(10), |a| {
+        a.top_view.waypoints_on_screen.len() == 5
+    });
+    h.step();
+    // Drag corner 2, (3, 0), a third of the way to corner 3, (3, 3): to (3, 1).
+    let on = h.state().top_view.waypoints_on_screen.clone();
+    let (from, to) = (on[1], on[1] + (on[2] - on[1]) / 3.0);
+    crate::ui::drag(&mut h, from, to);
+    let w = h.state().mission.editor.draft.waypoints[1];
+    assert_eq!(h.state().mission.editor.selected, Some(1));
+    assert!(
+        (w.x - 3.0).abs() < 0.06 && (w.y - 1.0).abs() < 0.06 && w.z == 1.5,
+        "dragged to {w:?}"
+    );
+    // The file as it would be saved: the point's y changed in place, its other fields as written.
+    let text = h.state().mission.editor.draft.to_file_text().unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.contains("z = 1.5") && l.contains("x = 3.0"))
+        .unwrap();
+    assert!(
+        line.contains("timeout_s = 20.0") && !line.contains("y = 0.0"),
+        "{line}"
+    );
+    // The side view moves it in z only: x stays where the top view put it.
+    let rect = h.state().canvas.rect.expect("the canvas was drawn");
+    let view = h.state().canvas.view;
+    let (a, b) = (
+        view.to_screen(rect, w.x, w.z),
+        view.to_screen(rect, w.x + 1.0, w.z + 0.5),
+    );
+    crate::ui::drag(&mut h, a, b);
+    let moved = h.state().mission.editor.draft.waypoints[1];
+    assert!(
+        moved.x == w.x && moved.y == w.y && (moved.z - 2.0).abs() < 0.06,
+        "{moved:?}"
+    );
+    // One undo step per drag.
+    h.state_mut().mission.editor.undo();
+    assert_eq!(h.state().mission.editor.draft.waypoints[1], w);
+}

@@ -321,7 +321,18 @@ impl MissionPanel {
         }
     }
 
-    /// One waypoint's row: select, x, z, hold, up, down, delete; the action asked for, if any.
+    /// Whether the draft is a 3-D mission's (a y off the plane, or a compiled mission with a supervisor).
+    pub fn three_d(&self) -> bool {
+        self.editor.draft.waypoints.iter().any(|w| w.y != 0.0)
+            || self
+                .check
+                .as_ref()
+                .ok()
+                .or(self.last_valid.as_ref())
+                .is_some_and(|m| m.switching.is_some())
+    }
+
+    /// One waypoint's row: select, x, (y,) z, hold, up, down, delete; the action asked for, if any.
     fn waypoint_row(&mut self, ui: &mut egui::Ui, i: usize, n: usize) -> Option<RowAction> {
         let mut action = None;
         ui.horizontal(|ui| {
@@ -333,11 +344,18 @@ impl MissionPanel {
                 self.editor.selected = Some(i);
             }
             let before = self.editor.draft.clone();
+            let three_d = self.three_d();
             let w = &mut self.editor.draft.waypoints[i];
             let lx = ui.label("x");
             let c1 = ui
                 .add(egui::DragValue::new(&mut w.x).speed(0.05))
                 .labelled_by(lx.id);
+            // A 3-D mission's y beside x (the top view drags both).
+            let cy = three_d.then(|| {
+                let ly = ui.label("y");
+                ui.add(egui::DragValue::new(&mut w.y).speed(0.05))
+                    .labelled_by(ly.id)
+            });
             let lz = ui.label("z");
             let c2 = ui
                 .add(egui::DragValue::new(&mut w.z).speed(0.05))
@@ -346,7 +364,8 @@ impl MissionPanel {
             let c3 = ui
                 .add(egui::DragValue::new(&mut w.hold_s).speed(0.5))
                 .labelled_by(lh.id);
-            let fields = [&c1, &c2, &c3];
+            let mut fields = vec![&c1, &c2, &c3];
+            fields.extend(cy.as_ref());
             if fields
                 .iter()
                 .any(|r| r.drag_started() || (r.changed() && !r.dragged()))
@@ -378,7 +397,11 @@ impl MissionPanel {
 
     /// The waypoint list and its row actions.
     fn waypoints_ui(&mut self, ui: &mut egui::Ui) {
-        ui.label("Waypoints (click the canvas to add, drag to move):");
+        ui.label(if self.three_d() {
+            "Waypoints (click the side view to add; drag in the top view for x and y, in the side view for z):"
+        } else {
+            "Waypoints (click the canvas to add, drag to move):"
+        });
         let mut action: Option<(usize, RowAction)> = None;
         let n = self.editor.draft.waypoints.len();
         egui::ScrollArea::vertical()
