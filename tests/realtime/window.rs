@@ -92,15 +92,7 @@ fn add_drag_and_delete_a_waypoint_then_undo() {
     );
     // Drag it to (-1.5, 1).
     let to = view.to_screen(rect, -1.5, 1.0);
-    h.hover_at(p);
-    h.drag_at(p);
-    h.step();
-    for k in 1..=10 {
-        h.hover_at(p + (to - p) * (k as f32 / 10.0));
-        h.step();
-    }
-    h.drop_at(to);
-    h.step();
+    crate::ui::drag(&mut h, p, to);
     let w = h.state().mission.editor.draft.waypoints[before];
     assert!(
         (w.x + 1.5).abs() < 0.06 && (w.z - 1.0).abs() < 0.06,
