@@ -105,6 +105,10 @@ impl DroneObserver for DroneRecorder {
         if let Some((x, z, theta)) = t.truth {
             let mut s = MetricSample::from_tick(r);
             (s.x, s.z, s.theta) = (x, z, theta);
+            // A 3-D mission's error counts y: the true one too.
+            if let Some((y, _)) = t.truth_lateral {
+                s.y = y;
+            }
             self.truth_metrics.add(s);
         }
         if let Some(tel) = &mut self.telemetry {

@@ -177,6 +177,22 @@ fn square3d_in_a_crosswind_with_yaw_drift_flies_with_and_without_the_cross_track
         .filter(|e| e.event == "waypoint_reached")
         .count();
     assert_eq!(reached, 5, "{:?}", yz.events);
+    // The emulator's truth is scored in 3-D too: its RMS error after the settle time is that of the true x,
+    // y and z against the reference, as computed here from the ticks.
+    let settle_s = square("yz").settle_time_s;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for t in yz.drone_ticks.iter().filter(|t| t.record.t_s() >= settle_s) {
+        let ((x, z, _), (y, _)) = (t.truth.unwrap(), t.truth_lateral.unwrap());
+        let r = &t.record.reference;
+        sum += (r.x - x).powi(2) + (r.z - z).powi(2) + (r.y - y).powi(2);
+        n += 1;
+    }
+    let truth_rms = yz.truth.as_ref().unwrap().rms_position_error_m;
+    assert!(
+        ((sum / n as f64).sqrt() - truth_rms).abs() < 1e-3,
+        "{} against {truth_rms}",
+        (sum / n as f64).sqrt()
+    );
 }
 
 #[test]
