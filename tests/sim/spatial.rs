@@ -427,6 +427,26 @@ fn the_smooth_moves_out_of_and_back_into_a_3d_mission_keep_the_heading_the_super
         "the reference turned {:.1} deg away",
         worst.to_degrees()
     );
+    // The mission goes on where it paused: the point's hold, not a part of the leg again (the turn's wait
+    // on the timeline counted once), and it ends 2 s of hold and the 2 s move back after the resume.
+    let at = |kind: &str| {
+        rec.events
+            .iter()
+            .find(|(_, e)| e.kind() == kind)
+            .map(|(t, _)| *t)
+            .unwrap()
+    };
+    let (paused_s, resumed_s) = (at("mission_paused"), at("mission_resumed"));
+    let after: Vec<_> = ticks.iter().filter(|t| t.record.t_s() > paused_s).collect();
+    // (From where the drone hovered, a few centimetres off, back to the point.)
+    assert!(
+        after
+            .iter()
+            .all(|t| (t.record.reference.y - 1.0).abs() < 0.05),
+        "the reference left the point after the pause"
+    );
+    let left_s = at("mission_complete") - resumed_s;
+    assert!((3.9..4.2).contains(&left_s), "{left_s} s after the resume");
     let last = ticks.last().unwrap();
     assert!(
         wrap_pi(last.record.lateral[PSI] - std::f64::consts::FRAC_PI_2)
@@ -436,4 +456,56 @@ fn the_smooth_moves_out_of_and_back_into_a_3d_mission_keep_the_heading_the_super
         "ended at {:.1} deg",
         last.record.lateral[PSI].to_degrees()
     );
+}
+
+#[test]
+fn the_3d_loops_of_a_gains_file_that_break_the_drones_control_yaw_refuse_the_take_off() {
+    let dir = common::scratch("yaw-preflight");
+    let run = |args: &[&str]| common::bin().current_dir(&dir).args(args).output().unwrap();
+    // The 3-D loops designed for the AR.Drone's default control_yaw (1.745 rad/s), written out.
+    common::bin()
+        .current_dir(&dir)
+        .args(["gains", "design", "--with-3d", "--out", "g3.toml"])
+        .run_ok();
+    // A 3-D mission for a drone set to turn at 0.9 rad/s: B_psi = 10 (0.9 - 0.45) = 4.5 < Kp1 + Kp3.
+    let mission = format!("{TURN_AND_LEG}[drone]\ncontrol_yaw = 0.9\n");
+    std::fs::write(dir.join("slow.toml"), mission).unwrap();
+    let o = run(&[
+        "fly",
+        "slow.toml",
+        "--gains",
+        "g3.toml",
+        "--model",
+        "ardrone",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("take-off refused: configuration:")
+            && err.contains("Kp1 + Kp3 <= B_psi (8.7250 against 4.5000)")
+            && err.contains("control_yaw of 0.9 rad/s"),
+        "{err}"
+    );
+    // `gains check` says the same before any flight.
+    let o = run(&["gains", "check", "g3.toml", "--mission", "slow.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("Kp1 + Kp3 <= B_psi"));
+    // Designed for that drone, they fly it.
+    common::bin()
+        .current_dir(&dir)
+        .args(["gains", "design", "--with-3d", "--mission", "slow.toml"])
+        .args(["--out", "slow-gains.toml"])
+        .run_ok();
+    common::bin()
+        .current_dir(&dir)
+        .args([
+            "fly",
+            "slow.toml",
+            "--gains",
+            "slow-gains.toml",
+            "--model",
+            "ardrone",
+        ])
+        .run_ok();
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -211,13 +211,16 @@ impl DroneFlight {
                     let t_s = self.mission_time_s(now);
                     let to = self.with_flown_heading(self.mission.reference(self.paused_at_s));
                     let from = self.estimate_as_reference(now);
+                    // The timeline counts the sequencer's skips (set-points reached early, a 3-D
+                    // mission's turns) on top of the clock: the clock resumes where the pause left it
+                    // before them, or they would count twice.
+                    let paused_clock_s = self.paused_at_s - self.mt.seq.skip_s;
                     if !Bridge::needless(&from, &to) {
                         let b = Bridge::between(from, to);
-                        self.offset_s =
-                            self.mission_begin_s + t_s + b.duration_s - self.paused_at_s;
+                        self.offset_s = self.mission_begin_s + t_s + b.duration_s - paused_clock_s;
                         self.begin_bridge(now, BridgeKind::Resume, t_s, b);
                     } else {
-                        self.offset_s = self.mission_begin_s + t_s - self.paused_at_s;
+                        self.offset_s = self.mission_begin_s + t_s - paused_clock_s;
                     }
                 }
             }

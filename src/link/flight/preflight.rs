@@ -125,16 +125,22 @@ impl DroneFlight {
                 "not set by the station (skipped): the input conversion assumes the defaults"
                     .into(),
             ),
-            Setup::Done(c) => item(
-                PreflightCheck::Configuration,
-                Check::Pass,
-                format!(
+            Setup::Done(c) => {
+                let set = format!(
                     "set and read back: tilt {:.1} deg, climb {} mm/s, ceiling {} mm",
                     c.euler_angle_max.to_degrees(),
                     c.control_vz_max,
                     c.altitude_max
-                ),
-            ),
+                );
+                match self.heading_bound_broken(c.control_yaw) {
+                    Some(why) => item(
+                        PreflightCheck::Configuration,
+                        Check::Fail,
+                        format!("{set}; but {why}"),
+                    ),
+                    None => item(PreflightCheck::Configuration, Check::Pass, set),
+                }
+            }
             Setup::Failed(e) => item(PreflightCheck::Configuration, Check::Fail, e.to_string()),
             Setup::Sending { key, .. } => item(
                 PreflightCheck::Configuration,
@@ -150,6 +156,30 @@ impl DroneFlight {
                 ),
             ),
         }
+    }
+
+    /// On a 3-D mission, the first section-3.4 bound the 3-D loops in force break for the drone's confirmed
+    /// `control_yaw` (rad/s), said with both sides (gains from a file designed for another drone can; those
+    /// designed at take-off cannot).
+    fn heading_bound_broken(&self, control_yaw_rad_s: f64) -> Option<String> {
+        use crate::control::heading;
+        self.mission.switching?;
+        let hd = heading::HeadingDesignInputs::for_control_yaw(control_yaw_rad_s);
+        heading::check_heading(
+            self.controller.heading_gains(),
+            &self.mission.params,
+            &hd,
+            self.mission.control.theta_max_rad(),
+        )
+        .into_iter()
+        .find(|c| c.is_bound() && !c.holds())
+        .map(|c| {
+            format!(
+                "the 3-D loops break {} ({:.4} against {:.4}) for the drone's control_yaw of {} rad/s: \
+                 design them for it (gains design --with-3d --mission ...)",
+                c.text, c.lhs, c.rhs, control_yaw_rad_s
+            )
+        })
     }
 
     fn emergency_item(&self) -> PreflightItem {
