@@ -390,8 +390,18 @@ fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {
     crate::outln!("A: {}", a.file.display());
     crate::outln!("B: {}", b.display());
     print_table(("A", &sa), ("B", &sb));
-    // The gains: from what each recording carries, else from its first `gains/*`.
-    let gains_of = |r: &Recording, p: &Path| -> Option<Gains> { r.info(p).ok().map(|i| i.gains) };
+    // The gains: from what each recording carries, else from its first `gains/*`; a 3-D mission's with the
+    // 3-D loops it flew (its gains file's, else those designed at take-off for its drone), so that a set
+    // whose file names them compares with one whose flight designed them.
+    let gains_of = |r: &Recording, p: &Path| -> Option<Gains> {
+        let g = r.info(p).ok()?.gains;
+        Some(match r.mission(p) {
+            Ok(m) if m.switching.is_some() => {
+                g.with_heading(Some(crate::control::heading::gains_for_mission(&m, &g)))
+            }
+            _ => g,
+        })
+    };
     match (gains_of(ra, &a.file), gains_of(&rb, b)) {
         (Some(ga), Some(gb)) => {
             let differ: Vec<String> = ga

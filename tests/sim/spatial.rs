@@ -345,6 +345,40 @@ fn check_recomputes_a_3d_recordings_certificate_and_refly_matches_it_at_zero_tol
     // y, psi and their references are compared too.
     assert!(text.contains("all 20 signals within"), "{text}");
     assert!(text.contains("pose/psi"), "{text}");
+    // A flight with the 3-D loops from a file (Kp2 = 6): re-flown from its recording at zero deviation, and
+    // compared with the designed ones, the yaw gains that differ are named.
+    common::bin()
+        .current_dir(&dir)
+        .args([
+            "gains",
+            "design",
+            "--with-3d",
+            "--kp2",
+            "6",
+            "--out",
+            "g6.toml",
+        ])
+        .run_ok();
+    let g6 = dir.join("g6.rrd");
+    common::bin()
+        .current_dir(&dir)
+        .args(["fly", "square3d", "--gains", "g6.toml", "--save"])
+        .arg(&g6)
+        .run_ok();
+    let refly = common::bin().arg("check").arg(&g6).arg("--refly").run_ok();
+    let text = String::from_utf8_lossy(&refly.stdout);
+    assert!(text.contains("all 20 signals within 0.000000001 of"), "{text}");
+    let o = common::bin()
+        .arg("check")
+        .arg(&g6)
+        .arg("--against")
+        .arg(&rrd)
+        .run_ok();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("Kpsi2 6 -> 4") && text.contains("Kpsi4 9 -> 4"),
+        "{text}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
