@@ -367,7 +367,10 @@ fn check_recomputes_a_3d_recordings_certificate_and_refly_matches_it_at_zero_tol
         .run_ok();
     let refly = common::bin().arg("check").arg(&g6).arg("--refly").run_ok();
     let text = String::from_utf8_lossy(&refly.stdout);
-    assert!(text.contains("all 20 signals within 0.000000001 of"), "{text}");
+    assert!(
+        text.contains("all 20 signals within 0.000000001 of"),
+        "{text}"
+    );
     let o = common::bin()
         .arg("check")
         .arg(&g6)
