@@ -33,8 +33,6 @@ pub struct Estimator {
     psidot: f64,
     psi0: Option<f64>,
     drone_t: Option<f64>,
-    /// The next heading is a jump of the drone's reference, not a turn: no yaw rate from it.
-    heading_jumped: bool,
 }
 
 /// The paper's uncontrolled variables.
@@ -103,10 +101,8 @@ impl Estimator {
                 self.zdot += a * ((z - self.z) / dt - self.zdot);
                 self.thetadot += a * ((theta - self.theta) / dt - self.thetadot);
                 self.phidot += a * ((phi - self.phi) / dt - self.phidot);
-                if !std::mem::take(&mut self.heading_jumped) {
-                    let turn = crate::model::wrap_pi(psi - self.psi);
-                    self.psidot += a * (turn / dt - self.psidot);
-                }
+                let turn = crate::model::wrap_pi(psi - self.psi);
+                self.psidot += a * (turn / dt - self.psidot);
                 self.z = z;
                 self.theta = theta;
                 self.xdot = vx;
@@ -118,10 +114,13 @@ impl Estimator {
         self.psi = psi;
     }
 
-    /// The drone's heading jumped (its reference moved, confirmed by the link): the next packet's heading is
-    /// taken as it is, with no yaw rate from the jump.
-    pub fn heading_jumped(&mut self) {
-        self.heading_jumped = true;
+    /// The drone's heading reference jumped from `from_deg` to `to_deg` (navdata's degrees; confirmed by the
+    /// link: faster than a drone turns): the heading's origin moves with it, so that the estimate's heading
+    /// (and the dead reckoning it turns) carries on where it was.
+    pub fn heading_jumped(&mut self, from_deg: f64, to_deg: f64) {
+        if let Some(psi0) = &mut self.psi0 {
+            *psi0 += psi_from_drone_yaw((to_deg - from_deg).to_radians());
+        }
     }
 
     /// Whether a packet has been seen.
@@ -172,5 +171,45 @@ impl Estimator {
             self.phidot,
             self.psidot,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_confirmed_heading_jump_moves_the_origin_and_the_estimate_carries_on() {
+        let ms = Duration::from_millis;
+        let demo = |psi_deg: f32| NavdataDemo {
+            psi_mdeg: psi_deg * 1e3,
+            vx_mmps: 500.0,
+            altitude_mm: 1000,
+            ..Default::default()
+        };
+        let mut e = Estimator::default();
+        for k in 0..10 {
+            e.update(ms(67 * k), &demo(10.0));
+        }
+        let (before, y_before) = (
+            e.lateral(ms(603))[crate::model::PSI],
+            e.lateral(ms(603))[crate::model::Y],
+        );
+        // The drone's reference jumps by 90 deg (the drone did not turn).
+        e.heading_jumped(10.0, 100.0);
+        for k in 10..20 {
+            e.update(ms(67 * k), &demo(100.0));
+        }
+        let after = e.lateral(ms(1273));
+        assert!(
+            (after[crate::model::PSI] - before).abs() < 1e-9,
+            "{after:?}"
+        );
+        // The dead reckoning goes on along the same heading: 0.5 m/s forward, no sideways drift.
+        assert!(
+            (after[crate::model::Y] - y_before).abs() < 1e-9,
+            "{after:?}"
+        );
+        assert!(after[crate::model::PSIDOT].abs() < 1e-9);
     }
 }

@@ -355,8 +355,8 @@ pub enum FlightEvent {
     /// Datagrams were dropped: from strangers, malformed, stale or replayed, with an unconfirmed sequence
     /// jump, or with implausible values (at most one report per kind a second).
     Dropped(DropReport),
-    /// The drone's heading jumped, confirmed by consecutive packets: the estimate's heading follows it (a
-    /// 3-D flight re-aligns if it must).
+    /// The drone's heading jumped, confirmed by consecutive packets (faster than a drone turns: its heading
+    /// reference moved): the estimate's heading carries on where it was.
     HeadingJump {
         /// The last accepted heading before, degrees (the drone's, clockwise).
         from_deg: f64,
@@ -658,7 +658,7 @@ impl fmt::Display for FlightEvent {
             HeadingJump { from_deg, to_deg } => write!(
                 f,
                 "the drone's heading jumped from {from_deg:.1} to {to_deg:.1} deg, confirmed by consecutive \
-                 packets: the estimate follows it"
+                 packets: taken as its heading reference moving, the estimate's heading carries on"
             ),
             NoEstimate { ticks } => write!(
                 f,

@@ -476,8 +476,8 @@ impl DroneFlight {
                     FlightEvent::SequenceRestart { from, to }
                 }
                 LinkEvent::HeadingJump { from_deg, to_deg } => {
-                    // The jump is the drone's reference moving, not a turn: no yaw rate from it.
-                    self.est.heading_jumped();
+                    // The jump is the drone's reference moving, not a turn: the estimate carries on.
+                    self.est.heading_jumped(from_deg, to_deg);
                     FlightEvent::HeadingJump { from_deg, to_deg }
                 }
                 LinkEvent::Configured(c) => {
