@@ -3,7 +3,7 @@
 
 use crate::common;
 use crate::sim_drone::SimDrone;
-use crate::ui::{app_with, harness, phase, take_off, take_off_and_start, wait_for};
+use crate::ui::{app_with, harness, phase, take_off, take_off_and_start, type_into, wait_for};
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -46,14 +46,7 @@ fn a_gain_changed_in_the_window_is_used_by_the_controller_at_the_next_tick() {
     wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
         phase(a) == Some(Phase::Idle)
     });
-    let field = h.get_by_label("Kz1");
-    field.click();
-    h.step();
-    h.get_by_label("Kz1").type_text("4.25");
-    h.step();
-    h.key_press(egui::Key::Enter);
-    h.step();
-    h.step();
+    type_into(&mut h, "Kz1", "4.25");
     assert_eq!(h.state().gains.gains.z.k1, 4.25, "the field took the value");
     wait_for(
         &mut h,
@@ -586,13 +579,7 @@ fn validation_errors_show_next_to_the_field_they_concern_and_undo_clears_them() 
     // An ellipse that dips below the ground: its error shows under the ellipse's fields.
     h.get_by_label("Ellipse after the waypoints").click();
     h.step();
-    h.get_by_label("centre z").click();
-    h.step();
-    h.get_by_label("centre z").type_text("0.5");
-    h.step();
-    h.key_press(egui::Key::Enter);
-    h.step();
-    h.step();
+    type_into(&mut h, "centre z", "0.5");
     assert!(
         h.query_by_label_contains("ellipse: ").is_some_and(|n| {
             let t = format!("{:?}", n.accesskit_node());
@@ -998,17 +985,6 @@ fn the_gains_are_checked_for_the_vehicle_of_the_mission_flown() {
             .is_some()
     );
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-/// Types `text` into the field labelled `label` and presses Enter.
-fn type_into(h: &mut Harness<'_, App>, label: &str, text: &str) {
-    h.get_by_label(label).click();
-    h.step();
-    h.get_by_label(label).type_text(text);
-    h.step();
-    h.key_press(egui::Key::Enter);
-    h.step();
-    h.step();
 }
 
 /// Drags the pointer from the centre of the node labelled `label` by `dx` pixels.

@@ -101,13 +101,7 @@ fn the_gains_panel_edits_the_3d_loops_and_the_controller_flies_the_edit() {
     for _ in 0..5 {
         h.step();
     }
-    h.get_by_label("Kp2").click();
-    h.step();
-    h.get_by_label("Kp2").type_text("8");
-    h.step();
-    h.key_press(egui::Key::Enter);
-    h.step();
-    h.step();
+    crate::ui::type_into(&mut h, "Kp2", "8");
     let edited = h.state().gains.gains;
     assert_eq!(
         edited.psi.map(|g| g.k2),

@@ -142,14 +142,13 @@ impl GainsPanel {
     /// `control_yaw`); `g` itself on a planar mission.
     fn with_flown_heading(&self, g: Gains) -> Gains {
         match self.heading_inputs {
-            Some(hd) if g.heading().is_none() => {
-                g.with_heading(Some(crate::control::heading::heading_gains_for(
-                    &self.vehicle.1,
-                    hd.yaw.b_rad_s,
-                    self.inputs.theta_max_rad,
-                )))
-            }
-            _ => g,
+            Some(hd) => g.with_heading(Some(crate::control::heading::gains_for_flight(
+                &g,
+                &self.vehicle.1,
+                hd.yaw.b_rad_s,
+                self.inputs.theta_max_rad,
+            ))),
+            None => g,
         }
     }
 

@@ -24,7 +24,7 @@ impl History {
     /// Adds a snapshot.
     pub fn push(&mut self, s: &Snapshot) {
         let (x, z, th) = (s.estimate[0], s.estimate[1], s.estimate[2]);
-        let (xd, zd, thd, yd, psid) = match s.tick {
+        let (xd, zd, thd, yd, psi_d) = match s.tick {
             Some(t) if s.progress.is_some() => (
                 t.record.reference.x,
                 t.record.reference.z,
@@ -43,7 +43,7 @@ impl History {
             self.rows.pop_front();
         }
         self.rows
-            .push_back([s.session_s, x, z, th, xd, zd, thd, y, psi, yd, psid]);
+            .push_back([s.session_s, x, z, th, xd, zd, thd, y, psi, yd, psi_d]);
     }
 }
 

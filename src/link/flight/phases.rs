@@ -314,14 +314,10 @@ impl DroneFlight {
         // From where the drone is (its horizontal origin, its altitude) into the mission's first reference.
         let from = self.estimate_as_reference(now);
         let to = self.mission.reference(self.mission_begin_s);
-        // A 3-D mission keeps the drone's heading into the mission: its supervisor turns it (ALIGN).
-        let to = match self.mission.switching {
-            Some(_) => Reference {
-                psi: from.psi,
-                ..to
-            },
-            None => to,
-        };
+        // A 3-D mission keeps the drone's heading into the mission (its supervisor turns it, in ALIGN): the
+        // heading flown so far is the drone's own.
+        self.flown_psi = Some(from.psi);
+        let to = self.with_flown_heading(to);
         if !Bridge::needless(&from, &to) {
             let b = Bridge::between(from, to);
             self.offset_s = b.duration_s;
