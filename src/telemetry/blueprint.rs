@@ -238,7 +238,9 @@ pub fn send(
 ) -> Result<(), TelemetryError> {
     use rerun::log::LogMsg;
     let (bp, plots) = blueprint(layout, three_d);
+    // Batched on the flushes below only (not the wall clock), so the blueprint's chunks are always the same.
     let (capture, storage) = rerun::RecordingStreamBuilder::new("pvtol-station")
+        .batcher_config(super::FILE_BATCHING)
         .memory()
         .map_err(rr)?;
     bp.send(&capture, Default::default()).map_err(rr)?;
@@ -258,6 +260,7 @@ pub fn send(
         .collect();
     let (axes, axes_storage) = rerun::RecordingStreamBuilder::new("pvtol-station")
         .blueprint()
+        .batcher_config(super::FILE_BATCHING)
         .memory()
         .map_err(rr)?;
     axes.set_time_sequence("blueprint", 0);

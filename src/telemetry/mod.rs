@@ -63,6 +63,16 @@ pub(crate) fn rr<E: std::fmt::Display>(e: E) -> TelemetryError {
     TelemetryError::Rerun(e.to_string())
 }
 
+/// How a stream that only goes to a file batches what is logged row by row (the drawn trail, snapshots,
+/// events): never on the wall clock, only when [`Telemetry`](crate::telemetry::Telemetry) flushes at its
+/// flight-time cadence, at each event of a real-time flight, or when 2 MiB pile up. The SDK's default flushes every 200 ms of wall time, so a
+/// recording's chunks depended on how fast the machine ran the flight (a saved lap had 252 chunks on a
+/// loaded CI machine, fewer here); with this its layout is a function of the flight alone.
+pub const FILE_BATCHING: rerun::log::ChunkBatcherConfig = rerun::log::ChunkBatcherConfig {
+    flush_tick: std::time::Duration::MAX,
+    ..rerun::log::ChunkBatcherConfig::DEFAULT
+};
+
 /// Opens a recording stream to the targets. Refuses to overwrite an existing file.
 pub fn open_stream(
     targets: &Targets,
@@ -78,7 +88,10 @@ pub fn open_stream(
         probe_viewer(url)?;
     }
     let rec = match (&targets.save, &targets.connect) {
-        (Some(path), None) => builder.save(path).map_err(rr)?,
+        (Some(path), None) => builder
+            .batcher_config(FILE_BATCHING)
+            .save(path)
+            .map_err(rr)?,
         (None, Some(url)) => builder.connect_grpc_opts(url.clone()).map_err(rr)?,
         (Some(path), Some(url)) => {
             let file = rerun::sink::FileSink::new(path).map_err(rr)?;

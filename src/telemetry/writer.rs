@@ -317,8 +317,15 @@ impl Telemetry {
         }
     }
 
-    /// Sends the buffered ticks as columns.
+    /// Sends the buffered ticks as columns, and what was logged row by row since the last flush as
+    /// chunks (a file-only stream batches on nothing else: [`super::FILE_BATCHING`]).
     pub fn flush_columns(&mut self) {
+        self.send_columns();
+        let r = self.rec.flush_async();
+        self.note(r);
+    }
+
+    fn send_columns(&mut self) {
         let r = self.samples.flush(&self.rec);
         self.note(r);
         let r = self.commands.flush(&self.rec);
@@ -510,6 +517,11 @@ impl Telemetry {
             &rerun::TextLog::new(text).with_level(level.as_str()),
         );
         self.note(r);
+        if self.flush_ticks < Self::FLUSH_TICKS {
+            // In real time, an event is on disk (or in the viewer) when it happens, not at the next flush.
+            let r = self.rec.flush_async();
+            self.note(r);
+        }
     }
 
     /// Notes that `stream` records next, from `stamp` on: if the other stream recorded last, its rows are
@@ -576,6 +588,8 @@ impl Telemetry {
         }
         if self.samples.len() >= 200 {
             let r = self.samples.flush(&self.rec);
+            self.note(r);
+            let r = self.rec.flush_async();
             self.note(r);
         }
     }

@@ -30,11 +30,27 @@ fn saved_flight_holds_every_entity_per_tick_and_check_recomputes_the_rms() {
     let fly = json(&out);
     let ticks = fly["ticks"].as_u64().unwrap();
     assert_eq!(ticks, 24_001);
-    // The bytes it needs (issue 23): at most 3 MB a minute on the ideal model (5.5 MB for the 2-minute lap
-    // when measured; 15.1 MB in layout 2), in 189 chunks (898 in layout 2): ticks in chunks of 2000 rows.
+    // The bytes it needs (issue 23): at most 3 MB a minute on the ideal model (5.97 MB for the 2-minute lap
+    // when measured; 15.1 MB in layout 2), in 264 chunks (898 in layout 2; 147 of them the blueprint's):
+    // ticks in chunks of 2000 rows, what is logged row by row flushed with them.
     let l = readback::layout(&rrd).unwrap();
     assert!(l.bytes <= 6_000_000, "{l:?}");
-    assert!(l.chunks <= 250, "{l:?}");
+    assert!(l.chunks <= 300, "{l:?}");
+    // The layout is the flight's, not the machine's: the same lap flown with the SDK told to flush every
+    // millisecond of wall time (as a slow machine's 200 ms ticks would, many times over; this CI once saw
+    // 252 chunks where a quiet machine wrote 246) is laid out in the very same chunks.
+    let slow = dir.join("ellipse-1ms.rrd");
+    bin()
+        .args(["fly", "missions/ellipse.toml", "--save"])
+        .arg(&slow)
+        .env("RERUN_FLUSH_TICK_SECS", "0.001")
+        .run_ok();
+    let s = readback::layout(&slow).unwrap();
+    assert_eq!(s.chunks, l.chunks, "{s:?} against {l:?}");
+    assert!(
+        s.bytes.abs_diff(l.bytes) < l.bytes / 100,
+        "{s:?} against {l:?}"
+    );
 
     let rec = readback::read(&rrd).unwrap();
     for (entity, _) in SCALARS {
@@ -255,11 +271,11 @@ fn a_recording_grows_linearly_with_the_flight() {
         old_points > long_points * 4.0,
         "{old_points} trail points per minute unsegmented"
     );
-    // And the file: a minute of a long flight costs no more than a minute of a short one. (File sizes vary by a
-    // few per cent from run to run with the SDK's batching. Unsegmented, a minute cost 9.09 MB over 2 minutes
+    // And the file: a minute of a long flight costs no more than a minute of a short one. (Unsegmented, a minute cost 9.09 MB over 2 minutes
     // and 13.74 MB over 30, but only 4 % more at 10 minutes than at 2: the trail points tell the two apart.)
     assert!(long <= short * 1.05, "{long} vs {short} bytes per minute");
-    // And at most 5 MB a minute for a flight through the link (issue 23; 14.5 MB in layout 2).
+    // And at most 5 MB a minute for a flight through the link (issue 23; 4.94 and 4.61 MB when measured, with the
+    // yaw and lateral loops' signals; 3.8 and 3.5 MB before them; 14.5 MB in layout 2).
     assert!(
         short <= 5.0e6 && long <= 5.0e6,
         "{short} and {long} bytes per minute"
