@@ -1,4 +1,5 @@
-//! The XZ canvas: the planned path, the waypoints, the drone and its trail, drawn with egui's painter.
+//! The side view: the planned path, the waypoints, the drone and its trail, drawn with egui's painter in a
+//! vertical plane (the XZ plane for a planar mission; for a 3-D mission the plane of the leg being edited).
 //! Click to add a waypoint, drag one to move it, click one to select it.
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
@@ -57,11 +58,123 @@ impl View {
     }
 }
 
+/// The vertical plane the side view shows: a world point `(x, y)` is drawn at `s = x cos(h) + y sin(h)`
+/// across (the view's "x"), its z up. A planar mission's is the XZ plane (`h = 0`, `s = x`); a 3-D
+/// mission's is the plane of the leg being edited, so that a leg along y is not seen end-on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    /// The plane's heading, rad counter-clockwise from +x (the direction in which `s` grows).
+    pub heading_rad: f64,
+    /// Its signed distance from the world's origin along the normal `(-sin h, cos h)`, m.
+    pub offset_m: f64,
+    /// The waypoint whose leg it is (the leg that reaches it), or `None`.
+    pub leg_to: Option<usize>,
+}
+
+impl Default for Plane {
+    fn default() -> Self {
+        Self::XZ
+    }
+}
+
+impl Plane {
+    /// The XZ plane.
+    pub const XZ: Self = Self {
+        heading_rad: 0.0,
+        offset_m: 0.0,
+        leg_to: None,
+    };
+
+    /// The plane through `(x, y)` at `heading_rad`.
+    pub fn through(x: f64, y: f64, heading_rad: f64, leg_to: Option<usize>) -> Self {
+        let (s, c) = heading_rad.sin_cos();
+        Self {
+            heading_rad,
+            offset_m: -x * s + y * c,
+            leg_to,
+        }
+    }
+
+    /// Where `(x, y)` is drawn across the view (its projection on the plane), m. `y` does not count in the
+    /// XZ plane (where a planar flight's y may be unknown).
+    pub fn s(&self, x: f64, y: f64) -> f64 {
+        if self.heading_rad == 0.0 {
+            return x;
+        }
+        let (sn, c) = self.heading_rad.sin_cos();
+        x * c + y * sn
+    }
+
+    /// The world point `(x, y)` in the plane at `s` across.
+    pub fn xy(&self, s: f64) -> (f64, f64) {
+        let (sn, c) = self.heading_rad.sin_cos();
+        (s * c - self.offset_m * sn, s * sn + self.offset_m * c)
+    }
+
+    /// A 3-D mission's side-view plane: that of the horizontal leg that reaches the selected waypoint (from
+    /// the one before it, or from the start), else the leg that leaves it; with nothing selected the first
+    /// ellipse's plane, else the draft's first horizontal leg; the XZ plane where there is none.
+    pub fn of_leg(editor: &Editor, preview: Option<&Mission>) -> Self {
+        let start = preview.map_or((0.0, 0.0), |m| (m.start.0, m.start_y));
+        let mut vertices = vec![start];
+        vertices.extend(editor.draft.waypoints.iter().map(|w| (w.x, w.y)));
+        // Leg k reaches waypoint k: from vertex k to vertex k + 1.
+        let leg = |k: usize| -> Option<Self> {
+            let (a, b) = (*vertices.get(k)?, *vertices.get(k + 1)?);
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            (dx.hypot(dy) > 1e-3).then(|| Self::through(a.0, a.1, dy.atan2(dx), Some(k)))
+        };
+        if let Some(i) = editor.selected {
+            if let Some(p) = leg(i).or_else(|| leg(i + 1)) {
+                return p;
+            }
+        }
+        let ellipse = preview.and_then(|m| {
+            m.pieces.iter().find_map(|p| match p.piece {
+                crate::mission::Piece::Ellipse {
+                    center,
+                    center_y,
+                    heading,
+                    ..
+                } => Some(Self::through(center.0, center_y, heading, None)),
+                _ => None,
+            })
+        });
+        ellipse
+            .or_else(|| (0..vertices.len()).find_map(leg))
+            .unwrap_or(Self::XZ)
+    }
+
+    /// What the view's horizontal axis is, for its caption.
+    pub fn caption(&self) -> String {
+        let deg = self.heading_rad.to_degrees();
+        match self.leg_to {
+            Some(k) => format!("side view along the leg to point {} ({deg:.0} deg)", k + 1),
+            None => format!("side view in the plane at {deg:.0} deg"),
+        }
+    }
+}
+
+/// The drone as the side view draws it: its estimated position and pitch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drawn {
+    /// x, m.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// z, m.
+    pub z: f64,
+    /// Pitch, rad.
+    pub theta: f64,
+}
+
 /// The canvas and its interaction state.
 #[derive(Debug, Clone, Default)]
 pub struct XzCanvas {
     /// What it shows.
     pub view: View,
+    /// The vertical plane it last showed (tests use it to place drags).
+    pub plane: Plane,
     /// The rectangle it last drew in (tests use it to place clicks).
     pub rect: Option<Rect>,
     grab: Grab,
@@ -118,7 +231,7 @@ impl XzCanvas {
     /// Grab radius of a waypoint, points.
     pub const GRAB: f32 = 10.0;
 
-    /// Draws the canvas: `preview` is the editor's draft compiled (if valid), `drone` the pose.
+    /// Draws the canvas: `preview` is the editor's draft compiled (if valid), `drone` the estimate.
     pub fn ui(
         &mut self,
         ui: &mut egui::Ui,
@@ -126,7 +239,7 @@ impl XzCanvas {
         preview: Option<&Mission>,
         stale: bool,
         history: &History,
-        drone: Option<(f64, f64, f64)>,
+        drone: Option<Drawn>,
     ) {
         let size = Vec2::new(
             ui.available_width(),
@@ -137,20 +250,34 @@ impl XzCanvas {
         let (response, painter) = ui.allocate_painter(size, Sense::click_and_drag());
         let rect = response.rect;
         self.rect = Some(rect);
-        let v = self.view;
-        painter.rect_filled(rect, 4.0, Color32::from_gray(24));
-        draw_grid(&painter, v, rect);
-        if let Some(m) = preview {
-            draw_plan(&painter, v, rect, m, stale);
-        }
-        draw_flown(&painter, v, rect, editor, history, drone);
         let three_d = preview.is_some_and(|m| m.switching.is_some());
+        self.plane = if three_d {
+            Plane::of_leg(editor, preview)
+        } else {
+            Plane::XZ
+        };
+        let (v, plane) = (self.view, self.plane);
+        painter.rect_filled(rect, 4.0, Color32::from_gray(24));
+        draw_grid(&painter, v, rect, three_d);
+        if three_d {
+            painter.text(
+                rect.right_top() + Vec2::new(-8.0, 6.0),
+                egui::Align2::RIGHT_TOP,
+                plane.caption(),
+                egui::FontId::proportional(11.0),
+                Color32::from_gray(170),
+            );
+        }
+        if let Some(m) = preview {
+            draw_plan(&painter, v, plane, rect, m, stale);
+        }
+        draw_flown(&painter, v, plane, rect, editor, history, drone);
         self.interact(ui, &response, editor, three_d);
     }
 
     /// Clicks and drags: a drag grabs the waypoint under the point where the button went down and moves it
     /// (in a 3-D mission only in z: x and y are the top view's); a click selects the waypoint under it, or
-    /// adds one there (to the decimetre).
+    /// adds one there (to the decimetre; in a 3-D mission on the line of the leg shown, after the last point).
     fn interact(
         &mut self,
         ui: &egui::Ui,
@@ -158,12 +285,12 @@ impl XzCanvas {
         editor: &mut Editor,
         three_d: bool,
     ) {
-        let (v, rect) = (self.view, response.rect);
+        let (v, rect, plane) = (self.view, response.rect, self.plane);
         let on_screen: Vec<Pos2> = editor
             .draft
             .waypoints
             .iter()
-            .map(|w| v.to_screen(rect, w.x, w.z))
+            .map(|w| v.to_screen(rect, plane.s(w.x, w.y), w.z))
             .collect();
         if let Some((i, pos)) = self.grab.drag(ui, response, &on_screen, editor) {
             let (x, z) = v.to_world(rect, pos);
@@ -179,16 +306,27 @@ impl XzCanvas {
             match Grab::nearest(&on_screen, pos) {
                 Some(i) => editor.selected = Some(i),
                 None => {
-                    let (x, z) = v.to_world(rect, pos);
-                    editor.add((x * 10.0).round() / 10.0, (z * 10.0).round() / 10.0);
+                    let (across, z) = v.to_world(rect, pos);
+                    let z = (z * 10.0).round() / 10.0;
+                    if three_d {
+                        let (x, y) = plane.xy(across);
+                        editor.add_xyz(round_cm(x), round_cm(y), z);
+                    } else {
+                        editor.add((across * 10.0).round() / 10.0, z);
+                    }
                 }
             }
         }
     }
 }
 
-/// The ground and a 1 m grid with its labels.
-fn draw_grid(painter: &egui::Painter, v: View, rect: Rect) {
+/// To the centimetre (a point placed on a leg's line keeps it within a centimetre).
+fn round_cm(v: f64) -> f64 {
+    (v * 100.0).round() / 100.0
+}
+
+/// The ground and a 1 m grid with its labels (`x` across in the XZ plane, `s` in a leg's plane).
+fn draw_grid(painter: &egui::Painter, v: View, rect: Rect, three_d: bool) {
     // Ground and a 1 m grid.
     for xi in (v.x.0.ceil() as i32)..=(v.x.1.floor() as i32) {
         painter.line_segment(
@@ -202,7 +340,7 @@ fn draw_grid(painter: &egui::Painter, v: View, rect: Rect) {
             v.to_screen(rect, xi as f64, v.z.0) + Vec2::new(3.0, -2.0),
             egui::Align2::LEFT_BOTTOM,
             if xi == 0 {
-                "x 0 m".to_owned()
+                if three_d { "s 0 m" } else { "x 0 m" }.to_owned()
             } else {
                 format!("{xi}")
             },
@@ -238,11 +376,11 @@ fn draw_grid(painter: &egui::Painter, v: View, rect: Rect) {
 /// The planned path of the draft and the acceptance circle of each set-point flown "on arrival".
 ///
 /// `stale`: the draft has an error, and the path is the last valid draft's, drawn dimmed and dashed and said so.
-fn draw_plan(painter: &egui::Painter, v: View, rect: Rect, m: &Mission, stale: bool) {
+fn draw_plan(painter: &egui::Painter, v: View, plane: Plane, rect: Rect, m: &Mission, stale: bool) {
     let path: Vec<Pos2> = m
-        .path(0.25)
+        .path_3d(0.25)
         .into_iter()
-        .map(|(x, z)| v.to_screen(rect, x, z))
+        .map(|(x, y, z)| v.to_screen(rect, plane.s(x, y), z))
         .collect();
     if stale {
         painter.extend(egui::Shape::dashed_line(
@@ -267,9 +405,9 @@ fn draw_plan(painter: &egui::Painter, v: View, rect: Rect, m: &Mission, stale: b
     // The acceptance circle of each set-point flown "on arrival", with its radius (drawn at least just
     // outside the set-point's dot, so that a 5 cm circle stays visible).
     for p in &m.pieces {
-        if let (Some(a), crate::mission::Piece::Hold { x, z, .. }) = (p.arrival, p.piece) {
+        if let (Some(a), crate::mission::Piece::Hold { x, z, y }) = (p.arrival, p.piece) {
             let r = (a.radius_m * v.scale(rect).0) as f32;
-            let c = v.to_screen(rect, x, z);
+            let c = v.to_screen(rect, plane.s(x, y), z);
             let stroke = Stroke::new(1.0, Color32::from_rgb(255, 220, 120));
             painter.circle_stroke(c, r.max(9.0), stroke);
             painter.text(
@@ -287,15 +425,18 @@ fn draw_plan(painter: &egui::Painter, v: View, rect: Rect, m: &Mission, stale: b
 fn draw_flown(
     painter: &egui::Painter,
     v: View,
+    plane: Plane,
     rect: Rect,
     editor: &Editor,
     history: &History,
-    drone: Option<(f64, f64, f64)>,
+    drone: Option<Drawn>,
 ) {
     let trail: Vec<Pos2> = history
         .rows
         .iter()
-        .map(|r| v.to_screen(rect, r[1], r[2]))
+        .map(|r| (plane.s(r[1], r[7]), r[2]))
+        .filter(|(across, z)| across.is_finite() && z.is_finite())
+        .map(|(across, z)| v.to_screen(rect, across, z))
         .collect();
     if trail.len() > 1 {
         painter.add(egui::Shape::line(
@@ -305,7 +446,7 @@ fn draw_flown(
     }
     let mut labels: Vec<Rect> = Vec::new();
     for (i, w) in editor.draft.waypoints.iter().enumerate() {
-        let p = v.to_screen(rect, w.x, w.z);
+        let p = v.to_screen(rect, plane.s(w.x, w.y), w.z);
         let selected = editor.selected == Some(i);
         painter.circle(
             p,
@@ -337,9 +478,10 @@ fn draw_flown(
         labels.push(spot);
         painter.galley(spot.min, galley, Color32::WHITE);
     }
-    if let Some((x, z, th)) = drone {
-        // The body, 0.52 m long, pitched by theta (positive theta tilts the thrust towards +x).
-        let c = v.to_screen(rect, x, z);
+    if let Some(Drawn { x, y, z, theta: th }) = drone {
+        // The body, 0.52 m long, pitched by theta (positive theta tilts the thrust towards +x, or along the
+        // leg the drone flies in a leg's plane).
+        let c = v.to_screen(rect, plane.s(x, y), z);
         let half = (0.26 * v.scale(rect).0) as f32;
         let d = Vec2::new(half * th.cos() as f32, half * th.sin() as f32);
         painter.line_segment(
@@ -348,5 +490,71 @@ fn draw_flown(
         );
         let up = Vec2::new(th.sin() as f32, -(th.cos() as f32)) * 12.0;
         painter.arrow(c, up, Stroke::new(1.5, Color32::WHITE));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::mission_editor::MissionDraft;
+    use std::f64::consts::FRAC_PI_2;
+    use std::path::Path;
+
+    fn editor(file: &str) -> (Editor, Mission) {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("missions")
+            .join(file);
+        let draft = MissionDraft::load(&path).unwrap();
+        let m = draft.compile(&path).unwrap();
+        (Editor::new(draft), m)
+    }
+
+    #[test]
+    fn a_point_is_drawn_at_its_projection_on_the_plane_and_back() {
+        // The XZ plane ignores y, which a planar flight may not know.
+        assert_eq!(Plane::XZ.s(1.25, f64::NAN), 1.25);
+        // The plane of the leg (3, 0) -> (3, 3): s is y, and s maps back onto the leg's line.
+        let p = Plane::through(3.0, 0.0, FRAC_PI_2, Some(2));
+        assert!((p.s(3.0, 2.0) - 2.0).abs() < 1e-12);
+        assert!(
+            (p.s(5.0, 2.0) - 2.0).abs() < 1e-12,
+            "off the plane: projected"
+        );
+        let (x, y) = p.xy(2.0);
+        assert!(
+            (x - 3.0).abs() < 1e-12 && (y - 2.0).abs() < 1e-12,
+            "({x}, {y})"
+        );
+        // A plane at 45 deg through (1, 0).
+        let q = Plane::through(1.0, 0.0, FRAC_PI_2 / 2.0, None);
+        let (x, y) = q.xy(q.s(2.0, 1.0));
+        assert!(
+            (x - 2.0).abs() < 1e-12 && (y - 1.0).abs() < 1e-12,
+            "({x}, {y})"
+        );
+    }
+
+    #[test]
+    fn the_side_view_shows_the_leg_being_edited() {
+        let (mut e, m) = editor("square3d.toml");
+        // Corner 3, (3, 3), reached along +y from corner 2, (3, 0).
+        e.selected = Some(2);
+        let p = Plane::of_leg(&e, Some(&m));
+        assert!((p.heading_rad - FRAC_PI_2).abs() < 1e-12, "{p:?}");
+        assert_eq!(p.leg_to, Some(2));
+        assert!((p.xy(1.0).0 - 3.0).abs() < 1e-12, "the plane holds x = 3");
+        // Corner 4, (0, 3), reached along -x: s grows towards -x.
+        e.selected = Some(3);
+        let p = Plane::of_leg(&e, Some(&m));
+        assert!((p.s(0.0, 3.0) - p.s(3.0, 3.0) - 3.0).abs() < 1e-12, "{p:?}");
+        // Corner 1 is the start: no leg reaches it, the one leaving it is shown.
+        e.selected = Some(0);
+        let p = Plane::of_leg(&e, Some(&m));
+        assert_eq!((p.heading_rad, p.leg_to), (0.0, Some(1)));
+        // The ellipse's own plane when nothing is selected.
+        let (e, m) = editor("ellipse45.toml");
+        let p = Plane::of_leg(&e, Some(&m));
+        assert!((p.heading_rad.to_degrees() - 45.0).abs() < 1e-9, "{p:?}");
+        assert!(p.caption().contains("45 deg"), "{}", p.caption());
     }
 }

@@ -554,6 +554,14 @@ impl Editor {
         self.selected = Some(self.draft.waypoints.len() - 1);
     }
 
+    /// Adds a waypoint at `(x, y, z)` after the last one, selected (one undo step).
+    pub fn add_xyz(&mut self, x: f64, y: f64, z: f64) {
+        self.add(x, z);
+        if let Some(w) = self.draft.waypoints.last_mut() {
+            w.y = y;
+        }
+    }
+
     /// Moves waypoint `i` in the XZ plane (no checkpoint: call [`Self::checkpoint`] when the drag starts).
     pub fn move_to(&mut self, i: usize, x: f64, z: f64) {
         if let Some(w) = self.draft.waypoints.get_mut(i) {

@@ -419,7 +419,12 @@ impl App {
             self.mission.validate();
             let drone = snap
                 .filter(|s| s.connection.is_some())
-                .map(|s| (s.estimate[0], s.estimate[1], s.estimate[2]));
+                .map(|s| canvas::Drawn {
+                    x: s.estimate[0],
+                    y: s.lateral[crate::model::Y],
+                    z: s.estimate[1],
+                    theta: s.estimate[2],
+                });
             // While the draft has an error, the last valid draft's path stays on the canvas, marked stale.
             let (preview, stale) = match self.mission.check.as_ref() {
                 Ok(m) => (Some(m), false),
@@ -433,7 +438,8 @@ impl App {
                 )
             });
             if preview.is_some_and(|m| m.switching.is_some()) {
-                // A 3-D mission: the side view (XZ) and the top view (XY) side by side.
+                // A 3-D mission: the side view (the plane of the leg being edited) and the top view (XY)
+                // side by side.
                 ui.columns(2, |cols| {
                     self.canvas.ui(
                         &mut cols[0],

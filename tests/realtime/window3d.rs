@@ -137,7 +137,7 @@ fn the_gains_panel_edits_the_3d_loops_and_the_controller_flies_the_edit() {
 }
 
 #[test]
-fn the_top_view_moves_a_waypoint_in_x_and_y_and_the_side_view_in_z_only() {
+fn the_top_view_moves_a_waypoint_in_x_and_y_and_the_side_view_in_z_in_the_plane_of_its_leg() {
     use crate::ui::wait_for;
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/square3d.toml");
     let mut h = harness(app_on(&path, 1.0, EmulatorConfig::default()));
@@ -165,12 +165,23 @@ fn the_top_view_moves_a_waypoint_in_x_and_y_and_the_side_view_in_z_only() {
         line.contains("timeout_s = 20.0") && !line.contains("y = 0.0"),
         "{line}"
     );
-    // The side view moves it in z only: x stays where the top view put it.
+    // The side view shows the vertical plane of the leg being edited: corner 1, (0, 0), to corner 2, now
+    // (3, 1), at atan2(1, 3) = 18.4 deg, not the XZ projection.
+    h.step();
+    let plane = h.state().canvas.plane;
+    let leg = (w.y).atan2(w.x);
+    assert!(
+        plane.leg_to == Some(1) && (plane.heading_rad - leg).abs() < 1e-9,
+        "{plane:?} for the leg at {:.1} deg",
+        leg.to_degrees()
+    );
+    // It moves the point in z only: x and y stay where the top view put them.
     let rect = h.state().canvas.rect.expect("the canvas was drawn");
     let view = h.state().canvas.view;
+    let across = plane.s(w.x, w.y);
     let (a, b) = (
-        view.to_screen(rect, w.x, w.z),
-        view.to_screen(rect, w.x + 1.0, w.z + 0.5),
+        view.to_screen(rect, across, w.z),
+        view.to_screen(rect, across + 1.0, w.z + 0.5),
     );
     crate::ui::drag(&mut h, a, b);
     let moved = h.state().mission.editor.draft.waypoints[1];
@@ -181,4 +192,24 @@ fn the_top_view_moves_a_waypoint_in_x_and_y_and_the_side_view_in_z_only() {
     // One undo step per drag.
     h.state_mut().mission.editor.undo();
     assert_eq!(h.state().mission.editor.draft.waypoints[1], w);
+    // A click on an empty spot of the side view adds a point there, on the line of the leg shown: 0.8 m
+    // beyond corner 2 at 1.2 m.
+    h.step();
+    let at = view.to_screen(rect, across + 0.8, 1.2);
+    h.hover_at(at);
+    h.drag_at(at);
+    h.step();
+    h.drop_at(at);
+    h.step();
+    let points = &h.state().mission.editor.draft.waypoints;
+    assert_eq!(points.len(), 6, "{points:?}");
+    let added = points[5];
+    let off_line = (added.x * w.y - added.y * w.x) / w.x.hypot(w.y);
+    let along = (added.x * w.x + added.y * w.y) / w.x.hypot(w.y);
+    assert!(
+        off_line.abs() < 0.02
+            && (along - across - 0.8).abs() < 0.06
+            && (added.z - 1.2).abs() < 0.06,
+        "{added:?}: {off_line:.3} m off the leg's line, {along:.2} m along it"
+    );
 }
