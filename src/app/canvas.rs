@@ -124,10 +124,10 @@ impl Plane {
             let (dx, dy) = (b.0 - a.0, b.1 - a.1);
             (dx.hypot(dy) > 1e-3).then(|| Self::through(a.0, a.1, dy.atan2(dx), Some(k)))
         };
-        if let Some(i) = editor.selected {
-            if let Some(p) = leg(i).or_else(|| leg(i + 1)) {
-                return p;
-            }
+        if let Some(i) = editor.selected
+            && let Some(p) = leg(i).or_else(|| leg(i + 1))
+        {
+            return p;
         }
         let ellipse = preview.and_then(|m| {
             m.pieces.iter().find_map(|p| match p.piece {
