@@ -546,3 +546,147 @@ fn the_3d_loops_of_a_gains_file_that_break_the_drones_control_yaw_refuse_the_tak
         .run_ok();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_pause_in_the_middle_of_a_turn_stops_it_where_it_is_and_the_resume_finishes_it_before_the_leg()
+{
+    use pvtol_station::link::flight::{Action, DroneFlight, FlightConfig, Phase};
+    use pvtol_station::sim::inproc::InProcess;
+    use pvtol_station::sim::network::Faults;
+    use pvtol_station::telemetry::DroneRecorder;
+    use std::f64::consts::FRAC_PI_2;
+    use std::time::Duration;
+    let m = Mission::from_source(&Source::from_text("turn.toml", TURN_AND_LEG)).unwrap();
+    let flight = DroneFlight::new(
+        &m,
+        default_gains(),
+        FlightConfig::default(),
+        InProcess::drone_navdata_addr(),
+    );
+    let mut r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), 7);
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    rec.ticks = Some(Vec::new());
+    // Paused halfway through the 90 deg turn toward the leg (+y), resumed 3 s after the stop; what the drone
+    // reports while it hovers, paused, kept as (psi, y).
+    let (mut paused_at_deg, mut resumed, mut hovering) = (None, false, Vec::new());
+    r.run_with(&mut rec, Duration::from_secs(120), |f, now, _| {
+        let psi = f.lateral_estimate(now)[PSI];
+        if matches!(f.phase(), Phase::Paused(..)) {
+            hovering.push((psi, f.lateral_estimate(now)[pvtol_station::model::Y]));
+        }
+        match f.phase() {
+            Phase::Mission(_) if paused_at_deg.is_none() && psi.to_degrees() > 45.0 => {
+                if f.act(now, Action::Pause).is_ok() {
+                    paused_at_deg = Some(psi.to_degrees());
+                }
+            }
+            Phase::Paused(_, since)
+                if !resumed && now.saturating_sub(since).as_secs_f64() > 3.0 =>
+            {
+                resumed = f.act(now, Action::Resume).is_ok();
+            }
+            _ => {}
+        }
+    })
+    .unwrap();
+    let paused_at_deg = paused_at_deg.expect("paused in the turn");
+    assert!(resumed);
+    let at = |kind: &str| {
+        rec.events
+            .iter()
+            .find(|(_, e)| e.kind() == kind)
+            .map(|(t, _)| *t)
+            .unwrap_or_else(|| panic!("no {kind}"))
+    };
+    let (paused_s, resumed_s) = (at("mission_paused"), at("mission_resumed"));
+    let ticks = rec.ticks.as_ref().unwrap();
+    let between = |a: f64, b: f64| {
+        ticks
+            .iter()
+            .filter(move |t| t.record.t_s() > a && t.record.t_s() < b)
+    };
+    // The stop holds the heading the drone had when paused (the yaw law brakes the turn), not the turn's
+    // target: the reference stays there and the drone is back on it when the stop ends.
+    let stop: Vec<_> = between(paused_s - 2.0, paused_s).collect();
+    assert!(stop.len() > 300, "{} ticks in the stop", stop.len());
+    for t in &stop {
+        let r = t.record.reference.psi.to_degrees();
+        assert!(
+            (r - paused_at_deg).abs() < 1.0,
+            "reference {r:.1} deg in the stop"
+        );
+    }
+    let overshoot = stop
+        .iter()
+        .map(|t| t.record.lateral[PSI].to_degrees() - paused_at_deg)
+        .fold(0.0, f64::max);
+    let end = stop.last().unwrap().record.lateral[PSI].to_degrees();
+    assert!(
+        (end - paused_at_deg).abs() < 3.0,
+        "{end:.1} deg at the end of the stop, paused at {paused_at_deg:.1}"
+    );
+    eprintln!(
+        "paused at {paused_at_deg:.1} deg: overshoot {overshoot:.1} deg, {end:.1} deg at the end of the stop"
+    );
+    // While it hovers, paused, the drone keeps that heading and its place at the corner: the leg is not
+    // started.
+    assert!(
+        hovering.len() > 100,
+        "{} packets while paused",
+        hovering.len()
+    );
+    for &(psi, y) in &hovering {
+        assert!(
+            (psi.to_degrees() - paused_at_deg).abs() < 3.0 && y.abs() < 0.05,
+            "{:.1} deg, y {y:.3} m while paused at {paused_at_deg:.1} deg",
+            psi.to_degrees()
+        );
+    }
+    // After the resume the turn is finished before the leg: the reference stays at the corner (y = 0) until
+    // TRANSLATE, which comes within 5 deg of the leg's heading; then the leg once, to y = 1.
+    let texts: Vec<String> = rec.events.iter().map(|(_, e)| e.to_string()).collect();
+    let after: Vec<_> = between(resumed_s, f64::INFINITY).collect();
+    let translate = after
+        .iter()
+        .position(|t| t.record.mode == Mode::Translate)
+        .unwrap_or_else(|| panic!("never translated after the resume: {texts:#?}"));
+    assert!(
+        after[..translate]
+            .iter()
+            .all(|t| t.record.reference.y.abs() < 0.01),
+        "the leg started before the turn was done"
+    );
+    let psi_at_translate = after[translate].record.lateral[PSI];
+    assert!(
+        wrap_pi(psi_at_translate - FRAC_PI_2).abs().to_degrees() < 5.0,
+        "TRANSLATE at {:.1} deg",
+        psi_at_translate.to_degrees()
+    );
+    assert!(
+        after[translate..]
+            .iter()
+            .all(|t| t.record.mode == Mode::Translate),
+        "no re-alignment after the turn: {texts:#?}"
+    );
+    // The reference moves along the leg once, never back.
+    let ys: Vec<f64> = after[translate..]
+        .iter()
+        .map(|t| t.record.reference.y)
+        .collect();
+    assert!(
+        ys.windows(2).all(|w| w[1] >= w[0] - 1e-9),
+        "the reference went back along the leg"
+    );
+    let last = ticks.last().unwrap();
+    assert!(
+        (last.record.lateral[pvtol_station::model::Y] - 1.0).abs() < 0.05
+            && wrap_pi(last.record.lateral[PSI] - FRAC_PI_2)
+                .abs()
+                .to_degrees()
+                < 3.0,
+        "ended at y {:.3} m, {:.1} deg",
+        last.record.lateral[pvtol_station::model::Y],
+        last.record.lateral[PSI].to_degrees()
+    );
+    let _ = at("mission_complete");
+}
