@@ -575,10 +575,12 @@ fn a_pause_in_the_middle_of_a_turn_stops_it_where_it_is_and_the_resume_finishes_
             hovering.push((psi, f.lateral_estimate(now)[pvtol_station::model::Y]));
         }
         match f.phase() {
-            Phase::Mission(_) if paused_at_deg.is_none() && psi.to_degrees() > 45.0 => {
-                if f.act(now, Action::Pause).is_ok() {
-                    paused_at_deg = Some(psi.to_degrees());
-                }
+            Phase::Mission(_)
+                if paused_at_deg.is_none()
+                    && psi.to_degrees() > 45.0
+                    && f.act(now, Action::Pause).is_ok() =>
+            {
+                paused_at_deg = Some(psi.to_degrees());
             }
             Phase::Paused(_, since)
                 if !resumed && now.saturating_sub(since).as_secs_f64() > 3.0 =>
