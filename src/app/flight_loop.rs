@@ -661,7 +661,8 @@ impl Loop {
                 "the window",
                 ModelInfo::Window { vehicle },
             );
-            Telemetry::new(rec, self.mission(), &info)
+            // Ticks in chunks of 10 s of flight, as `fly --save` writes them; events at once (real time).
+            Telemetry::new(rec, self.mission(), &info).map(Telemetry::flushing_each_event)
         }) {
             Ok(mut t) => {
                 crate::record::FlightObserver::gains_changed(

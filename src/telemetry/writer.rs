@@ -122,6 +122,8 @@ pub struct Telemetry {
     trail_rows: Vec<(Stamp, u64, Vec<[f32; 3]>)>,
     extra: ScalarColumns,
     flush_ticks: usize,
+    /// Whether each event is sent at once ([`Self::flushing_each_event`]).
+    flush_each_event: bool,
     ticks: u64,
     /// The stream entity of the last row recorded, [`schema::TICKS`] or [`schema::PACKETS`]: where one stops
     /// and the other begins, the one that stops gets a `Clear`, so that the viewer breaks its line there
@@ -275,6 +277,7 @@ impl Telemetry {
             trail_rows: Vec::new(),
             extra: ScalarColumns::default(),
             flush_ticks: Self::FLUSH_TICKS,
+            flush_each_event: false,
             ticks: 0,
             last_stream: None,
             last_error: None,
@@ -289,9 +292,18 @@ impl Telemetry {
         self
     }
 
-    /// Sets how many ticks are buffered before they are sent.
+    /// Sets how many ticks are buffered before they are sent (fewer than [`Self::FLUSH_TICKS`]: a flight in
+    /// real time, whose events are sent as they happen, see [`Self::flushing_each_event`]).
     pub fn with_flush_ticks(mut self, ticks: usize) -> Self {
         self.flush_ticks = ticks.max(1);
+        self.flush_each_event |= self.flush_ticks < Self::FLUSH_TICKS;
+        self
+    }
+
+    /// Sends each event as it is recorded, not with the next ticks: a flight in real time (its record on
+    /// disk, or in the viewer, when something happens, whatever comes after).
+    pub fn flushing_each_event(mut self) -> Self {
+        self.flush_each_event = true;
         self
     }
 
@@ -517,7 +529,7 @@ impl Telemetry {
             &rerun::TextLog::new(text).with_level(level.as_str()),
         );
         self.note(r);
-        if self.flush_ticks < Self::FLUSH_TICKS {
+        if self.flush_each_event {
             // In real time, an event is on disk (or in the viewer) when it happens, not at the next flush.
             let r = self.rec.flush_async();
             self.note(r);

@@ -352,3 +352,64 @@ fn a_gain_change_keeps_its_level_in_the_recording() {
     assert_eq!(level_of("breaking").as_deref(), Some("WARN"), "{events:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_real_time_recording_has_each_event_on_disk_when_it_happens() {
+    use pvtol_station::control::default_gains;
+    use pvtol_station::files::Source;
+    use pvtol_station::mission::Mission;
+    use pvtol_station::record::Level;
+    use pvtol_station::telemetry::info::{FlightInfo, ModelInfo};
+    use pvtol_station::telemetry::{Targets, Telemetry, open_stream};
+    use std::time::{Duration, Instant};
+    let dir = scratch("events-at-once");
+    let m = Mission::from_source(&Source::from_text(
+        "hover.toml",
+        "[[segment]]\nkind = \"hover\"\nz = 1.0\nduration_s = 5.0\n",
+    ))
+    .unwrap();
+    let size = |p: &Path| std::fs::metadata(p).map_or(0, |m| m.len());
+    // Until `deadline`, whether the file grew past `from` bytes.
+    let grows = |p: &Path, from: u64, deadline: Duration| {
+        let t0 = Instant::now();
+        while t0.elapsed() < deadline {
+            if size(p) > from {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        false
+    };
+    for real_time in [false, true] {
+        let path = dir.join(format!("events-{real_time}.rrd"));
+        let targets = Targets {
+            save: Some(path.clone()),
+            connect: None,
+        };
+        let rec = open_stream(&targets, "events").unwrap();
+        let info = FlightInfo::new(&m, &default_gains(), "the test", ModelInfo::Ideal);
+        let mut t = Telemetry::new(rec, &m, &info).unwrap();
+        if real_time {
+            t = t.flushing_each_event();
+        }
+        // The recording's info is on disk before anything is flown.
+        assert!(grows(&path, 0, Duration::from_secs(5)), "no info written");
+        std::thread::sleep(Duration::from_millis(200));
+        let before = size(&path);
+        t.event(1_000_000, Level::Warn, "link lost");
+        // A flight in real time has the event on disk at once; one as fast as the machine goes sends it with
+        // its next 10 s of ticks (its layout the flight's, not the wall clock's).
+        let grew = grows(
+            &path,
+            before,
+            Duration::from_secs(if real_time { 5 } else { 1 }),
+        );
+        assert_eq!(
+            grew,
+            real_time,
+            "real time {real_time}: {before} -> {} bytes",
+            size(&path)
+        );
+        pvtol_station::record::FlightObserver::finish(&mut t);
+    }
+}
