@@ -65,9 +65,10 @@ pub(crate) fn rr<E: std::fmt::Display>(e: E) -> TelemetryError {
 
 /// How a stream that only goes to a file batches what is logged row by row (the drawn trail, snapshots,
 /// events): never on the wall clock, only when [`Telemetry`](crate::telemetry::Telemetry) flushes at its
-/// flight-time cadence, at each event of a real-time flight, or when 2 MiB pile up. The SDK's default flushes every 200 ms of wall time, so a
-/// recording's chunks depended on how fast the machine ran the flight (a saved lap had 252 chunks on a
-/// loaded CI machine, fewer here); with this its layout is a function of the flight alone.
+/// flight-time cadence, at each event of a real-time flight, or when 2 MiB pile up. The SDK's default
+/// flushes every 200 ms of wall time, so a recording's chunks depended on how fast the machine ran the
+/// flight (a saved lap had 252 chunks on a loaded CI machine, 246 on a quiet one); with this its layout is a
+/// function of the flight alone.
 pub const FILE_BATCHING: rerun::log::ChunkBatcherConfig = rerun::log::ChunkBatcherConfig {
     flush_tick: std::time::Duration::MAX,
     ..rerun::log::ChunkBatcherConfig::DEFAULT
