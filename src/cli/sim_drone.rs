@@ -172,6 +172,9 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
             ),
         )
         .map_err(|e| system(format!("recording: {e}")))?;
+        // On disk before the emulator serves (a file-only stream batches rows on flushes only).
+        r.flush_blocking()
+            .map_err(|e| system(format!("recording: {e}")))?;
     }
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
