@@ -492,8 +492,8 @@ fn recording_while_flying_never_overwrites_and_reads_back() {
         x.t_ns.len()
     );
     assert!(rec.temporal.contains_key("gains/z/k1"));
-    // Written as `fly --save` writes a flight through the link (issue 23): at most 5 MB a minute (4.84 when
-    // measured: 9.93 MB for 123.1 s; 3.7 before the yaw and lateral loops; 27 MB a minute in layout 2), the ticks in chunks of thousands of rows
+    // Written as `fly --save` writes a flight through the link (issue 23): at most 5 MB a minute (4.86 when
+    // measured: 9.98 MB for 123.2 s; 3.7 before the yaw and lateral loops; 27 MB a minute in layout 2), the ticks in chunks of thousands of rows
     // (8 147 chunks for 32 s in layout 2), and every plot showing the whole flight in the stock viewer.
     let layout = pvtol_station::readback::layout(&fresh).unwrap();
     let v = common::viewer_facts(&fresh);
