@@ -213,3 +213,62 @@ fn the_top_view_moves_a_waypoint_in_x_and_y_and_the_side_view_in_z_in_the_plane_
         "{added:?}: {off_line:.3} m off the leg's line, {along:.2} m along it"
     );
 }
+
+/// Loads `path` in the mission panel and flies it next ("Use this mission", on the ground), waiting until
+/// the flight loop reports it.
+fn use_mission(h: &mut egui_kittest::Harness<'_, pvtol_station::app::App>, path: &Path) {
+    let name = pvtol_station::mission::Mission::load(path).unwrap().name;
+    h.state_mut().mission.path = path.display().to_string();
+    h.step();
+    h.get_by_label("Load mission").click();
+    h.step();
+    h.get_by_label("Use this mission").scroll_to_me();
+    h.step();
+    h.step();
+    h.get_by_label("Use this mission").click();
+    h.step();
+    h.step();
+    crate::ui::wait_for(h, "the mission", Duration::from_secs(5), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.mission_name == name)
+    });
+    for _ in 0..3 {
+        h.step();
+    }
+}
+
+#[test]
+fn a_planar_mission_after_a_3d_one_drops_the_designed_3d_loops_from_the_panel_but_keeps_an_edit() {
+    use crate::ui::wait_for;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions");
+    let (square, planar) = (dir.join("square3d.toml"), dir.join("positioning.toml"));
+    let mut h = harness(app_on(&square, 1.0, EmulatorConfig::default()));
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.connection.is_some())
+    });
+    h.step();
+    assert!(h.state().gains.gains.heading().is_some());
+    assert!(h.query_by_label("[y]").is_some(), "the 3-D loops are shown");
+    // A planar mission: the loops the panel designed for square3d's drone are not the set in force any more.
+    use_mission(&mut h, &planar);
+    assert_eq!(h.state().gains.gains.heading(), None);
+    assert_eq!(h.state().gains.saved.heading(), None);
+    assert!(
+        h.query_by_label("[y]").is_none(),
+        "3-D rows on a planar mission"
+    );
+    // Back on square3d they are designed again; an edit of one is the operator's, and stays.
+    use_mission(&mut h, &square);
+    assert!(h.query_by_label("[y]").is_some());
+    h.get_by_label("Kp2").scroll_to_me();
+    for _ in 0..5 {
+        h.step();
+    }
+    crate::ui::type_into(&mut h, "Kp2", "8");
+    assert_eq!(h.state().gains.gains.psi.map(|g| g.k2), Some(8.0));
+    use_mission(&mut h, &planar);
+    assert_eq!(h.state().gains.gains.psi.map(|g| g.k2), Some(8.0));
+    assert!(
+        h.query_by_label("[y]").is_some(),
+        "the edited 3-D loops are shown"
+    );
+}

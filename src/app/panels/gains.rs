@@ -129,6 +129,20 @@ impl GainsPanel {
             || self.vehicle.1 != s.vehicle
             || self.heading_inputs != heading_inputs
         {
+            if let (Some(old), None) = (self.heading_inputs, heading_inputs) {
+                // Off a 3-D mission: the 3-D loops the panel designed for its drone go (a planar flight
+                // designs its own for its drone); those a file or an edit set stay.
+                let designed = crate::control::heading::heading_gains_for(
+                    &self.vehicle.1,
+                    old.yaw.b_rad_s,
+                    self.inputs.theta_max_rad,
+                );
+                for g in [&mut self.gains, &mut self.saved] {
+                    if g.heading() == Some(designed) {
+                        *g = g.with_heading(None);
+                    }
+                }
+            }
             self.vehicle = (s.mission_name.clone(), s.vehicle);
             self.inputs.a = s.vehicle.thrust_to_weight;
             self.heading_inputs = heading_inputs;
