@@ -541,10 +541,16 @@ impl Editor {
         }
     }
 
-    /// Adds a waypoint (20 s hold) and selects it; its y is the last waypoint's (the side view shows no y).
+    /// Adds a waypoint in the XZ plane (20 s hold) and selects it; its y is the last waypoint's (the XZ
+    /// canvas shows no y).
     pub fn add(&mut self, x: f64, z: f64) {
-        self.checkpoint();
         let y = self.draft.waypoints.last().map_or(0.0, |w| w.y);
+        self.add_xyz(x, y, z);
+    }
+
+    /// Adds a waypoint at `(x, y, z)` (20 s hold) after the last one and selects it (one undo step).
+    pub fn add_xyz(&mut self, x: f64, y: f64, z: f64) {
+        self.checkpoint();
         self.draft.waypoints.push(Waypoint {
             x,
             z: z.max(0.0),
@@ -552,14 +558,6 @@ impl Editor {
             hold_s: 20.0,
         });
         self.selected = Some(self.draft.waypoints.len() - 1);
-    }
-
-    /// Adds a waypoint at `(x, y, z)` after the last one, selected (one undo step).
-    pub fn add_xyz(&mut self, x: f64, y: f64, z: f64) {
-        self.add(x, z);
-        if let Some(w) = self.draft.waypoints.last_mut() {
-            w.y = y;
-        }
     }
 
     /// Moves waypoint `i` in the XZ plane (no checkpoint: call [`Self::checkpoint`] when the drag starts).

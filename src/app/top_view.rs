@@ -30,9 +30,6 @@ const POINT: Color32 = Color32::from_rgb(255, 170, 0);
 const FLOWN: Color32 = Color32::from_rgb(48, 192, 80);
 
 impl TopView {
-    /// Grab radius of a waypoint, points (as the side view's).
-    pub const GRAB: f32 = super::canvas::XzCanvas::GRAB;
-
     /// Draws the view: `preview` the mission being edited (compiled), `drone` the estimate `(x, y, psi)`;
     /// drags and clicks edit `editor`'s draft.
     pub fn ui(

@@ -48,6 +48,18 @@ pub fn harness(app: App) -> Harness<'static, App> {
         .build_ui_state(|ui, app: &mut App| app.show(ui), app)
 }
 
+/// Scrolls the widget labelled `label` into view and clicks it (a widget scrolled out of a panel takes no
+/// click).
+pub fn click_in_view(h: &mut Harness<'_, App>, label: &str) {
+    use egui_kittest::kittest::Queryable;
+    h.get_by_label(label).scroll_to_me();
+    h.step();
+    h.step();
+    h.get_by_label(label).click();
+    h.step();
+    h.step();
+}
+
 /// Types `text` into the field labelled `label` and presses Enter.
 pub fn type_into(h: &mut Harness<'_, App>, label: &str, text: &str) {
     use egui_kittest::kittest::Queryable;

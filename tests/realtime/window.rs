@@ -1536,11 +1536,7 @@ fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
         "the tuned set differs from the shipped one"
     );
     h.step();
-    h.get_by_label("Apply precise").scroll_to_me();
-    h.step();
-    h.get_by_label("Apply precise").click();
-    h.step();
-    h.step();
+    crate::ui::click_in_view(&mut h, "Apply precise");
     assert_eq!(
         h.state().gains.gains,
         want,

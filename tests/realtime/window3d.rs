@@ -222,12 +222,7 @@ fn use_mission(h: &mut egui_kittest::Harness<'_, pvtol_station::app::App>, path:
     h.step();
     h.get_by_label("Load mission").click();
     h.step();
-    h.get_by_label("Use this mission").scroll_to_me();
-    h.step();
-    h.step();
-    h.get_by_label("Use this mission").click();
-    h.step();
-    h.step();
+    crate::ui::click_in_view(h, "Use this mission");
     crate::ui::wait_for(h, "the mission", Duration::from_secs(5), |a| {
         a.snapshot.as_ref().is_some_and(|s| s.mission_name == name)
     });

@@ -390,13 +390,13 @@ const TURN_AND_LEG: &str = "name = \"turn and leg\"\n[switching]\n[[segment]]\nk
     transition_s = 4.0\npoints = [{ x = 0.0, y = 0.0, z = 1.0, hold_s = 3.0 }, \
     { x = 0.0, y = 1.0, z = 1.0, hold_s = 3.0 }]\n";
 
-#[test]
-fn the_smooth_moves_out_of_and_back_into_a_3d_mission_keep_the_heading_the_supervisor_chose() {
-    use pvtol_station::link::flight::{Action, DroneFlight, FlightConfig, Phase};
+/// [`TURN_AND_LEG`] through the link to the in-process emulated drone (seed 7), recorded tick by tick.
+fn turn_and_leg_on_the_emulator() -> (
+    pvtol_station::sim::inproc::InProcess,
+    pvtol_station::telemetry::DroneRecorder,
+) {
+    use pvtol_station::link::flight::{DroneFlight, FlightConfig};
     use pvtol_station::sim::inproc::InProcess;
-    use pvtol_station::sim::network::Faults;
-    use pvtol_station::telemetry::DroneRecorder;
-    use std::time::Duration;
     let m = Mission::from_source(&Source::from_text("turn.toml", TURN_AND_LEG)).unwrap();
     let flight = DroneFlight::new(
         &m,
@@ -404,9 +404,31 @@ fn the_smooth_moves_out_of_and_back_into_a_3d_mission_keep_the_heading_the_super
         FlightConfig::default(),
         InProcess::drone_navdata_addr(),
     );
-    let mut r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), 7);
-    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    let r = InProcess::new(
+        flight,
+        EmulatorConfig::default(),
+        pvtol_station::sim::network::Faults::default(),
+        7,
+    );
+    let mut rec = pvtol_station::telemetry::DroneRecorder::new(m.settle_time_s, None);
     rec.ticks = Some(Vec::new());
+    (r, rec)
+}
+
+/// The mission time of the first event of `kind`.
+fn first_event_s(rec: &pvtol_station::telemetry::DroneRecorder, kind: &str) -> f64 {
+    rec.events
+        .iter()
+        .find(|(_, e)| e.kind() == kind)
+        .map(|(t, _)| *t)
+        .unwrap_or_else(|| panic!("no {kind}"))
+}
+
+#[test]
+fn the_smooth_moves_out_of_and_back_into_a_3d_mission_keep_the_heading_the_supervisor_chose() {
+    use pvtol_station::link::flight::{Action, Phase};
+    use std::time::Duration;
+    let (mut r, mut rec) = turn_and_leg_on_the_emulator();
     // Paused 1 s into the last point's hold (a piece whose own heading is the line of sight, which a hold
     // does not have), resumed 3 s later: both smooth moves from and back to it.
     let (mut paused, mut resumed) = (false, false);
@@ -466,13 +488,7 @@ fn the_smooth_moves_out_of_and_back_into_a_3d_mission_keep_the_heading_the_super
     );
     // The mission goes on where it paused: the point's hold, not a part of the leg again (the turn's wait
     // on the timeline counted once), and it ends 2 s of hold and the 2 s move back after the resume.
-    let at = |kind: &str| {
-        rec.events
-            .iter()
-            .find(|(_, e)| e.kind() == kind)
-            .map(|(t, _)| *t)
-            .unwrap()
-    };
+    let at = |kind: &str| first_event_s(&rec, kind);
     let (paused_s, resumed_s) = (at("mission_paused"), at("mission_resumed"));
     let after: Vec<_> = ticks.iter().filter(|t| t.record.t_s() > paused_s).collect();
     // (From where the drone hovered, a few centimetres off, back to the point.)
@@ -550,22 +566,10 @@ fn the_3d_loops_of_a_gains_file_that_break_the_drones_control_yaw_refuse_the_tak
 #[test]
 fn a_pause_in_the_middle_of_a_turn_stops_it_where_it_is_and_the_resume_finishes_it_before_the_leg()
 {
-    use pvtol_station::link::flight::{Action, DroneFlight, FlightConfig, Phase};
-    use pvtol_station::sim::inproc::InProcess;
-    use pvtol_station::sim::network::Faults;
-    use pvtol_station::telemetry::DroneRecorder;
+    use pvtol_station::link::flight::{Action, Phase};
     use std::f64::consts::FRAC_PI_2;
     use std::time::Duration;
-    let m = Mission::from_source(&Source::from_text("turn.toml", TURN_AND_LEG)).unwrap();
-    let flight = DroneFlight::new(
-        &m,
-        default_gains(),
-        FlightConfig::default(),
-        InProcess::drone_navdata_addr(),
-    );
-    let mut r = InProcess::new(flight, EmulatorConfig::default(), Faults::default(), 7);
-    let mut rec = DroneRecorder::new(m.settle_time_s, None);
-    rec.ticks = Some(Vec::new());
+    let (mut r, mut rec) = turn_and_leg_on_the_emulator();
     // Paused halfway through the 90 deg turn toward the leg (+y), resumed 3 s after the stop; what the drone
     // reports while it hovers, paused, kept as (psi, y).
     let (mut paused_at_deg, mut resumed, mut hovering) = (None, false, Vec::new());
@@ -593,13 +597,7 @@ fn a_pause_in_the_middle_of_a_turn_stops_it_where_it_is_and_the_resume_finishes_
     .unwrap();
     let paused_at_deg = paused_at_deg.expect("paused in the turn");
     assert!(resumed);
-    let at = |kind: &str| {
-        rec.events
-            .iter()
-            .find(|(_, e)| e.kind() == kind)
-            .map(|(t, _)| *t)
-            .unwrap_or_else(|| panic!("no {kind}"))
-    };
+    let at = |kind: &str| first_event_s(&rec, kind);
     let (paused_s, resumed_s) = (at("mission_paused"), at("mission_resumed"));
     let ticks = rec.ticks.as_ref().unwrap();
     let between = |a: f64, b: f64| {

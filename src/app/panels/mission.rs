@@ -333,7 +333,13 @@ impl MissionPanel {
     }
 
     /// One waypoint's row: select, x, (y,) z, hold, up, down, delete; the action asked for, if any.
-    fn waypoint_row(&mut self, ui: &mut egui::Ui, i: usize, n: usize) -> Option<RowAction> {
+    fn waypoint_row(
+        &mut self,
+        ui: &mut egui::Ui,
+        i: usize,
+        n: usize,
+        three_d: bool,
+    ) -> Option<RowAction> {
         let mut action = None;
         ui.horizontal(|ui| {
             let selected = self.editor.selected == Some(i);
@@ -344,7 +350,6 @@ impl MissionPanel {
                 self.editor.selected = Some(i);
             }
             let before = self.editor.draft.clone();
-            let three_d = self.three_d();
             let w = &mut self.editor.draft.waypoints[i];
             let lx = ui.label("x");
             let c1 = ui
@@ -397,7 +402,8 @@ impl MissionPanel {
 
     /// The waypoint list and its row actions.
     fn waypoints_ui(&mut self, ui: &mut egui::Ui) {
-        ui.label(if self.three_d() {
+        let three_d = self.three_d();
+        ui.label(if three_d {
             "Waypoints (click the side view to add; drag in the top view for x and y, in the side view for z):"
         } else {
             "Waypoints (click the canvas to add, drag to move):"
@@ -408,7 +414,7 @@ impl MissionPanel {
             .max_height(180.0)
             .show(ui, |ui| {
                 for i in 0..n {
-                    if let Some(a) = self.waypoint_row(ui, i, n) {
+                    if let Some(a) = self.waypoint_row(ui, i, n, three_d) {
                         action = Some((i, a));
                     }
                 }

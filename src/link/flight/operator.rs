@@ -175,12 +175,18 @@ impl DroneFlight {
                 // The reference comes to a stop smoothly from where the mission is; the drone's own hover
                 // takes over once it has stopped (see `flying_mission`).
                 let t_s = self.mission_time_s(now);
-                let mut from = self.with_flown_heading(self.reference_at(t_s));
-                if self.mission.switching.is_some() {
-                    // A turn stops where the drone has turned to (the yaw law brakes it), not at the
-                    // supervisor's target: a pause in ALIGN leaves the rest of the turn to the resume.
-                    from.psi = self.est.lateral(now)[crate::model::PSI];
-                }
+                let r = self.reference_at(t_s);
+                let from = match self.mission.switching {
+                    // A 3-D mission's heading stops where the drone has turned to (the yaw law brakes it),
+                    // not at the supervisor's target: a pause in ALIGN leaves the rest of the turn to the
+                    // resume.
+                    Some(_) => crate::mission::Reference {
+                        psi: self.est.lateral(now)[crate::model::PSI],
+                        psidot: 0.0,
+                        ..r
+                    },
+                    None => r,
+                };
                 if self.bridge.is_none() {
                     self.paused_at_s = self.timeline_s(t_s);
                 }
