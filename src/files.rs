@@ -85,6 +85,11 @@ fn file_kind(meta: &std::fs::Metadata) -> &'static str {
 impl Source {
     /// Reads a file; an unreadable or non-UTF-8 file is a [`FileError`].
     pub fn read(path: &Path) -> Result<Self, FileError> {
+        Self::read_at_most(path, MAX_TEXT_BYTES)
+    }
+
+    /// [`Self::read`] with another size limit, bytes (a flight log is larger than a hand-written file).
+    pub fn read_at_most(path: &Path, max_bytes: u64) -> Result<Self, FileError> {
         use std::io::Read as _;
         // A FIFO or a device would block or never end: only regular files (or links to them) are read, and
         // no more of them than a text file of the user's can hold.
@@ -99,14 +104,14 @@ impl Source {
         let file = std::fs::File::open(path)
             .map_err(|e| FileError::whole(path, format!("cannot read: {e}")))?;
         let mut bytes = Vec::new();
-        file.take(MAX_TEXT_BYTES + 1)
+        file.take(max_bytes + 1)
             .read_to_end(&mut bytes)
             .map_err(|e| FileError::whole(path, format!("cannot read: {e}")))?;
-        if bytes.len() as u64 > MAX_TEXT_BYTES {
+        if bytes.len() as u64 > max_bytes {
             return Err(FileError::whole(
                 path,
                 format!(
-                    "{} bytes: expected a text file of at most {MAX_TEXT_BYTES} bytes",
+                    "{} bytes: expected a text file of at most {max_bytes} bytes",
                     meta.len()
                 ),
             ));

@@ -1,5 +1,5 @@
 //! The command line, one file per command (as Rerun's CLI keeps them): [`fly`], [`gains`], [`check`], [`export`],
-//! [`sim_drone`] and [`window`] (the operator's window, the default, or `--headless`). The flights themselves
+//! [`sim_drone`], [`replay`] and [`window`] (the operator's window, the default, or `--headless`). The flights themselves
 //! are run by the library ([`crate::runner`]); this module parses, prints and chooses exit codes.
 //!
 //! Exit codes ([`ExitCode`]): 0 success; 1 a check or the flight failed; 2 bad input (a file, a flag, an
@@ -11,6 +11,7 @@ pub mod export;
 pub mod fly;
 pub mod gains;
 pub mod missions;
+pub mod replay;
 pub mod sim_drone;
 pub mod window;
 
@@ -94,6 +95,9 @@ pub enum Command {
     SimDrone(sim_drone::SimDroneArgs),
     /// List the missions built into the program.
     Missions,
+    /// Replay a recorded flight's navdata (a CSV log) through the station's link and estimator, open loop,
+    /// and hold the estimate against the log's truth.
+    Replay(replay::ReplayArgs),
 }
 
 /// The process exit codes.
@@ -177,6 +181,7 @@ pub fn main_with(cli: Cli) -> i32 {
         Some(Command::Export(a)) => export::run(&a),
         Some(Command::SimDrone(a)) => sim_drone::run(&a),
         Some(Command::Missions) => missions::run(),
+        Some(Command::Replay(a)) => replay::run(&a),
     };
     match (result, crate::text::stdout_failure()) {
         (Err(f), _) => {

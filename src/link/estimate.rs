@@ -6,7 +6,8 @@
 
 use std::time::Duration;
 
-use super::navdata::NavdataDemo;
+use super::client::LinkEvent;
+use super::navdata::{NavdataDemo, StateBit};
 use crate::control::inputs::{
     paper_phi_from_drone_roll, paper_theta_from_drone_pitch, psi_from_drone_yaw,
 };
@@ -112,6 +113,25 @@ impl Estimator {
         }
         self.phi = phi;
         self.psi = psi;
+    }
+
+    /// Follows what the link reports, as every user of the estimate does (a flight, a replayed log): a
+    /// fresh pose past the drone's initialisation updates it, a confirmed heading jump moves its heading
+    /// origin; other events leave it.
+    pub fn follow(&mut self, now: Duration, event: &LinkEvent) {
+        match event {
+            LinkEvent::Navdata(nd) => {
+                // A bootstrap packet's values mean nothing yet.
+                if let Some(d) = nd
+                    .demo
+                    .filter(|_| !nd.state.get(StateBit::NavdataBootstrap))
+                {
+                    self.update_timed(now, &d, nd.time.map(|t| t.secs()));
+                }
+            }
+            LinkEvent::HeadingJump { from_deg, to_deg } => self.heading_jumped(*from_deg, *to_deg),
+            _ => {}
+        }
     }
 
     /// The drone's heading reference jumped from `from_deg` to `to_deg` (navdata's degrees; confirmed by the

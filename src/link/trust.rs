@@ -115,49 +115,91 @@ pub enum YawVerdict {
     },
 }
 
-/// The heading navdata reports, held to what a drone can turn: a packet whose psi moved from the last
-/// accepted one by more than [`Self::MAX_RATE_DEG_S`] times the time between them plus [`Self::SLACK_DEG`] is
-/// a jump, dropped (a single bad packet would otherwise re-align a 3-D flight, and turn its dead reckoning);
-/// [`Self::CONFIRMATIONS`] consecutive packets consistent with one another confirm the new heading.
+/// The heading navdata reports, held to what a drone can turn.
+///
+/// A packet's psi is compared with the last accepted one: it may have moved by at most what a drone can turn
+/// in the time between them ([`Self::allowed_deg`]) plus [`Self::SLACK_DEG`] of arrival jitter. How far a drone
+/// can turn depends on how fast it was turning: its yaw rate cannot change faster than the yaw-rate loop
+/// allows (`psidd = a (r - psid)`, TUM's `a` = 10 1/s), nor exceed [`Self::MAX_RATE_DEG_S`]. So a drone at
+/// rest turns (with the slack) at most 95 deg in 200 ms, one already turning at 300 deg/s up to 120 deg;
+/// the real AR.Drone turns at most 350 deg/s, half the rate believed.
+///
+/// A packet beyond that is a jump, dropped (a single bad packet would otherwise re-align a 3-D flight and
+/// turn its dead reckoning); [`Self::CONFIRMATIONS`] consecutive packets consistent with one another confirm
+/// the new heading (the drone's heading reference moved: the AR.Drone's jumps by about 143 deg at take-off
+/// without the drone turning). While a jump is being confirmed, a packet that follows on from it counts for
+/// it even once enough time has passed since the last accepted packet for a turn to explain it: time spent
+/// dropping packets is no evidence of a turn.
+///
+/// A real turn is told apart by its path: it moves the heading a little at each packet, within what the
+/// drone's yaw rate and acceleration allow, and is followed packet by packet; a reference jump moves it at
+/// once by more than that, and then holds.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct YawContinuity {
     last: Option<(Duration, f64)>,
     candidate: Option<(Duration, f64, u32)>,
+    /// The accepted heading the yaw rate is measured from (at least [`Self::RATE_BASELINE`] back).
+    anchor: Option<(Duration, f64)>,
+    /// The heading's rate over the last baseline, deg/s (unknown at first and after a confirmed jump).
+    rate_deg_s: Option<f64>,
 }
 
 impl YawContinuity {
     /// The fastest turn believed, deg/s: twice the largest `control:control_yaw` (6.11 rad/s, 350 deg/s).
     pub const MAX_RATE_DEG_S: f64 = 700.0;
+    /// How fast the yaw rate follows its command, 1/s: the identified yaw-rate loop (TUM: `a` = 10 1/s).
+    pub const RATE_RESPONSE_PER_S: f64 = 10.0;
     /// Allowed on top, deg: arrival jitter (packets bunched after a Wi-Fi stall).
     pub const SLACK_DEG: f64 = 15.0;
     /// Consecutive packets that confirm a new heading.
     pub const CONFIRMATIONS: u32 = 3;
+    /// The shortest time the yaw rate is measured over (packets bunch within a millisecond).
+    pub const RATE_BASELINE: Duration = Duration::from_millis(40);
 
-    fn allowed_deg(dt: Duration) -> f64 {
-        Self::MAX_RATE_DEG_S * dt.as_secs_f64() + Self::SLACK_DEG
+    /// The most a drone turning at `rate_deg_s` (unknown: at any rate up to the fastest) can turn in `dt`,
+    /// plus the slack: its rate moving toward [`Self::MAX_RATE_DEG_S`] at the yaw-rate loop's speed.
+    pub fn allowed_deg(dt: Duration, rate_deg_s: Option<f64>) -> f64 {
+        let dt = dt.as_secs_f64();
+        let r_max = Self::MAX_RATE_DEG_S;
+        let r0 = rate_deg_s.map_or(r_max, |r| r.abs().min(r_max));
+        let a = Self::RATE_RESPONSE_PER_S;
+        // The integral of r(t) = r_max - (r_max - r0) e^(-a t) over dt.
+        r_max * dt - (r_max - r0) * (1.0 - (-a * dt).exp()) / a + Self::SLACK_DEG
+    }
+
+    /// The heading's rate as last measured, deg/s (clockwise, as navdata counts it).
+    pub fn rate_deg_s(&self) -> Option<f64> {
+        self.rate_deg_s
     }
 
     /// Judges the heading `psi_deg` of a packet that arrived at `now`.
     pub fn accept(&mut self, now: Duration, psi_deg: f64) -> YawVerdict {
-        let turned = |from: f64| (psi_deg - from + 180.0).rem_euclid(360.0) - 180.0;
+        let turned = |from: f64| ((psi_deg - from + 180.0).rem_euclid(360.0) - 180.0).abs();
         let Some((t0, p0)) = self.last else {
             self.last = Some((now, psi_deg));
+            self.anchor = Some((now, psi_deg));
             return YawVerdict::Continuous;
         };
-        if turned(p0).abs() <= Self::allowed_deg(now.saturating_sub(t0)) {
+        let from_last = turned(p0);
+        let near_last = from_last <= Self::allowed_deg(now.saturating_sub(t0), self.rate_deg_s);
+        // A jump being confirmed: does this packet follow on from it (at any rate a drone turns), and from
+        // it rather than from the last accepted heading?
+        let follows_candidate = self
+            .candidate
+            .filter(|(tc, pc, _)| turned(*pc) <= Self::allowed_deg(now.saturating_sub(*tc), None))
+            .filter(|(_, pc, _)| !near_last || turned(*pc) < from_last);
+        if near_last && follows_candidate.is_none() {
             self.last = Some((now, psi_deg));
             self.candidate = None;
+            self.measure_rate(now, psi_deg);
             return YawVerdict::Continuous;
         }
-        let n = match self.candidate {
-            Some((tc, pc, n)) if turned(pc).abs() <= Self::allowed_deg(now.saturating_sub(tc)) => {
-                n + 1
-            }
-            _ => 1,
-        };
+        let n = follows_candidate.map_or(1, |(_, _, n)| n + 1);
         if n >= Self::CONFIRMATIONS {
             self.last = Some((now, psi_deg));
             self.candidate = None;
+            self.anchor = Some((now, psi_deg));
+            self.rate_deg_s = None;
             return YawVerdict::Confirmed {
                 from_deg: p0,
                 to_deg: psi_deg,
@@ -169,6 +211,19 @@ impl YawContinuity {
             to_deg: psi_deg,
             dt_ms: now.saturating_sub(t0).as_secs_f64() * 1e3,
         })
+    }
+
+    fn measure_rate(&mut self, now: Duration, psi_deg: f64) {
+        let Some((ta, pa)) = self.anchor else {
+            self.anchor = Some((now, psi_deg));
+            return;
+        };
+        let dt = now.saturating_sub(ta);
+        if dt >= Self::RATE_BASELINE {
+            let turned = (psi_deg - pa + 180.0).rem_euclid(360.0) - 180.0;
+            self.rate_deg_s = Some(turned / dt.as_secs_f64());
+            self.anchor = Some((now, psi_deg));
+        }
     }
 
     /// Forgets the last heading (the drone rebooted: its heading reference is new).
@@ -459,6 +514,84 @@ mod tests {
                 YawVerdict::Jump(_)
             ));
         }
+    }
+
+    /// The heading of a drone that turns as fast as an AR.Drone turns: from rest, after the command's 0.1 s
+    /// delay, its rate runs up to 350 deg/s (the largest `control:control_yaw`) through the yaw-rate loop.
+    fn fastest_turn_deg(t: f64) -> f64 {
+        let tau = (t - 0.1).max(0.0);
+        350.0 * (tau - (1.0 - (-10.0 * tau).exp()) / 10.0)
+    }
+
+    #[test]
+    fn a_turn_as_fast_as_a_drone_turns_is_followed_at_15_and_200_hz_with_losses() {
+        for (period_ms, lose_every) in [(67u64, 3u64), (67, 0), (5, 4), (5, 0)] {
+            let mut y = YawContinuity::default();
+            for k in 0..(1500 / period_ms) {
+                if lose_every > 0 && k % lose_every == 1 {
+                    continue;
+                }
+                let t = Duration::from_millis(k * period_ms);
+                let psi = (fastest_turn_deg(t.as_secs_f64()) + 180.0).rem_euclid(360.0) - 180.0;
+                assert_eq!(
+                    y.accept(t, psi),
+                    YawVerdict::Continuous,
+                    "{period_ms} ms, losing every {lose_every}th: at {t:?}, {psi} deg"
+                );
+            }
+            let rate = y.rate_deg_s().unwrap();
+            assert!((300.0..=360.0).contains(&rate), "{rate}");
+        }
+    }
+
+    #[test]
+    fn the_take_off_jump_is_confirmed_at_15_hz_even_after_lost_packets() {
+        // The AR.Drone's take-off: -2.8 -> +140.7 deg from one packet to the next, the drone at rest.
+        for lost in 0..=3u64 {
+            let mut y = YawContinuity::default();
+            let ms = |k: u64| Duration::from_millis(67 * k);
+            for k in 0..10 {
+                assert_eq!(y.accept(ms(k), -2.8), YawVerdict::Continuous);
+            }
+            // `lost` packets after the jump never arrive: the first to arrive is 67 (lost + 1) ms late.
+            let first = 10 + lost;
+            assert!(
+                matches!(y.accept(ms(first), 140.7), YawVerdict::Jump(_)),
+                "{lost} lost: taken as a turn"
+            );
+            assert!(matches!(
+                y.accept(ms(first + 1), 140.8),
+                YawVerdict::Jump(_)
+            ));
+            assert_eq!(
+                y.accept(ms(first + 2), 140.6),
+                YawVerdict::Confirmed {
+                    from_deg: -2.8,
+                    to_deg: 140.6
+                },
+                "{lost} lost"
+            );
+            assert_eq!(y.accept(ms(first + 3), 140.5), YawVerdict::Continuous);
+        }
+        // Time spent confirming is no evidence of a turn: long after the last accepted packet, a packet
+        // that follows on from the jump still counts for it.
+        let mut y = YawContinuity::default();
+        let ms = Duration::from_millis;
+        y.accept(ms(0), 0.0);
+        y.accept(ms(67), 0.0);
+        assert!(matches!(y.accept(ms(134), 150.0), YawVerdict::Jump(_)));
+        assert!(matches!(y.accept(ms(600), 150.0), YawVerdict::Jump(_)));
+        assert!(matches!(
+            y.accept(ms(667), 150.0),
+            YawVerdict::Confirmed { .. }
+        ));
+        // From rest a drone turns at most 95 deg in 200 ms (with the slack); at 300 deg/s up to 120.
+        let a = YawContinuity::allowed_deg(ms(200), Some(0.0));
+        let b = YawContinuity::allowed_deg(ms(200), Some(300.0));
+        assert!(
+            (94.0..95.0).contains(&a) && (120.0..121.0).contains(&b),
+            "{a} {b}"
+        );
     }
 
     #[test]

@@ -1,8 +1,11 @@
-//! Flight metrics: the summary that `fly` prints and that `check` recomputes from a recording.
-//! Both feed the same [`MetricsAccumulator`], so the two agree to rounding.
+//! Flight metrics: the summary that `fly` prints and that `check` recomputes from a recording (both feed
+//! the same [`MetricsAccumulator`], so the two agree to rounding); [`estimate`] holds the station's estimate
+//! against a recorded real flight's truth, and [`identify`] says what such a flight shows of the vehicle.
 
 use serde::Serialize;
 
+pub mod estimate;
+pub mod identify;
 mod setpoints;
 mod switching;
 pub use setpoints::{PointScore, SetPointTotals, SetPoints};

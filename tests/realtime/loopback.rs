@@ -274,3 +274,47 @@ fn a_drone_that_does_not_answer_is_a_clear_error() {
     }
     assert!(wakes >= 10, "{wakes} wake-ups");
 }
+
+/// A recorded flight replayed over real UDP sockets (the drone's packets sent at their times, four (the
+/// synthetic flight) or eight (the real one) times faster than flown): the same verdicts as in process. The synthetic flight always, the real one where this
+/// machine has it.
+#[test]
+fn a_recorded_flight_replayed_over_udp_keeps_its_heading_across_the_take_off_jump() {
+    use pvtol_station::metrics::estimate;
+    use pvtol_station::sim::replay::log::{Columns, FlightLog};
+    use pvtol_station::sim::replay::{ReplayOptions, udp::replay_udp};
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let dir = common::scratch("replay-udp");
+    let synthetic = dir.join("flight.csv");
+    std::fs::write(&synthetic, common::synthetic_flight_csv()).unwrap();
+    let mut logs = vec![(synthetic, 4.0, 0.05, 0.1)];
+    if let Some(real) = common::real_flight() {
+        logs.push((real, 8.0, 0.30, 0.5));
+    }
+    for (path, speed, rms_m, max_m) in logs {
+        let log = FlightLog::read(&path, &Columns::default()).unwrap();
+        for full in [false, true] {
+            let opts = ReplayOptions {
+                full,
+                loss: 0.1,
+                seed: 7,
+            };
+            let r = rt.block_on(replay_udp(&log, &opts, speed)).unwrap();
+            let e = estimate::compare(&log, &r).unwrap();
+            let case = format!("{}, full {full}", path.display());
+            eprintln!("over UDP, {case}: {e:?}");
+            assert!(
+                r.arrived * 10 >= r.sent * 8,
+                "{case}: {} of {}",
+                r.arrived,
+                r.sent
+            );
+            assert_eq!(r.heading_jumps.len(), 1, "{case}: {:?}", r.heading_jumps);
+            assert!(e.horizontal_rms_m <= rms_m, "{case}: {e:?}");
+            assert!(e.horizontal_max_m <= max_m, "{case}: {e:?}");
+        }
+    }
+}

@@ -21,6 +21,7 @@ mod lyapunov;
 mod power;
 mod profiles;
 mod promises;
+mod real_flight;
 mod recording;
 mod records;
 mod spatial;

@@ -426,16 +426,15 @@ impl DroneFlight {
 
     fn drain_link(&mut self, now: Duration) {
         while let Some(e) = self.link.poll_event() {
+            // The estimate follows the link first (a pose, a heading jump), as a replayed log's does.
+            self.est.follow(now, &e);
             let event = match e {
                 LinkEvent::Navdata(nd) => {
-                    // Values and alarm bits only from packets past initialisation: a bootstrap packet's bits
-                    // mean nothing yet.
+                    // Alarm bits only from packets past initialisation: a bootstrap packet's bits mean
+                    // nothing yet.
                     let initialised = !nd.state.get(StateBit::NavdataBootstrap);
-                    if let Some(d) = nd.demo.filter(|_| initialised) {
-                        self.est.update_timed(now, &d, nd.time.map(|t| t.secs()));
-                        if nd.state.get(StateBit::Emergency) {
-                            self.drone_emergency(now, nd.state);
-                        }
+                    if nd.demo.is_some() && initialised && nd.state.get(StateBit::Emergency) {
+                        self.drone_emergency(now, nd.state);
                     }
                     if !matches!(self.phase, Phase::Mission(_)) {
                         self.sample(now, &nd);
@@ -476,8 +475,7 @@ impl DroneFlight {
                     FlightEvent::SequenceRestart { from, to }
                 }
                 LinkEvent::HeadingJump { from_deg, to_deg } => {
-                    // The jump is the drone's reference moving, not a turn: the estimate carries on.
-                    self.est.heading_jumped(from_deg, to_deg);
+                    // The drone's reference moving, not a turn: the estimate (above) carries on.
                     FlightEvent::HeadingJump { from_deg, to_deg }
                 }
                 LinkEvent::Configured(c) => {

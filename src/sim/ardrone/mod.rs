@@ -24,6 +24,9 @@ use crate::link::navdata::{
 mod settings;
 pub use settings::{EmergencyCause, EmulatorConfig, NavdataClient};
 
+/// How fast the automatic take-off climbs, m/s.
+pub const TAKEOFF_CLIMB_MPS: f64 = 0.7;
+
 /// The true state of the emulated body (world frame: x forward at take-off heading, z up).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Truth {
@@ -582,7 +585,7 @@ network:owner_mac = {}
             ControlState::TakingOff => {
                 // Climb at 0.7 m/s and stop climbing where the vertical-speed loop, left to brake on its own
                 // (first order: it travels v T further), comes to rest at the take-off altitude.
-                cmd.vz = 0.7;
+                cmd.vz = TAKEOFF_CLIMB_MPS;
                 if t.pos[2] + t.vel[2] * self.cfg.vz_time_constant_s >= self.cfg.takeoff_altitude_m
                 {
                     cmd.vz = 0.0;
