@@ -16,6 +16,10 @@
 use crate::mission::{Mission, Piece, Reference, Switching};
 use crate::model::wrap_pi;
 
+/// How far before a piece's start the timeline may be and still be in it, s: rounding of the waits that
+/// ALIGN adds tick by tick (far under one 5 ms tick).
+pub const TIMELINE_ROUNDING_S: f64 = 1e-6;
+
 /// A yaw rate below this counts as "small" for the dwell before translating, rad/s (5 deg/s).
 pub const PSID_SMALL_RAD_S: f64 = 0.0873;
 
@@ -134,7 +138,17 @@ impl Supervisor {
         psi: f64,
         psid: f64,
     ) -> Guidance {
-        let idx = m.pieces.partition_point(|p| p.t1_s() <= tau_s);
+        let mut idx = m.pieces.partition_point(|p| p.t1_s() <= tau_s);
+        // While ALIGN holds the timeline at a piece's start, rounding can leave it a hair before that start:
+        // the piece begun stays (else the previous piece would begin again, and this one after it).
+        if let Some(cur) = self.piece
+            && idx + 1 == cur
+            && m.pieces
+                .get(cur)
+                .is_some_and(|p| tau_s > p.t0_s - TIMELINE_ROUNDING_S)
+        {
+            idx = cur;
+        }
         let piece = m.pieces.get(idx).or(m.pieces.last());
         // Where the piece goes: a move's end, a hold's point; a lap flies its own heading.
         let target = piece.and_then(|p| match p.piece {
@@ -352,5 +366,50 @@ mod tests {
             let g = s.step(&m, &sw, t, t, m.reference(t), (0.0, 0.0), psi, 0.0);
             assert_eq!(g.epsi.signum(), way, "psi {psi}: epsi {}", g.epsi);
         }
+    }
+
+    #[test]
+    fn a_timeline_held_a_hair_before_the_legs_start_keeps_the_leg() {
+        let m = mission(
+            "[[segment]]\nkind = \"waypoints\"\ntransition_s = 4.0\npoints = [{ x = 0.0, z = 1.0, hold_s = 3.0 }, \
+             { x = 0.0, y = 1.0, z = 1.0, hold_s = 3.0 }]\n",
+        );
+        let sw = m.switching.unwrap();
+        let leg = m
+            .pieces
+            .iter()
+            .position(|p| matches!(p.piece, Piece::Move { y, .. } if y.1 == 1.0))
+            .unwrap();
+        let start = m.pieces[leg].t0_s;
+        let mut s = Supervisor::default();
+        s.step(&m, &sw, 1.0, 1.0, m.reference(1.0), (0.0, 0.0), 0.0, 0.0);
+        let g = s.step(
+            &m,
+            &sw,
+            start,
+            start,
+            m.reference(start),
+            (0.0, 0.0),
+            0.0,
+            0.0,
+        );
+        assert_eq!(g.mode, Mode::Align);
+        // ALIGN's waits leave the timeline 1e-12 s before the leg: still the leg, no switch back and forth.
+        let tau = start - 1e-12;
+        let g = s.step(
+            &m,
+            &sw,
+            tau,
+            start + 0.005,
+            m.reference(tau),
+            (0.0, 0.0),
+            0.0,
+            0.0,
+        );
+        assert_eq!(g.mode, Mode::Align);
+        assert!(g.switched.is_none(), "{:?}", g.switched);
+        // A timeline really back on the hold (a restart) is the hold.
+        let g = s.step(&m, &sw, 1.0, 1.0, m.reference(1.0), (0.0, 0.0), 0.0, 0.0);
+        assert_eq!(g.mode, Mode::Translate);
     }
 }

@@ -155,7 +155,7 @@ pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
         print_text(a, &log, &result, report, facts, identified);
     }
     if let (Some(bound), Some(r)) = (a.max_rms_m, report)
-        && !(r.horizontal_rms_m <= bound)
+        && (r.horizontal_rms_m.is_nan() || r.horizontal_rms_m > bound)
     {
         return Err(Failure::new(
             super::ExitCode::Failed,

@@ -147,7 +147,7 @@ pub fn compare(log: &FlightLog, replay: &Replay) -> Option<EstimateReport> {
     });
     let altitude_lag_s = lag_of(&|lag, p| {
         let t = truth_at(log, p.t_s - lag)?;
-        (t.z_m > AIRBORNE_M).then(|| p.z - t.z_m)
+        (t.z_m > AIRBORNE_M).then_some(p.z - t.z_m)
     });
     Some(EstimateReport {
         sent: replay.sent,

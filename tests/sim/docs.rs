@@ -45,6 +45,26 @@ const NOT_RUN: &[(&str, &str)] = &[
         "needs the sim-drone above in another terminal (tests/realtime/loopback.rs does this)",
     ),
     (
+        "pvtol-station replay flight.csv --loss 0.1 --json",
+        "needs a flight log (the real one is not in the repository; tests/sim/real_flight.rs replays one of its shape)",
+    ),
+    (
+        "pvtol-station replay flight.csv",
+        "needs a flight log (the real one is not in the repository; tests/sim/real_flight.rs replays one of its shape)",
+    ),
+    (
+        "pvtol-station replay flight.csv --full --loss 0.1",
+        "needs a flight log (the real one is not in the repository; tests/sim/real_flight.rs replays one of its shape)",
+    ),
+    (
+        "pvtol-station replay flight.csv --udp --speed 4",
+        "needs a flight log (the real one is not in the repository; tests/sim/real_flight.rs replays one of its shape)",
+    ),
+    (
+        "pvtol-station replay flight.csv --identify --json",
+        "needs a flight log (the real one is not in the repository; tests/sim/real_flight.rs replays one of its shape)",
+    ),
+    (
         "rm tests/golden/hover.rrd && cargo run --release -- fly missions/hover.toml --save tests/golden/hover.rrd",
         "re-records the golden file in the repository, deliberately",
     ),

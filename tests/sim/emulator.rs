@@ -2,7 +2,7 @@
 //! at the take-off altitude, `control:altitude_max` is a ceiling, yaw is reported wrapped, and its choice of
 //! navdata client is the documented one.
 
-use crate::support::{airborne_with, fly};
+use crate::support::{airborne_with, fly, fly_while, woken};
 
 use std::net::SocketAddr;
 use std::time::Duration;
@@ -29,6 +29,56 @@ fn the_take_off_comes_to_rest_at_the_take_off_altitude() {
         d.truth().vel[2].abs() < 0.01,
         "at rest: {} m/s",
         d.truth().vel[2]
+    );
+}
+
+/// The take-off as a real AR.Drone 2.0 flew it (`docs/real-flight.md`): up to 0.98 m/s, from 10 to 90 % of
+/// its 0.77 m in 0.78 s; the emulator within 20 % of each, hovering reported once at rest.
+#[test]
+fn the_take_off_climbs_and_settles_as_a_real_ar_drone_2_did() {
+    let (mut d, mut drive, mut enc) = woken(EmulatorConfig::default());
+    let cmds = [
+        AtCommand::Config {
+            key: "general:navdata_demo".into(),
+            value: "TRUE".into(),
+        },
+        AtCommand::takeoff(),
+        AtCommand::Pcmd(Pcmd::HOVER),
+    ];
+    let h = EmulatorConfig::default().takeoff_altitude_m;
+    let (mut climb, mut t10, mut t90, mut hovering_at) = (0.0f64, None, None, None);
+    let mut peak = 0.0f64;
+    fly_while(&mut d, &mut drive, &mut enc, &cmds, 6.0, |d, now, _| {
+        let t = d.truth();
+        climb = climb.max(t.vel[2]);
+        peak = peak.max(t.pos[2]);
+        let s = now.as_secs_f64();
+        if t.pos[2] >= 0.1 * h && t10.is_none() {
+            t10 = Some(s);
+        }
+        if t.pos[2] >= 0.9 * h && t90.is_none() {
+            t90 = Some(s);
+        }
+        if d.control_state() == ControlState::Hovering && hovering_at.is_none() {
+            hovering_at = Some((s, t.pos[2], t.vel[2]));
+        }
+        true
+    });
+    assert!((0.77 * 0.8..=0.77 * 1.2).contains(&h), "{h}");
+    assert!(
+        (0.98 * 0.8..=0.98 * 1.2).contains(&climb),
+        "climbed at up to {climb} m/s"
+    );
+    let rise = t90.unwrap() - t10.unwrap();
+    assert!(
+        (0.78 * 0.8..=0.78 * 1.2).contains(&rise),
+        "10-90 % in {rise} s"
+    );
+    assert!(peak < h + 0.02, "overshot to {peak} m");
+    let (_, z, vz) = hovering_at.expect("hovering");
+    assert!(
+        (z - h).abs() < 0.02 && vz.abs() < 0.02,
+        "hovering reported at {z} m, {vz} m/s"
     );
 }
 
@@ -145,8 +195,9 @@ fn angles_out_of_range_cut_the_motors_with_bit_19_and_the_drone_falls() {
     let last = seen.last().unwrap();
     assert!(last.state.get(StateBit::Emergency) && last.state.get(StateBit::AnglesOutOfRange));
     assert_eq!(d.control_state(), ControlState::Landed);
+    let h = EmulatorConfig::default().takeoff_altitude_m;
     assert!(
-        z0 > 0.9 && d.truth().pos[2] == 0.0,
+        (z0 - h).abs() < 0.03 && d.truth().pos[2] == 0.0,
         "fell from {z0} m to the ground"
     );
 }

@@ -161,6 +161,19 @@ fn square3d_in_a_crosswind_with_yaw_drift_flies_with_and_without_the_cross_track
         per_leg.values().all(|n| *n <= 3),
         "re-alignments per leg: {per_leg:?}"
     );
+    let corners = |r: &_| {
+        truth_at_corners(r)
+            .iter()
+            .map(|(d, _)| format!("{d:.3}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    eprintln!(
+        "square3d in wind, lateral none: corners {} m, re-alignments {per_leg:?}, mu {:.3}, bound {:?} s",
+        corners(&none),
+        none.summary.switching.switch_ratio_max,
+        none.summary.switching.dwell_time_bound_s
+    );
     assert_eq!(
         none.summary.switching.realignments,
         per_leg.values().sum::<u32>() as u64
@@ -177,6 +190,12 @@ fn square3d_in_a_crosswind_with_yaw_drift_flies_with_and_without_the_cross_track
         .filter(|e| e.event == "waypoint_reached")
         .count();
     assert_eq!(reached, 5, "{:?}", yz.events);
+    eprintln!(
+        "square3d in wind, lateral yz: corners {} m, cross-track RMS {rms:.4} m, mu {:.3}, bound {:?} s",
+        corners(&yz),
+        yz.summary.switching.switch_ratio_max,
+        yz.summary.switching.dwell_time_bound_s
+    );
     // The emulator's truth is scored in 3-D too: its RMS error after the settle time is that of the true x,
     // y and z against the reference, as computed here from the ticks.
     let settle_s = square("yz").settle_time_s;
@@ -231,6 +250,9 @@ fn a_90_degree_yaw_step_on_the_emulator_settles_within_4_s_without_drifting() {
         }
     }
     let settle = settled_at.expect("never within 2 deg") - step_at;
+    eprintln!(
+        "yaw step: within 2 deg after {settle:.2} s, overshoot {overshoot:.2} deg, drift {drift:.4} m"
+    );
     assert!(settle < 4.0, "within 2 deg after {settle} s");
     assert!(overshoot < 3.0, "overshoot {overshoot} deg");
     assert!(drift < 0.05, "drift {drift} m");
@@ -257,6 +279,9 @@ fn a_planar_mission_under_yaw_drift_holds_its_heading_and_its_plane() {
         }
         y = y.max(ty.abs());
     }
+    eprintln!(
+        "yaw drift 2 deg/s: psi within {psi:.2} deg after the settle time, y within {y:.4} m"
+    );
     assert!(psi < 1.0, "heading held within {psi} deg");
     assert!(y < 0.05, "y held within {y} m");
     let reached = r
@@ -290,6 +315,7 @@ fn ellipse45_flies_the_papers_lap_in_its_plane() {
         n += 1;
     }
     let (in_plane, out_plane) = ((in_plane / n as f64).sqrt(), (out_plane / n as f64).sqrt());
+    eprintln!("ellipse45: {in_plane:.4} m RMS in the plane, {out_plane:.4} m out of it");
     assert!(in_plane < 0.10, "in the plane: {in_plane} m RMS");
     assert!(out_plane < 0.05, "out of the plane: {out_plane} m RMS");
 }

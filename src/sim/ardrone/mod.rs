@@ -7,8 +7,10 @@
 //! constant (`dphi/dt = (phi_cmd - phi) / 0.1`, `phi_cmd = roll x euler_angle_max`); the vertical speed follows
 //! `gaz x control_vz_max` with 0.7 s (`d2z/dt2 = 1.4 (vz_cmd - dz/dt)`); yaw `d2psi/dt2 = 10 (yaw x
 //! control_yaw - dpsi/dt)`; horizontally the thrust tilted by the attitude accelerates the body against a
-//! linear drag of 0.58 1/s. Take-off climbs at 0.7 m/s and comes to rest at `takeoff_altitude_m` (1 m, the
-//! altitude `hover.toml` takes off to); `control:altitude_max` is a ceiling; yaw is reported wrapped to
+//! linear drag of 0.58 1/s. Take-off climbs at 1 m/s under its own vertical loop (0.25 s) and comes to rest at
+//! `takeoff_altitude_m` (0.77 m, as a real AR.Drone 2.0 did; a mission's first reference is reached by a
+//! smooth move from there), reporting hovering once at rest;
+//! `control:altitude_max` is a ceiling; yaw is reported wrapped to
 //! (-180, 180] degrees; landing descends at 0.5 m/s. Pitch in navdata follows the
 //! drone's convention (+ nose up, so that a negative pitch command flies forward).
 
@@ -24,8 +26,8 @@ use crate::link::navdata::{
 mod settings;
 pub use settings::{EmergencyCause, EmulatorConfig, NavdataClient};
 
-/// How fast the automatic take-off climbs, m/s.
-pub const TAKEOFF_CLIMB_MPS: f64 = 0.7;
+/// How fast the automatic take-off climbs, m/s (a real AR.Drone 2.0 climbed at 0.98: `docs/real-flight.md`).
+pub const TAKEOFF_CLIMB_MPS: f64 = 1.0;
 
 /// The true state of the emulated body (world frame: x forward at take-off heading, z up).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -583,13 +585,16 @@ network:owner_mac = {}
         let v_left = -t.vel[0] * s + t.vel[1] * c;
         match self.control {
             ControlState::TakingOff => {
-                // Climb at 0.7 m/s and stop climbing where the vertical-speed loop, left to brake on its own
-                // (first order: it travels v T further), comes to rest at the take-off altitude.
+                // Climb, and stop climbing where the take-off's vertical loop, left to brake on its own
+                // (first order: it travels v T further), comes to rest at the take-off altitude; hovering
+                // once at rest there.
+                let tau = self.cfg.takeoff_time_constant_s;
                 cmd.vz = TAKEOFF_CLIMB_MPS;
-                if t.pos[2] + t.vel[2] * self.cfg.vz_time_constant_s >= self.cfg.takeoff_altitude_m
-                {
+                if t.pos[2] + t.vel[2] * tau >= self.cfg.takeoff_altitude_m - 1e-3 {
                     cmd.vz = 0.0;
-                    self.control = ControlState::Hovering;
+                    if t.vel[2].abs() < 0.02 {
+                        self.control = ControlState::Hovering;
+                    }
                 }
             }
             ControlState::Landing => {
@@ -671,7 +676,12 @@ network:owner_mac = {}
         t.psi_rate += psi_acc * h;
         // Yaw as the drone reports it: wrapped to (-180, 180] degrees.
         t.psi = crate::model::wrap_pi(t.psi + t.psi_rate * h);
-        let zdd = (cmd.vz - t.vel[2]) / self.cfg.vz_time_constant_s;
+        let tau_z = if self.control == ControlState::TakingOff {
+            self.cfg.takeoff_time_constant_s
+        } else {
+            self.cfg.vz_time_constant_s
+        };
+        let zdd = (cmd.vz - t.vel[2]) / tau_z;
         // Thrust per unit mass that gives this vertical acceleration at this attitude.
         let thrust = (zdd + g) / (t.theta.cos() * t.phi.cos()).max(0.2);
         self.thrust_per_kg = thrust.max(0.0);

@@ -22,18 +22,23 @@ pub struct EmulatorConfig {
     pub tilt_time_constant_s: f64,
     /// Time constant of the onboard vertical-speed loop, s.
     pub vz_time_constant_s: f64,
+    /// Time constant of the vertical speed during the automatic take-off, s: faster than the vertical-speed
+    /// loop flown after it (a real AR.Drone 2.0 rose from 10 to 90 % of its take-off altitude in 0.78 s,
+    /// climbing at up to 0.98 m/s).
+    #[serde(default = "default_takeoff_time_constant_s")]
+    pub takeoff_time_constant_s: f64,
     /// Linear horizontal drag, 1/s.
     pub drag_per_s: f64,
-    /// Altitude the take-off climbs to, m.
+    /// Altitude the take-off climbs to, m (0.77: a real AR.Drone 2.0's, `docs/real-flight.md`).
     pub takeoff_altitude_m: f64,
     /// Battery at start, percent.
     pub battery_start_percent: f64,
     /// The power model and the battery: the battery drains by the electrical energy drawn (the rotors'
     /// power under the thrust flown, and the avionics' on the ground too).
     pub power: crate::params::PowerParams,
-    /// Sonar noise (1 sigma), m.
+    /// Sonar noise (1 sigma), m (1.5 mm: a real AR.Drone 2.0's white part).
     pub sonar_noise_m: f64,
-    /// Body-velocity noise (1 sigma), m/s.
+    /// Body-velocity noise (1 sigma), m/s (3 mm/s: a real AR.Drone 2.0's white part).
     pub velocity_noise_mps: f64,
     /// Random walk of the body-velocity bias (IMU drift), m/s per sqrt(s).
     pub velocity_bias_walk: f64,
@@ -91,6 +96,10 @@ fn default_yaw_delay_s() -> f64 {
     0.1
 }
 
+fn default_takeoff_time_constant_s() -> f64 {
+    0.25
+}
+
 impl Default for EmulatorConfig {
     fn default() -> Self {
         Self {
@@ -101,12 +110,13 @@ impl Default for EmulatorConfig {
             altitude_max_mm: 3000.0,
             tilt_time_constant_s: 0.1,
             vz_time_constant_s: 1.0 / 1.4,
+            takeoff_time_constant_s: default_takeoff_time_constant_s(),
             drag_per_s: 0.58,
-            takeoff_altitude_m: 1.0,
+            takeoff_altitude_m: 0.77,
             battery_start_percent: 100.0,
             power: crate::params::PowerParams::default(),
-            sonar_noise_m: 0.003,
-            velocity_noise_mps: 0.005,
+            sonar_noise_m: 0.0015,
+            velocity_noise_mps: 0.003,
             velocity_bias_walk: 0.00003,
             attitude_noise_rad: 0.001,
             gust_mps2: 0.0,
