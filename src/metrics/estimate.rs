@@ -202,11 +202,7 @@ pub fn log_facts(log: &FlightLog) -> Option<LogFacts> {
     if !log.has_truth() {
         return None;
     }
-    let t0 = log.samples.first()?.t_s;
-    let nav_at = |t: f64| {
-        let k = log.samples.partition_point(|s| s.t_s - t0 < t);
-        log.samples.get(k)
-    };
+    let nav_at = |t: f64| log.sample_at(t);
     let dt = 0.1;
     let (mut nav_rate, mut true_rate_cw) = (Vec::new(), Vec::new());
     let (mut nav_f, mut true_f, mut nav_r, mut true_r) =

@@ -57,10 +57,7 @@ pub fn identify(log: &FlightLog) -> Option<Identified> {
         return None;
     }
     let t0 = log.samples.first()?.t_s;
-    let nav_at = |t: f64| {
-        let k = log.samples.partition_point(|s| s.t_s - t0 < t);
-        log.samples.get(k)
-    };
+    let nav_at = |t: f64| log.sample_at(t);
     let lifted = log
         .samples
         .iter()

@@ -133,6 +133,13 @@ impl FlightLog {
         }
     }
 
+    /// The first sample at or after `t_s` from the log's start.
+    pub fn sample_at(&self, t_s: f64) -> Option<&LogSample> {
+        let t0 = self.samples.first()?.t_s;
+        let k = self.samples.partition_point(|s| s.t_s - t0 < t_s);
+        self.samples.get(k)
+    }
+
     /// Reads a log from `path`.
     pub fn read(path: &Path, columns: &Columns) -> Result<Self, FileError> {
         let src = Source::read_at_most(path, MAX_LOG_BYTES)?;
