@@ -2,6 +2,11 @@
 
 use serde::{Deserialize, Serialize};
 
+/// The AR.Drone's horizontal drag, 1/s: tum_ardrone's identified `c1` (its model `dv/dt = c1 (c2 f - v)`), what
+/// the emulator flies and what a lap's planned speed is held to (a real flight in a wind cannot identify it:
+/// `docs/real-flight.md`).
+pub const DRAG_PER_S: f64 = 0.58;
+
 /// Physical parameters of the PVTOL plant, eqs. 1-3 and the rotor geometry.
 ///
 /// Defaults are the paper's Table 1 for the Parrot AR.Drone, with the thrust bound of section 3.4

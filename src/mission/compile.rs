@@ -22,6 +22,10 @@ struct Compiler<'a> {
     src: &'a Source,
     segment: usize,
     kind: &'static str,
+    /// The drone the mission configures (its tilt and climb limits hold a lap).
+    drone: DroneConfig,
+    /// Gravity, m/s^2 (the mission's `[params]`).
+    gravity_mps2: f64,
 }
 
 impl Compiler<'_> {
@@ -77,10 +81,84 @@ impl Compiler<'_> {
         altitude_error(v).map_or(Ok(v), |e| Err(self.err(Some(key), e)))
     }
 
-    /// A horizontal position, within [`Mission::MAX_REACH_M`] of x = 0.
-    fn reach(&self, key: &str, v: f64) -> Result<f64, FileError> {
+    /// A horizontal position `axis` (x or y), within [`Mission::MAX_REACH_M`] of 0.
+    fn reach(&self, key: &str, axis: &str, v: f64) -> Result<f64, FileError> {
         let v = self.finite(key, v)?;
-        reach_error(v).map_or(Ok(v), |e| Err(self.err(Some(key), e)))
+        reach_error_on(axis, v).map_or(Ok(v), |e| Err(self.err(Some(key), e)))
+    }
+
+    /// An angle in degrees within one turn either way (a heading of 1e308 degrees means nothing).
+    fn turn_deg(&self, key: &str, v: f64) -> Result<f64, FileError> {
+        let v = self.finite(key, v)?;
+        if v.abs() <= 360.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                Some(key),
+                format!(
+                    "expected an angle from -360 to 360 deg, got {}",
+                    crate::text::number(v)
+                ),
+            ))
+        }
+    }
+
+    /// A lap at `omega` rad/s with `horizontal_m` of horizontal and `vertical_m` of vertical amplitude (a
+    /// circle when `circle`), held to the drone: the tilt its acceleration and the drag at its speed need
+    /// within `euler_angle_max`, its climb within `control_vz_max`.
+    fn lap(&self, horizontal_m: f64, vertical_m: f64, omega: f64, circle: bool) -> Result<(), FileError> {
+        let g = self.gravity_mps2;
+        let c = crate::params::DRAG_PER_S;
+        let (speed, accel) = (omega * horizontal_m, omega * omega * horizontal_m);
+        // The horizontal force per unit mass: on a circle the centripetal and the drag's at once; on an
+        // ellipse the largest of the two (they peak a quarter lap apart).
+        let force = if circle {
+            accel.hypot(c * speed)
+        } else {
+            accel.max(c * speed)
+        };
+        let support = g - omega * omega * vertical_m;
+        let tilt_max = self.drone.euler_angle_max;
+        let key = Some("period_s");
+        if support <= 0.0 {
+            return Err(self.err(
+                key,
+                format!(
+                    "the lap falls faster than gravity at its top ({} m/s^2 against {} m/s^2): expected a \
+                     longer period",
+                    crate::text::number(omega * omega * vertical_m),
+                    crate::text::number(g)
+                ),
+            ));
+        }
+        let tilt = force.atan2(support);
+        if tilt > tilt_max {
+            return Err(self.err(
+                key,
+                format!(
+                    "the lap flies at up to {} m/s with {} m/s^2 of acceleration, which needs {} deg of tilt: \
+                     more than euler_angle_max allows ({} deg); expected a longer period or a smaller lap",
+                    crate::text::number(speed),
+                    crate::text::number(accel),
+                    crate::text::number(tilt.to_degrees()),
+                    crate::text::number(tilt_max.to_degrees())
+                ),
+            ));
+        }
+        let climb = omega * vertical_m;
+        let vz_max = self.drone.control_vz_max * 1e-3;
+        if climb > vz_max {
+            return Err(self.err(
+                key,
+                format!(
+                    "the lap climbs at up to {} m/s: faster than control_vz_max allows ({} m/s); expected a \
+                     longer period or a smaller lap",
+                    crate::text::number(climb),
+                    crate::text::number(vz_max)
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// One of the words a field takes: `Ok(true)` for `yes`, `Ok(false)` for `no` or nothing.
@@ -130,13 +208,26 @@ fn altitude_error(z_m: f64) -> Option<String> {
     }
 }
 
+/// A heading as the file gave it, in words (not Rust's `Degrees(NaN)`).
+fn heading_words(h: &HeadingSpec) -> String {
+    match h {
+        HeadingSpec::Degrees(d) => crate::text::number(*d),
+        HeadingSpec::Word(w) => format!("\"{}\"", crate::text::clip(w)),
+    }
+}
+
 /// Why horizontal position `x_m` is out of reach, if it is.
 fn reach_error(x_m: f64) -> Option<String> {
-    (x_m.abs() > Mission::MAX_REACH_M).then(|| {
+    reach_error_on("x", x_m)
+}
+
+/// Why horizontal position `v` on `axis` (x or y) is out of reach, if it is.
+fn reach_error_on(axis: &str, v: f64) -> Option<String> {
+    (v.abs() > Mission::MAX_REACH_M).then(|| {
         format!(
-            "expected |x| <= {} m (a planar mission flown over the drone's own Wi-Fi), got {}",
+            "expected |{axis}| <= {} m (a mission flown over the drone's own Wi-Fi), got {}",
             Mission::MAX_REACH_M,
-            crate::text::number(x_m)
+            crate::text::number(v)
         )
     })
 }
@@ -309,7 +400,7 @@ fn settings(src: &Source, spec: &MissionSpec) -> Result<Settings, FileError> {
 
 /// `kind = "hover"`: one set-point held.
 fn hover(c: &Compiler, tl: &mut Timeline, s: &HoverSpec) -> Result<(), FileError> {
-    let x = c.reach("x", s.x.unwrap_or(tl.at.0))?;
+    let x = c.reach("x", "x", s.x.unwrap_or(tl.at.0))?;
     let z = c.altitude("z", s.z.unwrap_or(tl.at.1))?;
     let d = c.positive("duration_s", s.duration_s)?;
     let y = tl.at_y;
@@ -389,15 +480,18 @@ fn waypoint(
     tl.heading = match &p.heading {
         None => None,
         Some(HeadingSpec::Word(w)) if w == "los" => None,
-        Some(HeadingSpec::Degrees(d)) if d.is_finite() => Some(super::wrap_pi(d.to_radians())),
+        Some(HeadingSpec::Degrees(d)) if d.is_finite() && d.abs() <= 360.0 => {
+            Some(super::wrap_pi(d.to_radians()))
+        }
         Some(h) => {
             let loc = c.src.locate_array_item("segment", c.segment, "points", k);
             return Err(c.src.error(
                 loc,
                 format!(
-                    "segment {} (waypoints) points[{k}].heading: expected \"los\" or a finite number of \
-                     degrees, got {h:?}",
-                    c.segment + 1
+                    "segment {} (waypoints) points[{k}].heading: expected \"los\" or an angle from -360 to \
+                     360 deg, got {}",
+                    c.segment + 1,
+                    heading_words(h)
                 ),
             ));
         }
@@ -446,7 +540,7 @@ fn waypoint(
 /// `kind = "ellipse"`: laps of the paper's ellipse.
 fn ellipse(c: &Compiler, tl: &mut Timeline, s: &EllipseSpec) -> Result<(), FileError> {
     let (center, semi_axes) = (s.center, s.semi_axes);
-    c.reach("center", center.x)?;
+    c.reach("center", "x", center.x)?;
     c.altitude("center", center.z)?;
     c.positive("semi_axes", semi_axes.x)?;
     c.positive("semi_axes", semi_axes.z)?;
@@ -462,8 +556,9 @@ fn ellipse(c: &Compiler, tl: &mut Timeline, s: &EllipseSpec) -> Result<(), FileE
         return Err(c.err(Some("semi_axes"), format!("the ellipse's top: {e}")));
     }
     let period = c.positive("period_s", s.period_s)?;
+    c.lap(semi_axes.x, semi_axes.z, TAU / period, false)?;
     let phase = c
-        .finite("phase_deg", s.phase_deg.unwrap_or(0.0))?
+        .turn_deg("phase_deg", s.phase_deg.unwrap_or(0.0))?
         .to_radians();
     let laps = c.positive("laps", s.laps.unwrap_or(1.0))?;
     if center.z - semi_axes.z < 0.0 {
@@ -476,9 +571,21 @@ fn ellipse(c: &Compiler, tl: &mut Timeline, s: &EllipseSpec) -> Result<(), FileE
         ));
     }
     let heading = c
-        .finite("heading_deg", s.heading_deg.unwrap_or(0.0))?
+        .turn_deg("heading_deg", s.heading_deg.unwrap_or(0.0))?
         .to_radians();
-    let center_y = c.finite("center", center.y.unwrap_or(0.0))?;
+    let center_y = c.reach("center", "y", center.y.unwrap_or(0.0))?;
+    // The plane turned by the heading: its horizontal extent on x and y.
+    for (axis, v) in [("x", center.x), ("y", center_y)] {
+        let extent = semi_axes.x * if axis == "x" { heading.cos() } else { heading.sin() }.abs();
+        for end in [v - extent, v + extent] {
+            if let Some(e) = reach_error_on(axis, end) {
+                return Err(c.err(
+                    Some("semi_axes"),
+                    format!("the ellipse reaches past its bound: {e}"),
+                ));
+            }
+        }
+    }
     if semi_axes.y.is_some() {
         return Err(c.err(
             Some("semi_axes"),
@@ -515,12 +622,12 @@ fn ellipse(c: &Compiler, tl: &mut Timeline, s: &EllipseSpec) -> Result<(), FileE
 /// `kind = "orbit"`: laps of a horizontal circle.
 fn orbit(c: &Compiler, tl: &mut Timeline, s: &OrbitSpec) -> Result<(), FileError> {
     let (cx, cy) = (
-        c.reach("center", s.center.x)?,
-        c.reach("center", s.center.y)?,
+        c.reach("center", "x", s.center.x)?,
+        c.reach("center", "y", s.center.y)?,
     );
     let r = c.positive("radius_m", s.radius_m)?;
-    for v in [cx - r, cx + r, cy - r, cy + r] {
-        if let Some(e) = reach_error(v) {
+    for (axis, v) in [("x", cx - r), ("x", cx + r), ("y", cy - r), ("y", cy + r)] {
+        if let Some(e) = reach_error_on(axis, v) {
             return Err(c.err(
                 Some("radius_m"),
                 format!("the orbit reaches past its bound: {e}"),
@@ -529,18 +636,24 @@ fn orbit(c: &Compiler, tl: &mut Timeline, s: &OrbitSpec) -> Result<(), FileError
     }
     let z = c.altitude("altitude_m", s.altitude_m)?;
     let period = c.positive("period_s", s.period_s)?;
+    c.lap(r, 0.0, TAU / period, true)?;
     let phase = c
-        .finite("phase_deg", s.phase_deg.unwrap_or(0.0))?
+        .turn_deg("phase_deg", s.phase_deg.unwrap_or(0.0))?
         .to_radians();
     let laps = c.positive("laps", s.laps.unwrap_or(1.0))?;
     let heading = match &s.heading {
         None => None,
         Some(HeadingSpec::Word(w)) if w == "tangent" => None,
-        Some(HeadingSpec::Degrees(d)) if d.is_finite() => Some(super::wrap_pi(d.to_radians())),
+        Some(HeadingSpec::Degrees(d)) if d.is_finite() && d.abs() <= 360.0 => {
+            Some(super::wrap_pi(d.to_radians()))
+        }
         Some(h) => {
             return Err(c.err(
                 Some("heading"),
-                format!("expected \"tangent\" or a finite number of degrees, got {h:?}"),
+                format!(
+                    "expected \"tangent\" or an angle from -360 to 360 deg, got {}",
+                    heading_words(h)
+                ),
             ));
         }
     };
@@ -793,6 +906,8 @@ pub(super) fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileEr
             src,
             segment: i,
             kind: seg.kind(),
+            drone: set.drone,
+            gravity_mps2: set.params.gravity_mps2,
         };
         match seg {
             SegmentSpec::Hover(s) => hover(&c, &mut tl, s)?,

@@ -14,6 +14,12 @@ const SEG: &str = "[[segment]]\nkind = \"hover\"\nduration_s = 5.0\n";
 
 const GAINS_OK: &str = "[z]\nk1 = 5.0\nk2 = 8.0\nk3 = 6.25\nk4 = 16.0\n[theta]\nk1 = 11.0\nk2 = 6.0\nk3 = 30.25\nk4 = 9.0\n[x]\nk1 = 1.5\nk2 = 1.0\nk3 = 0.5625\nk4 = 1.9\n";
 
+/// A valid ellipse (the paper's), to be broken one field at a time.
+const ELLIPSE: &str = "[[segment]]\nkind = \"ellipse\"\ncenter = { x = 0, z = 1.5 }\nsemi_axes = { x = 3, z = 1 }\nperiod_s = 120\n";
+
+/// A valid orbit (the built-in's), to be broken one field at a time.
+const ORBIT: &str = "[[segment]]\nkind = \"orbit\"\ncenter = { x = 0, y = 0 }\nradius_m = 1.5\naltitude_m = 1.5\nperiod_s = 30\n";
+
 /// One loop's valid gains, for the 3-D loops' tables.
 const LOOP_OK: &str = "k1 = 1.5\nk2 = 1.0\nk3 = 0.5625\nk4 = 1.9\n";
 
@@ -88,6 +94,19 @@ fn cases() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
         ("negative_3d_gain.toml", format!("{GAINS_OK}[y]\n{LOOP_OK}[phi]\n{LOOP_OK}[psi]\n{}", LOOP_OK.replace("k3 = 0.5625", "k3 = -0.5")), "gains check", vec!["negative_3d_gain.toml:29:1", "[psi] k3", "expected a finite gain > 0, got -0.5"]),
         ("missing_loop.toml", GAINS_OK.split("[x]").next().unwrap().to_owned(), "gains check", vec!["missing_loop.toml", "missing field `x`"]),
         ("gains_unknown_key.toml", GAINS_OK.replace("k2 = 8.0", "k5 = 8.0"), "gains check", vec!["gains_unknown_key.toml:3:1", "unknown field `k5`", "expected one of `k1`, `k2`, `k3`, `k4`"]),
+        // The 3-D surfaces: every centre within reach on both axes, every heading and phase within a turn,
+        // every lap within the drone's tilt and climb.
+        ("ellipse_far_y.toml", ELLIPSE.replace("center = { x = 0, z = 1.5 }", "center = { x = 0, y = 1e308, z = 1.5 }"), "fly", vec!["ellipse_far_y.toml:3:1", "segment 1 (ellipse) center", "expected |y| <= 100 m", "got 1.000e308"]),
+        ("ellipse_150_y.toml", ELLIPSE.replace("center = { x = 0, z = 1.5 }", "center = { x = 0, y = 150, z = 1.5 }"), "fly", vec!["ellipse_150_y.toml:3:1", "expected |y| <= 100 m", "got 150"]),
+        ("ellipse_turned_out.toml", ELLIPSE.replace("center = { x = 0, z = 1.5 }", "center = { x = 0, y = 99, z = 1.5 }") + "heading_deg = 90\n", "fly", vec!["ellipse_turned_out.toml:4:1", "the ellipse reaches past its bound", "|y| <= 100 m"]),
+        ("ellipse_heading_huge.toml", ELLIPSE.to_owned() + "heading_deg = 1e308\n", "fly", vec!["ellipse_heading_huge.toml:6:1", "heading_deg", "expected an angle from -360 to 360 deg, got 1.000e308"]),
+        ("ellipse_climbs.toml", ELLIPSE.replace("semi_axes = { x = 3, z = 1 }", "semi_axes = { x = 0.1, z = 1 }").replace("period_s = 120", "period_s = 5"), "fly", vec!["ellipse_climbs.toml:5:1", "period_s", "climbs at up to 1.257 m/s", "control_vz_max allows (0.7 m/s)"]),
+        ("orbit_too_fast.toml", ORBIT.replace("radius_m = 1.5", "radius_m = 99"), "fly", vec!["orbit_too_fast.toml:6:1", "segment 1 (orbit) period_s", "20.73 m/s with 4.343 m/s^2", "52.5 deg of tilt", "euler_angle_max allows (12 deg)"]),
+        ("orbit_tick.toml", ORBIT.replace("period_s = 30", "period_s = 1e-9"), "fly", vec!["orbit_tick.toml:6:1", "deg of tilt", "expected a longer period"]),
+        ("orbit_far_y.toml", ORBIT.replace("center = { x = 0, y = 0 }", "center = { x = 0, y = 150 }"), "fly", vec!["orbit_far_y.toml:3:1", "expected |y| <= 100 m", "got 150"]),
+        ("orbit_heading.toml", ORBIT.to_owned() + "heading = -1e9\n", "fly", vec!["orbit_heading.toml:", "expected \"tangent\" or an angle from -360 to 360 deg, got -1.000e9"]),
+        ("waypoint_heading.toml", "[[segment]]\nkind = \"waypoints\"\npoints = [{ x = 0, z = 1, hold_s = 1, heading = 1e308 }]\n".into(), "fly", vec!["waypoint_heading.toml:3:", "points[0].heading", "expected \"los\" or an angle from -360 to 360 deg, got 1.000e308"]),
+        ("waypoint_heading_word.toml", "[[segment]]\nkind = \"waypoints\"\npoints = [{ x = 0, z = 1, hold_s = 1, heading = \"north\" }]\n".into(), "fly", vec!["waypoint_heading_word.toml:3:", "got \"north\""]),
         ("not_utf8.toml", String::from_utf8_lossy(b"name = \"a\"\n").into_owned() + "\u{0}", "fly", vec!["not_utf8.toml"]),
     ]
 }

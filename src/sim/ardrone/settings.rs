@@ -111,7 +111,7 @@ impl Default for EmulatorConfig {
             tilt_time_constant_s: 0.1,
             vz_time_constant_s: 1.0 / 1.4,
             takeoff_time_constant_s: default_takeoff_time_constant_s(),
-            drag_per_s: 0.58,
+            drag_per_s: crate::params::DRAG_PER_S,
             takeoff_altitude_m: 0.77,
             battery_start_percent: 100.0,
             power: crate::params::PowerParams::default(),
