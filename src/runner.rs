@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use serde::Serialize;
 
-use crate::control::{Gains, default_gains, design};
+use crate::control::{Gains, default_gains};
 use crate::files::FileError;
 use crate::link::events::{FlightError, FlightEvent};
 use crate::link::flight::{DroneFlight, FlightConfig, Phase};
@@ -108,6 +108,20 @@ pub enum RunError {
         limit: Duration,
         /// Where the flight was.
         phase: Phase,
+    },
+    /// The ideal flight flew for the hour a mission may last without reaching its end (ALIGN waiting on a
+    /// turn that does not end: a yaw loop outside its certificate).
+    #[error(
+        "flight failed: it flew {} s of mission time without reaching the end of its {} s mission (ALIGN's \
+         waits for the heading included); is the yaw loop certified (gains check)?",
+        crate::text::number(*flown_s),
+        crate::text::number(*mission_s)
+    )]
+    Overran {
+        /// Flown, s.
+        flown_s: f64,
+        /// The mission's length, s.
+        mission_s: f64,
     },
     /// Control ticks found no finite estimate (they hovered instead).
     #[error("flight failed: {ticks} control tick(s) found no finite estimate and hovered instead")]
@@ -309,7 +323,7 @@ pub fn load_profiles(m: &Mission) -> Result<Vec<Gains>, FileError> {
 
 /// Whether the profile `name` of `m` (its gains `g`) is certified for the flight: else why, in words.
 pub fn certify_profile(m: &Mission, name: &str, g: &Gains) -> Result<(), String> {
-    design::certify(g, &m.params, &design::inputs_for(m)).map_err(|why| {
+    crate::control::heading::certify_for_mission(g, m).map_err(|why| {
         format!(
             "gain profile `{}` of mission `{}` is not certified for its vehicle: {why}",
             crate::text::clip(name),
@@ -396,6 +410,15 @@ pub fn fly_ideal(
             observers.event(t_ns, e.level(), &e.to_string());
             events.push(EventRecord::new(t_ns as f64 * 1e-9, f64::NAN, &e));
         }
+    }
+    if result.is_ok() && flight.overran() {
+        let e = RunError::Overran {
+            flown_s: flight.next_tick_s(),
+            mission_s: m.duration_s(),
+        };
+        let t_ns = (flight.next_tick_s() * 1e9).round() as i64;
+        observers.event(t_ns, Level::Error, &e.to_string());
+        result = Err(e);
     }
     if let Some(t) = &mut (observers.0).1 {
         t.set_end(end_text(&result));

@@ -202,9 +202,7 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
     let gains = runner::resolve_gains(&m, a.gains.as_deref())?;
     // A gain set that breaks a bound is legal to fly but must be flagged (section 3.4; profiles, which
     // the README calls certified, are refused instead).
-    if let Err(why) =
-        crate::control::design::certify(&gains, &m.params, &crate::control::design::inputs_for(&m))
-    {
+    if let Err(why) = crate::control::heading::certify_for_mission(&gains, &m) {
         crate::errln!(
             "warning: the gains ({}) are not certified for this mission's vehicle: {why}; flown as asked",
             runner::gains_source(&m, a.gains.as_deref())

@@ -121,15 +121,15 @@ pub struct DesignArgs {
     /// mission's `control_yaw` (else the AR.Drone's default), so that the file flies them as written.
     #[arg(long)]
     pub with_3d: bool,
-    /// Free gain Kp2 of the yaw loop (its linear-zone speed; with `--with-3d`).
-    #[arg(long, default_value_t = crate::control::heading::HeadingDesignInputs::default().kp2)]
-    pub kp2: f64,
-    /// Free gain Ky2 of the cross-track loop (with `--with-3d`).
-    #[arg(long, default_value_t = crate::control::heading::HeadingDesignInputs::default().ky2)]
-    pub ky2: f64,
-    /// Free gain Kf2 of the roll loop (with `--with-3d`).
-    #[arg(long, default_value_t = crate::control::heading::HeadingDesignInputs::default().kf2)]
-    pub kf2: f64,
+    /// Free gain Kp2 of the yaw loop (its linear-zone speed; with `--with-3d`; default 4).
+    #[arg(long)]
+    pub kp2: Option<f64>,
+    /// Free gain Ky2 of the cross-track loop (with `--with-3d`; default 1).
+    #[arg(long)]
+    pub ky2: Option<f64>,
+    /// Free gain Kf2 of the roll loop (with `--with-3d`; default 6).
+    #[arg(long)]
+    pub kf2: Option<f64>,
 }
 
 impl DesignArgs {
@@ -169,11 +169,13 @@ impl DesignArgs {
         &self,
         mission: Option<&Mission>,
     ) -> crate::control::heading::HeadingDesignInputs {
+        let d =
+            crate::control::heading::HeadingDesignInputs::for_control_yaw(control_yaw_of(mission));
         crate::control::heading::HeadingDesignInputs {
-            kp2: self.kp2,
-            ky2: self.ky2,
-            kf2: self.kf2,
-            ..crate::control::heading::HeadingDesignInputs::for_control_yaw(control_yaw_of(mission))
+            kp2: self.kp2.unwrap_or(d.kp2),
+            ky2: self.ky2.unwrap_or(d.ky2),
+            kf2: self.kf2.unwrap_or(d.kf2),
+            ..d
         }
     }
 }
@@ -389,6 +391,18 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
 }
 
 fn design_gains(args: &DesignArgs, out: Option<&Path>) -> Result<(), Failure> {
+    let free_3d = [
+        ("--kp2", args.kp2),
+        ("--ky2", args.ky2),
+        ("--kf2", args.kf2),
+    ];
+    if let Some((flag, _)) = free_3d.iter().find(|(_, v)| v.is_some())
+        && !args.with_3d
+    {
+        return Err(bad_input(format!(
+            "{flag} is a free gain of the 3-D loops: it applies with --with-3d; nothing written"
+        )));
+    }
     let (p, vehicle) = args.vehicle()?;
     let d = args.inputs(&p);
     let mut g = design::design(&p, &d).map_err(bad_input)?;
@@ -416,6 +430,13 @@ fn design_gains(args: &DesignArgs, out: Option<&Path>) -> Result<(), Failure> {
             hb.b_psi
         );
     }
+    // What is written is a gain set that flies: every gain finite and > 0 (a free gain of 1e308 makes an
+    // infinite k4, one of 1e-320 a zero).
+    g.validate().map_err(|(k, why)| {
+        bad_input(format!(
+            "the design gives {k}: {why}: expected free gains that give finite gains > 0; nothing written"
+        ))
+    })?;
     let text = format!(
         "# Gains of the section-3.4 design (pvtol-station gains design), for {vehicle}.\n\
          # Inputs: a = {}, theta_max = {} deg, |zddot_d|max = {} m/s^2, |xddot_d|max = {} m/s^2,\n\

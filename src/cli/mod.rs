@@ -147,6 +147,7 @@ impl From<RunError> for Failure {
             | RunError::Io(_) => ExitCode::System,
             RunError::Flight(_)
             | RunError::SimTimeout { .. }
+            | RunError::Overran { .. }
             | RunError::NoEstimate { .. }
             | RunError::Stopped { .. } => ExitCode::Failed,
         };

@@ -231,8 +231,11 @@ impl Condition {
     /// Relative tolerance of the equalities.
     pub const EQ_TOL: f64 = 1e-9;
 
-    /// Whether the condition holds.
+    /// Whether the condition holds: both sides finite (an infinite side holds nothing), and the relation.
     pub fn holds(&self) -> bool {
+        if !(self.lhs.is_finite() && self.rhs.is_finite()) {
+            return false;
+        }
         match self.relation {
             Relation::Equal => {
                 (self.lhs - self.rhs).abs()
@@ -253,12 +256,21 @@ impl Condition {
             Relation::Equal => "=",
             Relation::AtMost => "<=",
         };
+        // Nine decimals where they mean something; a huge or infinite side in the one formatter (never a
+        // 309-digit decimal).
+        let side = |v: f64| {
+            if v.is_finite() && v.abs() < 1e6 {
+                format!("{v:.9}")
+            } else {
+                crate::text::number(v)
+            }
+        };
         format!(
-            "[{}] {:<34} {:>14.9} {op:<2} {:<14.9} {:<8} ({})",
+            "[{}] {:<34} {:>14} {op:<2} {:<14} {:<8} ({})",
             self.loop_name,
             self.text,
-            self.lhs,
-            self.rhs,
+            side(self.lhs),
+            side(self.rhs),
             if self.holds() { "held" } else { "VIOLATED" },
             self.meaning
         )

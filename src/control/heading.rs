@@ -253,6 +253,32 @@ pub fn gains_for_mission(m: &crate::mission::Mission, gains: &Gains) -> HeadingG
     )
 }
 
+/// Whether `g` is certified for mission `m`: its XZ loops ([`super::design::certify`]) and, where the set
+/// carries its own 3-D loops, those too, for the mission's vehicle, its drone's `control_yaw` and its tilt
+/// bound (loops it does not carry are designed for the drone, certified by construction). The error names
+/// the first condition that fails, with both sides.
+pub fn certify_for_mission(g: &Gains, m: &crate::mission::Mission) -> Result<(), String> {
+    super::design::certify(g, &m.params, &super::design::inputs_for(m))?;
+    let Some(h) = g.heading() else {
+        return Ok(());
+    };
+    let d = HeadingDesignInputs::for_control_yaw(m.drone.control_yaw);
+    match check_heading(&h, &m.params, &d, m.control.theta_max_rad())
+        .into_iter()
+        .find(|c| c.is_bound() && !c.holds())
+    {
+        None => Ok(()),
+        Some(c) => Err(format!(
+            "{} does not hold ({} > {}: {}) for the drone's control_yaw of {} rad/s",
+            c.text,
+            crate::text::number(c.lhs),
+            crate::text::number(c.rhs),
+            c.meaning,
+            crate::text::number(m.drone.control_yaw),
+        )),
+    }
+}
+
 /// Every section-3.4 condition on the 3-D loops.
 pub fn check_heading(
     g: &HeadingGains,

@@ -106,7 +106,13 @@ impl Compiler<'_> {
     /// A lap at `omega` rad/s with `horizontal_m` of horizontal and `vertical_m` of vertical amplitude (a
     /// circle when `circle`), held to the drone: the tilt its acceleration and the drag at its speed need
     /// within `euler_angle_max`, its climb within `control_vz_max`.
-    fn lap(&self, horizontal_m: f64, vertical_m: f64, omega: f64, circle: bool) -> Result<(), FileError> {
+    fn lap(
+        &self,
+        horizontal_m: f64,
+        vertical_m: f64,
+        omega: f64,
+        circle: bool,
+    ) -> Result<(), FileError> {
         let g = self.gravity_mps2;
         let c = crate::params::DRAG_PER_S;
         let (speed, accel) = (omega * horizontal_m, omega * omega * horizontal_m);
@@ -576,7 +582,13 @@ fn ellipse(c: &Compiler, tl: &mut Timeline, s: &EllipseSpec) -> Result<(), FileE
     let center_y = c.reach("center", "y", center.y.unwrap_or(0.0))?;
     // The plane turned by the heading: its horizontal extent on x and y.
     for (axis, v) in [("x", center.x), ("y", center_y)] {
-        let extent = semi_axes.x * if axis == "x" { heading.cos() } else { heading.sin() }.abs();
+        let extent = semi_axes.x
+            * if axis == "x" {
+                heading.cos()
+            } else {
+                heading.sin()
+            }
+            .abs();
         for end in [v - extent, v + extent] {
             if let Some(e) = reach_error_on(axis, end) {
                 return Err(c.err(

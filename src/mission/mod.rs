@@ -533,6 +533,25 @@ impl Mission {
         self.pieces.last().map_or(0.0, TimedPiece::t1_s)
     }
 
+    /// What ALIGN may add to a flight per piece that goes somewhere, s: a half turn at the slowest
+    /// `control:control_yaw` (0.7 rad/s: 4.5 s) and the dwell many times over.
+    pub const ALIGN_ALLOWANCE_S: f64 = 60.0;
+
+    /// The longest a flight of this mission may fly, s, every second counted (ALIGN's waits for the heading
+    /// included): its length, and for a 3-D mission [`Self::ALIGN_ALLOWANCE_S`] per move or hold, never more
+    /// than [`Self::MAX_DURATION_S`].
+    pub fn flight_time_limit_s(&self) -> f64 {
+        let turns = if self.switching.is_some() {
+            self.pieces
+                .iter()
+                .filter(|p| matches!(p.piece, Piece::Move { .. } | Piece::Hold { .. }))
+                .count()
+        } else {
+            0
+        };
+        (self.duration_s() + Self::ALIGN_ALLOWANCE_S * turns as f64).min(Self::MAX_DURATION_S)
+    }
+
     /// The end of the piece (a move, a hold, a lap) that is flown at `t_s`, s since the start: the next point
     /// where a new plan can take over without cutting a piece short. The mission's end after its last piece.
     pub fn piece_end_after(&self, t_s: f64) -> f64 {

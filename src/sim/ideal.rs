@@ -22,6 +22,9 @@ pub struct IdealFlight {
     mt: MissionTick,
     /// A set-point timed out with `on_timeout = "abort"`: the mission ended there.
     aborted: bool,
+    overran: bool,
+    /// [`Mission::flight_time_limit_s`], s.
+    limit_s: f64,
     events: Vec<(i64, FlightEvent)>,
 }
 
@@ -53,8 +56,16 @@ impl IdealFlight {
             last_tick,
             mt: MissionTick::default(),
             aborted: false,
+            overran: false,
+            limit_s: mission.flight_time_limit_s(),
             events: Vec::new(),
         }
+    }
+
+    /// Whether the flight was stopped at [`Mission::flight_time_limit_s`] of flying before its mission's end
+    /// (ALIGN waiting on a turn that does not end).
+    pub fn overran(&self) -> bool {
+        self.overran
     }
 
     /// The gains of the mission's `[profiles]`, in its order (the flight switches at segment boundaries).
@@ -91,6 +102,11 @@ impl IdealFlight {
         let skip_ns = (self.mt.seq.skip_s * 1e9).round() as i64;
         let tau_ns = t_ns + skip_ns;
         if self.aborted || tau_ns > self.last_tick as i64 * period_ns {
+            return None;
+        }
+        // Every second flown counts, ALIGN's waits included: no flight runs past its mission's limit.
+        if t_ns as f64 * 1e-9 > self.limit_s {
+            self.overran = true;
             return None;
         }
         let tau_s = tau_ns as f64 * 1e-9;

@@ -133,3 +133,92 @@ fn design_refuses_impossible_inputs_and_never_overwrites() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("already exists"));
 }
+
+/// The XZ loops of the shipped design with 3-D loops whose yaw loop breaks `Kp1 + Kp3 <= B_psi` by 1e308.
+fn with_yaw_gain_1e308(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gains.toml"),
+    )
+    .unwrap();
+    let path = dir.join("yaw-1e308.toml");
+    let three_d = "[y]\nk1 = 1.5\nk2 = 1.0\nk3 = 0.5625\nk4 = 1.9\n[phi]\nk1 = 4.0\nk2 = 6.0\nk3 = 4.0\nk4 = 24.0\n\
+                   [psi]\nk1 = 1e308\nk2 = 4.0\nk3 = 4.488\nk4 = 4.0\n";
+    std::fs::write(&path, format!("{text}\n{three_d}")).unwrap();
+    path
+}
+
+#[test]
+fn the_3d_loops_are_held_to_their_conditions_wherever_the_xz_loops_are() {
+    let dir = crate::common::scratch("gains-3d-certified");
+    let g = with_yaw_gain_1e308(&dir);
+    // gains check: an infinite side holds nothing, and no number is printed in 309 digits.
+    let out = bin(&["gains", "check", g.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    for line in text.lines().filter(|l| l.contains("inf")) {
+        assert!(line.contains("VIOLATED"), "{line}");
+    }
+    assert!(text.contains("1.000e308 <="), "{text}");
+    assert!(!text.lines().any(|l| l.len() > 200), "{text}");
+    // fly: flown as asked with a warning naming the broken condition, and bounded: ALIGN never ends, so
+    // the flight stops at the mission's limit (its 160 s and 60 s a move or hold) with a failure.
+    let out = bin(&["fly", "square3d", "--gains", g.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("warning: the gains") && err.contains("Kp1 + Kp3 <= B_psi does not hold"),
+        "{err}"
+    );
+    assert!(
+        err.contains("flew 760 s of mission time without reaching the end of its 160 s mission"),
+        "{err}"
+    );
+    // A profile with those loops is refused before anything flies, as one with broken XZ loops is.
+    std::fs::copy(&g, dir.join("bad.toml")).unwrap();
+    let m = dir.join("m.toml");
+    std::fs::write(
+        &m,
+        "[profiles]\nbad = \"bad.toml\"\n[switching]\n[[segment]]\nkind = \"waypoints\"\ngains = \"bad\"\n\
+         points = [{ x = 0, y = 1, z = 1, hold_s = 1 }]\n",
+    )
+    .unwrap();
+    let out = bin(&["fly", m.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("gain profile `bad`") && err.contains("Kp1 + Kp3 <= B_psi"),
+        "{err}"
+    );
+}
+
+#[test]
+fn gains_design_writes_only_finite_positive_gains_and_its_3d_flags_need_with_3d() {
+    let dir = crate::common::scratch("gains-design-bounds");
+    for (args, expected) in [
+        (
+            vec!["--with-3d", "--kp2", "1e308"],
+            "[psi] k4: expected a finite gain > 0, got inf",
+        ),
+        (
+            vec!["--with-3d", "--kp2", "1e-320"],
+            "[psi] k4: expected a finite gain > 0, got 0",
+        ),
+        (
+            vec!["--kp2", "6"],
+            "--kp2 is a free gain of the 3-D loops: it applies with --with-3d",
+        ),
+        (vec!["--ky2", "2"], "--ky2 is a free gain of the 3-D loops"),
+    ] {
+        let out_file = dir.join("g.toml");
+        let mut all = vec!["gains", "design"];
+        all.extend(&args);
+        all.extend(["--out", out_file.to_str().unwrap()]);
+        let out = bin(&all);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(expected), "{args:?}: {err}");
+        assert!(!out_file.exists(), "{args:?}: a file was written");
+    }
+    let out = bin(&["gains", "design", "--with-3d", "--kp2", "6"]);
+    assert!(out.status.success() && String::from_utf8_lossy(&out.stdout).contains("[psi]"));
+}
