@@ -113,7 +113,8 @@ pub enum RunError {
     /// turn that does not end: a yaw loop outside its certificate).
     #[error(
         "flight failed: it flew {} s of mission time without reaching the end of its {} s mission (ALIGN's \
-         waits for the heading included); is the yaw loop certified (gains check)?",
+         waits for the heading included): a turn that does not end (a yaw loop outside its conditions: gains \
+         check) or more turns than the limit holds",
         crate::text::number(*flown_s),
         crate::text::number(*mission_s)
     )]

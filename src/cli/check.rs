@@ -165,6 +165,14 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
     }
 }
 
+/// Whether a recording was cut off: its writer promised an end mark (this layout) and there is none.
+pub(crate) fn cut_off(rec: &Recording, path: &Path) -> bool {
+    rec.info(path).is_ok_and(|i| i.end_marked)
+        && !rec
+            .static_texts
+            .contains_key(crate::telemetry::schema::RECORDING_END)
+}
+
 /// Why a recording does not hold a whole flight, if it does not: cut off (no `recording/end` where its
 /// writer promised one), stopped by the operator, or failed. Recordings made before the end mark are
 /// taken as they are.

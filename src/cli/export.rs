@@ -23,6 +23,10 @@ pub struct ExportArgs {
     /// `recording/info` as TOML.
     #[arg(long, value_name = "DIR")]
     pub parquet: Option<PathBuf>,
+    /// Export a recording that was cut off (no end mark: the program writing it crashed, was killed or ran out
+    /// of disk) with what it holds; without it such a recording is refused, as `check` calls it incomplete.
+    #[arg(long)]
+    pub partial: bool,
 }
 
 /// Reads the recording and writes its tables; a failure part-way removes what it wrote.
@@ -43,6 +47,19 @@ pub fn run(a: &ExportArgs) -> Result<(), Failure> {
         }
     }
     let rec = readback::read(&a.file)?;
+    // A recording cut off is not the flight: refused unless asked for as it is; one that ended early
+    // (stopped, failed) is a whole record of what happened, exported with a note.
+    let unfinished = super::check::unfinished(&rec, &a.file);
+    if super::check::cut_off(&rec, &a.file) && !a.partial {
+        return Err(Failure::new(
+            ExitCode::Failed,
+            format!(
+                "{}: {}; nothing exported (`export --partial` writes what it holds)",
+                crate::text::clip(&a.file.display().to_string()),
+                unfinished.unwrap_or_default()
+            ),
+        ));
+    }
     if rec.temporal.is_empty() && rec.link.is_empty() {
         return Err(Failure::new(
             ExitCode::Failed,
@@ -72,6 +89,12 @@ pub fn run(a: &ExportArgs) -> Result<(), Failure> {
             return Err(f);
         }
         written.push(dir);
+    }
+    if let Some(why) = &unfinished {
+        crate::errln!(
+            "note: {}: {why}; exported as it is",
+            crate::text::clip(&a.file.display().to_string())
+        );
     }
     for (dir, files) in &exports {
         crate::outln!("exported {} to {}:", a.file.display(), dir.display());

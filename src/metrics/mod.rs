@@ -177,7 +177,7 @@ impl MetricsAccumulator {
         }
     }
 
-    /// A 3-D mission's metrics: the position error counts y too, and the dwell-time bound is computed with
+    /// A 3-D mission's metrics: set-points are scored in 3-D, and the dwell-time bound is computed with
     /// the flight's decay rate `lambda0` (1/s, [`crate::control::certificate::lambda0`]).
     pub fn spatial(mut self, spatial: bool, lambda0: f64) -> Self {
         self.spatial = spatial;
@@ -204,12 +204,9 @@ impl MetricsAccumulator {
             self.set_points.add(s.t_ns, (s.x_d, s.z_d), (s.x, s.z));
         }
         self.switching.add(s.switch);
-        // A planar mission's error is in the XZ plane; a 3-D mission's counts y too.
-        let e = if self.spatial {
-            (s.x_d - s.x).hypot(s.z_d - s.z).hypot(s.y_d - s.y)
-        } else {
-            (s.x_d - s.x).hypot(s.z_d - s.z)
-        };
+        // The error counts y on every mission: a planar one holds y = 0 (a crosswind that blows the drone off
+        // its plane is an error, not nothing); recordings from before 3-D carry y = y_d = 0.
+        let e = (s.x_d - s.x).hypot(s.z_d - s.z).hypot(s.y_d - s.y);
         self.ticks += 1;
         self.sum_sq_all += e * e;
         self.max_all = self.max_all.max(e);

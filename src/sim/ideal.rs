@@ -23,8 +23,8 @@ pub struct IdealFlight {
     /// A set-point timed out with `on_timeout = "abort"`: the mission ended there.
     aborted: bool,
     overran: bool,
-    /// [`Mission::flight_time_limit_s`], s.
-    limit_s: f64,
+    /// [`Mission::flight_time_limit_s`], ns.
+    limit_ns: i64,
     events: Vec<(i64, FlightEvent)>,
 }
 
@@ -57,7 +57,7 @@ impl IdealFlight {
             mt: MissionTick::default(),
             aborted: false,
             overran: false,
-            limit_s: mission.flight_time_limit_s(),
+            limit_ns: (mission.flight_time_limit_s() * 1e9).round() as i64,
             events: Vec::new(),
         }
     }
@@ -105,7 +105,7 @@ impl IdealFlight {
             return None;
         }
         // Every second flown counts, ALIGN's waits included: no flight runs past its mission's limit.
-        if t_ns as f64 * 1e-9 > self.limit_s {
+        if t_ns > self.limit_ns {
             self.overran = true;
             return None;
         }

@@ -581,3 +581,62 @@ fn the_editor_writes_a_name_with_control_characters_as_toml_reads_it_back() {
     assert_eq!(back.name, draft.name);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_broken_input_is_never_reported_as_a_success() {
+    let dir = scratch("promises-no-false-success");
+    let hover = format!("{}/missions/hover.toml", env!("CARGO_MANIFEST_DIR"));
+    bin()
+        .current_dir(&dir)
+        .args(["fly", &hover, "--save", "whole.rrd"])
+        .run_ok();
+    // A recording cut at half (check calls it incomplete) is not exported as if it were the flight.
+    let bytes = std::fs::read(dir.join("whole.rrd")).unwrap();
+    std::fs::write(dir.join("cut.rrd"), &bytes[..bytes.len() / 2]).unwrap();
+    let (code, out, err) = run_in(&dir, &["export", "cut.rrd", "--csv", "cut-csv"]);
+    assert_eq!(code, Some(1), "{out}{err}");
+    assert!(
+        err.contains("cut.rrd: incomplete") && err.contains("nothing exported"),
+        "{err}"
+    );
+    assert!(
+        !out.contains("exported") && !dir.join("cut-csv").exists(),
+        "{out}"
+    );
+    let (code, _, err) = run_in(&dir, &["export", "cut.rrd", "--parquet", "cut-pq"]);
+    assert_eq!(code, Some(1), "{err}");
+    assert!(!dir.join("cut-pq").exists());
+    // Asked for as it is, it is exported with what it holds, and says so.
+    let (code, out, err) = run_in(
+        &dir,
+        &["export", "cut.rrd", "--csv", "cut-csv", "--partial"],
+    );
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(err.contains("note: cut.rrd: incomplete"), "{err}");
+    assert!(dir.join("cut-csv/time.csv").is_file());
+    let (code, out, err) = run_in(&dir, &["export", "whole.rrd", "--csv", "whole-csv"]);
+    assert_eq!(code, Some(0), "{out}{err}");
+    assert!(!err.contains("note:"), "{err}");
+    // A crosswind that blows a planar hover off its plane is in its error: y counts on every mission.
+    let (code, out, err) = run_in(
+        &dir,
+        &[
+            "fly",
+            "hover",
+            "--model",
+            "ardrone",
+            "--crosswind",
+            "10",
+            "--json",
+        ],
+    );
+    assert!(code.is_some(), "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let rms = r["rms_position_error_m"].as_f64().unwrap();
+    let truth = r["truth"]["rms_position_error_m"].as_f64().unwrap();
+    assert!(
+        rms > 10.0 && truth > 10.0,
+        "blown 100 m sideways, scored {rms} (true {truth}) m"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
