@@ -18,11 +18,11 @@ pub struct FileError {
 
 impl fmt::Display for FileError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // The path as the user may have typed it, escaped: a name can hold a newline or a terminal's codes.
+        let path = crate::text::clip(&self.path.display().to_string());
         match self.location {
-            Some((line, col)) => {
-                write!(f, "{}:{line}:{col}: {}", self.path.display(), self.message)
-            }
-            None => write!(f, "{}: {}", self.path.display(), self.message),
+            Some((line, col)) => write!(f, "{path}:{line}:{col}: {}", self.message),
+            None => write!(f, "{path}: {}", self.message),
         }
     }
 }
@@ -45,6 +45,42 @@ impl FileError {
             message: message.into(),
         }
     }
+}
+
+/// A deserialiser's message in the words of the file: the names of this program's types (`CenterSpec`,
+/// `untagged enum HeadingSpec`) are not the user's.
+pub fn readable(message: &str) -> String {
+    const WORDS: [(&str, &str); 6] = [
+        (
+            "data did not match any variant of untagged enum HeadingSpec",
+            "expected a heading: a number of degrees, or \"los\" (a waypoint) or \"tangent\" (an orbit)",
+        ),
+        (
+            "expected struct SwitchingSpec",
+            "expected the table [switching]",
+        ),
+        (
+            "expected struct CenterSpec",
+            "expected a centre { x = .., y = .. }",
+        ),
+        (
+            "expected struct PointSpec",
+            "expected a point { x = .., z = .. } (y where the mission is 3-D)",
+        ),
+        (
+            "expected struct WaypointSpec",
+            "expected a waypoint { x = .., z = .., hold_s = .. }",
+        ),
+        (
+            "expected struct LoopGains",
+            "expected a table of k1, k2, k3, k4",
+        ),
+    ];
+    let mut out = message.to_owned();
+    for (from, to) in WORDS {
+        out = out.replace(from, to);
+    }
+    out
 }
 
 /// A TOML source and its path, for locating keys in error messages.
@@ -139,7 +175,7 @@ impl Source {
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T, FileError> {
         toml::from_str(&self.text).map_err(|e| {
             let location = e.span().map(|s| line_col(&self.text, s.start));
-            FileError::at(&self.path, location, e.message().trim().to_owned())
+            FileError::at(&self.path, location, readable(e.message().trim()))
         })
     }
 

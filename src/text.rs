@@ -61,16 +61,38 @@ pub fn stdout_line(args: std::fmt::Arguments<'_>) {
         return;
     }
     let mut out = std::io::stdout().lock();
-    if let Err(e) = out.write_fmt(args).and_then(|()| writeln!(out)) {
+    if let Err(e) = writeln!(out, "{}", terminal_safe(&args.to_string())) {
         *failed = Some(e.kind());
     }
+}
+
+/// `line` as a terminal may show it: every control character but the line breaks and tabs the program
+/// itself writes escaped (a file name's `ESC ]0;...BEL` would set the terminal's title, `ESC [31m` its
+/// colour). What came from outside is [`clip`]ped where it is quoted, newlines included; this is the last
+/// guard for all the rest.
+pub fn terminal_safe(line: &str) -> std::borrow::Cow<'_, str> {
+    if !line
+        .chars()
+        .any(|c| c.is_control() && c != '\n' && c != '\t')
+    {
+        return std::borrow::Cow::Borrowed(line);
+    }
+    let mut out = String::with_capacity(line.len() + 8);
+    for c in line.chars() {
+        if c.is_control() && c != '\n' && c != '\t' {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 /// Writes `args` and a newline to stderr; a stderr that is gone is ignored (use [`crate::errln!`]).
 pub fn stderr_line(args: std::fmt::Arguments<'_>) {
     use std::io::Write;
     let mut err = std::io::stderr().lock();
-    let _ = err.write_fmt(args).and_then(|()| writeln!(err));
+    let _ = writeln!(err, "{}", terminal_safe(&args.to_string()));
 }
 
 /// Flushes stdout and says how printing went: `None` when every line was written, else the kind of the

@@ -242,9 +242,9 @@ fn refly(a: &CheckArgs, rec: &Recording) -> Result<(), Failure> {
     let devs = refly::compare(&recorded, &r.signals, a.tol_m.unwrap_or(DEFAULT_TOL_M));
     crate::outln!(
         "re-flew {}: mission `{}` ({}) on {}, {} gains, {} gain change(s)",
-        a.file.display(),
+        crate::text::clip(&a.file.display().to_string()),
         crate::text::clip(&r.info.mission_name),
-        r.info.mission_path,
+        crate::text::clip(&r.info.mission_path),
         r.info.model.describe(),
         if a.gains.is_some() {
             "other"

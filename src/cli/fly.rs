@@ -90,16 +90,7 @@ pub fn yaw_drift(s: &str) -> Result<f64, String> {
 }
 
 fn loss_fraction(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .parse()
-        .map_err(|_| format!("expected a loss probability, got `{s}`"))?;
-    if (0.0..=0.9).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!(
-            "expected a loss probability from 0 to 0.9, got {v}"
-        ))
-    }
+    super::number_in(s, "a loss probability", "", 0.0, 0.9)
 }
 
 impl FlyArgs {
@@ -128,15 +119,11 @@ impl FlyArgs {
 }
 
 fn positive_seconds(s: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .parse()
-        .map_err(|_| format!("expected a number of seconds, got `{s}`"))?;
-    if v.is_finite() && v > 0.0 && v <= 3600.0 {
+    let v = super::number_in(s, "a number of seconds", "s", 0.0, 3600.0)?;
+    if v > 0.0 {
         Ok(v)
     } else {
-        Err(format!(
-            "expected a positive number of seconds up to 3600, got {v}"
-        ))
+        Err("expected a positive number of seconds up to 3600, got 0".into())
     }
 }
 
@@ -166,6 +153,13 @@ fn flags_that_do_not_apply(a: &FlyArgs) -> Vec<String> {
             out.push(format!("{flag}: {why}"));
         }
     };
+    if let Some(flag) = a.link.ports_without_drone() {
+        refuse(
+            true,
+            flag,
+            "it applies to a drone over UDP (--drone); the emulated drone (--model ardrone) and the ideal model have no ports",
+        );
+    }
     if a.link.drone.is_none() && a.model == Model::Ideal {
         refuse(a.drone_config.is_some(), "--drone-config", link);
         refuse(a.full_navdata, "--full-navdata", link);

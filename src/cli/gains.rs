@@ -46,9 +46,9 @@ pub struct TuneArgs {
     /// Where candidates fly.
     #[arg(long, value_enum, default_value_t = super::Model::Ideal)]
     pub model: super::Model,
-    /// With `--model ardrone`: emulator seeds per candidate (scored by the mean; the worst is kept).
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=64))]
-    pub seeds: u32,
+    /// With `--model ardrone`: emulator seeds per candidate (scored by the mean; the worst is kept; default 3).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub seeds: Option<u32>,
     /// Candidates to fly, at most (at least 20: five weightings of the objectives, each a population of 4).
     #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(20..=100_000))]
     pub budget: u64,
@@ -202,6 +202,11 @@ fn jobs(asked: usize) -> usize {
 
 fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
     use crate::tune::{self, Objectives, TuneModel, TuneSettings};
+    if a.seeds.is_some() && a.model == super::Model::Ideal {
+        return Err(bad_input(
+            "--seeds: the ideal model has no noise to seed; it applies with --model ardrone",
+        ));
+    }
     let m = Mission::load(&a.mission)?;
     if !(a.overshoot_cap_m.is_finite() && a.overshoot_cap_m >= 0.0) {
         return Err(bad_input(format!(
@@ -235,7 +240,7 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
             super::Model::Ideal => TuneModel::Ideal,
             super::Model::Ardrone => TuneModel::Emulator,
         },
-        seeds: a.seeds,
+        seeds: a.seeds.unwrap_or(3),
         budget: a.budget as usize,
         seed: a.seed,
         jobs: jobs(a.jobs),

@@ -39,31 +39,20 @@ pub struct Cli {
 }
 
 /// Where an AR.Drone is on the network.
-#[derive(Debug, Clone, clap::Args)]
+#[derive(Debug, Clone, Default, clap::Args)]
 pub struct DroneArgs {
     /// Fly the AR.Drone at this IP over UDP (192.168.1.1 on its own Wi-Fi, or where `sim-drone` runs).
     #[arg(long)]
     pub drone: Option<std::net::IpAddr>,
-    /// The drone's AT port (with --drone).
-    #[arg(long, default_value_t = 5556)]
-    pub at_port: u16,
-    /// The drone's navdata port (with --drone).
-    #[arg(long, default_value_t = 5554)]
-    pub navdata_port: u16,
-    /// The drone's configuration port, TCP (with --drone).
-    #[arg(long, default_value_t = 5559)]
-    pub config_port: u16,
-}
-
-impl Default for DroneArgs {
-    fn default() -> Self {
-        Self {
-            drone: None,
-            at_port: 5556,
-            navdata_port: 5554,
-            config_port: 5559,
-        }
-    }
+    /// The drone's AT port (with --drone; default 5556).
+    #[arg(long)]
+    pub at_port: Option<u16>,
+    /// The drone's navdata port (with --drone; default 5554).
+    #[arg(long)]
+    pub navdata_port: Option<u16>,
+    /// The drone's configuration port, TCP (with --drone; default 5559).
+    #[arg(long)]
+    pub config_port: Option<u16>,
 }
 
 impl DroneArgs {
@@ -71,10 +60,24 @@ impl DroneArgs {
     pub fn address(&self) -> Option<crate::link::udp::DroneAddress> {
         self.drone.map(|ip| crate::link::udp::DroneAddress {
             ip,
-            at_port: self.at_port,
-            navdata_port: self.navdata_port,
-            config_port: self.config_port,
+            at_port: self.at_port.unwrap_or(5556),
+            navdata_port: self.navdata_port.unwrap_or(5554),
+            config_port: self.config_port.unwrap_or(5559),
         })
+    }
+
+    /// The port flags given without `--drone`, which they do not apply to.
+    pub fn ports_without_drone(&self) -> Option<&'static str> {
+        if self.drone.is_some() {
+            return None;
+        }
+        [
+            ("--at-port", self.at_port),
+            ("--navdata-port", self.navdata_port),
+            ("--config-port", self.config_port),
+        ]
+        .into_iter()
+        .find_map(|(flag, v)| v.map(|_| flag))
     }
 }
 
@@ -157,13 +160,29 @@ impl From<RunError> for Failure {
 
 /// A flag's number, `what` in `unit` (for the messages), within `[lo, hi]`.
 pub(crate) fn number_in(s: &str, what: &str, unit: &str, lo: f64, hi: f64) -> Result<f64, String> {
+    let in_unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" in {unit}")
+    };
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
     let v: f64 = s
         .parse()
-        .map_err(|_| format!("expected {what} in {unit}, got `{s}`"))?;
+        .map_err(|_| format!("expected {what}{in_unit}, got `{}`", crate::text::clip(s)))?;
     if (lo..=hi).contains(&v) {
         Ok(v)
     } else {
-        Err(format!("expected {what} from {lo} to {hi} {unit}, got {v}"))
+        // Through the one formatter: never a 309-digit number.
+        Err(format!(
+            "expected {what} from {} to {}{unit}, got {}",
+            crate::text::number(lo),
+            crate::text::number(hi),
+            crate::text::number(v)
+        ))
     }
 }
 

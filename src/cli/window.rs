@@ -74,6 +74,11 @@ pub struct WindowArgs {
 
 /// Opens the window; without a display (and without a screenshot or a drone to fly) it flies headless.
 pub fn run(w: &WindowArgs) -> Result<(), Failure> {
+    if let Some(flag) = w.link.ports_without_drone() {
+        return Err(bad_input(format!(
+            "{flag}: it applies to a drone over UDP (--drone); the window's emulated drone has no ports"
+        )));
+    }
     if let (Some(_), Some(ip)) = (&w.screenshot_to, w.link.drone)
         && !ip.is_loopback()
     {
@@ -162,6 +167,10 @@ pub fn headless(w: &WindowArgs) -> Result<(), Failure> {
         (
             w.drone_config.is_some(),
             "--drone-config (--headless flies the ideal model)",
+        ),
+        (
+            w.link.ports_without_drone().is_some(),
+            "a drone's port (--headless flies the ideal model)",
         ),
     ];
     if let Some((_, flag)) = unused.iter().find(|(given, _)| *given) {

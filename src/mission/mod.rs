@@ -325,7 +325,8 @@ pub fn builtin(path: &Path) -> Option<&'static (&'static str, &'static str)> {
 /// names (`ellipse`, `missions/ellipse.toml`); what every reader of a mission file (the flights, the
 /// window's editor) goes through.
 pub fn source(path: &Path) -> Result<Source, FileError> {
-    if path.exists() {
+    // Something is there (a file, or a link that leads nowhere or in a loop): read it, and say why not.
+    if path.exists() || path.symlink_metadata().is_ok() {
         return Source::read(path);
     }
     match builtin(path) {
@@ -447,6 +448,12 @@ impl Mission {
     /// Parses and validates a mission from its source text.
     pub fn from_source(src: &Source) -> Result<Self, FileError> {
         let spec: MissionSpec = src.parse().map_err(|e| {
+            if let Some(at) = src.text.find("[[switching]]") {
+                return src.error(
+                    Some(crate::files::line_col(&src.text, at)),
+                    "[switching] is one table: expected [switching], not [[switching]]",
+                );
+            }
             (0..)
                 .map_while(|n| src.isolate_array_table("segment", n, "kind").map(|_| n))
                 .find_map(|n| spec::segment_error(src, n))

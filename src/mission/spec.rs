@@ -220,7 +220,11 @@ pub(super) fn segment_error(src: &Source, n: usize) -> Option<FileError> {
         .map(|s| crate::files::line_col(&src.text, s.start));
     Some(src.error(
         location,
-        format!("segment {} ({kind}): {}", n + 1, result.message().trim()),
+        format!(
+            "segment {} ({kind}): {}",
+            n + 1,
+            crate::files::readable(result.message().trim())
+        ),
     ))
 }
 

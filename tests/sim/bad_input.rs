@@ -177,6 +177,42 @@ fn bad_flags_are_exit_2_and_what_the_system_refuses_is_exit_3() {
     };
     for (args, expected) in [
         (
+            &["fly", "hover", "--model", "ardrone", "--crosswind", "1e308"][..],
+            "expected a wind speed from -10 to 10 m/s, got 1.000e308",
+        ),
+        (
+            &[
+                "fly",
+                "hover",
+                "--drone",
+                "127.0.0.1",
+                "--takeoff-timeout-s",
+                "1e308",
+            ],
+            "got 1.000e308",
+        ),
+        (&["sim-drone", "--yaw-drift", "1e308"], "got 1.000e308"),
+        (&["--speed", "1e308"], "got 1.000e308"),
+        (
+            &["fly", "hover", "--at-port", "6000"],
+            "--at-port: it applies to a drone over UDP (--drone)",
+        ),
+        (
+            &[
+                "fly",
+                "hover",
+                "--model",
+                "ardrone",
+                "--navdata-port",
+                "6000",
+            ],
+            "--navdata-port: it applies to a drone over UDP (--drone)",
+        ),
+        (
+            &["gains", "tune", "hover", "--seeds", "2"],
+            "--seeds: the ideal model has no noise to seed",
+        ),
+        (
             &["--window-size", "10x10"][..],
             "expected WIDTHxHEIGHT in pixels like 1600x1000",
         ),
@@ -190,7 +226,7 @@ fn bad_flags_are_exit_2_and_what_the_system_refuses_is_exit_3() {
         ),
         (
             &["fly", "missions/hover.toml", "--takeoff-timeout-s=-1"],
-            "expected a positive number of seconds",
+            "expected a number of seconds from 0 to 3600 s, got -1",
         ),
     ] {
         let (code, err) = run(args);
@@ -213,4 +249,60 @@ fn bad_flags_are_exit_2_and_what_the_system_refuses_is_exit_3() {
         err.contains("/nonexistent-dir/g.toml: cannot write"),
         "{err}"
     );
+}
+
+#[test]
+fn messages_are_in_the_files_words_and_nothing_from_outside_reaches_the_terminal_raw() {
+    let dir = scratch().join("words");
+    std::fs::create_dir_all(&dir).unwrap();
+    let seg = "[[segment]]\nkind = \"waypoints\"\npoints = [{ x = 0, z = 1, hold_s = 1 }]\n";
+    for (name, text, expected, not) in [
+        ("twice.toml", format!("[[switching]]\nlateral = \"yz\"\n{seg}"), "twice.toml:1:1: [switching] is one table: expected [switching], not [[switching]]", "invalid type: map"),
+        ("heading_bool.toml", "[[segment]]\nkind = \"waypoints\"\npoints = [{ x = 0, z = 1, hold_s = 1, heading = true }]\n".into(), "expected a heading: a number of degrees, or \"los\"", "HeadingSpec"),
+        ("switching_int.toml", format!("switching = 3\n{seg}"), "expected the table [switching]", "SwitchingSpec"),
+        ("center_int.toml", "[[segment]]\nkind = \"orbit\"\ncenter = 5\nradius_m = 1\naltitude_m = 1\nperiod_s = 30\n".into(), "expected a centre { x = .., y = .. }", "CenterSpec"),
+        ("point_int.toml", "[[segment]]\nkind = \"ellipse\"\ncenter = 5\nsemi_axes = { x = 1, z = 1 }\nperiod_s = 60\n".into(), "expected a point { x = .., z = .. }", "PointSpec"),
+    ] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_pvtol-station")).arg("fly").arg(&path).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert!(err.contains(expected) && !err.contains(not), "{name}: {err}");
+    }
+    // A file name with a terminal's escape codes and a newline is written escaped; so is a symlink loop's.
+    let evil = dir.join("evil\u{1b}]0;pwned\u{7}\u{1b}[31mred\nline.toml");
+    std::fs::write(&evil, "[[segment]]\nkind = \"hover\"\nduration_s = -1\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_pvtol-station"))
+        .arg("fly")
+        .arg(&evil)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(!err.contains('\u{1b}') && !err.contains('\u{7}'), "{err:?}");
+    assert!(
+        err.contains("evil\\u{1b}]0;pwned") && err.contains("red\\nline.toml:3:1"),
+        "{err:?}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+    #[cfg(unix)]
+    {
+        let (a, b) = (dir.join("loop-a.toml"), dir.join("loop-b.toml"));
+        let _ = std::fs::remove_file(&a);
+        let _ = std::fs::remove_file(&b);
+        std::os::unix::fs::symlink(&b, &a).unwrap();
+        std::os::unix::fs::symlink(&a, &b).unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_pvtol-station"))
+            .arg("fly")
+            .arg(&a)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains("symbolic links") && !err.contains("no such file"),
+            "{err}"
+        );
+    }
 }
