@@ -106,7 +106,8 @@ impl Signals {
         s
     }
 
-    fn get(&self, e: &Entity) -> Option<&[f64]> {
+    /// The values of entity `e`, if the flight has it.
+    pub fn get(&self, e: &Entity) -> Option<&[f64]> {
         self.values
             .iter()
             .find(|(have, _)| have == e)

@@ -121,37 +121,7 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
         );
         print_summary(&s);
     }
-    let mut failed = Vec::new();
-    if let Some(max) = a.max_rms_m
-        // NaN (no tick to compute it from) fails too.
-        && (s.rms_position_error_m.is_nan() || s.rms_position_error_m > max)
-    {
-        failed.push(format!(
-            "RMS position error {} m > {} m",
-            crate::text::number(s.rms_position_error_m),
-            crate::text::number(max)
-        ));
-    }
-    if let Some(max) = a.max_theta_deg
-        // NaN (no tick to compute it from) fails too.
-        && (s.max_abs_theta_deg.is_nan() || s.max_abs_theta_deg > max)
-    {
-        failed.push(format!(
-            "max |theta| {} deg > {} deg",
-            crate::text::number(s.max_abs_theta_deg),
-            crate::text::number(max)
-        ));
-    }
-    if let Some(max) = a.max_saturation
-        // NaN (no tick to compute it from) fails too.
-        && (s.saturation_fraction.is_nan() || s.saturation_fraction > max)
-    {
-        failed.push(format!(
-            "saturation fraction {} > {}",
-            crate::text::number(s.saturation_fraction),
-            crate::text::number(max)
-        ));
-    }
+    let failed = bounds_failed(a, &s);
     if failed.is_empty() {
         if !a.json {
             crate::outln!("all bounds hold");
@@ -379,6 +349,42 @@ fn print_table(a: (&str, &Summary), b: (&str, &Summary)) {
     }
 }
 
+/// The bounds of `a` that summary `s` breaks, in words (NaN, no tick to compute it from, breaks them too).
+fn bounds_failed(a: &CheckArgs, s: &crate::metrics::Summary) -> Vec<String> {
+    let mut failed = Vec::new();
+    if let Some(max) = a.max_rms_m
+        // NaN (no tick to compute it from) fails too.
+        && (s.rms_position_error_m.is_nan() || s.rms_position_error_m > max)
+    {
+        failed.push(format!(
+            "RMS position error {} m > {} m",
+            crate::text::number(s.rms_position_error_m),
+            crate::text::number(max)
+        ));
+    }
+    if let Some(max) = a.max_theta_deg
+        // NaN (no tick to compute it from) fails too.
+        && (s.max_abs_theta_deg.is_nan() || s.max_abs_theta_deg > max)
+    {
+        failed.push(format!(
+            "max |theta| {} deg > {} deg",
+            crate::text::number(s.max_abs_theta_deg),
+            crate::text::number(max)
+        ));
+    }
+    if let Some(max) = a.max_saturation
+        // NaN (no tick to compute it from) fails too.
+        && (s.saturation_fraction.is_nan() || s.saturation_fraction > max)
+    {
+        failed.push(format!(
+            "saturation fraction {} > {}",
+            crate::text::number(s.saturation_fraction),
+            crate::text::number(max)
+        ));
+    }
+    failed
+}
+
 fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {
     let rb = readback::read(b)?;
     if let Some(reason) = never_started(&rb, b) {
@@ -395,9 +401,30 @@ fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {
     }
     let sa = ra.summary(&a.file, a.settle_s)?;
     let sb = rb.summary(b, a.settle_s)?;
-    crate::outln!("A: {}", a.file.display());
-    crate::outln!("B: {}", b.display());
-    print_table(("A", &sa), ("B", &sb));
+    let (name_a, name_b) = (
+        crate::text::clip(&a.file.display().to_string()),
+        crate::text::clip(&b.display().to_string()),
+    );
+    // What each flew: the same mission, or two that make the comparison one of different tasks.
+    let mission_of = |r: &Recording, p: &Path| r.mission(p).ok();
+    let (ma, mb) = (mission_of(ra, &a.file), mission_of(&rb, b));
+    let describe = |m: &Option<crate::mission::Mission>| {
+        m.as_ref().map_or("an unknown mission".to_owned(), |m| {
+            format!(
+                "`{}` ({})",
+                crate::text::clip(&m.name),
+                if m.switching.is_some() {
+                    "3-D"
+                } else {
+                    "planar"
+                }
+            )
+        })
+    };
+    let same_mission = match (&ma, &mb) {
+        (Some(x), Some(y)) => x.source == y.source,
+        _ => false,
+    };
     // The gains: from what each recording carries, else from its first `gains/*`; a 3-D mission's with the
     // 3-D loops it flew (its gains file's, else those designed at take-off for its drone), so that a set
     // whose file names them compares with one whose flight designed them.
@@ -410,52 +437,110 @@ fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {
             _ => g,
         })
     };
-    match (gains_of(ra, &a.file), gains_of(&rb, b)) {
-        (Some(ga), Some(gb)) => {
-            let differ: Vec<String> = ga
-                .iter()
+    let gains_differ: Option<Vec<String>> = match (gains_of(ra, &a.file), gains_of(&rb, b)) {
+        (Some(ga), Some(gb)) => Some(
+            ga.iter()
                 .zip(gb.iter())
                 .filter(|((_, _, x), (_, _, y))| x != y)
                 .map(|((l, i, x), (_, _, y))| format!("K{l}{i} {x} -> {y}"))
-                .collect();
-            if differ.is_empty() {
-                crate::outln!("  gains at the start: the same");
-            } else {
-                crate::outln!("  gains at the start that differ: {}", differ.join(", "));
-            }
-        }
-        _ => crate::outln!("  gains: not carried by both recordings"),
-    }
-    let devs = refly::compare(&Signals::of_recording(ra), &Signals::of_recording(&rb), 0.0);
+                .collect(),
+        ),
+        _ => None,
+    };
+    let (sig_a, sig_b) = (Signals::of_recording(ra), Signals::of_recording(&rb));
+    let only = |x: &Signals, y: &Signals| -> Vec<&'static str> {
+        x.values
+            .iter()
+            .filter(|(e, _)| y.get(e).is_none())
+            .map(|(e, _)| e.path)
+            .collect()
+    };
+    let (only_a, only_b) = (only(&sig_a, &sig_b), only(&sig_b, &sig_a));
+    let devs = refly::compare(&sig_a, &sig_b, 0.0);
     let mut sorted: Vec<&Deviation> = devs.iter().collect();
     sorted.sort_by(|x, y| {
         y.max_abs
             .partial_cmp(&x.max_abs)
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    crate::outln!("  largest signal deviations (B against A, on A's ticks):");
-    crate::outln!(
-        "  {:<22} {:>8} {:>12} {:>9} {:>16}",
-        "signal",
-        "unit",
-        "max |diff|",
-        "at (s)",
-        "first differs (s)"
-    );
-    for d in sorted.iter().take(8) {
-        crate::outln!(
-            "  {:<22} {:>8} {:>12} {:>9.3} {:>16}",
-            d.entity.path,
-            d.entity.unit,
-            fmt_dev(d.max_abs),
-            d.at_max_s,
-            d.first_beyond_s
-                .map_or("-".to_owned(), |t| format!("{t:.3}")),
+    let mut failed: Vec<String> = Vec::new();
+    for (name, summary) in [("A", &sa), ("B", &sb)] {
+        failed.extend(
+            bounds_failed(a, summary)
+                .into_iter()
+                .map(|f| format!("{name}: {f}")),
         );
     }
     if a.json {
-        let json = serde_json::json!({ "a": sa, "b": sb });
+        let deviations: Vec<serde_json::Value> = sorted
+            .iter()
+            .map(|d| {
+                serde_json::json!({
+                    "signal": d.entity.path, "unit": d.entity.unit, "max_abs": d.max_abs,
+                    "at_s": d.at_max_s, "first_differs_s": d.first_beyond_s,
+                })
+            })
+            .collect();
+        let json = serde_json::json!({
+            "a": sa, "b": sb,
+            "mission_a": ma.as_ref().map(|m| m.name.clone()),
+            "mission_b": mb.as_ref().map(|m| m.name.clone()),
+            "same_mission": same_mission,
+            "gains_differ": gains_differ,
+            "signals_only_in_a": only_a,
+            "signals_only_in_b": only_b,
+            "deviations": deviations,
+            "bounds_failed": failed,
+        });
         crate::outln!("{json}");
+    } else {
+        crate::outln!("A: {name_a}: {}", describe(&ma));
+        crate::outln!("B: {name_b}: {}", describe(&mb));
+        if !same_mission {
+            crate::outln!(
+                "  the missions differ: their metrics describe different tasks, their signals different paths"
+            );
+        }
+        print_table(("A", &sa), ("B", &sb));
+        match &gains_differ {
+            Some(d) if d.is_empty() => crate::outln!("  gains at the start: the same"),
+            Some(d) => crate::outln!("  gains at the start that differ: {}", d.join(", ")),
+            None => crate::outln!("  gains: not carried by both recordings"),
+        }
+        for (name, list) in [("A", &only_a), ("B", &only_b)] {
+            if !list.is_empty() {
+                crate::outln!(
+                    "  signals only {name} holds (not compared): {}",
+                    list.join(", ")
+                );
+            }
+        }
+        crate::outln!("  largest signal deviations (B against A, on A's ticks):");
+        crate::outln!(
+            "  {:<22} {:>8} {:>12} {:>9} {:>16}",
+            "signal",
+            "unit",
+            "max |diff|",
+            "at (s)",
+            "first differs (s)"
+        );
+        for d in sorted.iter().take(8) {
+            crate::outln!(
+                "  {:<22} {:>8} {:>12} {:>9.3} {:>16}",
+                d.entity.path,
+                d.entity.unit,
+                fmt_dev(d.max_abs),
+                d.at_max_s,
+                d.first_beyond_s
+                    .map_or("-".to_owned(), |t| format!("{t:.3}")),
+            );
+        }
+    }
+    if !failed.is_empty() {
+        return Err(Failure::new(
+            ExitCode::Failed,
+            format!("bound violated: {}", failed.join("; ")),
+        ));
     }
     Ok(())
 }

@@ -291,6 +291,69 @@ fn against_puts_two_flights_side_by_side_with_correct_deltas() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn against_says_when_the_missions_differ_and_honours_json_and_bounds() {
+    let dir = scratch("records-against-differ");
+    run_ok(&dir, &["fly", "hover", "--save", "hover.rrd"]);
+    run_ok(&dir, &["fly", "square3d", "--save", "square.rrd"]);
+    let out = run_ok(&dir, &["check", "square.rrd", "--against", "hover.rrd"]);
+    let (stdout, _) = text(&out);
+    assert!(
+        stdout.contains("A: square.rrd: `square3d` (3-D)"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("B: hover.rrd: `hover` (planar)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("the missions differ"), "{stdout}");
+    // The ideal model's planar hover records no 3-D signals: said, not silently left out.
+    assert!(
+        stdout.contains("signals only A holds (not compared):") && stdout.contains("pose/psi"),
+        "{stdout}"
+    );
+    // --json: one JSON object, nothing else on stdout.
+    let out = run_ok(
+        &dir,
+        &["check", "square.rrd", "--against", "hover.rrd", "--json"],
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["same_mission"], false, "{v}");
+    assert_eq!(v["mission_a"], "square3d", "{v}");
+    assert!(
+        v["deviations"].as_array().is_some_and(|d| !d.is_empty()),
+        "{v}"
+    );
+    // The same mission twice is the same mission.
+    run_ok(&dir, &["fly", "hover", "--save", "hover2.rrd"]);
+    let out = run_ok(
+        &dir,
+        &["check", "hover.rrd", "--against", "hover2.rrd", "--json"],
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["same_mission"], true, "{v}");
+    // Bounds hold for both flights, each named when it fails.
+    let out = crate::common::bin()
+        .current_dir(&dir)
+        .args([
+            "check",
+            "square.rrd",
+            "--against",
+            "hover.rrd",
+            "--max-rms-m",
+            "0.000001",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("A: RMS position error") && err.contains("B: RMS position error"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Writes a recording with the Rerun SDK directly: the pose and, if given, `recording/info` and
 /// `mission/text`.
 fn partial_recording(path: &Path, info: Option<&str>, mission: Option<&str>) {
