@@ -47,42 +47,6 @@ impl FileError {
     }
 }
 
-/// A deserialiser's message in the words of the file: the names of this program's types (`CenterSpec`,
-/// `untagged enum HeadingSpec`) are not the user's.
-pub fn readable(message: &str) -> String {
-    const WORDS: [(&str, &str); 6] = [
-        (
-            "data did not match any variant of untagged enum HeadingSpec",
-            "expected a heading: a number of degrees, or \"los\" (a waypoint) or \"tangent\" (an orbit)",
-        ),
-        (
-            "expected struct SwitchingSpec",
-            "expected the table [switching]",
-        ),
-        (
-            "expected struct CenterSpec",
-            "expected a centre { x = .., y = .. }",
-        ),
-        (
-            "expected struct PointSpec",
-            "expected a point { x = .., z = .. } (y where the mission is 3-D)",
-        ),
-        (
-            "expected struct WaypointSpec",
-            "expected a waypoint { x = .., z = .., hold_s = .. }",
-        ),
-        (
-            "expected struct LoopGains",
-            "expected a table of k1, k2, k3, k4",
-        ),
-    ];
-    let mut out = message.to_owned();
-    for (from, to) in WORDS {
-        out = out.replace(from, to);
-    }
-    out
-}
-
 /// A TOML source and its path, for locating keys in error messages.
 #[derive(Debug, Clone)]
 pub struct Source {
@@ -175,7 +139,7 @@ impl Source {
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T, FileError> {
         toml::from_str(&self.text).map_err(|e| {
             let location = e.span().map(|s| line_col(&self.text, s.start));
-            FileError::at(&self.path, location, readable(e.message().trim()))
+            FileError::at(&self.path, location, e.message().trim().to_owned())
         })
     }
 

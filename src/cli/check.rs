@@ -351,38 +351,35 @@ fn print_table(a: (&str, &Summary), b: (&str, &Summary)) {
 
 /// The bounds of `a` that summary `s` breaks, in words (NaN, no tick to compute it from, breaks them too).
 fn bounds_failed(a: &CheckArgs, s: &crate::metrics::Summary) -> Vec<String> {
-    let mut failed = Vec::new();
-    if let Some(max) = a.max_rms_m
+    let bounds = [
+        (
+            a.max_rms_m,
+            s.rms_position_error_m,
+            "RMS position error",
+            " m",
+        ),
+        (a.max_theta_deg, s.max_abs_theta_deg, "max |theta|", " deg"),
+        (
+            a.max_saturation,
+            s.saturation_fraction,
+            "saturation fraction",
+            "",
+        ),
+    ];
+    bounds
+        .into_iter()
         // NaN (no tick to compute it from) fails too.
-        && (s.rms_position_error_m.is_nan() || s.rms_position_error_m > max)
-    {
-        failed.push(format!(
-            "RMS position error {} m > {} m",
-            crate::text::number(s.rms_position_error_m),
-            crate::text::number(max)
-        ));
-    }
-    if let Some(max) = a.max_theta_deg
-        // NaN (no tick to compute it from) fails too.
-        && (s.max_abs_theta_deg.is_nan() || s.max_abs_theta_deg > max)
-    {
-        failed.push(format!(
-            "max |theta| {} deg > {} deg",
-            crate::text::number(s.max_abs_theta_deg),
-            crate::text::number(max)
-        ));
-    }
-    if let Some(max) = a.max_saturation
-        // NaN (no tick to compute it from) fails too.
-        && (s.saturation_fraction.is_nan() || s.saturation_fraction > max)
-    {
-        failed.push(format!(
-            "saturation fraction {} > {}",
-            crate::text::number(s.saturation_fraction),
-            crate::text::number(max)
-        ));
-    }
-    failed
+        .filter_map(|(max, v, what, unit)| {
+            let max = max?;
+            (v.is_nan() || v > max).then(|| {
+                format!(
+                    "{what} {}{unit} > {}{unit}",
+                    crate::text::number(v),
+                    crate::text::number(max)
+                )
+            })
+        })
+        .collect()
 }
 
 fn against(a: &CheckArgs, ra: &Recording, b: &Path) -> Result<(), Failure> {

@@ -103,6 +103,12 @@ pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
             .map_err(|e| bad_input(format!("--column: {e}")))?;
     }
     let log = FlightLog::read(&a.log, &columns)?;
+    if a.max_rms_m.is_some() && !log.has_truth() {
+        return Err(bad_input(format!(
+            "{}: --max-rms-m needs a log with truth",
+            crate::text::clip(&a.log.display().to_string())
+        )));
+    }
     let opts = ReplayOptions {
         full: a.full,
         loss: a.loss,
@@ -165,12 +171,6 @@ pub fn run(a: &ReplayArgs) -> Result<(), Failure> {
                 number(bound)
             ),
         ));
-    }
-    if a.max_rms_m.is_some() && report.is_none() {
-        return Err(bad_input(format!(
-            "{}: --max-rms-m needs a log with truth",
-            a.log.display()
-        )));
     }
     Ok(())
 }

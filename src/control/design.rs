@@ -250,6 +250,23 @@ impl Condition {
         self.relation == Relation::AtMost
     }
 
+    /// The first bound of `conditions` that does not hold.
+    pub fn first_broken_bound(conditions: Vec<Condition>) -> Option<Condition> {
+        conditions.into_iter().find(|c| c.is_bound() && !c.holds())
+    }
+
+    /// A broken bound in words, both sides through the one formatter: `Kz1 + Kz3 <= B_z does not hold
+    /// (15 > 14.08: no actuator saturation)`.
+    pub fn broken(&self) -> String {
+        format!(
+            "{} does not hold ({} > {}: {})",
+            self.text,
+            crate::text::number(self.lhs),
+            crate::text::number(self.rhs),
+            self.meaning
+        )
+    }
+
     /// One line: loop, condition, both sides, held/violated.
     pub fn describe(&self) -> String {
         let op = match self.relation {
@@ -374,17 +391,11 @@ pub fn inputs_for(m: &crate::mission::Mission) -> DesignInputs {
 /// The error names the first gain or condition that fails, with both sides.
 pub fn certify(g: &Gains, p: &PhysicalParams, d: &DesignInputs) -> Result<(), String> {
     g.validate().map_err(|(k, why)| format!("{k}: {why}"))?;
-    match check(g, p, d)
-        .into_iter()
-        .find(|c| c.is_bound() && !c.holds())
-    {
+    match Condition::first_broken_bound(check(g, p, d)) {
         None => Ok(()),
         Some(c) => Err(format!(
-            "{} does not hold ({} > {}: {}) for a = {}, theta_max = {} deg",
-            c.text,
-            crate::text::number(c.lhs),
-            crate::text::number(c.rhs),
-            c.meaning,
+            "{} for a = {}, theta_max = {} deg",
+            c.broken(),
             crate::text::number(d.a),
             crate::text::number(d.theta_max_rad.to_degrees()),
         )),

@@ -24,7 +24,7 @@ pub fn default_gains() -> Gains {
 
 /// The four gains of one loop, numbered as in the paper (`Kz1 .. Kz4`, `Kt1 .. Kt4`, `Kx1 .. Kx4`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a table of k1, k2, k3, k4")]
 pub struct LoopGains {
     /// K1.
     pub k1: f64,

@@ -262,21 +262,32 @@ pub fn certify_for_mission(g: &Gains, m: &crate::mission::Mission) -> Result<(),
     let Some(h) = g.heading() else {
         return Ok(());
     };
-    let d = HeadingDesignInputs::for_control_yaw(m.drone.control_yaw);
-    match check_heading(&h, &m.params, &d, m.control.theta_max_rad())
-        .into_iter()
-        .find(|c| c.is_bound() && !c.holds())
-    {
+    match broken_heading_bound(
+        &h,
+        &m.params,
+        m.drone.control_yaw,
+        m.control.theta_max_rad(),
+    ) {
         None => Ok(()),
         Some(c) => Err(format!(
-            "{} does not hold ({} > {}: {}) for the drone's control_yaw of {} rad/s",
-            c.text,
-            crate::text::number(c.lhs),
-            crate::text::number(c.rhs),
-            c.meaning,
+            "{} for the drone's control_yaw of {} rad/s",
+            c.broken(),
             crate::text::number(m.drone.control_yaw),
         )),
     }
+}
+
+/// The first section-3.4 bound the 3-D loops `g` break on vehicle `p` for a drone whose full yaw command
+/// turns at `control_yaw_rad_s`, with tilt bound `tilt_max_rad`; what a flight's certificate and the
+/// pre-flight check both ask.
+pub fn broken_heading_bound(
+    g: &HeadingGains,
+    p: &PhysicalParams,
+    control_yaw_rad_s: f64,
+    tilt_max_rad: f64,
+) -> Option<Condition> {
+    let d = HeadingDesignInputs::for_control_yaw(control_yaw_rad_s);
+    Condition::first_broken_bound(check_heading(g, p, &d, tilt_max_rad))
 }
 
 /// Every section-3.4 condition on the 3-D loops.

@@ -11,6 +11,7 @@ use crate::files::{FileError, Source};
 use crate::params::{ControlSettings, DroneConfig, PhysicalParams};
 
 mod bridge;
+mod checks;
 mod compile;
 mod sequencer;
 mod spec;
@@ -448,9 +449,13 @@ impl Mission {
     /// Parses and validates a mission from its source text.
     pub fn from_source(src: &Source) -> Result<Self, FileError> {
         let spec: MissionSpec = src.parse().map_err(|e| {
-            if let Some(at) = src.text.find("[[switching]]") {
+            // `[[switching]]` parses as TOML but is an array of tables where one table belongs.
+            let table: Option<toml::Table> = toml::from_str(&src.text).ok();
+            if table.is_some_and(|t| t.get("switching").is_some_and(toml::Value::is_array)) {
                 return src.error(
-                    Some(crate::files::line_col(&src.text, at)),
+                    src.text
+                        .find("[[switching]]")
+                        .map(|at| crate::files::line_col(&src.text, at)),
                     "[switching] is one table: expected [switching], not [[switching]]",
                 );
             }

@@ -11,7 +11,10 @@ use crate::params::{ControlSettings, DroneConfig, PhysicalParams};
 
 /// A point of the XZ plane in a mission file, m (with a `y` where a 3-D mission places it off the plane).
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a point { x = .., z = .. } (y where the mission is 3-D)"
+)]
 pub struct PointSpec {
     /// x, m.
     pub x: f64,
@@ -24,7 +27,11 @@ pub struct PointSpec {
 /// A heading as written: `"los"` (the line of sight to where the drone goes) or degrees, counter-clockwise
 /// from +x seen from above.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    // An untagged enum says only this, so it says "expected" itself.
+    expecting = "expected a heading: a number of degrees, or \"los\" (a waypoint) or \"tangent\" (an orbit)"
+)]
 pub enum HeadingSpec {
     /// Degrees.
     Degrees(f64),
@@ -35,7 +42,7 @@ pub enum HeadingSpec {
 /// `[switching]`: how a 3-D mission switches between aligning its heading and flying the paper's PVTOL law
 /// along it.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "the table [switching]")]
 pub struct SwitchingSpec {
     /// `"yz"` (default): the cross-track loop flies beside the PVTOL law; `"none"`: the paper's pure switch,
     /// where only re-aligning removes a lateral error.
@@ -53,7 +60,10 @@ pub struct SwitchingSpec {
 
 /// One set-point of a `waypoints` segment.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a waypoint { x = .., z = .., hold_s = .. }"
+)]
 pub struct WaypointSpec {
     /// x, m.
     pub x: f64,
@@ -128,7 +138,7 @@ pub struct EllipseSpec {
 
 /// A horizontal centre, m.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a centre { x = .., y = .. }")]
 pub struct CenterSpec {
     /// x, m.
     pub x: f64,
@@ -220,11 +230,7 @@ pub(super) fn segment_error(src: &Source, n: usize) -> Option<FileError> {
         .map(|s| crate::files::line_col(&src.text, s.start));
     Some(src.error(
         location,
-        format!(
-            "segment {} ({kind}): {}",
-            n + 1,
-            crate::files::readable(result.message().trim())
-        ),
+        format!("segment {} ({kind}): {}", n + 1, result.message().trim()),
     ))
 }
 

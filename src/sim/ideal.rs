@@ -22,6 +22,7 @@ pub struct IdealFlight {
     mt: MissionTick,
     /// A set-point timed out with `on_timeout = "abort"`: the mission ended there.
     aborted: bool,
+    /// Stopped at `limit_ns` of flying before the mission's end.
     overran: bool,
     /// [`Mission::flight_time_limit_s`], ns.
     limit_ns: i64,

@@ -162,17 +162,13 @@ impl DroneFlight {
     /// `control_yaw` (rad/s), said with both sides (gains from a file designed for another drone can; those
     /// designed at take-off cannot).
     fn heading_bound_broken(&self, control_yaw_rad_s: f64) -> Option<String> {
-        use crate::control::heading;
         self.mission.switching?;
-        let hd = heading::HeadingDesignInputs::for_control_yaw(control_yaw_rad_s);
-        heading::check_heading(
+        crate::control::heading::broken_heading_bound(
             self.controller.heading_gains(),
             &self.mission.params,
-            &hd,
+            control_yaw_rad_s,
             self.mission.control.theta_max_rad(),
         )
-        .into_iter()
-        .find(|c| c.is_bound() && !c.holds())
         .map(|c| {
             format!(
                 "the 3-D loops break {} ({:.4} against {:.4}) for the drone's control_yaw of {} rad/s: \
