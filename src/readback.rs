@@ -8,10 +8,13 @@ use rerun::external::arrow::array::{Array, AsArray};
 use rerun::external::arrow::compute::cast;
 use rerun::external::arrow::datatypes::{DataType, Float64Type};
 
+mod framing;
+
 use crate::control::Gains;
 use crate::files::{FileError, Source};
 use crate::metrics::{MetricSample, MetricsAccumulator, Summary};
 use crate::mission::Mission;
+use crate::telemetry::digest::{self, Digest};
 use crate::telemetry::info::{self, FlightInfo};
 use crate::telemetry::schema::{self, TIMELINE};
 
@@ -46,6 +49,9 @@ pub struct Recording {
     pub static_entities: Vec<String>,
     /// How the file is laid out (read before anything was unpacked).
     pub layout: FileLayout,
+    /// The digest of what the file holds, as [`crate::telemetry::digest`] makes it (compared with the
+    /// one written at its end, `recording/digest`, by [`read`]).
+    pub digest: Digest,
 }
 
 fn err(path: &Path, msg: impl Into<String>) -> FileError {
@@ -86,10 +92,61 @@ pub fn read_within(path: &Path, max_unpacked_bytes: u64) -> Result<Recording, Fi
             ),
         ));
     }
-    Ok(Recording {
+    let rec = Recording {
         layout: l,
         ..read_chunks(path)?
-    })
+    };
+    rec.verify(path)?;
+    Ok(rec)
+}
+
+impl Recording {
+    /// Compares what the file holds with the digest written at its end (`recording/digest`): an error
+    /// naming what changed if they differ, or if a recording that says it carries one and has its end
+    /// lacks it. A recording cut off before its end, or written before digests, has nothing to compare.
+    pub fn verify(&self, path: &Path) -> Result<(), FileError> {
+        let Some(text) = self.static_texts.get(schema::RECORDING_DIGEST) else {
+            let ended = self.static_texts.contains_key(schema::RECORDING_END);
+            if ended && self.info(path).is_ok_and(|i| i.digested) {
+                return Err(err(
+                    path,
+                    format!(
+                        "changed after it was written: it has its end ({}) and its recording/info says it \
+                         carries a digest, but {} is missing; its figures cannot be trusted",
+                        schema::RECORDING_END,
+                        schema::RECORDING_DIGEST
+                    ),
+                ));
+            }
+            return Ok(());
+        };
+        let written = Digest::from_toml(text)
+            .map_err(|e| err(path, format!("{}: {e}", schema::RECORDING_DIGEST)))?;
+        let mut found = self.digest.clone();
+        for t in digest::TEXTS {
+            if let Some(s) = self.static_texts.get(t) {
+                found.add_text(t, s);
+            }
+        }
+        let diff = written.differences(&found);
+        if diff.is_empty() {
+            return Ok(());
+        }
+        const SHOWN: usize = 6;
+        let more = match diff.len().saturating_sub(SHOWN) {
+            0 => String::new(),
+            n => format!("; and {n} more"),
+        };
+        Err(err(
+            path,
+            format!(
+                "changed after it was written: what it holds does not match the digest written at its end \
+                 ({}): {}{more}; its figures cannot be trusted",
+                schema::RECORDING_DIGEST,
+                diff[..diff.len().min(SHOWN)].join("; ")
+            ),
+        ))
+    }
 }
 
 /// The rows of one signal on one timeline, as the chunks give them, column by column (a flight has
@@ -142,6 +199,19 @@ impl Rows {
 struct AllRows {
     timed: [BTreeMap<String, Rows>; 2],
     statics: BTreeMap<String, Rows>,
+    /// The digest of every row of the tick stream, as met.
+    digest: Digest,
+}
+
+/// The file's bytes that frame whole messages ([`framing`]), for the SDK's decoder.
+fn framed(path: &Path) -> Result<(std::io::Take<std::fs::File>, Option<u64>), FileError> {
+    use std::io::{Read, Seek};
+    let cannot = |e: std::io::Error| err(path, format!("cannot read: {e}"));
+    let mut file = std::fs::File::open(path).map_err(|e| err(path, format!("cannot open: {e}")))?;
+    let size = file.metadata().map_err(cannot)?.len();
+    let n = framing::framed_len(&mut file, size).map_err(cannot)?;
+    file.rewind().map_err(cannot)?;
+    Ok((file.take(n), (n < size).then_some(n)))
 }
 
 /// Reads the file's first recording chunk by chunk, as it was written: no store, no query, one pass.
@@ -151,7 +221,7 @@ fn read_chunks(path: &Path) -> Result<Recording, FileError> {
     use rerun::external::re_log_encoding::DecoderApp;
     use rerun::external::re_log_types::LogMsg;
     use rerun::log::Chunk;
-    let file = std::fs::File::open(path).map_err(|e| err(path, format!("cannot open: {e}")))?;
+    let (file, _) = framed(path)?;
     let mut recording = None;
     let mut rows = AllRows::default();
     for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
@@ -177,6 +247,7 @@ fn read_chunks(path: &Path) -> Result<Recording, FileError> {
     }
     let [time, link] = rows.timed;
     let mut out = Recording {
+        digest: rows.digest,
         temporal: time
             .into_iter()
             .map(|(k, r)| (k, series(r, false)))
@@ -262,6 +333,19 @@ fn add_chunk(chunk: &rerun::log::Chunk, rows: &mut AllRows) -> Result<(), String
     let time =
         |t: &'static str| timelines.get(&rerun::external::re_log_types::TimelineName::from(t));
     let mission = time(TIMELINE).map(|c| c.times_raw());
+    if stream
+        && chunk.entity_path().to_string().trim_start_matches('/') == schema::TICKS
+        && !chunk.is_static()
+    {
+        for (signal, values, _, _) in &sources {
+            let lane = rows.digest.lane(signal);
+            for (k, v) in values.iter().flatten().enumerate() {
+                if let (Some(v), Some(t)) = (v, mission) {
+                    lane.add(t[k], *v);
+                }
+            }
+        }
+    }
     for (signal, values, text, level) in sources {
         // A stream's row without a value is no sample of that signal.
         let keep: Vec<usize> = (0..n)
@@ -360,6 +444,9 @@ pub struct FileLayout {
     pub bytes: u64,
     /// Bytes the chunks unpack to, as their headers declare (what reading them allocates).
     pub unpacked_bytes: u64,
+    /// Where the whole messages end, if before the end of the file: a message there declares more bytes
+    /// than follow it (the file was cut there, or its length is damaged), and nothing from it on is read.
+    pub framed_bytes: Option<u64>,
 }
 
 /// Reads the layout of an `.rrd` file message by message, in its transport form: nothing is unpacked, so
@@ -367,12 +454,13 @@ pub struct FileLayout {
 pub fn layout(path: &Path) -> Result<FileLayout, FileError> {
     use re_protos::log_msg::v1alpha1::log_msg::Msg;
     use rerun::external::re_log_encoding::DecoderTransport;
-    let file = std::fs::File::open(path).map_err(|e| err(path, format!("cannot open: {e}")))?;
-    let bytes = file.metadata().map(|m| m.len()).unwrap_or(0);
+    let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
+    let (file, framed_bytes) = framed(path)?;
     let mut out = FileLayout {
         chunks: 0,
         bytes,
         unpacked_bytes: 0,
+        framed_bytes,
     };
     for msg in DecoderTransport::decode_lazy(std::io::BufReader::new(file)) {
         let msg = msg.map_err(|e| err(path, format!("not a readable Rerun recording: {e}")))?;
@@ -395,7 +483,14 @@ impl Recording {
             let s = self.temporal.get(name).ok_or_else(|| {
                 err(
                     path,
-                    format!("the recording has no `{name}` (is it a pvtol-station flight?)"),
+                    match self.layout.framed_bytes {
+                        Some(n) => format!(
+                            "the recording has no `{name}`: its messages end at byte {n} of {} (a message \
+                             there declares more bytes than follow it: the file is cut or damaged there)",
+                            self.layout.bytes
+                        ),
+                        None => format!("the recording has no `{name}` (is it a pvtol-station flight?)"),
+                    },
                 )
             })?;
             cols.push(s);

@@ -1,9 +1,9 @@
 //! The checks a mission's fields pass as they are compiled: finite numbers, sizes and durations, altitudes,
-//! positions within reach on each axis, angles within a turn, and laps the drone can fly (its tilt and climb
-//! limits), each error at the segment's line with what was expected.
+//! positions within reach on each axis, angles within a turn, and laps and moves the drone can fly (its tilt
+//! and climb limits), each error at the segment's line with what was expected.
 
-use super::Mission;
 use super::spec::HeadingSpec;
+use super::{Mission, Piece, TimedPiece};
 use crate::files::{FileError, Source};
 use crate::params::DroneConfig;
 
@@ -153,6 +153,69 @@ impl Compiler<'_> {
                     crate::text::number(vz_max)
                 ),
             ));
+        }
+        Ok(())
+    }
+
+    /// The segment's moves (`pieces`, what it added to the timeline), each long enough for a drone to cover
+    /// at all: the fastest way over d metres at a steady acceleration a (full ahead half-way, full astern
+    /// the rest) takes `2 sqrt(d / a)`, with a = g tan(euler_angle_max) across and g up or down (falling
+    /// is the fastest descent). A move shorter than that is refused with both figures; one the drone
+    /// follows late (the minimum-jerk profile peaks at 10/sqrt(3) d/T^2) is flown, the controller's bounds
+    /// holding the tilt, and ends held at its point.
+    pub(super) fn moves(&self, pieces: &[TimedPiece]) -> Result<(), FileError> {
+        // What sets a move's duration: a waypoint's transition, a take-off's or a landing's duration.
+        let key = if self.kind == "waypoints" {
+            "transition_s"
+        } else {
+            "duration_s"
+        };
+        let g = self.gravity_mps2;
+        let tilt = self.drone.euler_angle_max;
+        for p in pieces {
+            let Piece::Move { from, to, y } = p.piece else {
+                continue;
+            };
+            let across_m = (to.0 - from.0).hypot(y.1 - y.0);
+            let up_m = (to.1 - from.1).abs();
+            let least = |d: f64, a: f64| 2.0 * (d / a).sqrt();
+            let (across_s, up_s) = (least(across_m, g * tilt.tan()), least(up_m, g));
+            let (need_s, how) = if across_s >= up_s {
+                (
+                    across_s,
+                    format!(
+                        "{} m across at the {} m/s^2 the {} deg of euler_angle_max give",
+                        crate::text::number(across_m),
+                        crate::text::number(g * tilt.tan()),
+                        crate::text::number(tilt.to_degrees())
+                    ),
+                )
+            } else {
+                (
+                    up_s,
+                    format!(
+                        "{} m up or down at gravity's {} m/s^2",
+                        crate::text::number(up_m),
+                        crate::text::number(g)
+                    ),
+                )
+            };
+            if p.duration_s < need_s {
+                return Err(self.err(
+                    Some(key),
+                    format!(
+                        "the move from (x {}, z {}) to (x {}, z {}) takes {} s, but a drone needs at least {} s \
+                         for {how}; expected a {key} of at least {} s",
+                        crate::text::number(from.0),
+                        crate::text::number(from.1),
+                        crate::text::number(to.0),
+                        crate::text::number(to.1),
+                        crate::text::number(p.duration_s),
+                        crate::text::number(need_s),
+                        crate::text::number(need_s),
+                    ),
+                ));
+            }
         }
         Ok(())
     }

@@ -690,6 +690,7 @@ pub(super) fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileEr
             drone: set.drone,
             gravity_mps2: set.params.gravity_mps2,
         };
+        let before = tl.pieces.len();
         match seg {
             SegmentSpec::Hover(s) => hover(&c, &mut tl, s)?,
             SegmentSpec::Waypoints(s) => waypoints(&c, &mut tl, s)?,
@@ -698,6 +699,7 @@ pub(super) fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileEr
             SegmentSpec::Takeoff(s) => takeoff(&c, &mut tl, s)?,
             SegmentSpec::Land(s) => land(&c, &mut tl, s)?,
         }
+        c.moves(&tl.pieces[before..])?;
     }
     let gains_path = spec.gains.as_deref().map(|g| relative_to(&src.path, g));
     if let Some(g) = &gains_path
@@ -747,6 +749,25 @@ pub(super) fn compile(src: &Source, spec: MissionSpec) -> Result<Mission, FileEr
             .then(|| switching(src, spec.switching.as_ref()))
             .transpose()?,
     };
+    if let Some(sw) = &m.switching {
+        // ALIGN's waits count: every leg that turns holds its point for `dwell_s` at least.
+        let legs = m.turning_legs();
+        let least_s = total_s + legs as f64 * sw.dwell_s;
+        if least_s > Mission::MAX_DURATION_S {
+            return Err(src.error(
+                src.locate_key(Some("switching"), "dwell_s"),
+                format!(
+                    "the mission lasts {} s and its {legs} legs that turn each wait at least dwell_s = {} s in \
+                     ALIGN before they move: at least {} s, expected at most {} s (an hour, five batteries of \
+                     12 minutes)",
+                    crate::text::number(total_s),
+                    crate::text::number(sw.dwell_s),
+                    crate::text::number(least_s),
+                    Mission::MAX_DURATION_S
+                ),
+            ));
+        }
+    }
     m.check_drone(&m.drone).map_err(|(key, msg)| {
         src.error(
             src.locate_key(Some("drone"), key),

@@ -564,6 +564,22 @@ impl Mission {
         (self.duration_s() + Self::ALIGN_ALLOWANCE_S * turns as f64).min(Self::MAX_DURATION_S)
     }
 
+    /// The moves of a 3-D mission that begin in ALIGN (longer across than its freeze radius, so that the
+    /// heading turns to the line of sight first): each waits at least `dwell_s` before it moves. None on a
+    /// planar mission.
+    pub fn turning_legs(&self) -> usize {
+        let Some(sw) = &self.switching else { return 0 };
+        self.pieces
+            .iter()
+            .filter(|p| match p.piece {
+                Piece::Move { from, to, y } => {
+                    (to.0 - from.0).hypot(y.1 - y.0) > sw.freeze_radius_m
+                }
+                _ => false,
+            })
+            .count()
+    }
+
     /// The end of the piece (a move, a hold, a lap) that is flown at `t_s`, s since the start: the next point
     /// where a new plan can take over without cutting a piece short. The mission's end after its last piece.
     pub fn piece_end_after(&self, t_s: f64) -> f64 {

@@ -4,6 +4,7 @@
 use rerun::RecordingStream;
 
 use super::TIMELINE;
+use super::digest::Lane;
 use super::schema::{self, Entity};
 use crate::model;
 use crate::record::TickRecord;
@@ -127,6 +128,8 @@ pub struct ScalarColumns {
     /// The link's time of each row, where rows are on both timelines.
     link_ns: Vec<i64>,
     values: Vec<Vec<f64>>,
+    /// Each signal's digest of the rows pushed so far ([`Self::digested`]).
+    lanes: Option<Vec<Lane>>,
 }
 
 impl ScalarColumns {
@@ -140,6 +143,26 @@ impl ScalarColumns {
             timeline: None,
             times_ns: Vec::new(),
             link_ns: Vec::new(),
+            lanes: None,
+        }
+    }
+
+    /// The same columns, each row also digested as it is pushed ([`super::digest`]).
+    pub fn digested(mut self) -> Self {
+        self.lanes = Some(vec![Lane::default(); self.names.len()]);
+        self
+    }
+
+    /// The digest of every signal's rows pushed since the last call (none unless [`Self::digested`]).
+    pub fn take_lanes(&mut self) -> Vec<(&'static str, Lane)> {
+        match &mut self.lanes {
+            Some(lanes) => self
+                .names
+                .iter()
+                .zip(lanes.iter_mut())
+                .map(|(n, l)| (*n, std::mem::take(l)))
+                .collect(),
+            None => Vec::new(),
         }
     }
 
@@ -196,8 +219,12 @@ impl ScalarColumns {
     pub fn push(&mut self, t_ns: i64, values: impl IntoIterator<Item = f64>) {
         self.times_ns.push(t_ns);
         let mut values = values.into_iter();
-        for col in &mut self.values {
-            col.push(values.next().unwrap_or(f64::NAN));
+        for (k, col) in self.values.iter_mut().enumerate() {
+            let v = values.next().unwrap_or(f64::NAN);
+            col.push(v);
+            if let Some(lanes) = &mut self.lanes {
+                lanes[k].add(t_ns, v);
+            }
         }
     }
 

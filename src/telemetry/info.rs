@@ -119,6 +119,10 @@ pub struct FlightInfo {
     /// did): one that says so and lacks it was cut off.
     #[serde(default)]
     pub end_marked: bool,
+    /// Whether the writer ends the recording with its digest, `recording/digest` (false in recordings
+    /// made before it did): one that says so, has its end and lacks it was changed.
+    #[serde(default)]
+    pub digested: bool,
 }
 
 impl FlightInfo {
@@ -138,6 +142,7 @@ impl FlightInfo {
             model,
             profiles: Default::default(),
             end_marked: true,
+            digested: true,
         }
     }
 

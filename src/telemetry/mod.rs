@@ -5,7 +5,7 @@
 //! One job a file: [`schema`] names every entity with its unit; [`columns`] buffers scalars and sends them as
 //! columns; [`blueprint`] lays out the viewer; [`writer`] is the recording of one flight ([`Telemetry`]);
 //! [`recorders`] observe flights through the link and the emulator's truth; [`info`] is what a recording
-//! says about its flight. This file opens the stream.
+//! says about its flight; [`digest`] is its integrity check. This file opens the stream.
 
 use std::path::{Path, PathBuf};
 
@@ -13,6 +13,7 @@ use rerun::RecordingStream;
 
 pub mod blueprint;
 pub mod columns;
+pub mod digest;
 pub mod info;
 pub mod recorders;
 pub mod schema;

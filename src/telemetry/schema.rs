@@ -178,6 +178,9 @@ pub const RECORDING_KIND: &str = "recording/kind";
 /// How the recording ended (static text, written last): [`END_COMPLETE`], or why not. A recording whose
 /// `recording/info` says `end_marked` and that lacks it was cut off (a crash, a kill, a full disk).
 pub const RECORDING_END: &str = "recording/end";
+/// The recording's integrity check (static TOML text, written just before [`RECORDING_END`]): every tick
+/// signal's rows and digest, and the digest of each text a re-flight reads ([`super::digest`]).
+pub const RECORDING_DIGEST: &str = "recording/digest";
 /// `recording/end` of a flight that ran to its end.
 pub const END_COMPLETE: &str = "complete";
 /// `recording/end` of a recording its writer ended without a word on the flight (the window's Stop

@@ -8,6 +8,7 @@ use rerun::RecordingStream;
 
 use super::blueprint::{self, Layout};
 use super::columns::{SCALARS, SPATIAL_SCALARS, ScalarColumns, Stamp, time_columns};
+use super::digest::Digest;
 use super::schema::{self, Entity};
 use super::{DRONE_SIZE_M, TIMELINE, TelemetryError, info, rr};
 use crate::control::Gains;
@@ -133,6 +134,8 @@ pub struct Telemetry {
     pub last_error: Option<String>,
     /// What `recording/end` will say ([`schema::END_ENDED`] unless told otherwise).
     end: Option<String>,
+    /// The digest of the texts and of the ticks sent so far (the buffers' own lanes hold the rest).
+    digest: Digest,
 }
 
 impl Telemetry {
@@ -170,11 +173,12 @@ impl Telemetry {
         blueprint::send(&rec, layout, mission.switching.is_some())?;
         // The 3-D signals: a 3-D mission's, and every flight's through the link (y and psi measured).
         let spatial = mission.switching.is_some() || layout != Layout::Ideal;
-        rec.log_static(
-            schema::RECORDING_INFO,
-            &rerun::TextDocument::new(info.to_toml().map_err(TelemetryError::Rerun)?),
-        )
-        .map_err(rr)?;
+        let info_text = info.to_toml().map_err(TelemetryError::Rerun)?;
+        let mut digest = Digest::default();
+        digest.add_text(schema::RECORDING_INFO, &info_text);
+        digest.add_text(schema::MISSION_TEXT, &mission.source);
+        rec.log_static(schema::RECORDING_INFO, &rerun::TextDocument::new(info_text))
+            .map_err(rr)?;
         rec.log_static(
             schema::MISSION_TEXT,
             &rerun::TextDocument::new(mission.source.clone()),
@@ -258,7 +262,9 @@ impl Telemetry {
                     .map(|(e, _)| e.path)
                     .chain([schema::ENERGY_ENERGY_WH.path]),
             )
-            .into_stream(schema::TICKS),
+            .into_stream(schema::TICKS)
+            .digested(),
+            digest,
             spatial,
             three_d: mission.switching.is_some(),
             energy_j: 0.0,
@@ -495,8 +501,10 @@ impl Telemetry {
     ) {
         if !self.extra.names().iter().eq(extra.iter().map(|(n, _)| n)) {
             self.flush_columns();
-            self.extra =
-                ScalarColumns::new(extra.iter().map(|(n, _)| *n)).into_stream(schema::TICKS);
+            self.take_lanes();
+            self.extra = ScalarColumns::new(extra.iter().map(|(n, _)| *n))
+                .into_stream(schema::TICKS)
+                .digested();
         }
         let link_ns = link.map(|l| l.as_nanos() as i64);
         match link_ns {
@@ -858,10 +866,25 @@ impl Telemetry {
     }
 }
 
+impl Telemetry {
+    /// Moves the buffers' digests of the rows pushed so far into the recording's.
+    fn take_lanes(&mut self) {
+        for (name, lane) in self
+            .scalars
+            .take_lanes()
+            .into_iter()
+            .chain(self.extra.take_lanes())
+        {
+            self.digest.lane(name).merge(lane);
+        }
+    }
+}
+
 impl FlightObserver for Telemetry {
     fn tick(&mut self, r: &TickRecord) {
         if !self.extra.names().is_empty() {
             self.flush_columns();
+            self.take_lanes();
             self.extra = ScalarColumns::default();
         }
         self.push_tick(r, None);
@@ -877,6 +900,12 @@ impl FlightObserver for Telemetry {
 
     fn finish(&mut self) {
         self.flush_columns();
+        self.take_lanes();
+        let r = self.rec.log_static(
+            schema::RECORDING_DIGEST,
+            &rerun::TextDocument::new(self.digest.to_toml()),
+        );
+        self.note(r);
         // Last, so that a recording that has it holds everything before it.
         let end = self.end.take().unwrap_or_else(|| schema::END_ENDED.into());
         let r = self

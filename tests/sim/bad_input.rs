@@ -107,6 +107,11 @@ fn cases() -> Vec<(&'static str, String, &'static str, Vec<&'static str>)> {
         ("orbit_heading.toml", ORBIT.to_owned() + "heading = -1e9\n", "fly", vec!["orbit_heading.toml:", "expected \"tangent\" or an angle from -360 to 360 deg, got -1.000e9"]),
         ("waypoint_heading.toml", "[[segment]]\nkind = \"waypoints\"\npoints = [{ x = 0, z = 1, hold_s = 1, heading = 1e308 }]\n".into(), "fly", vec!["waypoint_heading.toml:3:", "points[0].heading", "expected \"los\" or an angle from -360 to 360 deg, got 1.000e308"]),
         ("waypoint_heading_word.toml", "[[segment]]\nkind = \"waypoints\"\npoints = [{ x = 0, z = 1, hold_s = 1, heading = \"north\" }]\n".into(), "fly", vec!["waypoint_heading_word.toml:3:", "got \"north\""]),
+        // Moves as the laps: a waypoint's transition within the drone's tilt and climb, and a 3-D mission's
+        // turns counted in its length (each leg that turns holds dwell_s in ALIGN).
+        ("move_too_fast.toml", "[[segment]]\nkind = \"waypoints\"\ntransition_s = 0.5\npoints = [{ x = 0, z = 1, hold_s = 1 }, { x = 10, z = 1, hold_s = 1 }]\n".into(), "fly", vec!["move_too_fast.toml:", "segment 1 (waypoints) transition_s", "the move from (x 0, z 1) to (x 10, z 1) takes 0.5 s, but a drone needs at least 4.38 s for 10 m across at the 2.085 m/s^2 the 12 deg of euler_angle_max give", "expected a transition_s of at least 4.38 s"]),
+        ("move_falls.toml", "[[segment]]\nkind = \"takeoff\"\naltitude_m = 3\nduration_s = 2\n[[segment]]\nkind = \"land\"\nduration_s = 0.5\n".into(), "fly", vec!["move_falls.toml:7:1", "segment 2 (land) duration_s", "the move from (x 0, z 3) to (x 0, z 0) takes 0.5 s, but a drone needs at least 1.106 s for 3 m up or down at gravity's 9.81 m/s^2"]),
+        ("many_turns.toml", format!("[switching]\ndwell_s = 2.0\n[[segment]]\nkind = \"waypoints\"\ntransition_s = 2\npoints = [{}]\n", (0..1000).map(|k| format!("{{ x = {}, y = {}, z = 1, hold_s = 0.01 }}", [0.0, 0.4, 0.4, 0.0][k % 4], [0.0, 0.0, 0.4, 0.4][k % 4])).collect::<Vec<_>>().join(", ")), "fly", vec!["many_turns.toml:2:1", "its 999 legs that turn each wait at least dwell_s = 2 s in ALIGN", "at least 4008 s, expected at most 3600 s"]),
         ("not_utf8.toml", String::from_utf8_lossy(b"name = \"a\"\n").into_owned() + "\u{0}", "fly", vec!["not_utf8.toml"]),
     ]
 }

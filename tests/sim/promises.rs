@@ -457,6 +457,8 @@ fn check_refuses_a_recording_cut_off_stopped_or_carrying_bad_gains() {
     )
     .to_toml()
     .unwrap();
+    // Crafted without a digest, as recordings made before digests were.
+    let info = info.replace("digested = true\n", "");
     let k1 = info.find("k1 = ").unwrap();
     let mut nan_info = info.clone();
     nan_info.replace_range(k1..k1 + info[k1..].find('\n').unwrap(), "k1 = nan");
@@ -579,6 +581,70 @@ fn the_editor_writes_a_name_with_control_characters_as_toml_reads_it_back() {
     std::fs::write(&path, &text).unwrap();
     let back = MissionDraft::load(&path).unwrap_or_else(|e| panic!("{e}\n{text}"));
     assert_eq!(back.name, draft.name);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_changed_recording_is_refused_by_every_reader_or_its_figures_are_unchanged() {
+    // Eight bytes inverted at 48 places in turn: each copy is refused with the file named (damaged frames,
+    // a chunk that does not decode, values that do not match the digest written at the end), or reads back
+    // with exactly the figures of the original (the bytes were in the drawing: trail, transforms, layout).
+    let dir = scratch("promises-digest");
+    bin()
+        .current_dir(&dir)
+        .args(["fly", "hover", "--save", "whole.rrd"])
+        .run_ok();
+    let (code, original, err) = run_in(&dir, &["check", "whole.rrd", "--json"]);
+    assert_eq!(code, Some(0), "{err}");
+    let bytes = std::fs::read(dir.join("whole.rrd")).unwrap();
+    let mut by_digest = None;
+    let (mut refusals, mut unchanged) = (0, 0);
+    for k in 0..48 {
+        let mut copy = bytes.clone();
+        let at = bytes.len() * (2 * k + 1) / 96;
+        copy[at..at + 8].iter_mut().for_each(|b| *b = !*b);
+        let name = format!("changed-{k}.rrd");
+        std::fs::write(dir.join(&name), &copy).unwrap();
+        let (code, out, err) = run_in(&dir, &["check", &name, "--json"]);
+        assert!(!err.contains("panicked"), "byte {at}: {err}");
+        if code == Some(0) {
+            assert_eq!(out, original, "byte {at}: read back with other figures");
+            unchanged += 1;
+            continue;
+        }
+        assert_eq!(code, Some(2), "byte {at}: {err}");
+        assert!(
+            err.contains(&format!("error: {name}: ")),
+            "byte {at}: {err}"
+        );
+        refusals += 1;
+        if err.contains("changed after it was written") {
+            by_digest.get_or_insert(name);
+        }
+    }
+    assert!(
+        refusals > 0 && unchanged > 0,
+        "{refusals} refused, {unchanged} unchanged"
+    );
+    // One whose chunks decode but whose values differ from what was written: every reader refuses it,
+    // naming a signal, and nothing is exported.
+    let name = by_digest.expect("no change in 48 found by the digest");
+    for args in [
+        vec!["check", &name],
+        vec!["check", &name, "--refly"],
+        vec!["export", &name, "--csv", "out-csv"],
+        vec!["export", &name, "--parquet", "out-pq"],
+    ] {
+        refused(
+            &dir,
+            &args,
+            &[
+                &format!("{name}: changed after it was written"),
+                ": values or times changed",
+            ],
+        );
+    }
+    assert!(!dir.join("out-csv").exists() && !dir.join("out-pq").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -397,6 +397,19 @@ fn recordings_lacking_a_part_are_refused_by_name() {
     );
     assert!(mission.contains("name = \"hover\""), "{mission}");
 
+    // A recording that says it carries a digest and has its end, but lacks the digest, is not read at all.
+    assert!(info.contains("digested = true"), "{info}");
+    partial_recording(&dir.join("undigested.rrd"), Some(&info), Some(&mission));
+    let out = run(&dir, &["check", "undigested.rrd"]);
+    let (_, stderr) = text(&out);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("undigested.rrd: changed after it was written")
+            && stderr.contains("recording/digest is missing"),
+        "{stderr}"
+    );
+    // The other parts as a recording made before digests has them.
+    let info = info.replace("digested = true\n", "");
     let layout = pvtol_station::telemetry::info::LAYOUT;
     let newer = info.replace(&format!("layout = {layout}"), "layout = 99");
     let newer_msg = format!("layout 99 is newer than this program's ({layout})");
