@@ -218,22 +218,33 @@ fn framed(path: &Path) -> Result<(std::io::Take<std::fs::File>, Option<u64>), Fi
 /// Within an entity and timeline, rows are put in time order and one row is kept per instant (the last
 /// written, as a query of the store returns it).
 fn read_chunks(path: &Path) -> Result<Recording, FileError> {
-    use rerun::external::re_log_encoding::DecoderApp;
-    use rerun::external::re_log_types::LogMsg;
+    use re_protos::common::v1alpha1::StoreKind;
+    use re_protos::log_msg::v1alpha1::log_msg::Msg;
+    use rerun::external::re_log_encoding::{DecoderTransport, ToApplication};
     use rerun::log::Chunk;
     let (file, _) = framed(path)?;
     let mut recording = None;
     let mut rows = AllRows::default();
-    for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
-        let msg = msg.map_err(|e| err(path, format!("not a readable Rerun recording: {e}")))?;
-        let LogMsg::ArrowMsg(store, arrow) = msg else {
+    let unreadable =
+        |e: &dyn std::fmt::Display| err(path, format!("not a readable Rerun recording: {e}"));
+    // In the transport form, so that each chunk's Arrow frames are checked before Arrow reads them
+    // ([`framing::check_arrow_msg`]): a damaged length there would make it allocate without bound.
+    for (k, msg) in DecoderTransport::decode_lazy(std::io::BufReader::new(file)).enumerate() {
+        let msg = msg.map_err(|e| unreadable(&e))?;
+        let Msg::ArrowMsg(a) = msg else {
             continue;
         };
-        if !store.is_recording() || recording.get_or_insert_with(|| store.clone()) != &store {
+        let Some(store) = a.store_id.as_ref() else {
+            continue;
+        };
+        if store.kind != StoreKind::Recording as i32
+            || recording.get_or_insert_with(|| store.clone()) != store
+        {
             continue;
         }
-        let chunk = Chunk::from_arrow_msg(&arrow)
-            .map_err(|e| err(path, format!("not a readable Rerun recording: {e}")))?;
+        framing::check_arrow_msg(&a).map_err(|e| unreadable(&format!("message {}: {e}", k + 1)))?;
+        let arrow = a.to_application(()).map_err(|e| unreadable(&e))?;
+        let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| unreadable(&e))?;
         add_chunk(&chunk, &mut rows).map_err(|m| {
             let entity = chunk.entity_path().to_string();
             err(path, format!("{}: {m}", entity.trim_start_matches('/')))

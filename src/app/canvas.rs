@@ -178,6 +178,12 @@ pub struct XzCanvas {
     /// The rectangle it last drew in (tests use it to place clicks).
     pub rect: Option<Rect>,
     grab: Grab,
+    /// Whether a drone in the air can be sent to a point (the window sets it each frame).
+    pub can_go_here: bool,
+    /// Where the last right-click was, in the world (x, y, z), while its menu is open.
+    go_here_menu: Option<(f64, f64, f64)>,
+    /// A point the operator confirmed in the menu, for the window to send (taken once).
+    pub go_here: Option<(f64, f64, f64)>,
 }
 
 /// A waypoint grabbed by a drag, in a view that draws the draft's waypoints (the side view, the top view).
@@ -241,16 +247,19 @@ impl XzCanvas {
         history: &History,
         drone: Option<Drawn>,
     ) {
+        let three_d = preview.is_some_and(|m| m.switching.is_some());
+        // A 3-D mission's side view shares the width with the top view: taller for its width, so that its
+        // points' labels do not crowd (170 px tall at 1280 x 800 before).
+        let aspect = if three_d { 0.62 } else { 0.42 };
         let size = Vec2::new(
             ui.available_width(),
-            (ui.available_width() * 0.42)
+            (ui.available_width() * aspect)
                 .min(ui.available_height())
                 .max(120.0),
         );
         let (response, painter) = ui.allocate_painter(size, Sense::click_and_drag());
         let rect = response.rect;
         self.rect = Some(rect);
-        let three_d = preview.is_some_and(|m| m.switching.is_some());
         self.plane = if three_d {
             Plane::of_leg(editor, preview)
         } else {
@@ -273,6 +282,54 @@ impl XzCanvas {
         }
         draw_flown(&painter, v, plane, rect, editor, history, drone);
         self.interact(ui, &response, editor, three_d);
+        self.go_here_menu(&response, drone, three_d);
+    }
+
+    /// A right-click in flight opens a menu naming the point under it; its button, the operator's
+    /// confirmation, hands the point to the window ([`Self::go_here`]). In the XZ plane the drone keeps its
+    /// y; in a leg's plane the point is on that plane. Altitudes to the decimetre, positions to the
+    /// centimetre.
+    fn go_here_menu(&mut self, response: &egui::Response, drone: Option<Drawn>, three_d: bool) {
+        if !self.can_go_here {
+            self.go_here_menu = None;
+            return;
+        }
+        if response.secondary_clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let (across, z) = self.view.to_world(response.rect, pos);
+            let (x, y) = if three_d {
+                self.plane.xy(across)
+            } else {
+                (across, drone.map_or(0.0, |d| d.y))
+            };
+            // `+ 0.0`: a drone's y of -0.001 m reads 0.00, not -0.00.
+            self.go_here_menu = Some((
+                round_cm(x) + 0.0,
+                round_cm(y) + 0.0,
+                (z * 10.0).round() / 10.0 + 0.0,
+            ));
+        }
+        let Some((x, y, z)) = self.go_here_menu else {
+            return;
+        };
+        response.context_menu(|ui| {
+            ui.label(format!("x {x:.2} m, y {y:.2} m, z {z:.1} m"));
+            if ui
+                .button("Go here")
+                .on_hover_text(
+                    "The drone flies there from where it is, by a smooth move under the controller, and \
+                     holds it; the mission flown is replaced",
+                )
+                .clicked()
+            {
+                self.go_here = Some((x, y, z));
+                ui.close();
+            }
+            if ui.button("Cancel").clicked() {
+                ui.close();
+            }
+        });
     }
 
     /// Clicks and drags: a drag grabs the waypoint under the point where the button went down and moves it
@@ -321,7 +378,7 @@ impl XzCanvas {
 }
 
 /// To the centimetre (a point placed on a leg's line keeps it within a centimetre).
-fn round_cm(v: f64) -> f64 {
+pub(crate) fn round_cm(v: f64) -> f64 {
     (v * 100.0).round() / 100.0
 }
 

@@ -78,6 +78,15 @@ pub enum Command {
     },
     /// Drop the link (refused while the drone is airborne).
     Disconnect,
+    /// Send the drone in the air to a point ("go here", confirmed by the operator): x, y, z in m.
+    GoHere {
+        /// x, m.
+        x: f64,
+        /// y, m.
+        y: f64,
+        /// Altitude, m.
+        z: f64,
+    },
     /// An operator action.
     Act(Action),
     /// The operator's manual command (None: every key released); the first takes the drone by hand.
@@ -175,6 +184,8 @@ pub struct Snapshot {
     pub vehicle: PhysicalParams,
     /// The queued mission's name and when it takes over (mission clock, s).
     pub queued: Option<(String, f64)>,
+    /// Who landed the drone, if it landed in flight without the station asking (the state bits' words).
+    pub landed_by: Option<&'static str>,
 }
 
 /// The window's end of the loop.
@@ -309,33 +320,47 @@ impl Observer {
     fn note(&mut self, now: Duration, level: Level, text: String) {
         let t = self.clock.at(now);
         for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.event(t.as_nanos() as i64, level, &text);
+            tel.event_at(Self::both(t), level, &text);
         }
         self.events.push((t.as_secs_f64(), level, text));
     }
 }
 
+impl Observer {
+    /// The session clock's `t` on both timelines: `time` (the ticks, what `check` measures) and `link_time`
+    /// (the whole flight, from the first packet to the landing, as `fly --drone` records it).
+    fn both(t: Duration) -> telemetry::Stamp {
+        telemetry::Stamp {
+            time_ns: Some(t.as_nanos() as i64),
+            link_ns: Some(t.as_nanos() as i64),
+        }
+    }
+}
+
+// The window records a whole flight as a flight through the link is recorded, on the session clock: the
+// packets (pose included) and commands on `link_time`, the control ticks on it and on `time`.
 impl DroneObserver for Observer {
     fn sample(&mut self, s: &crate::link::flight::LinkSample) {
-        let t_ns = self.clock.at(s.at).as_nanos() as i64;
+        let at = self.clock.at(s.at);
         for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.sample(Some(t_ns), s);
+            tel.sample(None, &crate::link::flight::LinkSample { at, ..*s });
         }
     }
 
     fn sent(&mut self, now: Duration, t: &crate::link::client::Transmit) {
-        let t_ns = self.clock.at(now).as_nanos() as i64;
+        let at = self.clock.at(now);
         for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.sent(Some(t_ns), now, t);
+            tel.sent(None, at, t);
         }
     }
 
     fn tick(&mut self, t: &DroneTick) {
         let extra = telemetry::drone_extras(t);
         let mut record = t.record;
-        record.t_ns = self.clock.at(t.at).as_nanos() as i64;
+        let at = self.clock.at(t.at);
+        record.t_ns = at.as_nanos() as i64;
         for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.tick_with(&record, &extra);
+            tel.tick_linked(&record, &extra, Some(at));
         }
         self.last_tick = Some(*t);
     }
@@ -354,9 +379,9 @@ impl DroneObserver for Observer {
             _ => None,
         };
         if let Some((on, input)) = manual {
-            let t_ns = self.clock.at(now).as_nanos() as i64;
+            let stamp = Self::both(self.clock.at(now));
             for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-                tel.manual(t_ns, on, input);
+                tel.manual(stamp, on, input);
             }
         }
         self.note(now, event.level(), event.to_string());
@@ -701,6 +726,15 @@ impl Loop {
                 }
                 None => self.error = Some("manual: not connected".into()),
             },
+            Command::GoHere { x, y, z } => match &mut self.drone {
+                Some(d) => {
+                    let now = d.now();
+                    if let Err(why) = d.flight_mut().go_here(now, x, y, z) {
+                        self.error = Some(why);
+                    }
+                }
+                None => self.error = Some("go here: not connected".into()),
+            },
             Command::Act(a) => match &mut self.drone {
                 Some(d) => {
                     let now = d.now();
@@ -722,18 +756,19 @@ impl Loop {
                     .into_iter()
                     .flatten()
                 {
-                    crate::record::FlightObserver::gains_changed(
-                        t,
-                        at.as_nanos() as i64,
-                        &gains,
-                        &why,
-                        level,
-                    );
+                    t.gains_changed_at(Observer::both(at), &gains, &why, level);
                 }
                 // The same line in the window's log (the recording has it as a gains change, above).
-                self.obs
-                    .events
-                    .push((at.as_secs_f64(), level, format!("gains: {why}")));
+                // With the values: a line that says what was set, not only why.
+                let values: Vec<String> = gains
+                    .iter()
+                    .map(|(l, i, v)| format!("K{l}{i} {}", crate::text::number(v)))
+                    .collect();
+                self.obs.events.push((
+                    at.as_secs_f64(),
+                    level,
+                    format!("gains: {why}: {}", values.join(", ")),
+                ));
             }
             Command::SetMission(m) => match &mut self.drone {
                 Some(d) => match d.flight_mut().set_mission(&m) {
@@ -842,6 +877,10 @@ impl Loop {
             mission: self.flown.clone(),
             vehicle: flight.mission().params,
             queued: flight.queued().map(|(n, t)| (n.to_owned(), t)),
+            landed_by: match flight.error() {
+                Some(crate::link::events::FlightError::LandedElsewhere { by }) => Some(by),
+                _ => None,
+            },
         }
     }
 
@@ -881,6 +920,7 @@ impl Loop {
                     mission: self.flown.clone(),
                     vehicle: self.mission.params,
                     queued: None,
+                    landed_by: None,
                 });
                 s.connection = None;
                 s.can_disconnect = Err("not connected");

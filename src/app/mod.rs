@@ -20,8 +20,8 @@ use self::canvas::XzCanvas;
 use self::flight_loop::{Command, FlightHandle, LoopConfig, Snapshot};
 use self::mission_editor::MissionDraft;
 use self::panels::{
-    ControlsPanel, GainsPanel, History, LinkPanel, LogPanel, MissionPanel, PlotsPanel,
-    RecordingPanel, SHORTCUTS, Shared,
+    ControlsPanel, GainsPanel, History, InstrumentsPanel, LinkPanel, LogPanel, MissionPanel,
+    PlotsPanel, RecordingPanel, SHORTCUTS, Shared,
 };
 use crate::control::Gains;
 use crate::link::flight::Action;
@@ -102,6 +102,8 @@ pub struct App {
     pub controls: ControlsPanel,
     /// Gains panel.
     pub gains: GainsPanel,
+    /// The instruments (numbers, attitude, heading).
+    pub instruments: InstrumentsPanel,
     /// Mission editor.
     pub mission: MissionPanel,
     /// The XZ canvas.
@@ -181,6 +183,7 @@ impl App {
             link,
             controls: ControlsPanel::default(),
             gains: GainsPanel::new(cfg.gains, cfg.gains_path.as_deref()),
+            instruments: InstrumentsPanel::default(),
             mission: MissionPanel::new(draft, cfg.mission_path.display().to_string()),
             canvas: XzCanvas::default(),
             top_view: top_view::TopView::default(),
@@ -406,17 +409,32 @@ impl App {
         egui::Panel::right("right")
             .default_size(330.0)
             .show(ui, |ui| {
+                // The instruments above the scroll: always in view, at a fixed height.
+                self.instruments.ui(ui, &sh);
+                ui.separator();
                 egui::ScrollArea::vertical()
                     .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
                     .show(ui, |ui| self.gains.ui(ui, &sh));
             });
         egui::Panel::bottom("events")
             .resizable(true)
-            .default_size(140.0)
+            // Eight lines at the start (the operator resizes it by its top edge).
+            .default_size(170.0)
             .min_size(70.0)
             .show(ui, |ui| self.log.ui(ui));
         egui::CentralPanel::default().show(ui, |ui| {
             self.mission.validate();
+            // Go here: for a drone in the air under the station (the flight refuses anything else too).
+            self.canvas.can_go_here = snap.is_some_and(|s| {
+                use crate::link::flight::Phase;
+                s.connection.is_some()
+                    && !s.manual
+                    && !s.drone_emergency
+                    && matches!(
+                        s.phase,
+                        Phase::Holding | Phase::Mission(_) | Phase::Paused(..)
+                    )
+            });
             let drone = snap
                 .filter(|s| s.connection.is_some())
                 .map(|s| canvas::Drawn {
@@ -470,12 +488,17 @@ impl App {
                 );
             }
             ui.columns(2, |cols| {
-                egui::ScrollArea::vertical()
+                // Both ways: a row wider than its column (a 3-D waypoint's x, y, z, hold and buttons at
+                // 1280 px) scrolls inside it instead of drawing over the plots beside it.
+                egui::ScrollArea::both()
                     .id_salt("mission")
                     .show(&mut cols[0], |ui| self.mission.ui(ui, &sh));
                 self.plots.ui(&mut cols[1], &self.history);
             });
         });
+        if let Some((x, y, z)) = self.canvas.go_here.take() {
+            sh.send(Command::GoHere { x, y, z });
+        }
         self.frames.add(started.elapsed().as_secs_f64() * 1e3);
         ui.ctx()
             .request_repaint_after(std::time::Duration::from_millis(20));

@@ -138,8 +138,13 @@ impl TopView {
             .grab
             .drag(ui, response, &self.waypoints_on_screen, editor)
         {
+            // To the centimetre, as the side view places points: the file gets 3.0, not 2.9999998.
             let p = t.value_from_position(pos);
-            editor.move_xy(i, p.x, p.y);
+            editor.move_xy(
+                i,
+                super::canvas::round_cm(p.x),
+                super::canvas::round_cm(p.y),
+            );
         }
         if response.clicked()
             && let Some(pos) = response.interact_pointer_pos()

@@ -148,12 +148,6 @@ impl Estimator {
         self.t.is_some()
     }
 
-    /// Sets the dead-reckoning origin: x (and y) are measured from here on.
-    pub fn zero_horizontal(&mut self) {
-        self.x = 0.0;
-        self.y = 0.0;
-    }
-
     /// The state `[x z theta xdot zdot thetadot]` extrapolated to `now`.
     pub fn state(&self, now: Duration) -> State {
         let dt = self

@@ -318,6 +318,15 @@ pub enum FlightEvent {
     },
     /// The queued mission was dropped.
     QueuedCancelled,
+    /// The operator sent the drone to a point ("go here"): the mission flown is now a hold there.
+    GoHere {
+        /// The point, m.
+        x: f64,
+        /// Its y, m.
+        y: f64,
+        /// Its altitude, m.
+        z: f64,
+    },
     /// The queued mission took over at the end of a piece; the drone hovers.
     QueuedTookOver {
         /// Its name.
@@ -499,6 +508,7 @@ impl FlightEvent {
             HoverCommanded => "hover_commanded",
             MissionQueued { .. } => "mission_queued",
             QueuedCancelled => "queued_cancelled",
+            GoHere { .. } => "go_here",
             QueuedTookOver { .. } => "queued_took_over",
             LandingCommanded => "landing_commanded",
             Landed => "landed",
@@ -622,6 +632,10 @@ impl fmt::Display for FlightEvent {
                 "mission \"{name}\" queued: it replaces this one at t = {at_s:.1} s (the end of the current piece), then the drone hovers"
             ),
             QueuedCancelled => f.write_str("queued mission cancelled"),
+            GoHere { x, y, z } => write!(
+                f,
+                "go here: to x {x:.2} m, y {y:.2} m, z {z:.2} m, by a smooth move from where the drone is, then hold"
+            ),
             QueuedTookOver { name, at_s } => write!(
                 f,
                 "end of the piece at t = {at_s:.1} s: mission \"{name}\" loaded, hovering; start it when ready"

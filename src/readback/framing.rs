@@ -65,6 +65,72 @@ pub fn framed_len(file: &mut (impl Read + Seek), size: u64) -> std::io::Result<u
     }
 }
 
+/// Checks one chunk's Arrow IPC stream (its payload unpacked) before Arrow reads it: every frame's metadata
+/// (a verified flatbuffer) and the body it declares within the payload. Arrow sets aside a declared body
+/// before reading it, so a damaged body length would otherwise end the process.
+pub fn check_arrow_msg(a: &re_protos::log_msg::v1alpha1::ArrowMsg) -> Result<(), String> {
+    use re_protos::common::v1alpha1::Compression;
+    use rerun::external::re_log_encoding::external::lz4_flex;
+    let unpacked;
+    let data: &[u8] = match a.compression() {
+        Compression::Lz4 => {
+            // The size was bounded with the file's (`readback::layout`) before any chunk was read.
+            let mut out = vec![0u8; a.uncompressed_size as usize];
+            let n = lz4_flex::block::decompress_into(&a.payload, &mut out)
+                .map_err(|e| format!("its LZ4 block does not unpack: {e}"))?;
+            out.truncate(n);
+            unpacked = out;
+            &unpacked
+        }
+        _ => &a.payload,
+    };
+    check_arrow_ipc(data)
+}
+
+/// Walks an Arrow IPC stream's frames: `[0xFFFFFFFF] [metadata length] [metadata] [body]` (the marker absent
+/// in the format before Arrow 0.15), ending at a zero length or the end of the bytes.
+pub fn check_arrow_ipc(data: &[u8]) -> Result<(), String> {
+    let mut pos = 0usize;
+    let word = |at: usize| -> Option<u32> {
+        data.get(at..at + 4)
+            .map(|b| u32::from_le_bytes(b.try_into().expect("4 bytes")))
+    };
+    while let Some(first) = word(pos) {
+        pos += 4;
+        let len = if first == 0xFFFF_FFFF {
+            let Some(l) = word(pos) else {
+                return Err("an Arrow frame is cut after its marker".into());
+            };
+            pos += 4;
+            l
+        } else {
+            first
+        };
+        if len == 0 {
+            return Ok(());
+        }
+        let len = len as usize;
+        let Some(meta) = data.get(pos..pos.saturating_add(len)) else {
+            return Err(format!(
+                "an Arrow frame declares {len} bytes of metadata where {} remain",
+                data.len() - pos
+            ));
+        };
+        let message = rerun::external::arrow::ipc::root_as_message(meta)
+            .map_err(|e| format!("an Arrow frame's metadata is damaged: {e}"))?;
+        pos += len;
+        let body = message.bodyLength();
+        let left = data.len() - pos;
+        if body < 0 || body as u64 > left as u64 {
+            return Err(format!(
+                "an Arrow frame declares a body of {body} bytes where {left} remain"
+            ));
+        }
+        pos += body as usize;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

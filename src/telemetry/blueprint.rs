@@ -84,7 +84,7 @@ pub enum Layout {
     Ideal,
     /// A flight through the link (the emulator or a drone), on the link's timeline.
     Drone,
-    /// The window's flights: a drone's views, on the session clock (`time`).
+    /// The window's flights: a drone's views, the whole flight on `link_time` (the window's session clock).
     Window,
 }
 
@@ -194,7 +194,7 @@ pub fn blueprint(layout: Layout, three_d: bool) -> (Blueprint, Vec<rerun::Entity
         TextLogView::new("events").with_contents([EVENTS])
     };
     right.push(ContainerLike::from(log));
-    let timeline = if layout == Layout::Drone {
+    let timeline = if layout != Layout::Ideal {
         LINK_TIMELINE
     } else {
         TIMELINE

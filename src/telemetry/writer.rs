@@ -696,11 +696,11 @@ impl Telemetry {
         }
     }
 
-    /// Manual control at `t_ns`: the mode (`control/mode`) and the operator's command as the PCMD values
+    /// Manual control at `stamp`: the mode (`control/mode`) and the operator's command as the PCMD values
     /// sent (`inputs/*`), recorded as they change.
-    pub fn manual(&mut self, t_ns: i64, manual: bool, input: [f64; 4]) {
+    pub fn manual(&mut self, stamp: Stamp, manual: bool, input: [f64; 4]) {
         self.flush_columns();
-        self.set_stamp(Stamp::time(t_ns));
+        self.set_stamp(stamp);
         let r = self.rec.log(
             schema::CONTROL_MODE.path,
             &rerun::Scalars::single(if manual { 1.0 } else { 0.0 }),

@@ -53,11 +53,17 @@ pub fn harness(app: App) -> Harness<'static, App> {
 pub fn click_in_view(h: &mut Harness<'_, App>, label: &str) {
     use egui_kittest::kittest::Queryable;
     h.get_by_label(label).scroll_to_me();
-    h.step();
-    h.step();
+    settle(h);
     h.get_by_label(label).click();
     h.step();
     h.step();
+}
+
+/// Steps the window through half a second of frames: a scroll egui animates has ended.
+pub fn settle(h: &mut Harness<'_, App>) {
+    for _ in 0..30 {
+        h.step();
+    }
 }
 
 /// Types `text` into the field labelled `label` and presses Enter.

@@ -540,7 +540,7 @@ fn validation_errors_show_next_to_the_field_they_concern_and_undo_clears_them() 
     assert_eq!(h.state().mission.editor.draft.waypoints[2].x, f64::INFINITY);
     assert!(
         h.query_by_label_contains(
-            "#3: segment 1 (waypoints) points[2].x: expected a finite |x| <= 100 m, got inf"
+            "waypoint #3: segment 1 (waypoints) points[2].x: expected a finite |x| <= 100 m, got inf"
         )
         .is_some(),
         "{:?}",
@@ -562,13 +562,43 @@ fn validation_errors_show_next_to_the_field_they_concern_and_undo_clears_them() 
         "{:?}",
         kept.waypoints
     );
-    // "Use this mission" on it: refused with the file's line.
+    // "Use this mission" on it: refused, naming the draft's row (not a line of the generated TOML).
     h.get_by_label("Use this mission").click();
     h.step();
-    assert!(h.state().mission.error.is_some(), "refused");
-    h.get_by_label("Undo").click();
+    let refused = h.state().mission.error.clone().unwrap_or_default();
+    assert!(
+        refused.starts_with("not sent: waypoint #3: ") && !refused.contains(".toml:"),
+        "{refused}"
+    );
+    // Typed key by key into the invalid field, 1.5 stays 1.5: the first key makes the draft valid and the
+    // error goes, but nothing moves and the field keeps its focus.
+    let before = h.get_all_by_label("x").nth(2).unwrap().rect();
+    h.get_all_by_label("x").nth(2).unwrap().click();
+    h.step();
+    for key in ["1", ".", "5"] {
+        h.get_all_by_label("x").nth(2).unwrap().type_text(key);
+        h.step();
+        h.step();
+    }
+    h.key_press(egui::Key::Enter);
     h.step();
     h.step();
+    assert_eq!(h.state().mission.editor.draft.waypoints[2].x, 1.5);
+    assert_eq!(
+        h.get_all_by_label("x").nth(2).unwrap().rect(),
+        before,
+        "the row did not move"
+    );
+    assert!(h.state().mission.check.is_ok());
+    // Undo walks back through the edits to the shipped x.
+    for _ in 0..6 {
+        if h.state().mission.editor.draft.waypoints[2].x == -2.0 {
+            break;
+        }
+        h.get_by_label("Undo").click();
+        h.step();
+        h.step();
+    }
     assert_eq!(h.state().mission.editor.draft.waypoints[2].x, -2.0);
     assert!(h.state().mission.check.is_ok());
     assert_eq!(
@@ -608,24 +638,22 @@ fn saving_over_a_file_not_loaded_here_asks_first_and_the_loaded_one_is_edited_in
     std::fs::write(&gains, "# keep me\n").unwrap();
     h.state_mut().gains.path = gains.display().to_string();
     h.step();
-    h.get_by_label("Save gains").click();
-    h.step();
+    crate::ui::click_in_view(&mut h, "Save gains");
+    // The question opens under the button, at the foot of the panel: it is scrolled into view.
+    crate::ui::settle(&mut h);
     assert!(
         h.query_by_label_contains("mine.toml exists and was not loaded here. Replace it?")
             .is_some()
     );
-    h.get_by_label("Keep it").click();
-    h.step();
+    crate::ui::click_in_view(&mut h, "Keep it");
     h.step();
     assert_eq!(std::fs::read_to_string(&gains).unwrap(), "# keep me\n");
     assert!(
         h.query_by_label("Keep it").is_none(),
         "the question is gone"
     );
-    h.get_by_label("Save gains").click();
-    h.step();
-    h.get_by_label("Replace it").click();
-    h.step();
+    crate::ui::click_in_view(&mut h, "Save gains");
+    crate::ui::click_in_view(&mut h, "Replace it");
     let saved = pvtol_station::control::Gains::load(&gains).unwrap();
     assert_eq!(
         saved,
@@ -633,8 +661,7 @@ fn saving_over_a_file_not_loaded_here_asks_first_and_the_loaded_one_is_edited_in
         "the file holds the panel's gains"
     );
     // Now the file is the panel's own: saving again does not ask.
-    h.get_by_label("Save gains").click();
-    h.step();
+    crate::ui::click_in_view(&mut h, "Save gains");
     h.step();
     assert!(h.query_by_label("Replace it").is_none());
     // A mission whose take-off and landing segments the editor does not edit.
@@ -904,10 +931,12 @@ fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
     drop(h);
     let rec = pvtol_station::readback::read(&rrd).unwrap();
     // `check` recomputes the metrics of a window recording: `pose/*` on `time` holds the control ticks only
-    // (the navdata between the missions is recorded without the pose there).
+    // (the navdata between the missions is recorded on `link_time`).
     let summary = rec.summary(&rrd, None).unwrap();
     assert!(summary.ticks > 800, "{summary:?}");
-    assert!(rec.temporal["navdata/battery"].t_ns.len() > rec.temporal["pose/x"].t_ns.len());
+    // The whole session on the link's timeline: every packet (more than the ticks), the pose included.
+    assert!(rec.link["navdata/battery"].t_ns.len() > rec.temporal["pose/x"].t_ns.len());
+    assert!(rec.link["pose/x"].t_ns.len() > rec.temporal["pose/x"].t_ns.len());
     let t = &rec.temporal["pose/x"].t_ns;
     // One session clock: the second mission follows the first (after the hover between them), never
     // overlaying it, with a mission's worth of ticks on either side (each ran about 6 s of mission time).
@@ -1798,5 +1827,90 @@ fn loading_a_mission_over_unsaved_edits_asks_first() {
     h.get_by_label("Undo").click();
     h.step();
     assert_eq!(h.state().mission.editor.draft.waypoints[1].x, 2.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_window_recording_holds_the_whole_flight_and_go_here_flies_where_the_operator_confirms() {
+    let dir = common::scratch("window-whole-flight");
+    // The emulator at 4x: the hover mission's take-off, a go-here and the landing in a few seconds.
+    let mut h = harness(app_with("hover.toml", 4.0));
+    h.state_mut().recording.path = dir.join("whole.rrd").display().to_string();
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.connection.is_some())
+    });
+    h.get_by_label("Start recording").click();
+    h.step();
+    wait_for(&mut h, "the recording", Duration::from_secs(5), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.recording.is_some())
+    });
+    // On the ground the canvas offers no go-here: a right-click opens nothing.
+    let rect = h.state().canvas.rect.expect("the canvas was drawn");
+    let view = h.state().canvas.view;
+    assert!(!h.state().canvas.can_go_here);
+    take_off(&mut h);
+    assert!(h.state().canvas.can_go_here);
+    // A right-click at (1, 1.5) opens the menu naming the point; "Go here" sends the drone there.
+    let p = view.to_screen(rect, 1.0, 1.5);
+    h.hover_at(p);
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: p,
+        button: egui::PointerButton::Secondary,
+        pressed: true,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: p,
+        button: egui::PointerButton::Secondary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    h.step();
+    assert!(
+        h.query_by_label_contains("x 1.00 m, y 0.00 m, z 1.5 m")
+            .is_some(),
+        "the menu names the point"
+    );
+    h.get_by_label("Go here").click();
+    h.step();
+    wait_for(&mut h, "the go-here event", Duration::from_secs(5), |a| {
+        a.log.contains("go here: to x 1.00 m, y 0.00 m, z 1.50 m")
+    });
+    wait_for(&mut h, "the point held", Duration::from_secs(20), |a| {
+        a.snapshot.as_ref().is_some_and(|s| {
+            s.phase == Phase::Holding && (s.estimate[0] - 1.0).hypot(s.estimate[1] - 1.5) < 0.1
+        })
+    });
+    h.get_by_label("Land").click();
+    h.step();
+    wait_for(&mut h, "landed", Duration::from_secs(20), |a| {
+        phase(a) == Some(Phase::Idle)
+    });
+    h.get_by_label("Stop recording").click();
+    h.step();
+    wait_for(&mut h, "the recording's end", Duration::from_secs(5), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.recording.is_none())
+    });
+    // The recording holds the whole flight on the link's timeline: the pose from before the take-off to
+    // after the landing (the packets around the control ticks), and it verifies against its digest.
+    let rec = pvtol_station::readback::read(&dir.join("whole.rrd")).unwrap();
+    let ticks = &rec.temporal["pose/x"];
+    let whole = &rec.link["pose/z"];
+    let (first_tick, last_tick) = (ticks.t_ns[0], *ticks.t_ns.last().unwrap());
+    let before = whole.t_ns.iter().filter(|&&t| t < first_tick).count();
+    let after = whole.t_ns.iter().filter(|&&t| t > last_tick).count();
+    assert!(
+        before > 10 && after > 10,
+        "{before} packets before the first tick, {after} after the last"
+    );
+    let z_max = whole.values.iter().copied().fold(0.0f64, f64::max);
+    let z_last = *whole.values.last().unwrap();
+    assert!(
+        z_max > 1.3 && z_last < 0.2,
+        "z up to {z_max}, last {z_last}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -160,7 +160,7 @@ fn the_top_view_moves_a_waypoint_in_x_and_y_and_the_side_view_in_z_in_the_plane_
     let line = text
         .lines()
         .find(|l| l.contains("z = 1.5") && l.contains("x = 3.0"))
-        .unwrap();
+        .unwrap_or_else(|| panic!("no corner 2 in:\n{text}"));
     assert!(
         line.contains("timeout_s = 20.0") && !line.contains("y = 0.0"),
         "{line}"

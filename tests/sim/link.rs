@@ -539,6 +539,73 @@ fn an_operator_takes_off_starts_pauses_resumes_aborts_and_lands() {
 }
 
 #[test]
+fn go_here_flies_the_drone_from_where_it_is_and_nothing_jumps_when_a_mission_starts_away_from_home()
+{
+    use pvtol_station::link::flight::{Action, Phase};
+    let m = mission("positioning.toml");
+    let (mut r, mut rec) = operator_rig(&m, 11);
+    run_for(&mut r, &mut rec, 1.0);
+    let on_ground = r.flight.go_here(r.now, 1.0, 0.0, 1.5).unwrap_err();
+    assert!(on_ground.contains("the drone is landed"), "{on_ground}");
+    r.flight.act(r.now, Action::TakeOff).unwrap();
+    run_for(&mut r, &mut rec, 3.0);
+    assert_eq!(r.flight.phase(), Phase::Holding);
+    for (x, y, z, why) in [
+        (150.0, 0.0, 1.0, "expected |x| <= 100 m"),
+        (0.0, f64::NAN, 1.0, "expected a finite point"),
+        (
+            0.0,
+            0.0,
+            0.1,
+            "expected z >= 0.3 m in flight (land with Land)",
+        ),
+        (0.0, 0.0, 3.5, "altitude_max 3 m"),
+    ] {
+        let e = r.flight.go_here(r.now, x, y, z).unwrap_err();
+        assert!(e.contains(why), "{e}");
+    }
+    // From the hover, to a point 1 m along and 0.5 m up: the same controller, a smooth move, then the hold.
+    r.flight.go_here(r.now, 1.0, 0.0, 1.5).unwrap();
+    assert!(matches!(r.flight.phase(), Phase::Mission(_)));
+    let mut t = 0.0;
+    while r.flight.phase() != Phase::Holding {
+        run_for(&mut r, &mut rec, 0.1);
+        t += 0.1;
+        assert!(t < 20.0, "still {:?} after 20 s", r.flight.phase());
+    }
+    assert!(
+        rec.events
+            .iter()
+            .any(|(_, e)| matches!(e, FlightEvent::GoHere { x, .. } if *x == 1.0))
+    );
+    let truth = r.drone.truth().pos;
+    assert!(
+        (truth[0] - 1.0).hypot(truth[2] - 1.5) < 0.1,
+        "held at {truth:?} after {t:.1} s"
+    );
+    // A mission started away from home: the estimate is not reset (x stays about 1 m, not 0), and the
+    // smooth move into the mission starts from where the drone is.
+    let before = r.flight.estimate(r.now)[0];
+    r.flight.set_mission(&m).unwrap();
+    r.flight.act(r.now, Action::Start).unwrap();
+    run_for(&mut r, &mut rec, 0.05);
+    let after = r.flight.estimate(r.now)[0];
+    assert!(
+        (before - 1.0).abs() < 0.1 && (after - before).abs() < 0.02,
+        "x {before:.3} -> {after:.3} m at the mission's start"
+    );
+    // Mid-mission, go here replaces the mission flown.
+    run_for(&mut r, &mut rec, 5.0);
+    r.flight.go_here(r.now, 0.0, 0.0, 1.0).unwrap();
+    assert!(
+        r.flight
+            .mission()
+            .name
+            .starts_with("go here (x 0, y 0, z 1)")
+    );
+}
+
+#[test]
 fn a_mission_queued_in_flight_takes_over_at_the_end_of_the_current_piece_and_not_before() {
     use pvtol_station::link::flight::{Action, Phase};
     let m = mission("positioning.toml");

@@ -16,6 +16,8 @@ pub enum Alarm {
     FailsafeHover,
     /// A failsafe landing (stale navdata or a low battery).
     FailsafeLanding,
+    /// The drone landed in flight without the station asking (its own battery safety, another controller).
+    LandedElsewhere,
 }
 
 impl Alarm {
@@ -25,6 +27,27 @@ impl Alarm {
             Alarm::Emergency => "EMERGENCY",
             Alarm::FailsafeHover => "FAILSAFE HOVER",
             Alarm::FailsafeLanding => "FAILSAFE LANDING",
+            Alarm::LandedElsewhere => "LANDED BY ANOTHER",
+        }
+    }
+
+    /// What the operator can do, while the condition is reported and once it is over.
+    pub fn what_to_do(self, over: bool) -> &'static str {
+        match (self, over) {
+            (Alarm::Emergency, false) => {
+                "clear its cause (propellers free, drone upright), then Reset emergency; it ignores take-off until then"
+            }
+            (Alarm::Emergency, true) => "the emergency is reset: take off when ready",
+            (Alarm::FailsafeHover, false) => "wait for navdata to come back, or Land",
+            (Alarm::FailsafeHover, true) => "navdata is back: the station flies again",
+            (Alarm::FailsafeLanding, false) => {
+                "let it land; change the battery or restore the link"
+            }
+            (Alarm::FailsafeLanding, true) => "landed: take off again when the cause is gone",
+            (Alarm::LandedElsewhere, false) => {
+                "the station stopped asking it to fly: take off again to carry on"
+            }
+            (Alarm::LandedElsewhere, true) => "taken off again",
         }
     }
 
@@ -40,6 +63,7 @@ impl Alarm {
             Alarm::FailsafeLanding => {
                 "stale navdata or a low battery: the station commanded a landing"
             }
+            Alarm::LandedElsewhere => "the drone landed in flight without the station asking",
         }
     }
 
@@ -48,6 +72,13 @@ impl Alarm {
             Alarm::Emergency => s.drone_emergency,
             Alarm::FailsafeHover => s.failsafe == Some(FailsafeInForce::Hover),
             Alarm::FailsafeLanding => s.failsafe == Some(FailsafeInForce::Landing),
+            Alarm::LandedElsewhere => {
+                s.landed_by.is_some()
+                    && matches!(
+                        s.phase,
+                        crate::link::flight::Phase::Landing(_) | crate::link::flight::Phase::Idle
+                    )
+            }
         }
     }
 }
@@ -101,6 +132,9 @@ impl ControlsPanel {
     /// default 12 deg, 0.21 m/s of climb).
     pub const MANUAL_FRACTION: f64 = 0.3;
 
+    /// The height of the banners' area, px.
+    pub const BANNER_AREA_PX: f32 = 72.0;
+
     /// Latches the banners of `s`: a condition reported opens one (if none of its kind is open), one whose
     /// condition is over is marked ended (and stays until cleared).
     pub fn follow(&mut self, s: &Snapshot) {
@@ -114,6 +148,7 @@ impl ControlsPanel {
             Alarm::Emergency,
             Alarm::FailsafeHover,
             Alarm::FailsafeLanding,
+            Alarm::LandedElsewhere,
         ] {
             let open = self
                 .banners
@@ -131,36 +166,68 @@ impl ControlsPanel {
         }
     }
 
-    fn banners_ui(&mut self, ui: &mut egui::Ui) {
+    /// The banners' area: a fixed height whatever it holds (nothing below it moves), the newest first,
+    /// scrolled when more are open than fit; each says what happened, since when, and what the operator
+    /// can do.
+    fn banners_ui(&mut self, ui: &mut egui::Ui, landed_by: Option<&str>) {
         let mut clear = None;
-        for (i, b) in self.banners.iter().enumerate() {
-            let (fill, state) = match b.ended_s {
-                None => (RED, format!("since {:.1} s", b.since_s)),
-                Some(t) => (AMBER, format!("{:.1} s to {t:.1} s, over", b.since_s)),
-            };
-            egui::Frame::new()
-                .fill(fill)
-                .inner_margin(6.0)
-                .corner_radius(4.0)
-                .show(ui, |ui| {
-                    ui.set_width(ui.available_width());
-                    ui.label(
-                        RichText::new(format!("{}  ({state})", b.alarm.title()))
-                            .strong()
-                            .size(16.0)
-                            .color(Color32::BLACK),
-                    );
-                    ui.label(RichText::new(b.alarm.meaning()).color(Color32::BLACK));
-                    let can = if b.ended_s.is_some() {
-                        Ok(())
-                    } else {
-                        Err("the condition is still reported")
+        let width = ui.available_width();
+        egui::ScrollArea::vertical()
+            .id_salt("banners")
+            .max_height(Self::BANNER_AREA_PX)
+            .min_scrolled_height(Self::BANNER_AREA_PX)
+            .show(ui, |ui| {
+                ui.set_min_height(Self::BANNER_AREA_PX);
+                ui.set_width(width - 14.0);
+                if self.banners.is_empty() {
+                    ui.weak("no alarms");
+                }
+                for (i, b) in self.banners.iter().enumerate().rev() {
+                    let over = b.ended_s.is_some();
+                    let (fill, state) = match b.ended_s {
+                        None => (RED, format!("since {:.1} s", b.since_s)),
+                        Some(t) => (AMBER, format!("{:.1} s to {t:.1} s, over", b.since_s)),
                     };
-                    if gated_button(ui, &format!("Clear {}", b.alarm.title()), can).clicked() {
-                        clear = Some(i);
-                    }
-                });
-        }
+                    let meaning = match (b.alarm, landed_by) {
+                        (Alarm::LandedElsewhere, Some(by)) => {
+                            format!("{}: {by}", b.alarm.meaning())
+                        }
+                        _ => b.alarm.meaning().to_owned(),
+                    };
+                    egui::Frame::new()
+                        .fill(fill)
+                        .inner_margin(4.0)
+                        .corner_radius(4.0)
+                        .show(ui, |ui| {
+                            ui.set_width(ui.available_width());
+                            ui.horizontal(|ui| {
+                                ui.label(
+                                    RichText::new(format!("{}  ({state})", b.alarm.title()))
+                                        .strong()
+                                        .color(Color32::BLACK),
+                                );
+                                let can = if over {
+                                    Ok(())
+                                } else {
+                                    Err("the condition is still reported")
+                                };
+                                if gated_button(ui, &format!("Clear {}", b.alarm.title()), can)
+                                    .clicked()
+                                {
+                                    clear = Some(i);
+                                }
+                            });
+                            if !over {
+                                ui.label(RichText::new(meaning).color(Color32::BLACK));
+                            }
+                            ui.label(
+                                RichText::new(b.alarm.what_to_do(over))
+                                    .italics()
+                                    .color(Color32::BLACK),
+                            );
+                        });
+                }
+            });
         if let Some(i) = clear {
             self.banners.remove(i);
         }
@@ -188,13 +255,15 @@ impl ControlsPanel {
         }
         ui.add(
             egui::Label::new(
-                RichText::new(
+                // "Ctrl + E: EMERGENCY  T: Take off  L: Land  H: Hover": short enough for the panel's width.
+                RichText::new(format!(
+                    "Ctrl + {}",
                     SHORTCUTS
                         .iter()
-                        .map(|(k, a)| format!("{k}: {a}"))
+                        .map(|(k, a)| format!("{}: {a}", k.trim_start_matches("Ctrl+")))
                         .collect::<Vec<_>>()
-                        .join("   "),
-                )
+                        .join("  ")
+                ))
                 .size(13.0),
             )
             .truncate(),
@@ -260,7 +329,7 @@ impl ControlsPanel {
             )
         });
         ui.add(egui::ProgressBar::new(fraction).text(text));
-        self.banners_ui(ui);
+        self.banners_ui(ui, sh.snap.and_then(|s| s.landed_by));
         let manual = sh.snap.is_some_and(|s| s.manual);
         if manual {
             ui.label(RichText::new("MANUAL").size(30.0).strong().color(AMBER));

@@ -78,6 +78,9 @@ const LOOP_NAMES: [(&str, &str); 6] = [
 ];
 
 impl GainsPanel {
+    /// The width of each gain's number box, px (a six-decimal value fits).
+    pub const NUMBER_WIDTH_PX: f32 = 76.0;
+
     /// How far each gain's range reaches either side of the designed value (a factor).
     pub const RANGE_FACTOR: f64 = 10.0;
 
@@ -298,11 +301,23 @@ impl GainsPanel {
                 self.pending = None;
                 self.next_source = None;
                 self.message = Some((true, format!("not applied: {}", edit.why)));
+                let airborne = sh.snap.is_some_and(|s| {
+                    use crate::link::flight::Phase;
+                    matches!(
+                        s.phase,
+                        Phase::TakingOff(_)
+                            | Phase::Mission(_)
+                            | Phase::Paused(..)
+                            | Phase::Holding
+                            | Phase::Landing(_)
+                    )
+                });
                 sh.send(Command::Note(
                     Level::Info,
                     format!(
-                        "gains: {}: declined in flight, the set in force kept",
-                        edit.why
+                        "gains: {}: declined{}, the set in force kept",
+                        edit.why,
+                        if airborne { " in flight" } else { "" }
                     ),
                 ));
             }
@@ -409,8 +424,10 @@ impl GainsPanel {
         ui.horizontal(|ui| {
             let label = ui.label(&name);
             let mut typed = shown;
+            // A fixed width: the slider beside it never moves sideways as the number's digits change.
             let r = ui
-                .add(
+                .add_sized(
+                    [Self::NUMBER_WIDTH_PX, ui.spacing().interact_size.y],
                     egui::DragValue::new(&mut typed)
                         .speed(before.abs() * 0.005 + 1e-3)
                         .max_decimals(6)

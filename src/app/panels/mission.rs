@@ -43,7 +43,7 @@ impl MissionPanel {
             confirm: None,
             guard: SaveGuard {
                 own: Some(PathBuf::from(&path)),
-                asking: None,
+                ..SaveGuard::default()
             },
             path,
             check: Err((DraftField::Mission, "not validated yet".into())),
@@ -123,17 +123,36 @@ impl MissionPanel {
         self.file_ui(ui);
         self.flown_ui(ui, sh);
         self.apply_ui(ui, sh, running);
-        if let Some(e) = &self.error {
-            ui.colored_label(RED, e);
-        } else if let Some(m) = &self.message {
-            ui.colored_label(GREEN, m);
-        }
-        if let Some(e) = self.field_error(DraftField::Mission) {
-            ui.colored_label(RED, format!("mission: {e}"));
-        }
+        self.status_ui(ui);
         self.waypoints_ui(ui);
         ui.separator();
         self.ellipse_ui(ui);
+    }
+
+    /// One line of fixed height above the waypoints, whatever it says (the field being edited never moves
+    /// when an error comes or goes): the last error or message, else the draft's validation error, named by
+    /// the draft's part (`waypoint #2: ...`); its whole text on hover.
+    fn status_ui(&self, ui: &mut egui::Ui) {
+        let (color, text) = match (&self.error, &self.message, &self.check) {
+            (Some(e), _, _) => (RED, e.clone()),
+            (None, _, Err((f, e))) => (RED, format!("{}: {e}", Self::field_name(*f))),
+            (None, Some(m), _) => (GREEN, m.clone()),
+            (None, None, Ok(_)) => (GREEN, String::new()),
+        };
+        let line = ui.add(egui::Label::new(egui::RichText::new(&text).color(color)).truncate());
+        if !text.is_empty() {
+            line.on_hover_text(text);
+        }
+    }
+
+    /// The part of the draft a validation error is about, as the operator finds it in the panel.
+    fn field_name(f: DraftField) -> String {
+        match f {
+            DraftField::Mission => "mission".into(),
+            DraftField::Waypoints => "waypoints".into(),
+            DraftField::Waypoint(i) => format!("waypoint #{}", i + 1),
+            DraftField::Ellipse => "ellipse".into(),
+        }
     }
 
     /// Whether the draft is the mission the flight flies: a marker when it differs.
@@ -274,7 +293,16 @@ impl MissionPanel {
                         self.error = None;
                         self.message = Some("mission sent to the flight".into());
                     }
-                    Err(e) => self.error = Some(e.to_string()),
+                    // An invalid draft is named by its part (the TOML's line would be the generated text's,
+                    // not the file's).
+                    Err(e) => {
+                        self.error = Some(match &self.check {
+                            Err((f, why)) => {
+                                format!("not sent: {}: {why}", Self::field_name(*f))
+                            }
+                            Ok(_) => format!("not sent: {}", e.message),
+                        })
+                    }
                 }
             }
         });
@@ -343,11 +371,21 @@ impl MissionPanel {
         let mut action = None;
         ui.horizontal(|ui| {
             let selected = self.editor.selected == Some(i);
-            if ui
-                .selectable_label(selected, format!("#{}", i + 1))
-                .clicked()
-            {
+            // A row with an error has its number in red (the error is on the status line above and on
+            // hover): no line appears or goes under it, so the rows below never move.
+            let error = self.field_error(DraftField::Waypoint(i)).map(str::to_owned);
+            let number = egui::RichText::new(format!("#{}", i + 1));
+            let number = if error.is_some() {
+                number.color(RED).strong()
+            } else {
+                number
+            };
+            let r = ui.selectable_label(selected, number);
+            if r.clicked() {
                 self.editor.selected = Some(i);
+            }
+            if let Some(e) = error {
+                r.on_hover_text(e);
             }
             let before = self.editor.draft.clone();
             let w = &mut self.editor.draft.waypoints[i];
@@ -394,9 +432,6 @@ impl MissionPanel {
                 action = Some(RowAction::Delete);
             }
         });
-        if let Some(e) = self.field_error(DraftField::Waypoint(i)) {
-            ui.colored_label(RED, format!("#{}: {e}", i + 1));
-        }
         action
     }
 
@@ -419,9 +454,6 @@ impl MissionPanel {
                     }
                 }
             });
-        if let Some(e) = self.field_error(DraftField::Waypoints) {
-            ui.colored_label(RED, e);
-        }
         match action {
             Some((i, RowAction::Up)) => self.editor.move_up(i),
             Some((i, RowAction::Down)) => self.editor.move_down(i),
@@ -477,9 +509,6 @@ impl MissionPanel {
             .any(|r| r.drag_started() || (r.changed() && !r.dragged()))
         {
             self.editor.push_undo(before);
-        }
-        if let Err((DraftField::Ellipse, e)) = &self.check {
-            ui.colored_label(RED, format!("ellipse: {e}"));
         }
     }
 }

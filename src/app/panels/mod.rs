@@ -4,6 +4,7 @@
 
 mod controls;
 mod gains;
+mod instruments;
 mod link;
 mod log;
 mod mission;
@@ -18,6 +19,7 @@ use egui::Color32;
 
 pub use self::controls::{Alarm, Banner, ControlsPanel, MANUAL_KEYS, mission_clock};
 pub use self::gains::GainsPanel;
+pub use self::instruments::{InstrumentsPanel, Readout};
 pub use self::link::LinkPanel;
 pub use self::log::{Filter, LogLine, LogPanel};
 pub use self::mission::{MissionPanel, RowAction};

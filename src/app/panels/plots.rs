@@ -133,6 +133,12 @@ fn unwrap_deg(points: &mut [[f64; 2]]) {
             points[k][1] = prev + (cur - prev + 180.0).rem_euclid(360.0) - 180.0;
         }
     }
+    // Shifted by whole turns so that the latest heading reads in [-180, 180) as the instruments say it,
+    // whatever heading the visible minute began at (-90 deg, never 270 in flight and -90 after).
+    if let Some(last) = points.iter().rev().map(|p| p[1]).find(|v| v.is_finite()) {
+        let shift = (last + 180.0).rem_euclid(360.0) - 180.0 - last;
+        points.iter_mut().for_each(|p| p[1] += shift);
+    }
 }
 
 /// A tick label with as many decimals as it needs (at most 3).
@@ -154,4 +160,14 @@ fn steps(g: egui_plot::GridInput, label_px: f64) -> [f64; 3] {
         .find(|s| *s >= want)
         .unwrap_or(10.0 * p);
     [fine, fine * 5.0, fine * 10.0]
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_heading_through_180_is_one_curve_ending_where_the_instruments_read() {
+        let mut p = [[0.0, 170.0], [1.0, -170.0], [2.0, -90.0]];
+        super::unwrap_deg(&mut p);
+        assert_eq!(p.map(|q| q[1]), [-190.0, -170.0, -90.0]);
+    }
 }

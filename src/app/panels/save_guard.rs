@@ -13,6 +13,8 @@ pub struct SaveGuard {
     pub own: Option<PathBuf>,
     /// The save waiting for an answer: the file and the question.
     pub asking: Option<(PathBuf, String)>,
+    /// Whether the question has been scrolled into view (once, when it is put).
+    pub shown: bool,
 }
 
 impl SaveGuard {
@@ -27,6 +29,7 @@ impl SaveGuard {
             path.display()
         );
         self.asking = Some((path.to_owned(), question));
+        self.shown = false;
         false
     }
 
@@ -35,7 +38,7 @@ impl SaveGuard {
         let (path, question) = self.asking.clone()?;
         ui.colored_label(AMBER, question);
         let mut confirmed = None;
-        ui.horizontal(|ui| {
+        let answers = ui.horizontal(|ui| {
             if ui.button("Replace it").clicked() {
                 confirmed = Some(path.clone());
                 self.asking = None;
@@ -44,6 +47,12 @@ impl SaveGuard {
                 self.asking = None;
             }
         });
+        // Put under a button at the foot of a panel, the question would open out of sight: it is brought
+        // into view when it is put.
+        if !self.shown {
+            answers.response.scroll_to_me(Some(egui::Align::BOTTOM));
+            self.shown = true;
+        }
         confirmed
     }
 }

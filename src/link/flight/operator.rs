@@ -258,6 +258,39 @@ impl DroneFlight {
         Ok(())
     }
 
+    /// "Go here" (QGroundControl's "Go to location"): the drone, in the air under the station, flies to
+    /// (x, y, z) under the same controller, by the smooth move a mission starts with, and holds it for
+    /// [`Self::GO_HERE_HOLD_S`] before its own hover takes over. The mission flown (and any queued one) is
+    /// replaced by that hold; the event is recorded. Refused, with the reason, by hand, on the ground, in
+    /// an emergency, or for a point [`crate::mission::Mission::go_here`] refuses.
+    pub fn go_here(&mut self, now: Duration, x: f64, y: f64, z: f64) -> Result<(), String> {
+        if self.manual {
+            return Err("go here: flying by hand; resume the autopilot first".into());
+        }
+        if self.drone_reports_emergency() {
+            return Err("go here: the drone reports an emergency".into());
+        }
+        if !matches!(
+            self.phase,
+            Phase::Holding | Phase::Mission(_) | Phase::Paused(..)
+        ) {
+            return Err(format!(
+                "go here: the drone is {}; it goes to a point in the air, hovering or flying a mission",
+                self.phase.name()
+            ));
+        }
+        let m = self.mission.go_here(x, y, z, Self::GO_HERE_HOLD_S)?;
+        self.bridge = None;
+        self.cancel_queued(now);
+        self.event(now, FlightEvent::GoHere { x, y, z });
+        self.load_mission(m);
+        self.start_mission(now);
+        Ok(())
+    }
+
+    /// How long a go-here point is held under the controller, s.
+    pub const GO_HERE_HOLD_S: f64 = 3.0;
+
     /// Whether the operator flies the drone by hand.
     pub fn is_manual(&self) -> bool {
         self.manual

@@ -300,8 +300,10 @@ impl DroneFlight {
         self.link.close();
     }
 
+    /// The mission starts where the drone is: its estimate is never reset (x and y are measured from where
+    /// its first packet found it, home), so nothing jumps under the operator's eyes, and the smooth move
+    /// into the mission's first reference starts from the drone's real place.
     pub(super) fn start_mission(&mut self, now: Duration) {
-        self.est.zero_horizontal();
         self.controller.reset();
         self.phase = Phase::Mission(now);
         self.mission_t0 = Some(now);
