@@ -49,7 +49,7 @@ fn benches(c: &mut Criterion) {
             black_box(acc.summary())
         })
     });
-    // Issue 22: the same lap in the vertical plane at 45 degrees (the 3-D loops and the heading frame).
+    // 3-D: the same lap in the vertical plane at 45 degrees (the 3-D loops and the heading frame).
     let m45 = mission("ellipse45.toml");
     g.bench_function("at 45 deg (3-D, without recording)", |b| {
         b.iter(|| {

@@ -253,7 +253,7 @@ impl ControlSettings {
 
 /// What the station sets on the drone before flight (the mission's `[drone]` table, or a drone profile given
 /// with `--drone-config`), in the drone's own units and under its own key names (`control:<key>`). Defaults
-/// and ranges are the AR.Drone's (`ardrone-protocol.md`); the input conversion divides by the values the drone
+/// and ranges are the AR.Drone's (docs/protocol.md); the input conversion divides by the values the drone
 /// confirms.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -26,6 +26,10 @@ use crate::telemetry::{self, Targets, Telemetry};
 
 pub use super::fault_knobs::FaultKnobs;
 
+mod observer;
+mod snapshot;
+use observer::{Observer, SessionClock};
+
 /// Every action, for availability reports.
 pub const ACTIONS: [Action; 10] = [
     Action::TakeOff,
@@ -269,123 +273,6 @@ pub struct LoopConfig {
     pub emulator: EmulatorConfig,
     /// The drone's configuration to set instead of the mission's `[drone]` (a drone profile).
     pub drone: Option<crate::params::DroneConfig>,
-}
-
-/// The window's session clock: one timeline for the plots, the log and the recordings through several
-/// connections. Each connection's link clock starts at zero; it is placed a second after the latest time of
-/// the session so far, so that flights follow one another in the viewer and in the log.
-#[derive(Debug, Clone, Copy, Default)]
-struct SessionClock {
-    offset: Duration,
-    last: Duration,
-}
-
-impl SessionClock {
-    /// A new connection: its link time zero comes a second after the latest time seen (zero for the first).
-    fn connect(&mut self) {
-        if self.last > Duration::ZERO {
-            self.offset = self.last + Duration::from_secs(1);
-            self.last = self.offset;
-        }
-    }
-
-    /// Session time of the connection's link time `now`.
-    fn at(&mut self, now: Duration) -> Duration {
-        let t = self.offset + now;
-        self.last = self.last.max(t);
-        t
-    }
-
-    /// Session time of link time `now`, without moving the clock.
-    fn peek(&self, now: Duration) -> Duration {
-        self.offset + now
-    }
-
-    /// The latest session time, ns.
-    fn now_ns(&self) -> i64 {
-        self.last.as_nanos() as i64
-    }
-}
-
-struct Observer {
-    telemetry: Option<Telemetry>,
-    live: Option<Telemetry>,
-    last_tick: Option<DroneTick>,
-    events: Vec<(f64, Level, String)>,
-    clock: SessionClock,
-}
-
-impl Observer {
-    /// An event of the window's own (connect, gains, disconnect) or of the flight, at link time `now`.
-    fn note(&mut self, now: Duration, level: Level, text: String) {
-        let t = self.clock.at(now);
-        for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.event_at(Self::both(t), level, &text);
-        }
-        self.events.push((t.as_secs_f64(), level, text));
-    }
-}
-
-impl Observer {
-    /// The session clock's `t` on both timelines: `time` (the ticks, what `check` measures) and `link_time`
-    /// (the whole flight, from the first packet to the landing, as `fly --drone` records it).
-    fn both(t: Duration) -> telemetry::Stamp {
-        telemetry::Stamp {
-            time_ns: Some(t.as_nanos() as i64),
-            link_ns: Some(t.as_nanos() as i64),
-        }
-    }
-}
-
-// The window records a whole flight as a flight through the link is recorded, on the session clock: the
-// packets (pose included) and commands on `link_time`, the control ticks on it and on `time`.
-impl DroneObserver for Observer {
-    fn sample(&mut self, s: &crate::link::flight::LinkSample) {
-        let at = self.clock.at(s.at);
-        for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.sample(None, &crate::link::flight::LinkSample { at, ..*s });
-        }
-    }
-
-    fn sent(&mut self, now: Duration, t: &crate::link::client::Transmit) {
-        let at = self.clock.at(now);
-        for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.sent(None, at, t);
-        }
-    }
-
-    fn tick(&mut self, t: &DroneTick) {
-        let extra = telemetry::drone_extras(t);
-        let mut record = t.record;
-        let at = self.clock.at(t.at);
-        record.t_ns = at.as_nanos() as i64;
-        for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-            tel.tick_linked(&record, &extra, Some(at));
-        }
-        self.last_tick = Some(*t);
-    }
-
-    fn event(&mut self, now: Duration, _t_s: f64, event: &FlightEvent) {
-        // Manual control goes to the recording as it changes: the mode and the operator's command.
-        let manual = match *event {
-            FlightEvent::ManualMode { on } => Some((on, [0.0; 4])),
-            FlightEvent::ManualInput {
-                roll,
-                pitch,
-                gaz,
-                yaw,
-                ..
-            } => Some((true, [roll, pitch, gaz, yaw])),
-            _ => None,
-        };
-        if let Some((on, input)) = manual {
-            let stamp = Self::both(self.clock.at(now));
-            for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
-                tel.manual(stamp, on, input);
-            }
-        }
-        self.note(now, event.level(), event.to_string());
-    }
 }
 
 /// Starts the loop thread.
@@ -834,116 +721,6 @@ impl Loop {
             }
         }
     }
-
-    /// The snapshot of the connected drone `d`.
-    fn connected_snapshot(&self, d: &Drone) -> Snapshot {
-        let now = d.now();
-        let flight = d.flight();
-        let link = flight.link();
-        Snapshot {
-            connection: Some(d.connection()),
-            can_disconnect: d.can_disconnect(),
-            time_s: now.as_secs_f64(),
-            session_s: self.obs.clock.peek(now).as_secs_f64(),
-            progress: flight.progress(now),
-            drone_emergency: flight.drone_reports_emergency(),
-            failsafe: if link.failsafe_landing() {
-                Some(FailsafeInForce::Landing)
-            } else if link.failsafe_active() {
-                Some(FailsafeInForce::Hover)
-            } else {
-                None
-            },
-            phase: flight.phase(),
-            mission_time_s: flight.mission_time_s(now),
-            estimate: flight.estimate(now),
-            lateral: flight.lateral_estimate(now),
-            tick: self.obs.last_tick,
-            control_state: link.control_state(),
-            battery_percent: link
-                .latest_pose()
-                .and_then(|n| n.demo)
-                .map(|d| d.battery_percent as f64),
-            health: link.health(now),
-            gains: *flight.controller().gains(),
-            can: ACTIONS.map(|a| flight.can(a)),
-            preflight: flight.preflight(),
-            manual: flight.is_manual(),
-            pcmd: flight.outgoing_pcmd(),
-            events: Vec::new(),
-            recording: self.recording.clone(),
-            error: None,
-            mission_name: flight.mission().name.clone(),
-            mission: self.flown.clone(),
-            vehicle: flight.mission().params,
-            queued: flight.queued().map(|(n, t)| (n.to_owned(), t)),
-            landed_by: match flight.error() {
-                Some(crate::link::events::FlightError::LandedElsewhere { by }) => Some(by),
-                _ => None,
-            },
-        }
-    }
-
-    fn snapshot(&mut self) -> Snapshot {
-        if *self.flown != *self.mission() {
-            self.flown = std::sync::Arc::new(self.mission().clone());
-        }
-        let mut s = match &self.drone {
-            Some(d) => self.connected_snapshot(d),
-            // Disconnected: the last connection's figures (kept when it ended), and nothing can act.
-            None => {
-                let mut s = self.last.clone().unwrap_or_else(|| Snapshot {
-                    connection: None,
-                    can_disconnect: Err(""),
-                    time_s: 0.0,
-                    session_s: 0.0,
-                    progress: None,
-                    drone_emergency: false,
-                    failsafe: None,
-                    phase: Phase::Done,
-                    mission_time_s: 0.0,
-                    estimate: State::zeros(),
-                    lateral: crate::model::Lateral::zeros(),
-                    tick: None,
-                    control_state: None,
-                    battery_percent: None,
-                    health: LinkHealth::default(),
-                    gains: self.gains,
-                    can: ACTIONS.map(|_| Err("")),
-                    preflight: Vec::new(),
-                    manual: false,
-                    pcmd: crate::link::at::Pcmd::HOVER,
-                    events: Vec::new(),
-                    recording: None,
-                    error: None,
-                    mission_name: String::new(),
-                    mission: self.flown.clone(),
-                    vehicle: self.mission.params,
-                    queued: None,
-                    landed_by: None,
-                });
-                s.connection = None;
-                s.can_disconnect = Err("not connected");
-                s.health = LinkHealth::default();
-                s.can = ACTIONS.map(|_| Err("not connected: connect to a drone first"));
-                s.preflight.clear();
-                s.manual = false;
-                s.gains = self.gains;
-                s.mission_name = self.mission.name.clone();
-                s.mission = self.flown.clone();
-                s.vehicle = self.mission.params;
-                s.queued = None;
-                s.progress = None;
-                s.failsafe = None;
-                s.session_s = self.obs.clock.now_ns() as f64 * 1e-9;
-                s.recording = self.recording.clone();
-                s
-            }
-        };
-        s.events = std::mem::take(&mut self.obs.events);
-        s.error = self.error.take();
-        s
-    }
 }
 
 fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snapshot>) {
@@ -999,32 +776,5 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         if !busy {
             std::thread::sleep(Duration::from_micros(500));
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::SessionClock;
-    use std::time::Duration;
-
-    #[test]
-    fn the_session_clock_places_each_connection_after_the_last() {
-        let mut c = SessionClock::default();
-        let s = Duration::from_secs;
-        c.connect();
-        assert_eq!(c.at(s(0)), s(0));
-        assert_eq!(c.at(s(120)), s(120));
-        // An event a little before the latest tick keeps its own time.
-        assert_eq!(
-            c.at(Duration::from_millis(119_900)),
-            Duration::from_millis(119_900)
-        );
-        assert_eq!(c.now_ns(), 120_000_000_000);
-        // A new connection: its zero is a second after the latest time seen.
-        c.connect();
-        assert_eq!(c.at(s(0)), s(121));
-        assert_eq!(c.peek(s(5)), s(126));
-        assert_eq!(c.at(s(5)), s(126));
-        assert_eq!(c.now_ns(), 126_000_000_000);
     }
 }

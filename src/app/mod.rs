@@ -337,24 +337,9 @@ impl App {
         }
     }
 
-    /// The whole window's contents.
-    pub fn show(&mut self, ui: &mut egui::Ui) {
-        let started = Instant::now();
-        if ui.style().spacing.scroll.floating {
-            // Solid scroll bars, drawn whenever a panel overflows (the side panels' always, their width kept):
-            // the operator sees there is more below, not only under the pointer.
-            ui.ctx()
-                .all_styles_mut(|s| s.spacing.scroll = egui::style::ScrollStyle::solid());
-        }
-        self.shortcuts(ui.ctx());
-        self.manual_keys(ui.ctx());
-        self.poll();
-        self.closing(ui.ctx());
-        let snap = self.snapshot.as_ref();
-        let sh = Shared {
-            snap,
-            tx: &self.flight.commands,
-        };
+    /// The top bar: the program, the viewer, the frame time and the shortcuts (and, while the window waits to
+    /// close, why).
+    fn status_bar(&self, ui: &mut egui::Ui) {
         egui::Panel::top("status").show(ui, |ui| {
             ui.horizontal(|ui| {
                 ui.label(RichText::new("pvtol-station").strong());
@@ -389,6 +374,22 @@ impl App {
                 ));
             });
         });
+    }
+
+    /// The whole window's contents.
+    pub fn show(&mut self, ui: &mut egui::Ui) {
+        let started = Instant::now();
+        solid_scroll_bars(ui);
+        self.shortcuts(ui.ctx());
+        self.manual_keys(ui.ctx());
+        self.poll();
+        self.closing(ui.ctx());
+        let snap = self.snapshot.as_ref();
+        let sh = Shared {
+            snap,
+            tx: &self.flight.commands,
+        };
+        self.status_bar(ui);
         egui::Panel::left("left")
             .default_size(300.0)
             .show(ui, |ui| {
@@ -424,17 +425,7 @@ impl App {
             .show(ui, |ui| self.log.ui(ui));
         egui::CentralPanel::default().show(ui, |ui| {
             self.mission.validate();
-            // Go here: for a drone in the air under the station (the flight refuses anything else too).
-            self.canvas.can_go_here = snap.is_some_and(|s| {
-                use crate::link::flight::Phase;
-                s.connection.is_some()
-                    && !s.manual
-                    && !s.drone_emergency
-                    && matches!(
-                        s.phase,
-                        Phase::Holding | Phase::Mission(_) | Phase::Paused(..)
-                    )
-            });
+            self.canvas.can_go_here = snap.is_some_and(can_go_here);
             let drone = snap
                 .filter(|s| s.connection.is_some())
                 .map(|s| canvas::Drawn {
@@ -503,6 +494,28 @@ impl App {
         ui.ctx()
             .request_repaint_after(std::time::Duration::from_millis(20));
     }
+}
+
+/// Solid scroll bars, drawn whenever a panel overflows (the side panels' always, their width kept): the
+/// operator sees there is more below, not only under the pointer.
+fn solid_scroll_bars(ui: &egui::Ui) {
+    if ui.style().spacing.scroll.floating {
+        ui.ctx()
+            .all_styles_mut(|s| s.spacing.scroll = egui::style::ScrollStyle::solid());
+    }
+}
+
+/// Whether the canvas offers "go here": a drone in the air under the station (the flight refuses anything else
+/// too).
+fn can_go_here(s: &Snapshot) -> bool {
+    use crate::link::flight::Phase;
+    s.connection.is_some()
+        && !s.manual
+        && !s.drone_emergency
+        && matches!(
+            s.phase,
+            Phase::Holding | Phase::Mission(_) | Phase::Paused(..)
+        )
 }
 
 /// The window for eframe, with an optional timed screenshot.

@@ -285,7 +285,35 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
     // know why it could not fly.
     let first_failure = r.candidates.iter().find_map(|c| c.failed.clone());
     let objectives: Vec<&str> = r.objectives.iter().map(|o| o.name()).collect();
+    let report = TuneReport {
+        m: &m,
+        failed,
+        first_failure: first_failure.as_deref(),
+        objectives: &objectives,
+    };
     if a.json {
+        report.json(&r, wall_s);
+    } else {
+        report.text(&r, &a.out_dir);
+    }
+    Ok(())
+}
+
+/// What `gains tune` prints of a finished tune.
+struct TuneReport<'a> {
+    m: &'a Mission,
+    /// How many candidates failed to fly.
+    failed: usize,
+    /// Why the first of them failed.
+    first_failure: Option<&'a str>,
+    objectives: &'a [&'a str],
+}
+
+impl TuneReport<'_> {
+    /// One JSON object on stdout (`--json`).
+    fn json(&self, r: &crate::tune::TuneResult, wall_s: f64) {
+        let (m, failed, first_failure, objectives) =
+            (self.m, self.failed, self.first_failure, self.objectives);
         let profiles: serde_json::Map<String, serde_json::Value> = r
             .profiles
             .iter()
@@ -321,78 +349,83 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
             "front": r.front.iter().map(|&i| &r.candidates[i]).collect::<Vec<_>>(),
         });
         crate::outln!("{json}");
-        return Ok(());
     }
-    crate::outln!(
-        "tuned {} on {}: {} candidates flown in {:.1} s ({failed} failed), {} on the front; written to {}",
-        crate::text::clip(&m.name),
-        objectives.join(", "),
-        r.candidates.len(),
-        r.search_s,
-        r.front.len(),
-        a.out_dir.display()
-    );
-    if let Some(why) = &first_failure {
-        crate::outln!("  the first failed candidate: {why}");
-    }
-    if r.baseline.heldout.is_some() {
+
+    /// The report for a terminal: the tune, its hypervolume, the profiles' scores and what was written.
+    fn text(&self, r: &crate::tune::TuneResult, out_dir: &Path) {
+        use crate::tune;
+        let (m, failed, first_failure, objectives) =
+            (self.m, self.failed, self.first_failure, self.objectives);
         crate::outln!(
-            "  the front and the profiles flown again on held-out seeds (gust x{}): {:.1} s",
-            tune::HELDOUT_GUST_FACTOR,
-            r.heldout_s
+            "tuned {} on {}: {} candidates flown in {:.1} s ({failed} failed), {} on the front; written to {}",
+            crate::text::clip(&m.name),
+            objectives.join(", "),
+            r.candidates.len(),
+            r.search_s,
+            r.front.len(),
+            out_dir.display()
         );
-    }
-    match r.hypervolume_random {
-        Some(hr) => crate::outln!(
-            "  hypervolume (objectives / the shipped gains', reference 1): {:.4}; uniform random search at the \
-             same budget: {hr:.4} ({:.1} s)",
-            r.hypervolume,
-            r.random_s
-        ),
-        None => crate::outln!(
-            "  hypervolume (objectives / the shipped gains', reference 1): {:.4}",
-            r.hypervolume
-        ),
-    }
-    let mut head = format!("  {:<9}", "profile");
-    for o in &r.objectives {
-        head.push_str(&format!(" {:>16}", format!("{} ({})", o.name(), o.unit())));
-    }
-    crate::outln!("{head}");
-    let row = |name: &str, sc: &tune::Scores| {
-        let mut line = format!("  {name:<9}");
-        for o in &r.objectives {
-            line.push_str(&format!(" {:>16.6}", o.of(sc)));
+        if let Some(why) = &first_failure {
+            crate::outln!("  the first failed candidate: {why}");
         }
-        line
-    };
-    crate::outln!("{}", row("shipped", &r.baseline.mean));
-    for p in &r.profiles {
-        crate::outln!("{}", row(p.name, &r.candidates[p.index].mean));
-    }
-    if r.profile("fast").is_none() {
-        crate::outln!(
-            "  no fast profile: {}",
-            if r.objectives.contains(&tune::Objective::Arrival) {
-                "no front member keeps its overshoot under --overshoot-cap-m"
-            } else {
-                "arrival time is not an objective of this tune (a trajectory's time is its mission's)"
-            }
-        );
-    }
-    for p in &r.profiles {
-        if p.kept {
-            crate::outln!("  {}.toml: {}; {}", p.name, p.claim, p.verdict);
-        } else {
+        if r.baseline.heldout.is_some() {
             crate::outln!(
-                "  {}: not written, not better than the shipped gains on what it claims ({}): {}",
-                p.name,
-                p.claim,
-                p.verdict
+                "  the front and the profiles flown again on held-out seeds (gust x{}): {:.1} s",
+                tune::HELDOUT_GUST_FACTOR,
+                r.heldout_s
             );
         }
+        match r.hypervolume_random {
+            Some(hr) => crate::outln!(
+                "  hypervolume (objectives / the shipped gains', reference 1): {:.4}; uniform random search at the \
+                 same budget: {hr:.4} ({:.1} s)",
+                r.hypervolume,
+                r.random_s
+            ),
+            None => crate::outln!(
+                "  hypervolume (objectives / the shipped gains', reference 1): {:.4}",
+                r.hypervolume
+            ),
+        }
+        let mut head = format!("  {:<9}", "profile");
+        for o in &r.objectives {
+            head.push_str(&format!(" {:>16}", format!("{} ({})", o.name(), o.unit())));
+        }
+        crate::outln!("{head}");
+        let row = |name: &str, sc: &tune::Scores| {
+            let mut line = format!("  {name:<9}");
+            for o in &r.objectives {
+                line.push_str(&format!(" {:>16.6}", o.of(sc)));
+            }
+            line
+        };
+        crate::outln!("{}", row("shipped", &r.baseline.mean));
+        for p in &r.profiles {
+            crate::outln!("{}", row(p.name, &r.candidates[p.index].mean));
+        }
+        if r.profile("fast").is_none() {
+            crate::outln!(
+                "  no fast profile: {}",
+                if r.objectives.contains(&tune::Objective::Arrival) {
+                    "no front member keeps its overshoot under --overshoot-cap-m"
+                } else {
+                    "arrival time is not an objective of this tune (a trajectory's time is its mission's)"
+                }
+            );
+        }
+        for p in &r.profiles {
+            if p.kept {
+                crate::outln!("  {}.toml: {}; {}", p.name, p.claim, p.verdict);
+            } else {
+                crate::outln!(
+                    "  {}: not written, not better than the shipped gains on what it claims ({}): {}",
+                    p.name,
+                    p.claim,
+                    p.verdict
+                );
+            }
+        }
     }
-    Ok(())
 }
 
 fn design_gains(args: &DesignArgs, out: Option<&Path>) -> Result<(), Failure> {

@@ -1,4 +1,4 @@
-//! Gain selection of section 3.4, solved in closed form (see `controller-notes.md`), and the check of a
+//! Gain selection of section 3.4, solved in closed form (see docs/controller.md), and the check of a
 //! gain set against the section's conditions.
 //!
 //! Each loop has the structure `e'' + K1 tanh(.) + K3 tanh(.) = 0`. The paper asks for a critically damped

@@ -196,7 +196,7 @@ pub fn who_landed(state: DroneState) -> &'static str {
     }
 }
 
-/// The causes of an emergency that the drone's state bits name (`ardrone-protocol.md`).
+/// The causes of an emergency that the drone's state bits name (docs/protocol.md).
 pub fn emergency_causes(state: DroneState) -> Vec<&'static str> {
     [
         (

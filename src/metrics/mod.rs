@@ -73,7 +73,7 @@ impl MetricSample {
     }
 }
 
-/// Summary of a flight. Field names are the JSON of `fly --json` (see the README).
+/// Summary of a flight. Field names are the JSON of `fly --json` (see docs/cli.md).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
     /// Control ticks.

@@ -32,7 +32,7 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// Entities a flight through the link records beyond those of the ideal runs (the list).
+/// Entities a flight through the link records beyond those of the ideal runs (the list the link adds).
 pub const LINK_ENTITIES: [&str; 14] = [
     "inputs/roll",
     "inputs/pitch",

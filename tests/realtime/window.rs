@@ -492,7 +492,7 @@ fn recording_while_flying_never_overwrites_and_reads_back() {
         x.t_ns.len()
     );
     assert!(rec.temporal.contains_key("gains/z/k1"));
-    // Written as `fly --save` writes a flight through the link (issue 23): at most 5 MB a minute (4.86 when
+    // Written as `fly --save` writes a flight through the link: at most 5 MB a minute (4.86 when
     // measured: 9.98 MB for 123.2 s; 3.7 before the yaw and lateral loops; 27 MB a minute in layout 2), the ticks in chunks of thousands of rows
     // (8 147 chunks for 32 s in layout 2), and every plot showing the whole flight in the stock viewer.
     let layout = pvtol_station::readback::layout(&fresh).unwrap();
@@ -1556,8 +1556,19 @@ fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
         h.state().gains.tune.message
     );
     let r = h.state().gains.tune.result.clone().unwrap();
-    // The ellipse is a trajectory: its profiles are precise (least tracking error), eco and balanced.
-    let precise = r.profile("precise").expect("a precise profile");
+    // The ellipse is a trajectory: its profiles are precise (least tracking error), eco and balanced. One no
+    // better than the shipped gains on held-out flights is not offered; the first that is, is applied.
+    for p in &r.profiles {
+        let label = format!("Apply {}", p.name);
+        let button = h.get_by_label(&label);
+        assert_eq!(button.accesskit_node().is_disabled(), !p.kept, "{}", p.name);
+    }
+    let precise = r
+        .profiles
+        .iter()
+        .find(|p| p.kept)
+        .expect("a profile better than the shipped gains on held-out flights");
+    let name = precise.name;
     let want = r.candidates[precise.index].gains;
     assert_ne!(
         want,
@@ -1565,7 +1576,7 @@ fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
         "the tuned set differs from the shipped one"
     );
     h.step();
-    crate::ui::click_in_view(&mut h, "Apply precise");
+    crate::ui::click_in_view(&mut h, &format!("Apply {name}"));
     assert_eq!(
         h.state().gains.gains,
         want,
@@ -1578,11 +1589,11 @@ fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
         Duration::from_secs(5),
         |a| a.snapshot.as_ref().is_some_and(|s| s.gains == want),
     );
-    assert!(h.state().log.contains("tuned: precise (window)"));
+    assert!(h.state().log.contains(&format!("tuned: {name} (window)")));
     h.step();
     // "in use:" names the tuned set; every tuned set of the front is inside the panel's ranges.
     assert!(
-        h.query_by_label_contains("in use: tuned: precise, tuned for \"ellipse")
+        h.query_by_label_contains(&format!("in use: tuned: {name}, tuned for \"ellipse"))
             .is_some(),
         "in use: {}",
         h.state().gains.source

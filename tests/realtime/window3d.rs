@@ -1,4 +1,4 @@
-//! The window flies the 3-D square on the emulated AR.Drone from take-off to landing (issue 22): the mission
+//! The window flies the 3-D square on the emulated AR.Drone from take-off to landing: the mission
 //! clock shows the supervisor's mode, and the flight aligns once per leg and reaches every corner.
 
 use crate::ui::{app_on, harness, take_off_and_start};

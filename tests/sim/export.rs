@@ -1,4 +1,4 @@
-//! `export`: a recording out to CSV and Parquet (issue 23). The numbers of an export equal what `check` reads, to the
+//! `export`: a recording out to CSV and Parquet. The numbers of an export equal what `check` reads, to the
 //! last bit, on both timelines; headers carry units; events are one row each; nothing is overwritten.
 
 use crate::common::{RunExt, bin, scratch};

@@ -110,7 +110,7 @@ fn fly_reports_the_energy_of_a_mission() {
     assert!(peak > 55.0 && peak < 80.0, "{peak} W");
 }
 
-/// Issue 24 item 5: the model against a figure from outside. Parrot rates the AR.Drone 2.0's 1500 mAh HD
+/// The power model against a figure from outside. Parrot rates the AR.Drone 2.0's 1500 mAh HD
 /// battery (16.65 Wh) for about 18 minutes (macobserver, "Parrot AR Drone 2.0 Is Close, but No Cigar"); the
 /// model is calibrated to the 1000 mAh battery's 12 minutes, so the HD battery's rating is the check. The
 /// emulated drone flies 3 m/s forward (its 0.58 1/s drag asks for a 10.06 deg tilt) and hovers, each drawing

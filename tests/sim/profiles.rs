@@ -123,7 +123,7 @@ fn profile_switches_keep_their_dwell_time_and_name_known_profiles() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Issue 22 item 5: the profiles' switches get the same certificate as the supervisor's: mu between each
+/// The profiles' switches get the same certificate as the supervisor's: mu between each
 /// pair of gain sets, the average-dwell-time bound `ln(mu) / lambda0`, against the mission's 2 s dwell.
 #[test]
 fn gains_check_gives_the_dwell_time_bound_of_a_missions_profile_switches() {

@@ -1,4 +1,4 @@
-//! The input promises of the README held against careless and hostile use (issue 21): certification that
+//! The input promises of the README held against careless and hostile use: certification that
 //! holds, cross-checks between a mission's tables, output that cannot panic, readers that refuse what is cut
 //! off or not a file, waits that end, and flags that mean what they say. Each case runs the binary.
 

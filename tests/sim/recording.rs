@@ -30,7 +30,7 @@ fn saved_flight_holds_every_entity_per_tick_and_check_recomputes_the_rms() {
     let fly = json(&out);
     let ticks = fly["ticks"].as_u64().unwrap();
     assert_eq!(ticks, 24_001);
-    // The bytes it needs (issue 23): at most 3 MB a minute on the ideal model (5.97 MB for the 2-minute lap
+    // The bytes it needs: at most 3 MB a minute on the ideal model (5.97 MB for the 2-minute lap
     // when measured; 15.1 MB in layout 2), in 264 chunks (898 in layout 2; 147 of them the blueprint's):
     // ticks in chunks of 2000 rows, what is logged row by row flushed with them.
     let l = readback::layout(&rrd).unwrap();
@@ -274,13 +274,13 @@ fn a_recording_grows_linearly_with_the_flight() {
     // And the file: a minute of a long flight costs no more than a minute of a short one. (Unsegmented, a minute cost 9.09 MB over 2 minutes
     // and 13.74 MB over 30, but only 4 % more at 10 minutes than at 2: the trail points tell the two apart.)
     assert!(long <= short * 1.05, "{long} vs {short} bytes per minute");
-    // And at most 5 MB a minute for a flight through the link (issue 23; 4.94 and 4.61 MB when measured, with the
+    // And at most 5 MB a minute for a flight through the link (4.94 and 4.61 MB when measured, with the
     // yaw and lateral loops' signals; 3.8 and 3.5 MB before them; 14.5 MB in layout 2).
     assert!(
         short <= 5.0e6 && long <= 5.0e6,
         "{short} and {long} bytes per minute"
     );
-    // The viewer sees the whole 10-minute flight (issue 23): every plot's time axis spans the recording (the
+    // The viewer sees the whole 10-minute flight: every plot's time axis spans the recording (the
     // stock viewer's default for data longer than a minute is the cursor +-30 s), and the take-off's and
     // landing's packets are not joined by a line across the mission.
     let v = viewer_facts(&dir.join(format!("laps-5-{minute}.rrd")));

@@ -1,4 +1,4 @@
-//! 3-D flight (issue 22): the yaw law on the emulator, the 3-D square on the ideal model and on the emulator
+//! 3-D flight: the yaw law on the emulator, the 3-D square on the ideal model and on the emulator
 //! in a crosswind with yaw drift (the cross-track loop and the paper's pure switch), the ellipse in a plane
 //! at 45 degrees, a planar mission under yaw drift, and the switching certificate that `fly --json` reports.
 

@@ -322,10 +322,11 @@ impl ControlsPanel {
             _ => ("mission clock: not connected".to_owned(), None),
         };
         ui.add(egui::Label::new(RichText::new(clock).strong()).truncate());
+        let flown_s = sh.snap.map_or(0.0, |s| s.mission_time_s.max(0.0));
         let (fraction, text) = done.map_or((0.0, String::new()), |p| {
             (
                 (p.done_s / p.span_s.max(1e-9)).clamp(0.0, 1.0) as f32,
-                format!("{:.0} / {:.0} s", p.done_s, p.span_s),
+                progress_text(&p, flown_s),
             )
         });
         ui.add(egui::ProgressBar::new(fraction).text(text));
@@ -361,6 +362,20 @@ impl ControlsPanel {
     }
 }
 
+/// The mission bar's text: where the plan is, and, when that is not the time flown (set-points reached early
+/// move the plan ahead, a 3-D mission's turns and the smooth moves hold it back), the time flown beside it
+/// ("130 / 160 s of the plan · 66 s flown", where "130 / 160 s" alone read as a clock that ran fast).
+pub fn progress_text(p: &Progress, flown_s: f64) -> String {
+    if (p.done_s - flown_s).abs() < 1.0 {
+        format!("{:.0} / {:.0} s", p.done_s, p.span_s)
+    } else {
+        format!(
+            "{:.0} / {:.0} s of the plan · {flown_s:.0} s flown",
+            p.done_s, p.span_s
+        )
+    }
+}
+
 /// The mission clock in words: "lap 1 of 1: 40.0 / 120.0 s", "set-point 3 of 6: 4.0 / 20.0 s", with the
 /// bridge flown, if any.
 pub fn mission_clock(p: &Progress) -> String {
@@ -370,5 +385,28 @@ pub fn mission_clock(p: &Progress) -> String {
     match p.bridge {
         Some(why) => format!("smooth move {why} · then {lead}"),
         None => lead,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bar_says_the_time_flown_where_the_plan_ran_ahead() {
+        let p = Progress {
+            done_s: 130.0,
+            span_s: 160.0,
+            piece: (9, 10),
+            in_piece_s: (1.0, 2.0),
+            what: "set-point",
+            of_kind: (4, 5),
+            bridge: None,
+        };
+        assert_eq!(
+            progress_text(&p, 66.0),
+            "130 / 160 s of the plan · 66 s flown"
+        );
+        assert_eq!(progress_text(&p, 129.6), "130 / 160 s");
     }
 }

@@ -202,12 +202,13 @@ impl TuneSection {
             ui.horizontal_wrapped(|ui| {
                 for p in &r.profiles {
                     let (name, i) = (p.name, p.index);
-                    let button = ui.button(format!("Apply {name}"));
+                    // A profile no better than the shipped gains on held-out flights is not offered.
+                    let button = ui.add_enabled(p.kept, egui::Button::new(format!("Apply {name}")));
                     let button = if p.kept {
                         button.on_hover_text(format!("{}: {}", p.claim, p.verdict))
                     } else {
-                        button.on_hover_text(format!(
-                            "{}; not better than the shipped gains: {}",
+                        button.on_disabled_hover_text(format!(
+                            "{}; not better than the shipped gains on held-out flights: {}",
                             p.claim, p.verdict
                         ))
                     };
@@ -278,8 +279,19 @@ impl TuneSection {
             .map(point)
             .collect();
         let front: Vec<[f64; 2]> = r.front.iter().map(|&i| point(&r.candidates[i])).collect();
+        // Headroom above the data for the legend, so that it covers none of it.
+        let (lo, hi) = all
+            .iter()
+            .chain(std::iter::once(&point(&r.baseline)))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[1]), hi.max(p[1]))
+            });
+        let headroom = hi + 0.9 * (hi - lo).max(0.2);
         let plot = Plot::new("tune-front")
-            .height(170.0)
+            .height(190.0)
+            .include_y(headroom)
+            // Room for the axis's title and its labels (the title was clipped).
+            .y_axis_min_width(38.0)
             .x_axis_label("energy above the shipped gains' (mWh)")
             .y_axis_label("RMS error (mm, log scale)")
             .y_axis_formatter(|mark, _| {
@@ -290,10 +302,19 @@ impl TuneSection {
                     format!("{mm:.2}")
                 }
             })
-            .legend(Legend::default().position(egui_plot::Corner::RightBottom))
+            .legend(
+                Legend::default()
+                    .position(egui_plot::Corner::LeftTop)
+                    .background_alpha(0.6),
+            )
             .allow_scroll(false)
             .show(ui, |p| {
-                p.points(Points::new("candidates", PlotPoints::from(all)).radius(1.5));
+                // Grey: no profile's colour (the "fast" red was nearly the default's).
+                p.points(
+                    Points::new("candidates", PlotPoints::from(all))
+                        .radius(1.5)
+                        .color(egui::Color32::from_gray(150)),
+                );
                 p.points(
                     Points::new("Pareto front", PlotPoints::from(front))
                         .radius(3.5)
