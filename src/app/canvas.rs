@@ -467,9 +467,15 @@ fn draw_plan(painter: &egui::Painter, v: View, plane: Plane, rect: Rect, m: &Mis
             let c = v.to_screen(rect, plane.s(x, y), z);
             let stroke = Stroke::new(1.0, Color32::from_rgb(255, 220, 120));
             painter.circle_stroke(c, r.max(9.0), stroke);
+            // Right of the point, or left of it near the canvas's right edge (a label was cut there).
+            let (offset, align) = if c.x > rect.right() - 70.0 {
+                (Vec2::new(-8.0, 4.0), egui::Align2::RIGHT_TOP)
+            } else {
+                (Vec2::new(8.0, 4.0), egui::Align2::LEFT_TOP)
+            };
             painter.text(
-                c + Vec2::new(8.0, 4.0),
-                egui::Align2::LEFT_TOP,
+                c + offset,
+                align,
                 format!("{:.0} cm, {:.0} s", a.radius_m * 100.0, a.hold_s),
                 egui::FontId::proportional(10.0),
                 stroke.color,
