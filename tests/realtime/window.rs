@@ -1491,12 +1491,21 @@ fn a_held_manual_key_takes_the_drone_release_hovers_resume_returns_and_emergency
         s.phase
     );
     assert!(h.query_by_label("MANUAL").is_some());
+    // Held half a second more: the drone moves off the paused reference, so that the way back is a smooth
+    // move (a drone still on it needs none, and a loaded machine could release the key within a frame).
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_millis(500) {
+        h.step();
+        std::thread::sleep(Duration::from_millis(10));
+    }
     // Released: hover (PCMD flag 0).
     h.key_up(egui::Key::W);
     wait_for(&mut h, "hover", Duration::from_secs(2), |a| {
         pcmd(a) == Some(Pcmd::HOVER)
     });
-    assert!(h.state().log.contains("manual: every key released, hover"));
+    wait_for(&mut h, "the release's event", Duration::from_secs(2), |a| {
+        a.log.contains("manual: every key released, hover")
+    });
     // Back to the mission, through a smooth move to where it paused.
     h.get_by_label("Resume autopilot").click();
     h.step();
@@ -1505,7 +1514,13 @@ fn a_held_manual_key_takes_the_drone_release_hovers_resume_returns_and_emergency
             .as_ref()
             .is_some_and(|s| !s.manual && matches!(s.phase, Phase::Mission(_)))
     });
-    assert!(h.state().log.contains("smooth move back to the mission"));
+    // The event comes with a later snapshot than the phase may (the loop publishes at its own pace).
+    wait_for(
+        &mut h,
+        "the smooth move's event",
+        Duration::from_secs(2),
+        |a| a.log.contains("smooth move back to the mission"),
+    );
     // Manual again, then the emergency shortcut: it still cuts the motors.
     h.key_down(egui::Key::ArrowUp);
     wait_for(&mut h, "manual climb", Duration::from_secs(2), |a| {
