@@ -305,6 +305,7 @@ fn add_chunk(chunk: &rerun::log::Chunk, rows: &mut AllRows) -> Result<(), String
         Option<Vec<Option<String>>>,
     );
     let stream = schema::STREAMS.contains(&name.as_str());
+    let ticks = name == schema::TICKS;
     let sources: Vec<Source> = if stream {
         // A stream entity (layout 3): each component is a signal, `pose:x` for `pose/x`.
         let mut v = Vec::with_capacity(components.0.len());
@@ -344,10 +345,7 @@ fn add_chunk(chunk: &rerun::log::Chunk, rows: &mut AllRows) -> Result<(), String
     let time =
         |t: &'static str| timelines.get(&rerun::external::re_log_types::TimelineName::from(t));
     let mission = time(TIMELINE).map(|c| c.times_raw());
-    if stream
-        && chunk.entity_path().to_string().trim_start_matches('/') == schema::TICKS
-        && !chunk.is_static()
-    {
+    if ticks && !chunk.is_static() {
         for (signal, values, _, _) in &sources {
             let lane = rows.digest.lane(signal);
             for (k, v) in values.iter().flatten().enumerate() {

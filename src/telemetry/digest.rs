@@ -77,10 +77,7 @@ impl Digest {
 
     /// The lane of `signal`, added empty if it has none yet.
     pub fn lane(&mut self, signal: &str) -> &mut Lane {
-        if !self.signals.contains_key(signal) {
-            self.signals.insert(signal.to_owned(), Lane::default());
-        }
-        self.signals.get_mut(signal).expect("inserted above")
+        self.signals.entry(signal.to_owned()).or_default()
     }
 
     /// Adds text entity `entity` holding `text`.
