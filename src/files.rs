@@ -161,7 +161,7 @@ impl Source {
     }
 
     /// Location of `path` (a key, or a table and a key: `["params", "mass_kg"]`) in the document.
-    fn locate_path(&self, path: &[&str]) -> Option<(usize, usize)> {
+    pub fn locate_path(&self, path: &[&str]) -> Option<(usize, usize)> {
         let doc = toml::de::DeTable::parse(&self.text).ok()?;
         let mut table = doc.get_ref();
         let (last, tables) = path.split_last()?;

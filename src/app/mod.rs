@@ -5,6 +5,7 @@
 pub mod canvas;
 pub mod fault_knobs;
 pub mod flight_loop;
+pub mod gamepad;
 pub mod mission_editor;
 pub mod panels;
 pub mod top_view;
@@ -20,8 +21,8 @@ use self::canvas::XzCanvas;
 use self::flight_loop::{Command, FlightHandle, LoopConfig, Snapshot};
 use self::mission_editor::MissionDraft;
 use self::panels::{
-    ControlsPanel, GainsPanel, History, InstrumentsPanel, LinkPanel, LogPanel, MissionPanel,
-    PlotsPanel, RecordingPanel, SHORTCUTS, Shared,
+    ControlsPanel, GainsPanel, GamepadPanel, History, InstrumentsPanel, LinkPanel, LogPanel,
+    MissionPanel, PlotsPanel, RecordingPanel, SHORTCUTS, Shared,
 };
 use crate::control::Gains;
 use crate::link::flight::Action;
@@ -124,8 +125,10 @@ pub struct App {
     pub closing: Closing,
     /// Set when the process is interrupted (Ctrl-C): land if airborne, then close.
     pub interrupted: std::sync::Arc<std::sync::atomic::AtomicBool>,
-    /// The manual command last sent (None: no key held).
+    /// The manual command last sent (None: no key held, no stick out of its dead zone).
     pub manual_sent: Option<crate::link::flight::ManualInput>,
+    /// The gamepad and its mapping.
+    pub gamepad: GamepadPanel,
 }
 
 /// How the window starts.
@@ -151,6 +154,9 @@ pub struct AppConfig {
     pub connect: flight_loop::Connection,
     /// The emulated drone (its defaults: [`crate::sim::ardrone::EmulatorConfig::default`]).
     pub emulator: crate::sim::ardrone::EmulatorConfig,
+    /// The gamepad's mapping file: read if it exists (the defaults otherwise), and where "Save mapping"
+    /// writes.
+    pub gamepad_path: PathBuf,
 }
 
 impl App {
@@ -158,6 +164,12 @@ impl App {
     pub fn new(cfg: AppConfig) -> Result<Self, crate::files::FileError> {
         let mission = Mission::load(&cfg.mission_path)?;
         let draft = MissionDraft::load(&cfg.mission_path)?;
+        let loaded = cfg.gamepad_path.exists();
+        let mapping = if loaded {
+            gamepad::GamepadMapping::load(&cfg.gamepad_path)?
+        } else {
+            gamepad::GamepadMapping::default()
+        };
         let flight = flight_loop::spawn(LoopConfig {
             mission,
             gains: cfg.gains,
@@ -195,6 +207,7 @@ impl App {
             closing: Closing::No,
             interrupted: Default::default(),
             manual_sent: None,
+            gamepad: GamepadPanel::new(mapping, cfg.gamepad_path, loaded),
         })
     }
 
@@ -218,6 +231,34 @@ impl App {
         }
     }
 
+    /// The gamepad's news: its buttons act (EMERGENCY, land) and the log says what a pad did.
+    fn gamepad_events(&mut self) {
+        use crate::record::Level;
+        let t = self.snapshot.as_ref().map_or(0.0, |s| s.session_s);
+        for news in self.gamepad.poll() {
+            match news {
+                gamepad::PadNews::Pressed(a) => {
+                    self.flight.send(Command::Act(a));
+                    self.log
+                        .push(t, Level::Info, format!("gamepad: {a} pressed"));
+                }
+                gamepad::PadNews::Connected(name) => {
+                    self.log
+                        .push(t, Level::Info, format!("gamepad attached: {name}"));
+                }
+                gamepad::PadNews::Unplugged(name) => {
+                    let hover = if self.manual_sent.is_some() {
+                        ": its sticks no longer command, the drone hovers"
+                    } else {
+                        ""
+                    };
+                    self.log
+                        .push(t, Level::Warn, format!("gamepad unplugged: {name}{hover}"));
+                }
+            }
+        }
+    }
+
     fn shortcuts(&mut self, ctx: &egui::Context) {
         let keys = [
             (Key::E, Action::Emergency),
@@ -234,8 +275,9 @@ impl App {
     }
 
     /// The manual keys (held to act, released to stop: see [`panels::MANUAL_KEYS`]), read when no text field
-    /// has the keyboard and Ctrl is not held (Ctrl+key are the shortcuts), and only with the drone in the air.
-    /// A change of the keys held sends the new command; releasing every key sends hover.
+    /// has the keyboard and Ctrl is not held (Ctrl+key are the shortcuts), and the gamepad's sticks, only with
+    /// the drone in the air. A change of the command sends it; every key released and every stick in its dead
+    /// zone (or its pad unplugged) sends hover.
     fn manual_keys(&mut self, ctx: &egui::Context) {
         let airborne = self
             .snapshot
@@ -247,12 +289,15 @@ impl App {
         let axis = |pos: Key, neg: Key| {
             (f64::from(u8::from(held(pos))) - f64::from(u8::from(held(neg)))) * f
         };
+        // The keys and the gamepad's sticks add (each command within [-1, 1]).
+        let pad = self.gamepad.command(f);
+        let sum = |key: f64, stick: f64| (key + stick).clamp(-1.0, 1.0);
         let input = crate::link::flight::ManualInput {
             // The drone's convention: pitch - flies forward.
-            pitch: axis(Key::S, Key::W),
-            roll: axis(Key::D, Key::A),
-            gaz: axis(Key::ArrowUp, Key::ArrowDown),
-            yaw: axis(Key::ArrowRight, Key::ArrowLeft),
+            pitch: sum(axis(Key::S, Key::W), pad.pitch),
+            roll: sum(axis(Key::D, Key::A), pad.roll),
+            gaz: sum(axis(Key::ArrowUp, Key::ArrowDown), pad.gaz),
+            yaw: sum(axis(Key::ArrowRight, Key::ArrowLeft), pad.yaw),
         };
         let any = input != crate::link::flight::ManualInput::default();
         match self.manual_sent {
@@ -381,6 +426,7 @@ impl App {
         let started = Instant::now();
         solid_scroll_bars(ui);
         self.shortcuts(ui.ctx());
+        self.gamepad_events();
         self.manual_keys(ui.ctx());
         self.poll();
         self.closing(ui.ctx());
@@ -401,6 +447,8 @@ impl App {
                         // panel last: it is the one that grows and shrinks (connected or not), and nothing below it
                         // moves when it does.
                         self.controls.ui(ui, &sh);
+                        // The gamepad beside the manual keys it adds to (closed, one line and a header).
+                        self.gamepad.ui(ui, self.controls.manual_fraction);
                         ui.separator();
                         self.recording.ui(ui, &sh);
                         ui.separator();

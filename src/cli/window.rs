@@ -70,6 +70,9 @@ pub struct WindowArgs {
     /// A drone profile: a `[drone]` table to set on the drone instead of the mission's.
     #[arg(long)]
     pub drone_config: Option<PathBuf>,
+    /// The gamepad's mapping: read if it exists (the defaults otherwise), and where the window saves it.
+    #[arg(long, default_value = "gamepad.toml")]
+    pub gamepad: PathBuf,
 }
 
 /// Opens the window; without a display (and without a screenshot or a drone to fly) it flies headless.
@@ -98,6 +101,10 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
     }
     let m = Mission::load(&w.mission)?;
     let gains = runner::resolve_gains(&m, None)?;
+    if w.gamepad.exists() {
+        // Refused before a window opens: the file, the line and what was expected.
+        crate::app::gamepad::GamepadMapping::load(&w.gamepad)?;
+    }
     // A screenshot is for the docs: no viewer unless one is asked for.
     let choice = w
         .viewer
@@ -128,6 +135,7 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
                 crate::app::flight_loop::Connection::Drone,
             ),
             emulator: Default::default(),
+            gamepad_path: w.gamepad.clone(),
         },
         screenshot: w.screenshot_to.clone(),
         screenshot_after_s: w.screenshot_after_s,

@@ -104,6 +104,7 @@ fn child(ports: &str) {
         speed: 1.0,
         connect: Connection::Drone(drone),
         emulator: Default::default(),
+        gamepad_path: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-gamepad.toml"),
     })
     .unwrap();
     // What `run_window` does before it opens the window.

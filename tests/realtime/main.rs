@@ -11,6 +11,7 @@ mod ui;
 mod display_lost;
 mod drone_ready;
 mod drone_state;
+mod gamepad;
 mod hostile;
 mod loopback;
 mod web_viewer;

@@ -38,6 +38,7 @@ pub fn app_on(path: &Path, speed: f64, emulator: EmulatorConfig) -> App {
         speed,
         connect: Connection::Emulated,
         emulator,
+        gamepad_path: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-gamepad.toml"),
     })
     .unwrap()
 }

@@ -908,6 +908,7 @@ fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
         speed: 4.0,
         connect: Connection::Emulated,
         emulator: Default::default(),
+        gamepad_path: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-gamepad.toml"),
     })
     .unwrap();
     let mut h = harness(app);

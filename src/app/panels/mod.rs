@@ -4,6 +4,7 @@
 
 mod controls;
 mod gains;
+mod gamepad;
 mod instruments;
 mod link;
 mod log;
@@ -19,6 +20,7 @@ use egui::Color32;
 
 pub use self::controls::{Alarm, Banner, ControlsPanel, MANUAL_KEYS, mission_clock};
 pub use self::gains::GainsPanel;
+pub use self::gamepad::GamepadPanel;
 pub use self::instruments::{InstrumentsPanel, Readout};
 pub use self::link::LinkPanel;
 pub use self::log::{Filter, LogLine, LogPanel};
