@@ -708,6 +708,15 @@ fn choose_profiles(
     })
 }
 
+/// `v` to four significant digits (0.0004172, 12.35, 4172), the way a verdict compares two figures.
+fn significant(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{v:.digits$}")
+}
+
 /// Keeps a profile only if it still beats the shipped gains on what it claims, on the held-out flights
 /// where there are some (else on the training flights): `fast` arrives sooner (and within the overshoot
 /// cap), `precise` has less of its objective, `eco` less energy, `balanced` a lower sum of the objectives
@@ -737,17 +746,25 @@ fn judge_profiles(r: &mut TuneResult, objectives: &[Objective], cap_m: f64) {
                 } else {
                     Objective::precise_among(objectives).unwrap_or(Objective::Tracking)
                 };
-                (
-                    o.of(&c) < o.of(&base),
+                let (mine, shipped) = (o.of(&c), o.of(&base));
+                let verdict = if shipped == 0.0 && mine == 0.0 {
+                    // Nothing to beat: "overshoot 0.000000 against 0.000000" said it badly.
                     format!(
-                        "{} {:.6} {} against the shipped {:.6} {}, {where_}",
+                        "{} 0 {}, as the shipped gains' already is: nothing to improve, {where_}",
                         o.name(),
-                        o.of(&c),
-                        o.unit(),
-                        o.of(&base),
                         o.unit()
-                    ),
-                )
+                    )
+                } else {
+                    format!(
+                        "{} {} {} against the shipped {} {}, {where_}",
+                        o.name(),
+                        significant(mine),
+                        o.unit(),
+                        significant(shipped),
+                        o.unit()
+                    )
+                };
+                (mine < shipped, verdict)
             }
             _ => {
                 let sum = |s: &Scores| {

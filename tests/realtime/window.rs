@@ -1547,6 +1547,12 @@ fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
     h.get_by_label("Tune (certified gain sets)").click();
     h.step();
     h.state_mut().gains.tune.budget = 20;
+    let right_px = |h: &Harness<'_, App>| {
+        egui::containers::panel::PanelState::load(&h.ctx, egui::Id::new("right"))
+            .map(|p| p.outer_rect.width())
+    };
+    let before = right_px(&h);
+    assert!(before.is_some(), "the right panel's state");
     let start = h.get_by_label("Start tune");
     assert!(
         !start.accesskit_node().is_disabled(),
@@ -1572,6 +1578,13 @@ fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
         h.state().gains.tune.message
     );
     let r = h.state().gains.tune.result.clone().unwrap();
+    h.step();
+    h.step();
+    assert_eq!(
+        right_px(&h),
+        before,
+        "the panel keeps its width when the results appear"
+    );
     // The ellipse is a trajectory: its profiles are precise (least tracking error), eco and balanced. One no
     // better than the shipped gains on held-out flights is not offered; the first that is, is applied.
     for p in &r.profiles {

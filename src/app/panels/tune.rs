@@ -6,7 +6,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::thread::JoinHandle;
 
-use egui_plot::{Legend, MarkerShape, Plot, PlotPoints, Points};
+use egui_plot::{MarkerShape, Plot, PlotPoints, Points};
 
 use crate::control::Gains;
 use crate::mission::Mission;
@@ -151,10 +151,13 @@ impl TuneSection {
         ui.horizontal(|ui| match &self.job {
             Some(job) => {
                 let n = job.progress.load(Ordering::Relaxed);
+                // The bar takes what the Cancel button leaves (a fixed 220 px widened a 330 px panel by 16 px,
+                // for good: a side panel keeps the width its content once took).
+                let cancel_px = 100.0;
                 ui.add(
                     egui::ProgressBar::new(n as f32 / job.budget.max(1) as f32)
                         .text(format!("{n} / {} candidates", job.budget))
-                        .desired_width(220.0),
+                        .desired_width((ui.available_width() - cancel_px).max(60.0)),
                 );
                 if ui.button("Cancel tune").clicked() {
                     job.cancel.store(true, Ordering::Relaxed);
@@ -262,7 +265,7 @@ impl TuneSection {
 
     /// The front as a scatter of energy against RMS error where they spread: the energy above the shipped
     /// gains' own on the same flights (mWh), against the RMS error on a logarithmic scale (mm); the shipped set
-    /// (at 0 mWh) and the three profiles marked and named in the legend. The front member nearest the pointer
+    /// (at 0 mWh) and the profiles marked and named beside their markers, the view on the front's range. The front member nearest the pointer
     /// shows its scores on hover and is picked on a click.
     fn front_ui(&mut self, ui: &mut egui::Ui, r: &tune::TuneResult) {
         let e0 = r.baseline.mean.energy_wh;
@@ -279,17 +282,36 @@ impl TuneSection {
             .map(point)
             .collect();
         let front: Vec<[f64; 2]> = r.front.iter().map(|&i| point(&r.candidates[i])).collect();
-        // Headroom above the data for the legend, so that it covers none of it.
-        let (lo, hi) = all
+        // The view is the front's range (with the shipped gains and the profiles): a few candidates far off
+        // in energy piled the whole front up at x = 0. Those outside are counted below the plot.
+        let marked: Vec<[f64; 2]> = front
             .iter()
-            .chain(std::iter::once(&point(&r.baseline)))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p[1]), hi.max(p[1]))
-            });
-        let headroom = hi + 0.9 * (hi - lo).max(0.2);
-        let plot = Plot::new("tune-front")
+            .copied()
+            .chain(std::iter::once(point(&r.baseline)))
+            .chain(r.profiles.iter().map(|p| point(&r.candidates[p.index])))
+            .collect();
+        let span = |k: usize, min_width: f64, margin: f64| {
+            let (lo, hi) = marked
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p[k]), hi.max(p[k]))
+                });
+            let mid = 0.5 * (lo + hi);
+            let half = (0.5 * (hi - lo)).max(0.5 * min_width) * (1.0 + margin);
+            (mid - half, mid + half)
+        };
+        let (x0, x1) = span(0, 1e-3, 0.12);
+        // Room below the lowest point and above the highest for the names beside the markers.
+        let (y0, y1) = span(1, 0.1, 0.25);
+        let off_view = all
+            .iter()
+            .filter(|p| p[0] < x0 || p[0] > x1 || p[1] < y0 || p[1] > y1)
+            .count();
+        // A new result is a new plot: its view starts on its own front.
+        let plot = Plot::new(("tune-front", std::ptr::from_ref(r) as usize))
             .height(190.0)
-            .include_y(headroom)
+            .default_x_bounds(x0, x1)
+            .default_y_bounds(y0, y1)
             // Room for the axis's title and its labels (the title was clipped).
             .y_axis_min_width(38.0)
             .x_axis_label("energy above the shipped gains' (mWh)")
@@ -302,11 +324,6 @@ impl TuneSection {
                     format!("{mm:.2}")
                 }
             })
-            .legend(
-                Legend::default()
-                    .position(egui_plot::Corner::LeftTop)
-                    .background_alpha(0.6),
-            )
             .allow_scroll(false)
             .show(ui, |p| {
                 // Grey: no profile's colour (the "fast" red was nearly the default's).
@@ -326,16 +343,45 @@ impl TuneSection {
                         .radius(6.0)
                         .color(egui::Color32::WHITE),
                 );
+                // Each profile named beside its marker; profiles on top of each other (several near x = 0,
+                // the shipped gains' energy) have their names stacked downward, so that each can be read.
+                let b = p.plot_bounds();
+                let (w, h) = (b.width().max(1e-12), b.height().max(1e-12));
+                let mut placed: Vec<[f64; 2]> = Vec::new();
                 for (name, i, color) in r
                     .profiles
                     .iter()
                     .map(|p| (p.name, p.index, profile_color(p.name)))
                 {
+                    let at = point(&r.candidates[i]);
                     p.points(
-                        Points::new(name, PlotPoints::from(vec![point(&r.candidates[i])]))
+                        Points::new(name, PlotPoints::from(vec![at]))
                             .shape(MarkerShape::Diamond)
                             .radius(5.0)
                             .color(color),
+                    );
+                    let near = placed
+                        .iter()
+                        .filter(|q| {
+                            ((q[0] - at[0]) / w).abs() < 0.15 && ((q[1] - at[1]) / h).abs() < 0.08
+                        })
+                        .count();
+                    placed.push(at);
+                    // Right of the marker, or left of it in the view's right third (it was cut at the edge).
+                    let left = at[0] > b.min()[0] + 0.66 * w;
+                    let (dx, anchor) = if left {
+                        (-0.02 * w, egui::Align2::RIGHT_CENTER)
+                    } else {
+                        (0.02 * w, egui::Align2::LEFT_CENTER)
+                    };
+                    p.text(
+                        egui_plot::Text::new(
+                            name,
+                            egui_plot::PlotPoint::new(at[0] + dx, at[1] - 0.08 * h * near as f64),
+                            egui::RichText::new(name).size(11.0),
+                        )
+                        .color(color)
+                        .anchor(anchor),
                     );
                 }
                 if let Some(i) = self.selected {
@@ -349,6 +395,30 @@ impl TuneSection {
                 }
                 p.pointer_coordinate()
             });
+        // The key, under the plot (a legend inside covered its data): the profiles are named beside their
+        // markers.
+        ui.horizontal_wrapped(|ui| {
+            let key = |ui: &mut egui::Ui, text: &str, color: egui::Color32| {
+                ui.label(egui::RichText::new(text).size(11.0).color(color));
+            };
+            key(ui, "• Pareto front", egui::Color32::from_rgb(255, 170, 0));
+            key(ui, "• candidates", egui::Color32::from_gray(150));
+            key(ui, "× shipped gains", egui::Color32::WHITE);
+            if self.selected.is_some() {
+                key(
+                    ui,
+                    "• selected (ringed)",
+                    egui::Color32::from_rgb(60, 200, 90),
+                );
+            }
+            if off_view > 0 {
+                key(
+                    ui,
+                    &format!("{off_view} candidates beyond the front's range (drag to see them)"),
+                    egui::Color32::from_gray(150),
+                );
+            }
+        });
         let x0_mm = 1e3 * r.baseline.mean.error_m;
         ui.label(
             egui::RichText::new(format!(
