@@ -93,6 +93,8 @@ pub enum Command {
     },
     /// An operator action.
     Act(Action),
+    /// The in-process emulator's battery changed for one this full (percent), on the ground.
+    SwapBattery(f64),
     /// The operator's manual command (None: every key released); the first takes the drone by hand.
     Manual(Option<crate::link::flight::ManualInput>),
     /// New gains, from the next control tick on.
@@ -690,6 +692,21 @@ impl Loop {
                 self.knobs = k;
                 if let Some(Drone::Emulated { rig, .. }) = &mut self.drone {
                     k.apply(rig, &self.base);
+                }
+            }
+            Command::SwapBattery(percent) => {
+                match &mut self.drone {
+                    Some(Drone::Emulated { rig, .. }) => match rig.drone.swap_battery(percent) {
+                        Ok(()) => self.note_now(
+                            Level::Info,
+                            format!("emulator: battery changed, {percent:.0} % full"),
+                        ),
+                        Err(why) => self.error = Some(format!("change the battery: {why}")),
+                    },
+                    _ => self.error = Some(
+                        "change the battery: only the in-process emulator's (connect to it first)"
+                            .into(),
+                    ),
                 }
             }
             Command::Record(path) => self.record(path),

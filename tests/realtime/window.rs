@@ -1954,3 +1954,22 @@ fn a_window_recording_holds_the_whole_flight_and_go_here_flies_where_the_operato
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_emulated_battery_is_changed_from_the_window_on_the_ground_without_reconnecting() {
+    let emulator = pvtol_station::sim::ardrone::EmulatorConfig {
+        battery_start_percent: 35.0,
+        ..Default::default()
+    };
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/ellipse.toml");
+    let mut h = harness(crate::ui::app_on(&path, 1.0, emulator));
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        phase(a) == Some(Phase::Idle)
+            && a.snapshot.as_ref().and_then(|s| s.battery_percent) == Some(35.0)
+    });
+    crate::ui::click_in_view(&mut h, "Change the battery now");
+    wait_for(&mut h, "the new battery", Duration::from_secs(3), |a| {
+        a.snapshot.as_ref().and_then(|s| s.battery_percent) == Some(100.0)
+            && a.log.contains("emulator: battery changed, 100 % full")
+    });
+}

@@ -201,3 +201,22 @@ fn angles_out_of_range_cut_the_motors_with_bit_19_and_the_drone_falls() {
         "fell from {z0} m to the ground"
     );
 }
+
+#[test]
+fn the_battery_drains_on_the_ground_and_is_changed_only_with_the_motors_stopped() {
+    let cfg = EmulatorConfig {
+        battery_start_percent: 60.0,
+        ..EmulatorConfig::default()
+    };
+    let (mut d, mut drive, mut enc) = woken(cfg);
+    // On the ground the avionics (5 W of an 11.1 Wh battery, `params.rs`) drain it: 60 s takes 0.75 %.
+    fly(&mut d, &mut drive, &mut enc, &[], 60.0, |_, _| {});
+    let drained = 60.0 - d.battery_percent();
+    assert!((drained - 0.75).abs() < 0.05, "drained {drained} % in 60 s");
+    assert_eq!(d.swap_battery(101.0), Err("a battery is 0 to 100 % full"));
+    d.swap_battery(100.0).unwrap();
+    assert_eq!(d.battery_percent(), 100.0);
+    let (mut d, ..) = airborne_with(cfg);
+    assert!(d.swap_battery(100.0).is_err(), "not in the air");
+    assert!(d.battery_percent() < 60.0);
+}

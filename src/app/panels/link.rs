@@ -190,6 +190,20 @@ impl LinkPanel {
                 k.battery_percent = Some(battery);
             }
             changed |= released(&r);
+            // The emulated battery drains on the ground too (the avionics' 5 W): changed by hand, landed, as
+            // on the real drone, without reconnecting.
+            let landed = sh.snap.is_some_and(|s| {
+                connection == Some(Connection::Emulated) && s.can_disconnect.is_ok()
+            });
+            let swap = ui.add_enabled(landed, egui::Button::new("Change the battery now"));
+            let swap = if landed {
+                swap.on_hover_text(format!("put in a battery {battery:.0} % full"))
+            } else {
+                swap.on_disabled_hover_text("with the emulated drone connected and landed")
+            };
+            if swap.clicked() {
+                sh.send(Command::SwapBattery(battery));
+            }
             let mut cutout = k.cutout_after_s.is_some();
             ui.horizontal(|ui| {
                 changed |= ui

@@ -263,6 +263,19 @@ network:owner_mac = {}
         self.battery
     }
 
+    /// A charged battery put in, `percent` full (0 to 100): only with the motors stopped (landed, or
+    /// booting), as a battery is changed by hand.
+    pub fn swap_battery(&mut self, percent: f64) -> Result<(), &'static str> {
+        if !matches!(self.control, ControlState::Landed | ControlState::Default) {
+            return Err("a battery is changed with the drone landed, motors stopped");
+        }
+        if !(0.0..=100.0).contains(&percent) {
+            return Err("a battery is 0 to 100 % full");
+        }
+        self.battery = percent;
+        Ok(())
+    }
+
     /// The electrical power drawn in the last step, W.
     pub fn power_w(&self) -> f64 {
         self.power_w
