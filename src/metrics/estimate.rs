@@ -248,3 +248,92 @@ pub fn log_facts(log: &FlightLog) -> Option<LogFacts> {
         vy_r: correlation(&nav_r, &true_r),
     })
 }
+
+/// How the drone's own hover loop answers a drift: the tilt it commands against a body velocity
+/// ([`HOVER_BRAKE_LAG_S`] later, through its attitude loop), fitted by least squares with an offset.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct HoverBrake {
+    /// Pitch (+ nose up) per m/s forward, deg/(m/s): positive, it brakes.
+    pub pitch_deg_per_mps: f64,
+    /// Correlation of the pitch with the forward velocity.
+    pub pitch_r: f64,
+    /// Roll (+ right side down) per m/s rightward, deg/(m/s): negative, it brakes.
+    pub roll_deg_per_mps: f64,
+    /// Correlation of the roll with the rightward velocity.
+    pub roll_r: f64,
+}
+
+/// The delay at which a hover loop's tilt is compared with the velocity it answers: 0.2 s, where the real
+/// AR.Drone 2.0's fit is best (of 0, 0.05, 0.1, 0.2, 0.3 and 0.5 s).
+pub const HOVER_BRAKE_LAG_S: f64 = 0.2;
+
+/// One hover sample: time (s), body velocity forward and right (m/s), pitch (+ nose up) and roll
+/// (+ right side down), deg.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HoverSample {
+    /// s.
+    pub t_s: f64,
+    /// m/s forward.
+    pub forward_mps: f64,
+    /// m/s right.
+    pub right_mps: f64,
+    /// deg, + nose up.
+    pub pitch_deg: f64,
+    /// deg, + right side down.
+    pub roll_deg: f64,
+}
+
+/// The hover loop's answer in `samples` (in time order, all in hover): None under 50 samples.
+pub fn hover_brake(samples: &[HoverSample]) -> Option<HoverBrake> {
+    let (mut f, mut r, mut pitch, mut roll) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut j = 0;
+    for s in samples {
+        let at = s.t_s + HOVER_BRAKE_LAG_S;
+        while j < samples.len() && samples[j].t_s < at {
+            j += 1;
+        }
+        let Some(later) = samples.get(j) else { break };
+        f.push(s.forward_mps);
+        r.push(s.right_mps);
+        pitch.push(later.pitch_deg);
+        roll.push(later.roll_deg);
+    }
+    if f.len() < 50 {
+        return None;
+    }
+    // Least squares with an offset: the slope is cov / var.
+    let slope = |x: &[f64], y: &[f64]| {
+        let n = x.len() as f64;
+        let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+        let cov: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+        let var: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
+        cov / var
+    };
+    Some(HoverBrake {
+        pitch_deg_per_mps: slope(&f, &pitch),
+        pitch_r: correlation(&f, &pitch),
+        roll_deg_per_mps: slope(&r, &roll),
+        roll_r: correlation(&r, &roll),
+    })
+}
+
+/// The hover loop's answer in a flight log: its airborne navdata from `from_s` on, and at least 2 s after
+/// the altitude first reads airborne (the take-off's climb over). A stretch where something else pushes the
+/// drone (a wind it leans into) is left before `from_s`: there the tilt answers the push, not the drift.
+pub fn log_hover_brake(log: &FlightLog, from_s: f64) -> Option<HoverBrake> {
+    let airborne = log.samples.iter().find(|s| s.altitude_m > AIRBORNE_M)?.t_s;
+    let from_s = from_s.max(airborne + 2.0);
+    let samples: Vec<HoverSample> = log
+        .samples
+        .iter()
+        .filter(|s| s.t_s >= from_s && s.altitude_m > AIRBORNE_M)
+        .map(|s| HoverSample {
+            t_s: s.t_s,
+            forward_mps: s.vx_mps,
+            right_mps: s.vy_mps,
+            pitch_deg: s.pitch_deg,
+            roll_deg: s.roll_deg,
+        })
+        .collect();
+    hover_brake(&samples)
+}

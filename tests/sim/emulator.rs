@@ -220,3 +220,51 @@ fn the_battery_drains_on_the_ground_and_is_changed_only_with_the_motors_stopped(
     assert!(d.swap_battery(100.0).is_err(), "not in the air");
     assert!(d.battery_percent() < 60.0);
 }
+
+/// The real AR.Drone 2.0's hover loop as the TU Delft flight shows it (`metrics::estimate::hover_brake` on
+/// its navdata, `tests/sim/real_flight.rs` where this machine has the log): pitch 17.6 deg per m/s forward,
+/// roll -16.6 deg per m/s rightward, 0.2 s later.
+pub const REAL_HOVER_BRAKE_DEG_PER_MPS: (f64, f64) = (17.6, -16.6);
+
+#[test]
+fn the_hover_loop_brakes_a_drift_as_the_real_drone_did() {
+    use pvtol_station::metrics::estimate::{HoverSample, hover_brake};
+    // Gusts push the hovering drone about (PCMD flag 0 throughout); its tilt answers the drift. The gusts
+    // blow along one world axis: a drifting gyro turns the drone through them, so that both body axes drift.
+    let cfg = EmulatorConfig {
+        gust_mps2: 0.6,
+        yaw_drift_deg_s: 6.0,
+        ..EmulatorConfig::default()
+    };
+    let (mut d, mut drive, mut enc) = airborne_with(cfg);
+    let mut samples = Vec::new();
+    let hover = [AtCommand::takeoff(), AtCommand::Pcmd(Pcmd::HOVER)];
+    fly_while(&mut d, &mut drive, &mut enc, &hover, 60.0, |d, now, _| {
+        let tr = d.truth();
+        let (c, s) = (tr.psi.cos(), tr.psi.sin());
+        samples.push(HoverSample {
+            t_s: now.as_secs_f64(),
+            forward_mps: tr.vel[0] * c + tr.vel[1] * s,
+            right_mps: tr.vel[0] * s - tr.vel[1] * c,
+            // The emulator's theta is + nose down, phi + right side down.
+            pitch_deg: -tr.theta.to_degrees(),
+            roll_deg: tr.phi.to_degrees(),
+        });
+        true
+    });
+    assert_eq!(d.control_state(), ControlState::Hovering);
+    let b = hover_brake(&samples).unwrap();
+    eprintln!("emulated hover brake: {b:?}");
+    let (pitch, roll) = REAL_HOVER_BRAKE_DEG_PER_MPS;
+    assert!(
+        (b.pitch_deg_per_mps / pitch - 1.0).abs() < 0.2,
+        "pitch {:.1} deg per m/s against the real {pitch}: {b:?}",
+        b.pitch_deg_per_mps
+    );
+    assert!(
+        (b.roll_deg_per_mps / roll - 1.0).abs() < 0.2,
+        "roll {:.1} deg per m/s against the real {roll}: {b:?}",
+        b.roll_deg_per_mps
+    );
+    assert!(b.pitch_r > 0.7 && b.roll_r < -0.7, "{b:?}");
+}

@@ -95,6 +95,14 @@ fn the_real_flight_estimate_stays_within_0_30_m_rms_and_0_5_m_at_every_rate() {
     assert!(facts.yaw_rate_r_clockwise > 0.9, "{facts:?}");
     // Navdata's velocities under-read the truth here; reported, not fitted.
     assert!((0.7..0.97).contains(&facts.vy_gain), "{facts:?}");
+    // The drone's own hover loop against its drift: the figures the emulator's brake is checked against.
+    // From 12 s: the log's README has the drone pushed 1.9 m by a wind from 6.5 to 10 s.
+    let b = estimate::log_hover_brake(&log, 12.0).unwrap();
+    eprintln!("real flight's hover brake: {b:?}");
+    let (pitch, roll) = crate::emulator::REAL_HOVER_BRAKE_DEG_PER_MPS;
+    assert!((b.pitch_deg_per_mps - pitch).abs() < 0.3, "{b:?}");
+    assert!((b.roll_deg_per_mps - roll).abs() < 0.3, "{b:?}");
+    assert!(b.pitch_r > 0.7 && b.roll_r < -0.7, "{b:?}");
 }
 
 #[test]

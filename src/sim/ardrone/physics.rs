@@ -77,9 +77,9 @@ impl EmulatedDrone {
                 } else {
                     // Hover in place: the onboard loop brakes the horizontal velocity.
                     self.control = ControlState::Hovering;
+                    let k = self.cfg.hover_brake_rad_per_mps;
                     let brake = |v: f64| {
-                        (-0.5 * v)
-                            .clamp(-self.cfg.euler_angle_max_rad, self.cfg.euler_angle_max_rad)
+                        (-k * v).clamp(-self.cfg.euler_angle_max_rad, self.cfg.euler_angle_max_rad)
                     };
                     cmd.theta = brake(v_fwd);
                     cmd.phi = -brake(v_left);

@@ -90,10 +90,21 @@ pub struct EmulatorConfig {
     /// sequence 1, its configuration back to the boot values, the motors still running (it hovers).
     #[serde(default)]
     pub reboot_after_takeoff_s: Option<f64>,
+    /// The hover loop's brake (PCMD flag 0: hover in place): the tilt commanded against each m/s of body
+    /// velocity, rad/(m/s). 0.31 (17.8 deg per m/s): a real AR.Drone 2.0 hovering in the TU Delft flight
+    /// pitched 17.6 deg per m/s forward and rolled 16.6 deg per m/s rightward, 0.2 s later (r = 0.77 and
+    /// 0.73; `metrics::estimate::hover_brake`). Until 2026-12-20 it was 0.5 (29 deg per m/s): a key released
+    /// at 30 % authority braked at the full 12 deg.
+    #[serde(default = "default_hover_brake_rad_per_mps")]
+    pub hover_brake_rad_per_mps: f64,
 }
 
 fn default_yaw_delay_s() -> f64 {
     0.1
+}
+
+fn default_hover_brake_rad_per_mps() -> f64 {
+    0.31
 }
 
 fn default_takeoff_time_constant_s() -> f64 {
@@ -133,6 +144,7 @@ impl Default for EmulatorConfig {
             yaw_drift_deg_s: 0.0,
             crosswind_mps: 0.0,
             yaw_delay_s: default_yaw_delay_s(),
+            hover_brake_rad_per_mps: default_hover_brake_rad_per_mps(),
             start_airborne: false,
             landed_by_other_after_takeoff_s: None,
             reboot_after_takeoff_s: None,
