@@ -200,7 +200,9 @@ impl ControlsPanel {
                         .corner_radius(4.0)
                         .show(ui, |ui| {
                             ui.set_width(ui.available_width());
-                            ui.horizontal(|ui| {
+                            // Wrapped: "LANDED BY ANOTHER (since 9.0 s)" and its Clear button on one row
+                            // were wider than the panel, and widened it for good.
+                            ui.horizontal_wrapped(|ui| {
                                 ui.label(
                                     RichText::new(format!("{}  ({state})", b.alarm.title()))
                                         .strong()
