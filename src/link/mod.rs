@@ -12,4 +12,5 @@ pub mod mac;
 pub mod navdata;
 pub mod trust;
 pub mod udp;
+pub mod video;
 pub mod voice;

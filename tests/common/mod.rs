@@ -265,3 +265,18 @@ pub fn synthetic_flight_csv() -> String {
     }
     out
 }
+
+/// A real capture among the fixtures (`../shared/fixtures/REL`, or under `PVTOL_FIXTURES`), where this
+/// machine has it: they are not committed, so a test of their figures runs only where they are.
+pub fn fixture(rel: &str) -> Option<PathBuf> {
+    let dir = std::env::var_os("PVTOL_FIXTURES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures"));
+    let p = dir.join(rel);
+    if p.is_file() {
+        Some(p)
+    } else {
+        eprintln!("skipped: no fixture at {} (set PVTOL_FIXTURES)", p.display());
+        None
+    }
+}

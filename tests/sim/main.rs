@@ -26,3 +26,4 @@ mod recording;
 mod records;
 mod spatial;
 mod tune;
+mod video;
