@@ -8,6 +8,7 @@
 use rerun::RecordingStream;
 
 mod link;
+mod video;
 pub use link::{COMMAND_ENTITIES, SAMPLE_ENTITIES};
 
 use super::blueprint::{self, Layout};
@@ -127,6 +128,8 @@ pub struct Telemetry {
     flush_ticks: usize,
     /// Whether each event is sent at once ([`Self::flushing_each_event`]).
     flush_each_event: bool,
+    /// The camera entities written so far.
+    video: video::VideoEntities,
     ticks: u64,
     /// The stream entity of the last row recorded, [`schema::TICKS`] or [`schema::PACKETS`]: where one stops
     /// and the other begins, the one that stops gets a `Clear`, so that the viewer breaks its line there
@@ -286,6 +289,7 @@ impl Telemetry {
             extra: ScalarColumns::default(),
             flush_ticks: Self::FLUSH_TICKS,
             flush_each_event: false,
+            video: video::VideoEntities::default(),
             ticks: 0,
             last_stream: None,
             last_error: None,

@@ -268,6 +268,7 @@ pub fn synthetic_flight_csv() -> String {
 
 /// A real capture among the fixtures (`../shared/fixtures/REL`, or under `PVTOL_FIXTURES`), where this
 /// machine has it: they are not committed, so a test of their figures runs only where they are.
+#[allow(dead_code)] // the sim tests read them; the realtime ones need none
 pub fn fixture(rel: &str) -> Option<PathBuf> {
     let dir = std::env::var_os("PVTOL_FIXTURES")
         .map(PathBuf::from)

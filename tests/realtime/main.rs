@@ -5,6 +5,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 mod sim_drone;
+mod video;
 mod support;
 mod ui;
 

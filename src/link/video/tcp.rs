@@ -24,7 +24,7 @@ pub enum VideoLinkItem {
     Video(VideoItem),
     /// No byte for [`STALL_AFTER`] on an open connection (reported once per stall).
     Stalled,
-    /// The counts, after each read.
+    /// The counts, after each read (when the channel has room) and at a stall.
     Stats(VideoStats),
 }
 
@@ -72,7 +72,9 @@ pub async fn run(addr: SocketAddr, tx: tokio::sync::mpsc::Sender<VideoLinkItem>,
                 Err(_) => {
                     if !stalled {
                         stalled = true;
-                        let _ = tx.try_send(VideoLinkItem::Stalled);
+                        // The counts a full channel refused after the last reads, then the stall.
+                        let _ = tx.send(VideoLinkItem::Stats(rx.stats)).await;
+                        let _ = tx.send(VideoLinkItem::Stalled).await;
                     }
                 }
                 Ok(Ok(0)) => break format!("video {addr}: the drone closed the connection"),
