@@ -11,8 +11,9 @@ use crate::telemetry::schema;
 /// One file of an export: its name in the export's directory and its bytes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExportFile {
-    /// File name (`time.csv`, `link_time.csv`, `events.csv`, `mission.toml`, `recording-info.toml`).
-    pub name: &'static str,
+    /// File name (`time.csv`, `link_time.csv`, `events.csv`, `mission.toml`, `recording-info.toml`,
+    /// `camera-front.h264`).
+    pub name: String,
     /// Its contents.
     pub bytes: Vec<u8>,
 }
@@ -302,17 +303,17 @@ pub fn files(rec: &Recording, format: Format) -> Result<Vec<ExportFile>, String>
         Format::Parquet => events_parquet(rec),
     };
     let mut out = vec![ExportFile {
-        name: names[0],
+        name: names[0].into(),
         bytes: table(&TimelineTable::new(schema::TIMELINE, &rec.temporal))?,
     }];
     if rec.link.values().any(|s| !s.values.is_empty()) {
         out.push(ExportFile {
-            name: names[1],
+            name: names[1].into(),
             bytes: table(&TimelineTable::new(schema::LINK_TIMELINE, &rec.link))?,
         });
     }
     out.push(ExportFile {
-        name: names[2],
+        name: names[2].into(),
         bytes: events(rec)?,
     });
     for (entity, name) in [
@@ -321,8 +322,17 @@ pub fn files(rec: &Recording, format: Format) -> Result<Vec<ExportFile>, String>
     ] {
         if let Some(text) = rec.static_texts.get(entity) {
             out.push(ExportFile {
-                name,
+                name: name.into(),
                 bytes: text.clone().into_bytes(),
+            });
+        }
+    }
+    // Each camera as raw H.264 (Annex B), which ffmpeg and VLC play: `camera/front` as `camera-front.h264`.
+    for (entity, track) in &rec.video {
+        if !track.samples.is_empty() {
+            out.push(ExportFile {
+                name: format!("{}.h264", entity.replace('/', "-")),
+                bytes: track.annex_b(),
             });
         }
     }

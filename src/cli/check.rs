@@ -120,6 +120,18 @@ pub fn run(a: &CheckArgs) -> Result<(), Failure> {
             l.unpacked_bytes as f64 / 1e6
         );
         print_summary(&s);
+        for (entity, track) in &rec.video {
+            let v = track.facts();
+            crate::outln!(
+                "video {entity}: {} frames ({} keyframes) over {:.1} s, {:.1} fps, {} gaps, {:.2} MB",
+                v.frames,
+                v.keyframes,
+                v.duration_s,
+                v.fps,
+                v.gaps,
+                v.bytes as f64 / 1e6
+            );
+        }
     }
     let failed = bounds_failed(a, &s);
     if failed.is_empty() {

@@ -114,7 +114,7 @@ fn write_all(dir: &Path, files: &[ExportFile]) -> Result<(), Failure> {
         )
     })?;
     for f in files {
-        let path = dir.join(f.name);
+        let path = dir.join(&f.name);
         if let Err(e) = crate::files::write_new_bytes(&path, &f.bytes) {
             let _ = std::fs::remove_dir_all(dir);
             return Err(Failure::new(

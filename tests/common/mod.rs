@@ -277,7 +277,10 @@ pub fn fixture(rel: &str) -> Option<PathBuf> {
     if p.is_file() {
         Some(p)
     } else {
-        eprintln!("skipped: no fixture at {} (set PVTOL_FIXTURES)", p.display());
+        eprintln!(
+            "skipped: no fixture at {} (set PVTOL_FIXTURES)",
+            p.display()
+        );
         None
     }
 }

@@ -5,9 +5,9 @@
 #[path = "../common/mod.rs"]
 mod common;
 mod sim_drone;
-mod video;
 mod support;
 mod ui;
+mod video;
 
 mod display_lost;
 mod drone_ready;

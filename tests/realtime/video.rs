@@ -54,7 +54,8 @@ fn the_video_link_reads_reconnects_from_an_idr_and_reports_a_stall() {
         let mut lost_at = None;
         let mut reconnected_at = None;
         while t0.elapsed() < Duration::from_secs(8) {
-            let Ok(Some(item)) = tokio::time::timeout(Duration::from_secs(3), rx.recv()).await else {
+            let Ok(Some(item)) = tokio::time::timeout(Duration::from_secs(3), rx.recv()).await
+            else {
                 break;
             };
             match item {
@@ -82,7 +83,10 @@ fn the_video_link_reads_reconnects_from_an_idr_and_reports_a_stall() {
         // 0..40 whole (40 was cut), then from the IDR at 60 after the reconnection.
         let want: Vec<u32> = (0..40).chain(60..80).collect();
         assert_eq!(numbers, want, "{log:?}");
-        assert!(log[0] == "connected" && log.iter().any(|l| l.contains("closed the connection")), "{log:?}");
+        assert!(
+            log[0] == "connected" && log.iter().any(|l| l.contains("closed the connection")),
+            "{log:?}"
+        );
         let pause = reconnected_at.unwrap() - lost_at.unwrap();
         assert!(
             (Duration::from_millis(900)..Duration::from_millis(2500)).contains(&pause),
@@ -128,12 +132,24 @@ fn a_consumer_that_does_not_read_costs_dropped_frames_not_memory() {
         link.abort();
         server.abort();
         let stats = last_stats.expect("the counts");
-        assert_eq!(stats.frames, 3000, "the receiver read every frame: {stats:?}");
-        assert!(frames_seen.len() < 3000, "frames were dropped, not queued: {}", frames_seen.len());
+        assert_eq!(
+            stats.frames, 3000,
+            "the receiver read every frame: {stats:?}"
+        );
+        assert!(
+            frames_seen.len() < 3000,
+            "frames were dropped, not queued: {}",
+            frames_seen.len()
+        );
         // What arrived after a drop starts at an IDR: every chain handed out decodes.
         for w in frames_seen.windows(2) {
             let (a, b) = (&w[0], &w[1]);
-            assert!(b.frame_number == a.frame_number + 1 || b.keyframe, "{} then {}", a.frame_number, b.frame_number);
+            assert!(
+                b.frame_number == a.frame_number + 1 || b.keyframe,
+                "{} then {}",
+                a.frame_number,
+                b.frame_number
+            );
         }
     });
 }

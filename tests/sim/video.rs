@@ -4,6 +4,7 @@
 use pvtol_station::link::video::{AccessUnit, VideoEvent, VideoItem, VideoReceiver, VideoStats};
 
 use crate::common;
+use pvtol_station::readback;
 
 fn read(bytes: &[u8], piece: usize) -> (Vec<AccessUnit>, Vec<VideoEvent>, VideoStats, u64) {
     let mut r = VideoReceiver::new();
@@ -51,14 +52,21 @@ fn node_ar_drones_capture_joined_mid_gop_starts_at_its_first_idr() {
 fn captures_with_68_byte_headers_read_whole() {
     for (rel, want_frames, want_idr) in [
         ("video/node-ar-drone_pave-68.bin", 5, None),
-        ("video/python-ardrone_ardrone2_video_example.capture", 56, Some(4)),
+        (
+            "video/python-ardrone_ardrone2_video_example.capture",
+            56,
+            Some(4),
+        ),
     ] {
         let Some(p) = common::fixture(rel) else {
             continue;
         };
         let bytes = std::fs::read(p).unwrap();
         let (frames, _, stats, pave) = read(&bytes, 1000);
-        eprintln!("{rel}: {stats:?}, first {}x{}", frames[0].width, frames[0].height);
+        eprintln!(
+            "{rel}: {stats:?}, first {}x{}",
+            frames[0].width, frames[0].height
+        );
         assert_eq!(pave, want_frames, "{rel}: {stats:?}");
         assert!(frames[0].keyframe, "{rel} starts at an IDR");
         // Every header_size skipped whole: nothing is skipped between frames (python-ardrone's capture ends
@@ -68,7 +76,103 @@ fn captures_with_68_byte_headers_read_whole() {
         if let Some(n) = want_idr {
             assert_eq!(stats.keyframes, n);
             assert_eq!((frames[0].width, frames[0].height), (640, 360));
-            assert_eq!(&frames[0].data[4..8], &[0x67, 0x42, 0x80, 0x1e], "Baseline 3.0");
+            assert_eq!(
+                &frames[0].data[4..8],
+                &[0x67, 0x42, 0x80, 0x1e],
+                "Baseline 3.0"
+            );
         }
     }
+}
+
+/// A stream shaped as the drone's (64-byte headers, an IDR every 15 frames, Annex B payloads), for machines
+/// without the captures.
+fn synthetic_stream(n: u32) -> Vec<u8> {
+    use pvtol_station::link::video::{h264_header, pave_frame};
+    let mut out = Vec::new();
+    for k in 0..n {
+        let idr = k % 15 == 0;
+        let mut p = vec![0, 0, 0, 1, if idr { 0x65 } else { 0x41 }];
+        p.extend(std::iter::repeat_n(
+            (k % 250) as u8 | 1,
+            900 + k as usize % 40,
+        ));
+        out.extend(pave_frame(&h264_header(1000 + k, k * 33, idr, 64), &p));
+    }
+    out
+}
+
+#[test]
+fn a_flight_with_video_records_it_and_check_and_export_read_it_back() {
+    use common::RunExt as _;
+    use pvtol_station::control::default_gains;
+    use pvtol_station::link::flight::{DroneFlight, FlightConfig};
+    use pvtol_station::sim::inproc::InProcess;
+    use pvtol_station::telemetry::{self, DroneRecorder, Targets, Telemetry};
+    let dir = common::scratch("video-recording");
+    // The real capture where this machine has it (56 frames, 4 IDR), else a stream of its shape.
+    let bytes = common::fixture("video/python-ardrone_ardrone2_video_example.capture")
+        .map(|p| std::fs::read(p).unwrap())
+        .unwrap_or_else(|| synthetic_stream(56));
+    let (frames, _, stats, _) = read(&bytes, 4096);
+    let m = common::mission("hover.toml");
+    let rrd = dir.join("hover-video.rrd");
+    let stream = telemetry::open_stream(
+        &Targets {
+            save: Some(rrd.clone()),
+            connect: None,
+        },
+        &m.name,
+    )
+    .unwrap();
+    let tel = Telemetry::new(stream, &m, &crate::support::test_info(&m)).unwrap();
+    let mut rec = DroneRecorder::new(m.settle_time_s, Some(tel));
+    let flight = DroneFlight::new(
+        &m,
+        default_gains(),
+        FlightConfig::default(),
+        InProcess::drone_navdata_addr(),
+    );
+    let mut rig = InProcess::new(flight, Default::default(), Default::default(), 1);
+    rig.run(&mut rec, std::time::Duration::from_secs(60))
+        .unwrap();
+    // The frames as they would have arrived, at 30 fps from 2 s on the link's clock.
+    let t = rec.telemetry.as_mut().unwrap();
+    for (k, au) in frames.iter().enumerate() {
+        t.video_frame(2_000_000_000 + k as i64 * 33_333_333, "front", au);
+    }
+    rec.finish();
+    let back = readback::read(&rrd).unwrap();
+    let track = &back.video["camera/front"];
+    let v = track.facts();
+    assert_eq!(v.frames, frames.len());
+    assert_eq!(v.keyframes as u64, stats.keyframes);
+    assert!((v.fps - 30.0).abs() < 0.01, "{v:?}");
+    assert_eq!(v.gaps, 0);
+    assert_eq!(v.bytes as u64, stats.bytes);
+    // Sample for sample the access units, a keyframe first.
+    assert!(track.samples[0].1, "the first sample is a keyframe");
+    for (s, au) in track.samples.iter().zip(&frames) {
+        assert_eq!((s.1, &s.2), (au.keyframe, &au.data));
+    }
+    // `check` reports it; `export` writes it as raw H.264, the access units one after the other.
+    let out = common::bin().arg("check").arg(&rrd).run_ok();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = format!(
+        "video camera/front: {} frames ({} keyframes) over {:.1} s, 30.0 fps, 0 gaps",
+        frames.len(),
+        stats.keyframes,
+        v.duration_s
+    );
+    assert!(text.contains(&line), "{text}");
+    let csv = dir.join("csv");
+    common::bin()
+        .arg("export")
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .run_ok();
+    let h264 = std::fs::read(csv.join("camera-front.h264")).unwrap();
+    let want: Vec<u8> = frames.iter().flat_map(|a| a.data.iter().copied()).collect();
+    assert_eq!(h264, want);
 }

@@ -119,10 +119,12 @@ impl VideoReceiver {
                 PaveItem::Frame(f) => self.frame(f),
                 PaveItem::Event(PaveEvent::Skipped { bytes }) => {
                     self.stats.skipped_bytes += bytes as u64;
-                    self.out.push_back(VideoItem::Event(VideoEvent::Skipped(bytes)));
+                    self.out
+                        .push_back(VideoItem::Event(VideoEvent::Skipped(bytes)));
                 }
                 PaveItem::Event(PaveEvent::BadHeader(why)) => {
-                    self.out.push_back(VideoItem::Event(VideoEvent::BadHeader(why)));
+                    self.out
+                        .push_back(VideoItem::Event(VideoEvent::BadHeader(why)));
                 }
             }
         }

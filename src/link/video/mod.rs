@@ -22,7 +22,12 @@ pub fn pave_frame(header: &PaveHeader, payload: &[u8]) -> Vec<u8> {
 }
 
 /// A header for a 640x360 H.264 frame (coded 640x368) as the AR.Drone 2.0 sends it, `header_size` 64 or 68.
-pub fn h264_header(frame_number: u32, timestamp_ms: u32, idr: bool, header_size: u16) -> PaveHeader {
+pub fn h264_header(
+    frame_number: u32,
+    timestamp_ms: u32,
+    idr: bool,
+    header_size: u16,
+) -> PaveHeader {
     PaveHeader {
         version: 3,
         codec: PaveCodec::H264,
@@ -107,7 +112,8 @@ mod tests {
                     out.iter().map(|a| a.frame_number).collect::<Vec<_>>(),
                     (1..=30).collect::<Vec<_>>()
                 );
-                assert_eq!(out[4].data, payload(false, 300 + 5 % 50));
+                // Frame 5 (index 4): a P frame of 305 bytes of body.
+                assert_eq!(out[4].data, payload(false, 305));
                 assert!(
                     events.iter().all(|e| matches!(
                         e,
@@ -124,7 +130,10 @@ mod tests {
         let frames: Vec<(u32, bool)> = (1..=40).map(|n| (n, n % 15 == 1)).collect();
         let bytes = stream(&frames, 68);
         // Joined 100 bytes into frame 3: the rest of it is skipped, frames 4 to 15 are P frames.
-        let start = (0..3).map(|i| 68 + payload(i == 0, 300 + (i as usize + 1) % 50).len()).sum::<usize>() - 100;
+        let start = (0..3)
+            .map(|i| 68 + payload(i == 0, 300 + (i as usize + 1) % 50).len())
+            .sum::<usize>()
+            - 100;
         let (out, events, stats) = receive(&bytes[start..], 500);
         assert_eq!(out[0].frame_number, 16, "the first IDR after the join");
         assert!(out[0].keyframe);
@@ -137,7 +146,13 @@ mod tests {
     #[test]
     fn slices_of_one_frame_make_one_access_unit_and_gaps_are_counted() {
         let mut bytes = Vec::new();
-        for (n, idr) in [(10u32, true), (11, false), (15, false), (16, false), (30, true)] {
+        for (n, idr) in [
+            (10u32, true),
+            (11, false),
+            (15, false),
+            (16, false),
+            (30, true),
+        ] {
             for slice in 0..3u8 {
                 let mut h = h264_header(n, n, idr, 64);
                 h.total_slices = 3;
@@ -179,16 +194,30 @@ mod tests {
         bytes.extend(w);
         bytes.extend(stream(&[(5, true), (6, false)], 64));
         let (out, events, _) = receive(&bytes, 50);
-        assert_eq!(out.iter().map(|a| a.frame_number).collect::<Vec<_>>(), vec![5, 6]);
-        assert!(events.contains(&VideoEvent::Codec("MPEG-4 Visual".into())), "{events:?}");
-        assert!(events.iter().any(|e| matches!(e, VideoEvent::BadHeader(w) if w.contains("payload_size 4294967295"))));
-        assert!(events.iter().any(|e| matches!(e, VideoEvent::BadHeader(w) if w.contains("header_size 9000"))));
+        assert_eq!(
+            out.iter().map(|a| a.frame_number).collect::<Vec<_>>(),
+            vec![5, 6]
+        );
+        assert!(
+            events.contains(&VideoEvent::Codec("MPEG-4 Visual".into())),
+            "{events:?}"
+        );
+        assert!(events.iter().any(
+            |e| matches!(e, VideoEvent::BadHeader(w) if w.contains("payload_size 4294967295"))
+        ));
+        assert!(
+            events
+                .iter()
+                .any(|e| matches!(e, VideoEvent::BadHeader(w) if w.contains("header_size 9000")))
+        );
     }
 
     #[test]
     fn garbage_keeps_the_buffer_bounded() {
         let mut r = VideoReceiver::new();
-        let junk: Vec<u8> = (0..1_000_000u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 24) as u8).collect();
+        let junk: Vec<u8> = (0..1_000_000u32)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 24) as u8)
+            .collect();
         for c in junk.chunks(4096) {
             r.push(c);
             while r.poll().is_some() {}
@@ -213,14 +242,18 @@ mod tests {
             q.push(au(n, n == 0 || n == 6));
         }
         // Over 4 at frame 4 with no IDR but the first: cleared, waiting; 5 dropped; 6 (IDR) on.
-        let got: Vec<u32> = std::iter::from_fn(|| q.pop()).map(|a| a.frame_number).collect();
+        let got: Vec<u32> = std::iter::from_fn(|| q.pop())
+            .map(|a| a.frame_number)
+            .collect();
         assert_eq!(got, vec![6, 7, 8, 9]);
         assert_eq!(q.dropped, 6);
         let mut q = LatestQueue::new(3);
         for (n, k) in [(0, true), (1, false), (2, true), (3, false)] {
             q.push(au(n, k));
         }
-        let got: Vec<u32> = std::iter::from_fn(|| q.pop()).map(|a| a.frame_number).collect();
+        let got: Vec<u32> = std::iter::from_fn(|| q.pop())
+            .map(|a| a.frame_number)
+            .collect();
         assert_eq!(got, vec![2, 3]);
     }
 }

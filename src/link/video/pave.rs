@@ -348,7 +348,14 @@ impl PaveParser {
         // Keep a tail that may be the start of a signature split over pushes.
         let keep = (1..SIGNATURE.len())
             .rev()
-            .find(|&k| k <= n && self.buf.range(n - k..).copied().eq(SIGNATURE[..k].iter().copied()))
+            .find(|&k| {
+                k <= n
+                    && self
+                        .buf
+                        .range(n - k..)
+                        .copied()
+                        .eq(SIGNATURE[..k].iter().copied())
+            })
             .unwrap_or(0);
         n - keep
     }

@@ -38,15 +38,22 @@ pub const STALL_AFTER: Duration = Duration::from_secs(2);
 /// The video link's task: connects to `addr`, reads, reconnects, until `stop` is set or the receiving end
 /// of `tx` is gone. `tx` is bounded: when it is full a frame is dropped here, not queued, and the P frames
 /// after it until the next IDR, so that what the consumer gets always decodes.
-pub async fn run(addr: SocketAddr, tx: tokio::sync::mpsc::Sender<VideoLinkItem>, stop: Arc<AtomicBool>) {
+pub async fn run(
+    addr: SocketAddr,
+    tx: tokio::sync::mpsc::Sender<VideoLinkItem>,
+    stop: Arc<AtomicBool>,
+) {
     let mut rx = VideoReceiver::new();
     let mut buf = vec![0u8; 64 * 1024];
     while !stop.load(Ordering::Relaxed) && !tx.is_closed() {
-        let stream = tokio::time::timeout(CONNECT_TIMEOUT, tokio::net::TcpStream::connect(addr)).await;
+        let stream =
+            tokio::time::timeout(CONNECT_TIMEOUT, tokio::net::TcpStream::connect(addr)).await;
         let mut stream = match stream {
             Ok(Ok(s)) => s,
             Ok(Err(e)) => {
-                let _ = tx.send(VideoLinkItem::Lost(format!("video {addr}: {e}"))).await;
+                let _ = tx
+                    .send(VideoLinkItem::Lost(format!("video {addr}: {e}")))
+                    .await;
                 tokio::time::sleep(RECONNECT_AFTER).await;
                 continue;
             }
