@@ -22,14 +22,17 @@ fn frames(from: u32, to: u32) -> Vec<u8> {
     out
 }
 
-#[test]
-fn the_video_link_reads_reconnects_from_an_idr_and_reports_a_stall() {
-    let rt = tokio::runtime::Builder::new_multi_thread()
+fn runtime() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
-        .unwrap();
-    rt.block_on(async {
+        .unwrap()
+}
+
+#[test]
+fn the_video_link_reads_reconnects_from_an_idr_and_reports_a_stall() {
+    runtime().block_on(async {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
         let server = tokio::spawn(async move {
@@ -98,12 +101,7 @@ fn the_video_link_reads_reconnects_from_an_idr_and_reports_a_stall() {
 
 #[test]
 fn a_consumer_that_does_not_read_costs_dropped_frames_not_memory() {
-    let rt = tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .unwrap();
-    rt.block_on(async {
+    runtime().block_on(async {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
         // 3000 frames (about 2 MB) as fast as loopback takes them.

@@ -586,21 +586,12 @@ impl GainsPanel {
     }
 
     fn save(&mut self, p: &std::path::Path) {
-        self.message = Some(match crate::files::replace(p, &self.gains.to_toml()) {
-            Ok(()) => {
-                self.saved = self.gains;
-                self.source = p.display().to_string();
-                self.guard.own = Some(p.to_owned());
-                (true, format!("saved {}", p.display()))
-            }
-            Err(e) => (
-                false,
-                format!(
-                    "{}: cannot save: {e} (the file on disk is unchanged)",
-                    p.display()
-                ),
-            ),
-        });
+        let (saved, message) = self.guard.write(p, &self.gains.to_toml());
+        if saved {
+            self.saved = self.gains;
+            self.source = p.display().to_string();
+        }
+        self.message = Some((saved, message));
     }
 }
 

@@ -194,18 +194,6 @@ impl GamepadPanel {
     }
 
     fn save(&mut self, p: &std::path::Path) {
-        self.message = Some(match crate::files::replace(p, &self.draft.to_toml()) {
-            Ok(()) => {
-                self.guard.own = Some(p.to_owned());
-                (true, format!("saved {}", p.display()))
-            }
-            Err(e) => (
-                false,
-                format!(
-                    "{}: cannot save: {e} (the file on disk is unchanged)",
-                    p.display()
-                ),
-            ),
-        });
+        self.message = Some(self.guard.write(p, &self.draft.to_toml()));
     }
 }

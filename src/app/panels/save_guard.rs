@@ -33,6 +33,24 @@ impl SaveGuard {
         false
     }
 
+    /// Replaces `path` with `text` (atomically: a failed save leaves the file as it was); on success the file
+    /// is this panel's own from now on. The outcome as the panel says it: (saved, message).
+    pub fn write(&mut self, path: &std::path::Path, text: &str) -> (bool, String) {
+        match crate::files::replace(path, text) {
+            Ok(()) => {
+                self.own = Some(path.to_owned());
+                (true, format!("saved {}", path.display()))
+            }
+            Err(e) => (
+                false,
+                format!(
+                    "{}: cannot save: {e} (the file on disk is unchanged)",
+                    path.display()
+                ),
+            ),
+        }
+    }
+
     /// Draws the pending question; the file to write when the operator confirms.
     pub fn ui(&mut self, ui: &mut egui::Ui) -> Option<PathBuf> {
         let (path, question) = self.asking.clone()?;
