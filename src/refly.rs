@@ -325,6 +325,7 @@ pub fn refly(rec: &Recording, path: &Path, gains: Option<Gains>) -> Result<Reflo
         } => {
             let opts = LinkOptions {
                 drone: None,
+                video_port: None,
                 flight: *flight,
                 emulator: *emulator,
                 faults: *faults,

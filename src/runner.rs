@@ -466,6 +466,9 @@ impl FlightObserver for Dyn<'_> {
 pub struct LinkOptions {
     /// The drone over UDP, or None for the emulated AR.Drone in this process.
     pub drone: Option<DroneAddress>,
+    /// The drone's video port (TCP 5555 on an AR.Drone 2.0), read and recorded during a flight over UDP;
+    /// None: no video.
+    pub video_port: Option<u16>,
     /// The flight's settings (time-outs, full navdata, the inner-loop model).
     pub flight: FlightConfig,
     /// The in-process emulator.
@@ -508,6 +511,7 @@ fn link_model(opts: &LinkOptions) -> ModelInfo {
 fn fly_over_udp(
     mut flight: DroneFlight,
     drone: DroneAddress,
+    video_port: Option<u16>,
     recorder: &mut DroneRecorder,
 ) -> (Result<(), RunError>, u64) {
     let rt = match tokio::runtime::Builder::new_current_thread()
@@ -518,11 +522,12 @@ fn fly_over_udp(
         Err(e) => return (Err(RunError::Io(e)), 0),
     };
     let interrupted = std::cell::Cell::new(false);
-    let io = rt.block_on(crate::link::udp::fly(
+    let io = rt.block_on(crate::link::udp::fly_with_video(
         &mut flight,
         drone,
         recorder,
         None,
+        video_port.map(|p| std::net::SocketAddr::new(drone.ip, p)),
         async {
             let _ = tokio::signal::ctrl_c().await;
             interrupted.set(true);
@@ -631,7 +636,7 @@ pub fn fly_link(
         Some(drone) => {
             let flight =
                 DroneFlight::new(m, gains, opts.flight, drone.navdata()).with_profiles(profiles);
-            fly_over_udp(flight, drone, &mut recorder)
+            fly_over_udp(flight, drone, opts.video_port, &mut recorder)
         }
         None => {
             let flight = DroneFlight::new(m, gains, opts.flight, InProcess::drone_navdata_addr())

@@ -231,6 +231,7 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
     let result = if through_link {
         let mut opts = LinkOptions {
             drone: a.link.address(),
+            video_port: a.link.video_port(),
             link_seed: a.seed.unwrap_or(1),
             gains_source: Some(runner::gains_source(&m, a.gains.as_deref())),
             ..Default::default()

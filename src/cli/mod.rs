@@ -53,6 +53,12 @@ pub struct DroneArgs {
     /// The drone's configuration port, TCP (with --drone; default 5559).
     #[arg(long)]
     pub config_port: Option<u16>,
+    /// The drone's video port, TCP (with --drone; default 5555): the camera is recorded with the flight.
+    #[arg(long)]
+    pub video_port: Option<u16>,
+    /// No video from the drone (with --drone).
+    #[arg(long)]
+    pub no_video: bool,
 }
 
 impl DroneArgs {
@@ -66,6 +72,11 @@ impl DroneArgs {
         })
     }
 
+    /// The drone's video port (5555 unless given), or None with `--no-video` or without `--drone`.
+    pub fn video_port(&self) -> Option<u16> {
+        (self.drone.is_some() && !self.no_video).then(|| self.video_port.unwrap_or(5555))
+    }
+
     /// The port flags given without `--drone`, which they do not apply to.
     pub fn ports_without_drone(&self) -> Option<&'static str> {
         if self.drone.is_some() {
@@ -75,6 +86,7 @@ impl DroneArgs {
             ("--at-port", self.at_port),
             ("--navdata-port", self.navdata_port),
             ("--config-port", self.config_port),
+            ("--video-port", self.video_port),
         ]
         .into_iter()
         .find_map(|(flag, v)| v.map(|_| flag))

@@ -28,6 +28,15 @@ pub struct SimDroneArgs {
     /// Configuration port, TCP (0: any free port).
     #[arg(long, default_value_t = 5559)]
     pub config_port: u16,
+    /// Video port, TCP: the front camera's film, PaVE-framed H.264 at 640x360 (0: any free port).
+    #[arg(long, default_value_t = 5555)]
+    pub video_port: u16,
+    /// No camera (no video port, no rendering).
+    #[arg(long)]
+    pub no_video: bool,
+    /// The camera's frames per second (1 to 30).
+    #[arg(long, default_value_t = 15.0, value_parser = camera_fps)]
+    pub video_fps: f32,
     /// Fraction of datagrams lost, each direction.
     #[arg(long, default_value_t = 0.0, value_parser = fraction)]
     pub loss: f64,
@@ -205,8 +214,20 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
         })?;
         let (at, nav) = server.local_addrs().map_err(|e| system(e.to_string()))?;
         let config = server.config_addr().map_err(|e| system(e.to_string()))?;
+        let camera = if a.no_video {
+            None
+        } else {
+            let addr = std::net::SocketAddr::new(a.bind, a.video_port);
+            Some(
+                crate::sim::camera::CameraServer::start(addr, a.video_fps)
+                    .map_err(|e| system(format!("cannot bind the video port {addr}: {e}")))?,
+            )
+        };
+        let video = camera
+            .as_ref()
+            .map_or_else(|| "no video".to_owned(), |c| format!("video on {}", c.addr));
         crate::outln!(
-            "sim-drone: AT commands on {at}, navdata on {nav}, configuration on {config}"
+            "sim-drone: AT commands on {at}, navdata on {nav}, configuration on {config}, {video}"
         );
         use std::io::Write as _;
         let _ = std::io::stdout().flush();
@@ -216,10 +237,33 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
                 async {
                     let _ = tokio::signal::ctrl_c().await;
                 },
-                |t, d| truth.step(t, d),
+                |t, d| {
+                    truth.step(t, d);
+                    if let Some(c) = &camera {
+                        let tr = d.truth();
+                        c.set_pose(
+                            crate::sim::camera::CameraPose {
+                                pos: tr.pos,
+                                psi: tr.psi,
+                                theta: tr.theta,
+                                phi: tr.phi,
+                            },
+                            t.as_millis() as u32,
+                        );
+                    }
+                },
             )
             .await;
         truth.finish();
         r.map_err(|e| system(format!("sim-drone: {e}")))
     })
+}
+
+fn camera_fps(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (1.0..=30.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "expected frames per second from 1 to 30, got `{s}`"
+        )),
+    }
 }

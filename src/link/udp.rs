@@ -275,9 +275,37 @@ pub async fn fly(
     truth: Option<TruthFn<'_>>,
     stop: impl Future<Output = ()>,
 ) -> std::io::Result<()> {
+    fly_with_video(flight, drone, observer, truth, None, stop).await
+}
+
+/// [`fly`], with the drone's camera read from `video` (its TCP port) on a task of its own: what it reports
+/// goes to the observer between datagrams, and a camera that is silent, endless or absent changes nothing
+/// else (the task reconnects by itself; the flight never waits for it).
+pub async fn fly_with_video(
+    flight: &mut DroneFlight,
+    drone: DroneAddress,
+    observer: &mut (dyn DroneObserver + Send),
+    truth: Option<TruthFn<'_>>,
+    video: Option<SocketAddr>,
+    stop: impl Future<Output = ()>,
+) -> std::io::Result<()> {
     let mut link = UdpLink::bind(drone).await?;
     let mut stop = std::pin::pin!(stop);
     let mut stopped = false;
+    let video_stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    // Ended with the flight: the task sees the flag or its channel closed.
+    struct StopOnDrop(std::sync::Arc<std::sync::atomic::AtomicBool>);
+    impl Drop for StopOnDrop {
+        fn drop(&mut self) {
+            self.0.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    }
+    let _video_guard = StopOnDrop(video_stop.clone());
+    let mut frames = video.map(|addr| {
+        let (tx, rx) = tokio::sync::mpsc::channel(64);
+        tokio::spawn(crate::link::video::tcp::run(addr, tx, video_stop.clone()));
+        rx
+    });
     loop {
         link.service(flight, observer, truth).await;
         if flight.is_done() {
@@ -292,6 +320,14 @@ pub async fn fly(
                 if let Some((t, from, bytes)) = r {
                     flight.handle_datagram(t, from, bytes);
                 }
+            }
+            Some(item) = async {
+                match frames.as_mut() {
+                    Some(rx) => rx.recv().await,
+                    None => std::future::pending().await,
+                }
+            } => {
+                observer.video(link.now(), &item);
             }
             _ = &mut stop, if !stopped => {
                 stopped = true;

@@ -4,6 +4,7 @@
 //! real flight through the link.
 
 pub mod ardrone;
+pub mod camera;
 pub mod ideal;
 pub mod inproc;
 pub mod network;

@@ -57,6 +57,10 @@ pub struct DroneRecorder {
     pub event_link_times: Vec<std::time::Duration>,
     /// Every tick, if kept (tests).
     pub ticks: Option<Vec<DroneTick>>,
+    /// The camera's link: None before it reported, then whether it is connected.
+    pub video_connected: Option<bool>,
+    /// The camera's counts, as its link last reported them.
+    pub video_stats: Option<crate::link::video::VideoStats>,
 }
 
 impl DroneRecorder {
@@ -69,6 +73,71 @@ impl DroneRecorder {
             events: Vec::new(),
             event_link_times: Vec::new(),
             ticks: None,
+            video_connected: None,
+            video_stats: None,
+        }
+    }
+
+    /// What the camera's link reported at the link's time `now`: frames to the recording, a connection, its
+    /// loss and the stream's events to its log (a camera that cannot be reached is said once, not at every
+    /// attempt).
+    fn video_item(
+        &mut self,
+        now: std::time::Duration,
+        item: &crate::link::video::tcp::VideoLinkItem,
+    ) {
+        use crate::link::video::tcp::VideoLinkItem;
+        use crate::link::video::{VideoEvent, VideoItem};
+        let link_ns = now.as_nanos() as i64;
+        let text = match item {
+            VideoLinkItem::Video(VideoItem::Frame(au)) => {
+                if let Some(t) = self.telemetry.as_mut() {
+                    t.video_frame(link_ns, "front", au);
+                }
+                return;
+            }
+            VideoLinkItem::Stats(s) => {
+                self.video_stats = Some(*s);
+                return;
+            }
+            VideoLinkItem::Connected => {
+                self.video_connected = Some(true);
+                "video: connected to the camera".to_owned()
+            }
+            VideoLinkItem::Lost(why) => {
+                if self.video_connected == Some(false) {
+                    return;
+                }
+                self.video_connected = Some(false);
+                format!("video: {why} (trying again every second)")
+            }
+            VideoLinkItem::Stalled => "video: no byte from the camera for 2 s".to_owned(),
+            VideoLinkItem::Video(VideoItem::Event(e)) => match e {
+                VideoEvent::Codec(name) => {
+                    format!("video: the camera sends {name}, not H.264: not shown")
+                }
+                VideoEvent::FirstKeyframe { dropped } => {
+                    format!("video: the first IDR frame, {dropped} frames before it dropped")
+                }
+                VideoEvent::Resolution { width, height } => format!("video: {width}x{height}"),
+                VideoEvent::BadHeader(why) => format!("video: a PaVE header skipped: {why}"),
+                VideoEvent::Skipped(_) => return,
+            },
+        };
+        if let Some(t) = self.telemetry.as_mut() {
+            let level = if matches!(item, VideoLinkItem::Connected | VideoLinkItem::Video(_)) {
+                Level::Info
+            } else {
+                Level::Warn
+            };
+            t.event_at(
+                crate::telemetry::columns::Stamp {
+                    time_ns: None,
+                    link_ns: Some(link_ns),
+                },
+                level,
+                &text,
+            );
         }
     }
 
@@ -99,6 +168,10 @@ impl DroneRecorder {
 }
 
 impl DroneObserver for DroneRecorder {
+    fn video(&mut self, now: std::time::Duration, item: &crate::link::video::tcp::VideoLinkItem) {
+        self.video_item(now, item);
+    }
+
     fn tick(&mut self, t: &DroneTick) {
         let r = &t.record;
         self.metrics.add(MetricSample::from_tick(r));

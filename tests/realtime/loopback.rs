@@ -178,6 +178,39 @@ fn the_binaries_fly_hover_through_sim_drone_and_record_the_link() {
     );
     let at = &back.link["commands/at"].texts;
     assert!(at.iter().any(|t| t.contains("(take off)")), "{at:?}");
+    // The camera: sim-drone films its world at 15 fps on its video port and the flight records it, from an
+    // IDR on, every frame in order; the frames decode (OpenH264) to the emulator's 640x360 picture.
+    let video = &back.video["camera/front"];
+    let v = video.facts();
+    let flown_s = (back.link["pose/x"].t_ns.last().unwrap() - link_pose.t_ns[0]) as f64 * 1e-9;
+    eprintln!("the camera over {flown_s:.1} s of flight: {v:?}");
+    assert!(
+        v.duration_s > 0.8 * flown_s && (12.0..18.0).contains(&v.fps),
+        "{v:?} over a flight of {flown_s:.1} s"
+    );
+    assert!(video.samples[0].1, "the first frame is an IDR");
+    assert_eq!(v.gaps, 0, "{v:?}");
+    assert!(
+        v.keyframes * 15 >= v.frames - 15,
+        "an IDR every 15 frames: {v:?}"
+    );
+    let mut decoder = openh264::decoder::Decoder::new().unwrap();
+    let mut pictures = 0;
+    for (_, _, au) in &video.samples {
+        if let Some(pic) = decoder.decode(au).unwrap() {
+            use openh264::formats::YUVSource as _;
+            assert_eq!(pic.dimensions(), (640, 360));
+            pictures += 1;
+        }
+    }
+    assert_eq!(pictures, v.frames, "every frame decodes");
+    let events = back.events();
+    assert!(
+        events
+            .iter()
+            .any(|e| e.text == "video: connected to the camera"),
+        "{events:?}"
+    );
     // A drone over UDP cannot be re-flown exactly, and `check --refly` says so...
     let out = bin()
         .args(["check", rrd.to_str().unwrap(), "--refly"])

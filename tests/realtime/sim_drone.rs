@@ -108,6 +108,8 @@ pub struct SimDroneProcess {
     pub navdata_port: u16,
     /// Its configuration port (TCP).
     pub config_port: u16,
+    /// Its camera's port (TCP).
+    pub video_port: u16,
 }
 
 impl SimDroneProcess {
@@ -121,6 +123,8 @@ impl SimDroneProcess {
                 "--navdata-port",
                 "0",
                 "--config-port",
+                "0",
+                "--video-port",
                 "0",
             ])
             .args(extra)
@@ -138,12 +142,13 @@ impl SimDroneProcess {
             .filter_map(|w| w.trim_end_matches(',').strip_prefix("127.0.0.1:"))
             .map(|p| p.parse().unwrap())
             .collect();
-        assert_eq!(ports.len(), 3, "{line}");
+        assert_eq!(ports.len(), 4, "{line}");
         Self {
             child: Some(child),
             at_port: ports[0],
             navdata_port: ports[1],
             config_port: ports[2],
+            video_port: ports[3],
         }
     }
 
@@ -158,6 +163,8 @@ impl SimDroneProcess {
             self.navdata_port.to_string(),
             "--config-port".into(),
             self.config_port.to_string(),
+            "--video-port".into(),
+            self.video_port.to_string(),
         ]
         .into()
     }

@@ -176,3 +176,71 @@ fn a_flight_with_video_records_it_and_check_and_export_read_it_back() {
     let want: Vec<u8> = frames.iter().flat_map(|a| a.data.iter().copied()).collect();
     assert_eq!(h264, want);
 }
+
+#[test]
+fn the_emulated_camera_films_its_world_in_h264_that_decodes_to_sky_over_ground() {
+    use pvtol_station::sim::camera::{CameraFilm, CameraPose, HEIGHT, WIDTH};
+    let mut film = CameraFilm::new(15.0, 1_000_000).unwrap();
+    film.header_size = 68;
+    let mut bytes = Vec::new();
+    // Hovering at 1 m, level, then rolled 10 deg right: the horizon tilts.
+    for k in 0..30u32 {
+        let pose = CameraPose {
+            pos: [0.0, 0.0, 1.0],
+            phi: if k < 20 { 0.0 } else { 10f64.to_radians() },
+            ..Default::default()
+        };
+        bytes.extend(film.frame(&pose, k * 66).unwrap().unwrap_or_default());
+    }
+    let (frames, _, stats, _) = read(&bytes, 1460);
+    assert_eq!(frames.len(), 30, "{stats:?}");
+    assert_eq!(stats.keyframes, 2, "an IDR every 15 frames: {stats:?}");
+    assert!(frames[0].keyframe && frames[15].keyframe);
+    let mut decoder = openh264::decoder::Decoder::new().unwrap();
+    let mut rgb = vec![0u8; WIDTH * HEIGHT * 3];
+    let mut level = None;
+    let mut rolled = None;
+    for (k, au) in frames.iter().enumerate() {
+        let Some(pic) = decoder.decode(&au.data).unwrap() else {
+            continue;
+        };
+        use openh264::formats::YUVSource as _;
+        assert_eq!(pic.dimensions(), (WIDTH, HEIGHT));
+        pic.write_rgb8(&mut rgb);
+        let luma = |x: usize, y: usize| {
+            let i = (y * WIDTH + x) * 3;
+            (u32::from(rgb[i]) + u32::from(rgb[i + 1]) + u32::from(rgb[i + 2])) / 3
+        };
+        // Columns at a fifth and four fifths across: where the picture turns from sky (blue over red) to
+        // ground (the haze makes the far ground as bright as the sky: told apart by hue).
+        let sky_at = |x: usize, y: usize| {
+            let i = (y * WIDTH + x) * 3;
+            u32::from(rgb[i + 2]) > u32::from(rgb[i]) + 20
+        };
+        let edge = |x: usize| (0..HEIGHT).find(|&y| !sky_at(x, y)).unwrap_or(HEIGHT);
+        if k == 10 {
+            level = Some((
+                edge(WIDTH / 5),
+                edge(4 * WIDTH / 5),
+                luma(WIDTH / 2, 10),
+                luma(WIDTH / 2, HEIGHT - 10),
+            ));
+        }
+        if k == 29 {
+            rolled = Some((edge(WIDTH / 5), edge(4 * WIDTH / 5)));
+        }
+    }
+    let (l, r, sky, ground) = level.expect("frame 10 decoded");
+    eprintln!("level: horizon at rows {l} and {r}, sky {sky}, ground {ground}; rolled: {rolled:?}");
+    // Level at 1 m: the horizon across the middle, sky bright above and the ground darker below.
+    assert!(
+        l.abs_diff(HEIGHT / 2) < 12 && r.abs_diff(HEIGHT / 2) < 12,
+        "{l} {r}"
+    );
+    assert!(sky > 150 && ground < 140, "sky {sky}, ground {ground}");
+    // Rolled right side down: the camera's right looks lower, so the horizon stands higher on the right of
+    // the picture than on its left (as an attitude indicator's turns counter-clockwise in a right bank):
+    // tan 10 deg across the 384 px between the two columns: about 68 rows.
+    let (rl, rr) = rolled.expect("frame 29 decoded");
+    assert!(rr + 50 < rl && rr + 90 > rl, "rolled: {rl} {rr}");
+}

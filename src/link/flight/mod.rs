@@ -188,6 +188,8 @@ pub trait DroneObserver {
     fn sample(&mut self, _s: &LinkSample) {}
     /// A datagram the station sent at the link's time `now`.
     fn sent(&mut self, _now: Duration, _t: &Transmit) {}
+    /// What the video link reported at the link's time `now` (a camera frame, a connection, a loss).
+    fn video(&mut self, _now: Duration, _item: &crate::link::video::tcp::VideoLinkItem) {}
     /// The gains in force from the link's time `now` (mission time `t_s`, NaN before the mission) on; `level`
     /// as for [`crate::record::FlightObserver::gains_changed`].
     fn gains_changed(
