@@ -495,6 +495,7 @@ fn link_model(opts: &LinkOptions) -> ModelInfo {
             at_port: d.at_port,
             navdata_port: d.navdata_port,
             config_port: d.config_port,
+            video_port: opts.video_port,
             flight: opts.flight,
         },
         None => ModelInfo::Emulator {

@@ -97,7 +97,11 @@ pub enum Layout {
 ///
 /// Returns the blueprint and the paths of its time-series views (for [`send`] to give each its time axis).
 /// A 3-D mission's opens on its 3-D view and top view.
-pub fn blueprint(layout: Layout, three_d: bool) -> (Blueprint, Vec<rerun::EntityPath>) {
+pub fn blueprint(
+    layout: Layout,
+    three_d: bool,
+    camera: bool,
+) -> (Blueprint, Vec<rerun::EntityPath>) {
     use schema::*;
     let mut plots = Vec::new();
     let mut ts = |name: &str, signals: &[Entity]| {
@@ -152,11 +156,22 @@ pub fn blueprint(layout: Layout, three_d: bool) -> (Blueprint, Vec<rerun::Entity
         ContainerLike::from(Spatial3DView::new("3-D: path, set-points, drone").with_origin(WORLD));
     let top = ContainerLike::from(Spatial2DView::new("top view (x right, y up)").with_origin(XY));
     // A 3-D mission opens on its 3-D view (the first tab), a planar one on the XZ plane.
-    let plane = ContainerLike::from(Tabs::new(if three_d {
+    let mut views = if three_d {
         vec![world, top, side]
     } else {
         vec![side, world, top]
-    }));
+    };
+    if camera {
+        // The drone's front camera, the first tab (shown when the recording opens), the plane's views beside
+        // it.
+        views.insert(
+            0,
+            ContainerLike::from(
+                Spatial2DView::new("front camera").with_origin("camera/front"),
+            ),
+        );
+    }
+    let plane = ContainerLike::from(Tabs::new(views));
     let mut right = vec![plane];
     right.push(ContainerLike::from(Tabs::new(vec![
         ts(
@@ -235,9 +250,10 @@ pub fn send(
     rec: &rerun::RecordingStream,
     layout: Layout,
     three_d: bool,
+    camera: bool,
 ) -> Result<(), TelemetryError> {
     use rerun::log::LogMsg;
-    let (bp, plots) = blueprint(layout, three_d);
+    let (bp, plots) = blueprint(layout, three_d, camera);
     // Batched on the flushes below only (not the wall clock), so the blueprint's chunks are always the same.
     let (capture, storage) = rerun::RecordingStreamBuilder::new("pvtol-station")
         .batcher_config(super::FILE_BATCHING)

@@ -56,6 +56,9 @@ pub enum ModelInfo {
         navdata_port: u16,
         /// Configuration, TCP.
         config_port: u16,
+        /// The camera, TCP (None: no video was read).
+        #[serde(default)]
+        video_port: Option<u16>,
         /// The flight's settings.
         flight: FlightConfig,
     },

@@ -175,7 +175,15 @@ impl Telemetry {
             info::ModelInfo::Window { .. } => Layout::Window,
             _ => Layout::Drone,
         };
-        blueprint::send(&rec, layout, mission.switching.is_some())?;
+        // A camera view beside the XZ plane where the flight reads the drone's camera.
+        let camera = matches!(
+            info.model,
+            info::ModelInfo::Udp {
+                video_port: Some(_),
+                ..
+            }
+        );
+        blueprint::send(&rec, layout, mission.switching.is_some(), camera)?;
         // The 3-D signals: a 3-D mission's, and every flight's through the link (y and psi measured).
         let spatial = mission.switching.is_some() || layout != Layout::Ideal;
         let info_text = info.to_toml().map_err(TelemetryError::Rerun)?;
