@@ -1,5 +1,6 @@
-//! Speed of the link: codec throughput, the in-process `--model ardrone` ellipse, and the latency from a
-//! navdata datagram sent by the drone to the PCMD that answers it, over UDP loopback with recording on.
+//! Speed of the link: codec throughput, the in-process `--model ardrone` ellipse, the camera (PaVE parsing,
+//! a frame rendered and encoded, decoded), and the latency from a navdata datagram sent by the drone to the
+//! PCMD that answers it, over UDP loopback with recording on.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -141,10 +142,73 @@ fn loopback_latency() -> Vec<Duration> {
     })
 }
 
+/// The camera: PaVE parsing throughput over a minute of the emulator's film, and one 640x360 frame rendered
+/// and encoded, and decoded.
+fn video(c: &mut Criterion) {
+    use pvtol_station::link::video::{VideoItem, VideoReceiver};
+    use pvtol_station::sim::camera::{CameraFilm, CameraPose};
+    let mut film = CameraFilm::new(15.0, 1_000_000).unwrap();
+    let pose = |k: u32| CameraPose {
+        pos: [0.02 * f64::from(k), 0.0, 1.0],
+        phi: 0.05 * (f64::from(k) * 0.1).sin(),
+        ..Default::default()
+    };
+    let stream: Vec<u8> = (0..900u32)
+        .flat_map(|k| film.frame(&pose(k), k * 66).unwrap().unwrap_or_default())
+        .collect();
+    let mut g = c.benchmark_group("video");
+    g.throughput(Throughput::Bytes(stream.len() as u64));
+    g.bench_function("PaVE parse, 60 s of 15 fps film in 64 KiB reads", |b| {
+        b.iter(|| {
+            let mut r = VideoReceiver::new();
+            let mut n = 0;
+            for piece in stream.chunks(64 * 1024) {
+                r.push(piece);
+                while let Some(i) = r.poll() {
+                    n += usize::from(matches!(i, VideoItem::Frame(_)));
+                }
+            }
+            black_box(n)
+        })
+    });
+    g.throughput(Throughput::Elements(1));
+    let mut k = 0;
+    g.bench_function("camera frame rendered and encoded (640x360)", |b| {
+        b.iter(|| {
+            k += 1;
+            black_box(film.frame(&pose(k), k * 66).unwrap())
+        })
+    });
+    // Decoding: the film's frames in order, from its first IDR (a decoder follows the chain).
+    let mut r = VideoReceiver::new();
+    r.push(&stream);
+    let frames: Vec<Vec<u8>> = std::iter::from_fn(|| r.poll())
+        .filter_map(|i| match i {
+            VideoItem::Frame(au) => Some(au.data),
+            VideoItem::Event(_) => None,
+        })
+        .collect();
+    let mut decoder = openh264::decoder::Decoder::new().unwrap();
+    let mut i = 0;
+    g.bench_function("camera frame decoded (640x360)", |b| {
+        b.iter(|| {
+            if i == frames.len() {
+                decoder = openh264::decoder::Decoder::new().unwrap();
+                i = 0;
+            }
+            let ok = decoder.decode(&frames[i]).unwrap().is_some();
+            i += 1;
+            black_box(ok)
+        })
+    });
+    g.finish();
+}
+
 fn main() {
     let mut c = Criterion::default().configure_from_args();
     codecs(&mut c);
     in_process(&mut c);
+    video(&mut c);
     c.final_summary();
     // `cargo bench` passes --bench; under `cargo test` the benchmarks above ran once as tests, and the
     // real-time latency flight is skipped.

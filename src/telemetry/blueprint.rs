@@ -166,9 +166,7 @@ pub fn blueprint(
         // it.
         views.insert(
             0,
-            ContainerLike::from(
-                Spatial2DView::new("front camera").with_origin("camera/front"),
-            ),
+            ContainerLike::from(Spatial2DView::new("front camera").with_origin("camera/front")),
         );
     }
     let plane = ContainerLike::from(Tabs::new(views));
