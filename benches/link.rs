@@ -77,13 +77,56 @@ fn in_process(c: &mut Criterion) {
 
 /// The harness plays the drone (the emulator, sans-IO) on two loopback sockets and times each navdata
 /// datagram it sends until the next AT datagram carrying a PCMD arrives.
-fn loopback_latency() -> Vec<Duration> {
+/// The camera beside the loopback flight: none, a 10 Mbit/s stream (30 fps of 40 kB frames, recorded), or
+/// a connection that never sends a byte.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum VideoLoad {
+    None,
+    TenMbits,
+    Stalled,
+}
+
+/// A camera on loopback serving `load`; its address.
+async fn camera(load: VideoLoad) -> Option<std::net::SocketAddr> {
+    use pvtol_station::link::video::{h264_header, pave_frame};
+    use tokio::io::AsyncWriteExt as _;
+    if load == VideoLoad::None {
+        return None;
+    }
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap();
+    tokio::spawn(async move {
+        let Ok((mut s, _)) = listener.accept().await else {
+            return;
+        };
+        if load == VideoLoad::Stalled {
+            std::future::pending::<()>().await;
+        }
+        let mut tick = tokio::time::interval(Duration::from_micros(33_333));
+        for n in 0u32.. {
+            tick.tick().await;
+            let idr = n % 15 == 0;
+            let mut p = vec![0, 0, 0, 1, if idr { 0x65 } else { 0x41 }];
+            p.resize(40_000, (n % 200) as u8 | 1);
+            if s.write_all(&pave_frame(&h264_header(n, n * 33, idr, 68), &p))
+                .await
+                .is_err()
+            {
+                return;
+            }
+        }
+    });
+    Some(addr)
+}
+
+fn loopback_latency(load: VideoLoad) -> Vec<Duration> {
     let rt = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
         .enable_all()
         .build()
         .unwrap();
     rt.block_on(async {
+        let video = camera(load).await;
         let at = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
         let nav = tokio::net::UdpSocket::bind("127.0.0.1:0").await.unwrap();
         let drone = DroneAddress { ip: [127, 0, 0, 1].into(), at_port: at.local_addr().unwrap().port(), navdata_port: nav.local_addr().unwrap().port(), config_port: 0 };
@@ -99,7 +142,7 @@ fn loopback_latency() -> Vec<Duration> {
             let cfg = FlightConfig { configure: false, ..Default::default() };
             let mut flight = DroneFlight::new(&m, default_gains(), cfg, drone.navdata());
             let mut rec = DroneRecorder::new(m.settle_time_s, Some(tel));
-            udp::fly(&mut flight, drone, &mut rec, None, std::future::pending()).await.unwrap();
+            udp::fly_with_video(&mut flight, drone, &mut rec, None, video, std::future::pending()).await.unwrap();
             rec.finish();
         });
         let mut emu = EmulatedDrone::new(EmulatorConfig::default());
@@ -215,20 +258,22 @@ fn main() {
     if !std::env::args().any(|a| a == "--bench") {
         return;
     }
-    let mut l = loopback_latency();
-    l.sort();
-    if l.is_empty() {
-        eprintln!("loopback latency: no samples");
-        return;
+    for load in [VideoLoad::None, VideoLoad::TenMbits, VideoLoad::Stalled] {
+        let mut l = loopback_latency(load);
+        l.sort();
+        if l.is_empty() {
+            eprintln!("loopback latency ({load:?} video): no samples");
+            continue;
+        }
+        let p = |q: f64| l[((l.len() - 1) as f64 * q).round() as usize];
+        println!(
+            "loopback navdata -> PCMD with recording on, video {load:?}: {} samples, p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
+            l.len(),
+            p(0.5).as_secs_f64() * 1e3,
+            p(0.99).as_secs_f64() * 1e3,
+            l[l.len() - 1].as_secs_f64() * 1e3
+        );
     }
-    let p = |q: f64| l[((l.len() - 1) as f64 * q).round() as usize];
-    println!(
-        "loopback navdata -> PCMD with recording on: {} samples, p50 {:.3} ms, p99 {:.3} ms, max {:.3} ms",
-        l.len(),
-        p(0.5).as_secs_f64() * 1e3,
-        p(0.99).as_secs_f64() * 1e3,
-        l[l.len() - 1].as_secs_f64() * 1e3
-    );
 }
 
 /// A shipped mission (built into the program), by its file name.
