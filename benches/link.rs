@@ -185,7 +185,7 @@ fn loopback_latency(load: VideoLoad) -> Vec<Duration> {
     })
 }
 
-/// The camera: PaVE parsing throughput over a minute of the emulator's film, and one 640x360 frame rendered
+/// The camera: PaVE parsing throughput over 20 s of the emulator's film, and one 640x360 frame rendered
 /// and encoded, and decoded.
 fn video(c: &mut Criterion) {
     use pvtol_station::link::video::{VideoItem, VideoReceiver};
@@ -196,12 +196,12 @@ fn video(c: &mut Criterion) {
         phi: 0.05 * (f64::from(k) * 0.1).sin(),
         ..Default::default()
     };
-    let stream: Vec<u8> = (0..900u32)
+    let stream: Vec<u8> = (0..300u32)
         .flat_map(|k| film.frame(&pose(k), k * 66).unwrap().unwrap_or_default())
         .collect();
     let mut g = c.benchmark_group("video");
     g.throughput(Throughput::Bytes(stream.len() as u64));
-    g.bench_function("PaVE parse, 60 s of 15 fps film in 64 KiB reads", |b| {
+    g.bench_function("PaVE parse, 20 s of 15 fps film in 64 KiB reads", |b| {
         b.iter(|| {
             let mut r = VideoReceiver::new();
             let mut n = 0;
