@@ -333,13 +333,24 @@ pub fn source(path: &Path) -> Result<Source, FileError> {
     }
     match builtin(path) {
         Some((_, text)) => Ok(Source::from_text(path, *text)),
-        None => Err(FileError::whole(
-            path,
-            format!(
-                "cannot read: no such file, and not a built-in mission (built in: {})",
-                BUILTIN.map(|(n, _)| n).join(", ")
-            ),
-        )),
+        None => {
+            // A path whose file name is a built-in's (`/somewhere/missions/hover`) is no name of it: say how
+            // it is named, rather than list it as if it had not been asked for.
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            let hint = match BUILTIN.iter().find(|(n, _)| *n == stem) {
+                Some((n, _)) => format!(
+                    "; the built-in mission {n} is named `{n}` or `missions/{n}.toml`, not by this path"
+                ),
+                None => String::new(),
+            };
+            Err(FileError::whole(
+                path,
+                format!(
+                    "cannot read: no such file, and not a built-in mission (built in: {}){hint}",
+                    BUILTIN.map(|(n, _)| n).join(", ")
+                ),
+            ))
+        }
     }
 }
 
@@ -647,6 +658,24 @@ impl Mission {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_path_named_after_a_built_in_mission_says_how_the_built_in_is_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let e = source(&dir.path().join("missions/hover"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.ends_with("; the built-in mission hover is named `hover` or `missions/hover.toml`, not by this path"),
+            "{e}"
+        );
+        let e = source(&dir.path().join("elipse")).unwrap_err().to_string();
+        assert!(
+            e.ends_with("square3d)"),
+            "no hint for a name that is none: {e}"
+        );
+        assert!(source(Path::new("missions/hover.toml")).is_ok());
+    }
 
     #[test]
     fn ellipse_matches_the_paper_and_its_derivatives() {
