@@ -231,32 +231,12 @@ impl App {
         }
     }
 
-    /// The gamepad's news: its buttons act (EMERGENCY, land) and the log says what a pad did.
+    /// The gamepad's news: its buttons act, the log says what a pad did (see [`GamepadPanel::follow`]).
     fn gamepad_events(&mut self) {
-        use crate::record::Level;
         let t = self.snapshot.as_ref().map_or(0.0, |s| s.session_s);
-        for news in self.gamepad.poll() {
-            match news {
-                gamepad::PadNews::Pressed(a) => {
-                    self.flight.send(Command::Act(a));
-                    self.log
-                        .push(t, Level::Info, format!("gamepad: {a} pressed"));
-                }
-                gamepad::PadNews::Connected(name) => {
-                    self.log
-                        .push(t, Level::Info, format!("gamepad attached: {name}"));
-                }
-                gamepad::PadNews::Unplugged(name) => {
-                    let hover = if self.manual_sent.is_some() {
-                        ": its sticks no longer command, the drone hovers"
-                    } else {
-                        ""
-                    };
-                    self.log
-                        .push(t, Level::Warn, format!("gamepad unplugged: {name}{hover}"));
-                }
-            }
-        }
+        let commanding = self.manual_sent.is_some();
+        self.gamepad
+            .follow(&self.flight.commands, &mut self.log, t, commanding);
     }
 
     fn shortcuts(&mut self, ctx: &egui::Context) {

@@ -50,6 +50,37 @@ impl GamepadPanel {
         self.input.poll(&self.active)
     }
 
+    /// Follows the pads' events at session time `t`: a mapped button sends its action to the flight loop,
+    /// and the log says what a pad did (unplugged while its sticks commanded: the drone hovers).
+    pub fn follow(
+        &mut self,
+        tx: &std::sync::mpsc::Sender<crate::app::flight_loop::Command>,
+        log: &mut super::LogPanel,
+        t: f64,
+        commanding: bool,
+    ) {
+        use crate::record::Level;
+        for news in self.poll() {
+            match news {
+                PadNews::Pressed(a) => {
+                    let _ = tx.send(crate::app::flight_loop::Command::Act(a));
+                    log.push(t, Level::Info, format!("gamepad: {a} pressed"));
+                }
+                PadNews::Connected(name) => {
+                    log.push(t, Level::Info, format!("gamepad attached: {name}"));
+                }
+                PadNews::Unplugged(name) => {
+                    let hover = if commanding {
+                        ": its sticks no longer command, the drone hovers"
+                    } else {
+                        ""
+                    };
+                    log.push(t, Level::Warn, format!("gamepad unplugged: {name}{hover}"));
+                }
+            }
+        }
+    }
+
     /// The pads' manual command at `fraction` of the drone's limits.
     pub fn command(&self, fraction: f64) -> ManualInput {
         self.input.pads.input(&self.active, fraction)
