@@ -276,6 +276,98 @@ pub struct DroneConfig {
     /// `00:00:00:00:00:00`); absent, the station leaves it as it is.
     #[serde(skip_serializing_if = "Pairing::is_leave")]
     pub pair: Pairing,
+    /// `video:video_codec`: what the camera streams (`"h264_360p"`, 0x81, the default of an AR.Drone 2.0;
+    /// `"h264_720p"`, 0x83; `"mpeg4_360p"`, 0x80, which the station does not show); absent, left as it is.
+    /// Set in a multiconfiguration session, as the drone takes it only there.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub video_codec: Option<CameraCodec>,
+    /// `video:codec_fps`: the camera's frames per second (1 to 30; the drone's default 30); absent, left as it
+    /// is. Set in a multiconfiguration session.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub video_fps: Option<u32>,
+    /// `video:bitrate`, kbit/s (250 to 4000); absent, left as it is. Set in a multiconfiguration session.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub video_bitrate_kbps: Option<u32>,
+    /// `video:video_channel`: which camera streams, `"front"` (0) or `"bottom"` (1, the SDK's values);
+    /// absent, left as it is. The read-back says which camera the drone reports.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub camera: Option<Camera>,
+}
+
+/// The drone's two cameras, as `video:video_channel` chooses them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Camera {
+    /// The front camera (HD, 92 deg diagonal).
+    #[default]
+    Front,
+    /// The bottom camera (QVGA, 64 deg diagonal), looking down.
+    Bottom,
+}
+
+impl Camera {
+    /// The value the station sends: the SDK's `ZAP_CHANNEL_HORI` 0 and `ZAP_CHANNEL_VERT` 1.
+    pub fn channel(self) -> u32 {
+        match self {
+            Camera::Front => 0,
+            Camera::Bottom => 1,
+        }
+    }
+
+    /// Its name: "front", "bottom".
+    pub fn name(self) -> &'static str {
+        match self {
+            Camera::Front => "front",
+            Camera::Bottom => "bottom",
+        }
+    }
+
+    /// What a `video:video_channel` value means: the camera streamed and the words for it. Clients
+    /// disagree: the SDK sends 0 and 1; node-ar-drone's documentation uses 3 for the bottom camera (the
+    /// AR.Drone 1.0's "large bottom picture, small front inset", which the 2.0 shows as the bottom camera); 2
+    /// is the 1.0's front picture with a bottom inset; 4 asks for the next channel and is never reported.
+    pub fn of_channel(value: u32) -> Option<(Camera, &'static str)> {
+        match value {
+            0 => Some((Camera::Front, "the front camera")),
+            1 => Some((Camera::Bottom, "the bottom camera")),
+            2 => Some((
+                Camera::Front,
+                "the front camera (channel 2: the AR.Drone 1.0's front picture with a bottom inset)",
+            )),
+            3 => Some((
+                Camera::Bottom,
+                "the bottom camera (channel 3, node-ar-drone's value: the AR.Drone 1.0's bottom picture \
+                 with a front inset)",
+            )),
+            _ => None,
+        }
+    }
+}
+
+/// The camera's codec, as `video:video_codec` names it (the SDK's `codec_type_t`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CameraCodec {
+    /// `H264_360P_CODEC`, 0x81: 640x360 H.264, the AR.Drone 2.0's default.
+    #[serde(rename = "h264_360p")]
+    H264_360p,
+    /// `H264_720P_CODEC`, 0x83: 1280x720 H.264.
+    #[serde(rename = "h264_720p")]
+    H264_720p,
+    /// `MP4_360P_CODEC`, 0x80: 640x360 MPEG-4 part 2 (not shown by the station).
+    #[serde(rename = "mpeg4_360p")]
+    Mpeg4_360p,
+}
+
+impl CameraCodec {
+    /// The value sent.
+    pub fn value(self) -> u32 {
+        match self {
+            CameraCodec::H264_360p => 0x81,
+            CameraCodec::H264_720p => 0x83,
+            CameraCodec::Mpeg4_360p => 0x80,
+        }
+    }
 }
 
 /// What the station does with the drone's `network:owner_mac`, the AR.Drone's own protection against a second
@@ -388,11 +480,21 @@ impl Default for DroneConfig {
             outdoor: false,
             flight_without_shell: false,
             pair: Pairing::Leave,
+            video_codec: None,
+            video_fps: None,
+            video_bitrate_kbps: None,
+            camera: None,
         }
     }
 }
 
 impl DroneConfig {
+    /// Whether a multiconfiguration session is needed: the codec, its frame rate and its bitrate are taken
+    /// only in one.
+    pub fn needs_session(&self) -> bool {
+        self.video_codec.is_some() || self.video_fps.is_some() || self.video_bitrate_kbps.is_some()
+    }
+
     /// The least `control:euler_angle_max` accepted, rad: 0.001 (0.06 deg) is the smallest that its
     /// six-decimal text carries to 0.1 %.
     pub const EULER_ANGLE_MIN_RAD: f64 = 0.001;
@@ -419,6 +521,17 @@ impl DroneConfig {
                         crate::text::number(v)
                     ),
                 ));
+            }
+        }
+        let video = [
+            ("video_fps", self.video_fps, 1, 30),
+            ("video_bitrate_kbps", self.video_bitrate_kbps, 250, 4000),
+        ];
+        for (key, v, lo, hi) in video {
+            if let Some(v) = v
+                && !(lo..=hi).contains(&v)
+            {
+                return Err((key, format!("expected a whole number from {lo} to {hi}, got {v}")));
             }
         }
         if self.euler_angle_max < Self::EULER_ANGLE_MIN_RAD {

@@ -34,9 +34,24 @@ pub struct SimDroneArgs {
     /// No camera (no video port, no rendering).
     #[arg(long)]
     pub no_video: bool,
-    /// The camera's frames per second (1 to 30).
+    /// The camera's frames per second at boot (`video:codec_fps`, 1 to 30; the station may set another).
     #[arg(long, default_value_t = 15.0, value_parser = camera_fps)]
     pub video_fps: f32,
+    /// Fault: PaVE headers of 68 bytes (newer firmware) instead of 64.
+    #[arg(long)]
+    pub video_header_68: bool,
+    /// Fault: a station that connects joins the film mid-frame and mid-GOP.
+    #[arg(long)]
+    pub video_join_mid_frame: bool,
+    /// Fault: the camera drops each connection after this many seconds.
+    #[arg(long, value_name = "S", value_parser = positive_seconds)]
+    pub video_drop_every: Option<f64>,
+    /// Fault: the camera stalls (sends nothing, the connection open) this long into each connection, s.
+    #[arg(long, value_name = "S", value_parser = seconds)]
+    pub video_stall_at: Option<f64>,
+    /// How long a stall lasts, s.
+    #[arg(long, value_name = "S", default_value_t = 3.0, value_parser = seconds)]
+    pub video_stall_for: f64,
     /// Fraction of datagrams lost, each direction.
     #[arg(long, default_value_t = 0.0, value_parser = fraction)]
     pub loss: f64,
@@ -112,6 +127,10 @@ fn number_in(s: &str, lo: f64, hi: f64, open_lo: bool, what: &str) -> Result<f64
 
 fn percent(s: &str) -> Result<f64, String> {
     number_in(s, 0.0, 100.0, false, "a percentage")
+}
+
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, f64::INFINITY, true, "seconds")
 }
 
 fn seconds(s: &str) -> Result<f64, String> {
@@ -190,7 +209,7 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
         .build()
         .map_err(|e| system(format!("cannot start the UDP runtime: {e}")))?;
     rt.block_on(async {
-        let drone = EmulatedDrone::new(EmulatorConfig {
+        let mut drone = EmulatedDrone::new(EmulatorConfig {
             seed: a.seed,
             battery_start_percent: a.battery,
             boot_emergency: a.boot_emergency,
@@ -206,6 +225,8 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
             yaw_drift_deg_s: a.yaw_drift,
             ..Default::default()
         });
+        // The camera's boot frame rate, `video:codec_fps` in its dump.
+        drone.video = crate::sim::ardrone::video::VideoSettings::new(a.video_fps.round() as u32);
         let server = SimDroneServer::bind(opts, drone).await.map_err(|e| {
             system(format!(
                 "cannot bind {} (AT {}, navdata {}): {e}",
@@ -219,7 +240,17 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
         } else {
             let addr = std::net::SocketAddr::new(a.bind, a.video_port);
             Some(
-                crate::sim::camera::CameraServer::start(addr, a.video_fps)
+                crate::sim::camera::CameraServer::start_with(
+                    addr,
+                    a.video_fps,
+                    crate::sim::camera::StreamFaults {
+                        header_68: a.video_header_68,
+                        join_mid_frame: a.video_join_mid_frame,
+                        drop_every_s: a.video_drop_every,
+                        stall_after_s: a.video_stall_at,
+                        stall_for_s: a.video_stall_for,
+                    },
+                )
                     .map_err(|e| system(format!("cannot bind the video port {addr}: {e}")))?,
             )
         };
@@ -240,6 +271,7 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
                 |t, d| {
                     truth.step(t, d);
                     if let Some(c) = &camera {
+                        c.follow(&d.video);
                         let tr = d.truth();
                         c.set_pose(
                             crate::sim::camera::CameraPose {
@@ -247,6 +279,7 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
                                 psi: tr.psi,
                                 theta: tr.theta,
                                 phi: tr.phi,
+                                lens: d.lens(),
                             },
                             t.as_millis() as u32,
                         );

@@ -24,7 +24,28 @@ pub enum ConfigKey {
     FlightWithoutShell,
     /// `network:owner_mac`: the MAC address the drone takes commands from (`[drone] pair`).
     OwnerMac,
+    /// `custom:session_id`: the multiconfiguration session the settings after it go to.
+    SessionId,
+    /// `custom:profile_id`: the session's user profile.
+    ProfileId,
+    /// `custom:application_id`: the session's application.
+    ApplicationId,
+    /// `video:video_codec` (`[drone] video_codec`).
+    VideoCodec,
+    /// `video:codec_fps` (`[drone] video_fps`).
+    VideoFps,
+    /// `video:bitrate` (`[drone] video_bitrate_kbps`).
+    VideoBitrate,
+    /// `video:video_channel` (`[drone] camera`).
+    VideoChannel,
 }
+
+/// This station's multiconfiguration ids, 8 hex digits each as `AT*CONFIG_IDS` sends them: as the SDK names
+/// an application and a profile by the CRC-32 of their names, these are the CRC-32 of "pvtol-station
+/// session", "pvtol-station operator" and "pvtol-station". One session for every flight of this station: the
+/// drone keeps it between flights (a drone holds a few sessions, and the SDK's clients that make a new
+/// random one at each start fill them).
+pub const SESSION_IDS: [&str; 3] = ["61f34f65", "6b719301", "ca914266"];
 
 impl ConfigKey {
     /// Every `control:` key, in the order they are sent (`network:owner_mac` follows them when pairing is
@@ -48,13 +69,35 @@ impl ConfigKey {
             ConfigKey::Outdoor => "control:outdoor",
             ConfigKey::FlightWithoutShell => "control:flight_without_shell",
             ConfigKey::OwnerMac => "network:owner_mac",
+            ConfigKey::SessionId => "custom:session_id",
+            ConfigKey::ProfileId => "custom:profile_id",
+            ConfigKey::ApplicationId => "custom:application_id",
+            ConfigKey::VideoCodec => "video:video_codec",
+            ConfigKey::VideoFps => "video:codec_fps",
+            ConfigKey::VideoBitrate => "video:bitrate",
+            ConfigKey::VideoChannel => "video:video_channel",
         }
+    }
+
+    /// Whether the drone takes this key only inside a multiconfiguration session.
+    pub fn session_only(self) -> bool {
+        matches!(
+            self,
+            ConfigKey::VideoCodec | ConfigKey::VideoFps | ConfigKey::VideoBitrate
+        )
     }
 
     /// The key as the `[drone]` table names it: `euler_angle_max`, ..., `pair`.
     pub fn name(self) -> &'static str {
         match self {
             ConfigKey::OwnerMac => "pair",
+            ConfigKey::SessionId => "session",
+            ConfigKey::ProfileId => "profile",
+            ConfigKey::ApplicationId => "application",
+            ConfigKey::VideoCodec => "video_codec",
+            ConfigKey::VideoFps => "video_fps",
+            ConfigKey::VideoBitrate => "video_bitrate_kbps",
+            ConfigKey::VideoChannel => "camera",
             k => &k.drone_key()["control:".len()..],
         }
     }
@@ -75,6 +118,15 @@ impl ConfigKey {
                 // This station's address is the link's to find (see `LinkConfig::station_mac`).
                 Pairing::Station | Pairing::Leave => String::new(),
             },
+            ConfigKey::SessionId => SESSION_IDS[0].to_owned(),
+            ConfigKey::ProfileId => SESSION_IDS[1].to_owned(),
+            ConfigKey::ApplicationId => SESSION_IDS[2].to_owned(),
+            ConfigKey::VideoCodec => c.video_codec.map_or_else(String::new, |v| v.value().to_string()),
+            ConfigKey::VideoFps => c.video_fps.map_or_else(String::new, |v| v.to_string()),
+            ConfigKey::VideoBitrate => {
+                c.video_bitrate_kbps.map_or_else(String::new, |v| v.to_string())
+            }
+            ConfigKey::VideoChannel => c.camera.map_or_else(String::new, |v| v.channel().to_string()),
         }
     }
 
@@ -82,9 +134,12 @@ impl ConfigKey {
     /// precision (a relative 1e-5), booleans exactly.
     pub fn agrees(self, sent: &str, reported: &str) -> bool {
         match self {
-            ConfigKey::Outdoor | ConfigKey::FlightWithoutShell | ConfigKey::OwnerMac => {
-                sent.eq_ignore_ascii_case(reported.trim())
-            }
+            ConfigKey::Outdoor
+            | ConfigKey::FlightWithoutShell
+            | ConfigKey::OwnerMac
+            | ConfigKey::SessionId
+            | ConfigKey::ProfileId
+            | ConfigKey::ApplicationId => sent.eq_ignore_ascii_case(reported.trim()),
             _ => match (sent.parse::<f64>(), reported.trim().parse::<f64>()) {
                 (Ok(a), Ok(b)) if a.is_finite() && b.is_finite() => {
                     (a - b).abs() <= 1e-5 * a.abs().max(b.abs()).max(1e-3)
@@ -117,9 +172,38 @@ impl std::str::FromStr for ConfigKey {
     }
 }
 
-/// The `control:` settings of `c` in the order they are sent: (key, value).
+/// The settings of `c` in the order they are sent: (key, value). The `control:` keys, then the camera's
+/// that are set: when the codec, its frame rate or its bitrate is, a multiconfiguration session first (its
+/// session, profile and application ids), since the drone takes those only in one.
 pub fn settings(c: &DroneConfig) -> Vec<(ConfigKey, String)> {
-    ConfigKey::ALL.iter().map(|k| (*k, k.value(c))).collect()
+    let mut out: Vec<(ConfigKey, String)> = Vec::new();
+    if c.needs_session() {
+        out.extend(
+            [ConfigKey::SessionId, ConfigKey::ProfileId, ConfigKey::ApplicationId].map(|k| (k, k.value(c))),
+        );
+    }
+    out.extend(ConfigKey::ALL.iter().map(|k| (*k, k.value(c))));
+    let video = [
+        (ConfigKey::VideoCodec, c.video_codec.is_some()),
+        (ConfigKey::VideoFps, c.video_fps.is_some()),
+        (ConfigKey::VideoBitrate, c.video_bitrate_kbps.is_some()),
+        (ConfigKey::VideoChannel, c.camera.is_some()),
+    ];
+    out.extend(
+        video
+            .into_iter()
+            .filter(|(_, set)| *set)
+            .map(|(k, _)| (k, k.value(c))),
+    );
+    out
+}
+
+/// The camera the drone's configuration dump reports (`video:video_channel`): its value, and what it means
+/// (None for a value no client sends), if the dump holds the key.
+pub fn camera_in_dump(text: &str) -> Option<(String, Option<(crate::params::Camera, &'static str)>)> {
+    let v = parse_dump(text).remove(ConfigKey::VideoChannel.drone_key())?;
+    let meaning = v.trim().parse::<u32>().ok().and_then(crate::params::Camera::of_channel);
+    Some((crate::text::clip(&v), meaning))
 }
 
 /// The drone's configuration dump: lines `section:key = value`; anything else is skipped.

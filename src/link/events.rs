@@ -386,6 +386,17 @@ pub enum FlightEvent {
     },
     /// The drone took the station's configuration, as its read-back confirms.
     DroneConfigured(crate::params::DroneConfig),
+    /// Which camera the drone's configuration dump says streams (`video:video_channel`).
+    Camera {
+        /// The value as the drone wrote it.
+        value: String,
+        /// The camera and the words for it (None: a value no client sends).
+        meaning: Option<(crate::params::Camera, &'static str)>,
+    },
+    /// A change of the connected drone's settings (the operator's camera switch), read back.
+    SettingsChanged(Vec<(crate::link::config::ConfigKey, String)>),
+    /// A change of the connected drone's settings that the drone did not take.
+    ChangeFailed(crate::link::config::ConfigError),
     /// Resetting the drone's emergency state (REF bit 8 until bit 31 clears).
     ResettingEmergency,
     /// The drone's emergency state is clear.
@@ -480,6 +491,8 @@ impl FlightEvent {
             | BackFromReboot
             | UndefinedState { .. }
             | PairingSkipped
+            | ChangeFailed(_)
+            | Camera { meaning: None, .. }
             | ManualMode { on: true } => Level::Warn,
             _ => Level::Info,
         }
@@ -523,6 +536,9 @@ impl FlightEvent {
             HeadingJump { .. } => "heading_jump",
             NoEstimate { .. } => "no_estimate",
             DroneConfigured(_) => "drone_configured",
+            Camera { .. } => "camera",
+            SettingsChanged(_) => "settings_changed",
+            ChangeFailed(_) => "change_failed",
             ResettingEmergency => "resetting_emergency",
             EmergencyCleared => "emergency_cleared",
             FlatTrim => "flat_trim",
@@ -688,6 +704,26 @@ impl fmt::Display for FlightEvent {
                 c.outdoor,
                 c.flight_without_shell
             ),
+            Camera {
+                value,
+                meaning: Some((_, words)),
+            } => write!(f, "video: the drone reports video:video_channel = {value}: {words}"),
+            Camera {
+                value,
+                meaning: None,
+            } => write!(
+                f,
+                "video: the drone reports video:video_channel = {value}, which names no camera (0 front, 1 bottom)"
+            ),
+            SettingsChanged(kv) => write!(
+                f,
+                "drone setting changed and read back: {}",
+                kv.iter()
+                    .map(|(k, v)| format!("{k} = {v}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            ChangeFailed(e) => write!(f, "drone setting not changed: {e}"),
             ResettingEmergency => {
                 f.write_str("resetting the drone's emergency (REF bit 8 until state bit 31 clears)")
             }

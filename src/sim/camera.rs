@@ -26,8 +26,33 @@ pub const HFOV_RAD: f64 = 84.1 * std::f64::consts::PI / 180.0;
 /// Frames between IDR frames: 15, as the drone's own stream (node-ar-drone's and python-ardrone's captures).
 pub const IDR_EVERY: u32 = 15;
 
+/// Which of the drone's two cameras films: the front one (84 deg across) or the bottom one, looking straight
+/// down through the hull (64 deg diagonal on the AR.Drone 2.0, Parrot's specification: 57 deg across a 16:9
+/// picture), the top of its picture toward the nose. `video:video_channel` chooses (0 front, 1 bottom).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Lens {
+    /// The front camera.
+    #[default]
+    Front,
+    /// The bottom camera.
+    Bottom,
+}
+
+impl Lens {
+    /// Its field of view across the picture, rad.
+    pub fn hfov_rad(self) -> f64 {
+        match self {
+            Lens::Front => HFOV_RAD,
+            Lens::Bottom => BOTTOM_HFOV_RAD,
+        }
+    }
+}
+
+/// The bottom camera's field of view across a 16:9 picture: 57 deg (64 deg diagonal).
+pub const BOTTOM_HFOV_RAD: f64 = 57.2 * std::f64::consts::PI / 180.0;
+
 /// Where the camera is and how it is turned: position (m, z up), heading psi (rad, counter-clockwise from
-/// +x), pitch theta (rad, + nose down), roll phi (rad, + right side down).
+/// +x), pitch theta (rad, + nose down), roll phi (rad, + right side down); and which camera films.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct CameraPose {
     /// m.
@@ -38,13 +63,15 @@ pub struct CameraPose {
     pub theta: f64,
     /// rad.
     pub phi: f64,
+    /// The camera.
+    pub lens: Lens,
 }
 
-/// Renders the front camera's picture from `pose` into `yuv` (I420, [`WIDTH`] x [`HEIGHT`]).
-pub fn render(pose: &CameraPose, yuv: &mut [u8]) {
-    let (w, h) = (WIDTH, HEIGHT);
-    let (y_plane, chroma) = yuv.split_at_mut(w * h);
-    let (u_plane, v_plane) = chroma.split_at_mut(w * h / 4);
+/// The radius of a waypoint's post, m.
+pub const POST_RADIUS_M: f64 = 0.06;
+
+/// The camera's axes in the world: (forward along its optical axis, right, up in its picture).
+fn camera_axes(pose: &CameraPose) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let (cp, sp) = (pose.psi.cos(), pose.psi.sin());
     let (ct, st) = (pose.theta.cos(), pose.theta.sin());
     let (cf, sf) = (pose.phi.cos(), pose.phi.sin());
@@ -63,25 +90,93 @@ pub fn render(pose: &CameraPose, yuv: &mut [u8]) {
         up1[1] * cf + right_h[1] * sf,
         up1[2] * cf,
     ];
-    let focal = (w as f64 / 2.0) / (HFOV_RAD / 2.0).tan();
+    match pose.lens {
+        Lens::Front => (fwd, right, up),
+        // Looking down the body's -up axis, the nose at the top of the picture.
+        Lens::Bottom => ([-up[0], -up[1], -up[2]], right, fwd),
+    }
+}
+
+/// Renders the picture of `pose`'s camera into `yuv` (I420, [`WIDTH`] x [`HEIGHT`]): the ground's 1 m squares
+/// and lines, the sky, and a post at each of `posts` (x, y, top z: the mission's waypoints).
+pub fn render(pose: &CameraPose, posts: &[[f64; 3]], yuv: &mut [u8]) {
+    let (w, h) = (WIDTH, HEIGHT);
+    let (y_plane, chroma) = yuv.split_at_mut(w * h);
+    let (u_plane, v_plane) = chroma.split_at_mut(w * h / 4);
+    let (fwd, right, up) = camera_axes(pose);
+    let focal = (w as f64 / 2.0) / (pose.lens.hfov_rad() / 2.0).tan();
     let height = pose.pos[2].max(0.05);
+    let eye = [pose.pos[0], pose.pos[1], height];
+    // Each post's box on the picture (posts behind the camera are not drawn; one crossing its plane is
+    // looked for everywhere).
+    let project = |p: [f64; 3]| -> Option<(f64, f64)> {
+        let d = [p[0] - eye[0], p[1] - eye[1], p[2] - eye[2]];
+        let z = d[0] * fwd[0] + d[1] * fwd[1] + d[2] * fwd[2];
+        (z > 0.05).then(|| {
+            let u = (d[0] * right[0] + d[1] * right[1] + d[2] * right[2]) / z;
+            let v = (d[0] * up[0] + d[1] * up[1] + d[2] * up[2]) / z;
+            (w as f64 / 2.0 + u * focal, h as f64 / 2.0 - v * focal)
+        })
+    };
+    let boxes: Vec<([f64; 3], [f64; 4])> = posts
+        .iter()
+        .filter(|p| p.iter().all(|v| v.is_finite()))
+        .filter_map(|&p| {
+            let ends = [project([p[0], p[1], 0.0]), project([p[0], p[1], p[2].max(0.0)])];
+            let everywhere = [0.0, 0.0, w as f64, h as f64];
+            let b = match ends {
+                [None, None] => return None,
+                [Some(a), Some(b)] => {
+                    let dist = ((p[0] - eye[0]).hypot(p[1] - eye[1])).max(0.1);
+                    let m = 2.0 + POST_RADIUS_M / dist * focal;
+                    [a.0.min(b.0) - m, a.1.min(b.1) - m, a.0.max(b.0) + m, a.1.max(b.1) + m]
+                }
+                _ => everywhere,
+            };
+            Some((p, b))
+        })
+        .collect();
     // One pixel's colour: (Y, U, V).
-    let shade = |du: f64, dv: f64| -> (u8, u8, u8) {
+    let shade = |col: usize, row: usize, du: f64, dv: f64| -> (u8, u8, u8) {
         // The ray through the pixel: forward + right du - up dv.
         let ray = [
             fwd[0] + right[0] * du - up[0] * dv,
             fwd[1] + right[1] * du - up[1] * dv,
             fwd[2] + right[2] * du - up[2] * dv,
         ];
-        if ray[2] >= -1e-6 {
+        let ground_t = if ray[2] < -1e-6 {
+            height / -ray[2]
+        } else {
+            f64::INFINITY
+        };
+        // The nearest post the ray meets before the ground.
+        let (cx, cy) = (col as f64, row as f64);
+        let rh2 = ray[0] * ray[0] + ray[1] * ray[1];
+        let mut post_t = f64::INFINITY;
+        for (p, b) in &boxes {
+            if cx < b[0] || cx > b[2] || cy < b[1] || cy > b[3] || rh2 < 1e-12 {
+                continue;
+            }
+            let t = ((p[0] - eye[0]) * ray[0] + (p[1] - eye[1]) * ray[1]) / rh2;
+            let (qx, qy) = (eye[0] + t * ray[0] - p[0], eye[1] + t * ray[1] - p[1]);
+            let z = eye[2] + t * ray[2];
+            if t > 0.0 && t < post_t && qx.hypot(qy) < POST_RADIUS_M && (0.0..=p[2]).contains(&z) {
+                post_t = t;
+            }
+        }
+        if post_t < ground_t {
+            // Orange, darker toward its top stripe.
+            return (150, 70, 190);
+        }
+        if ground_t.is_infinite() {
             // The sky, lighter toward the horizon.
             let elev = (ray[2] / (ray[0].hypot(ray[1]) + 1e-9)).atan();
             let y = 215.0 - 60.0 * elev.min(1.2);
             return (y as u8, 150, 112);
         }
-        let t = height / -ray[2];
-        let gx = pose.pos[0] + t * ray[0];
-        let gy = pose.pos[1] + t * ray[1];
+        let t = ground_t;
+        let gx = eye[0] + t * ray[0];
+        let gy = eye[1] + t * ray[1];
         let dist = t * (ray[0].hypot(ray[1]));
         let (fx, fy) = (gx - gx.floor(), gy - gy.floor());
         let line_w = 0.03 + 0.002 * dist;
@@ -103,7 +198,7 @@ pub fn render(pose: &CameraPose, yuv: &mut [u8]) {
         let dv = (row as f64 + 0.5 - h as f64 / 2.0) / focal;
         for col in 0..w {
             let du = (col as f64 + 0.5 - w as f64 / 2.0) / focal;
-            let (y, u, v) = shade(du, dv);
+            let (y, u, v) = shade(col, row, du, dv);
             y_plane[row * w + col] = y;
             if row % 2 == 0 && col % 2 == 0 {
                 let k = (row / 2) * (w / 2) + col / 2;
@@ -121,6 +216,10 @@ pub struct CameraFilm {
     frame_number: u32,
     /// The PaVE header's size: 64, or 68 as newer firmware sends.
     pub header_size: u16,
+    /// The posts filmed (the mission's waypoints: x, y, top z, m).
+    pub posts: Vec<[f64; 3]>,
+    /// The codec the PaVE headers name (H.264).
+    pub codec: crate::link::video::PaveCodec,
 }
 
 impl std::fmt::Debug for CameraFilm {
@@ -146,13 +245,15 @@ impl CameraFilm {
             yuv: vec![0; WIDTH * HEIGHT * 3 / 2],
             frame_number: 0,
             header_size: 64,
+            posts: Vec::new(),
+            codec: crate::link::video::PaveCodec::H264,
         })
     }
 
     /// The next frame seen from `pose` at `t_ms` (the drone's clock), as the PaVE bytes the drone sends;
     /// None if the encoder skipped it.
     pub fn frame(&mut self, pose: &CameraPose, t_ms: u32) -> Result<Option<Vec<u8>>, String> {
-        render(pose, &mut self.yuv);
+        render(pose, &self.posts, &mut self.yuv);
         let (y, uv) = self.yuv.split_at(WIDTH * HEIGHT);
         let (u, v) = uv.split_at(WIDTH * HEIGHT / 4);
         let planes = YUVSlices::new((y, u, v), (WIDTH, HEIGHT), (WIDTH, WIDTH / 2, WIDTH / 2));
@@ -172,6 +273,7 @@ impl CameraFilm {
             kind == H264FrameType::IDR,
             self.header_size,
         );
+        h.codec = self.codec;
         h.frame_type = match kind {
             H264FrameType::IDR => FrameType::Idr,
             H264FrameType::I => FrameType::I,
@@ -184,6 +286,22 @@ impl CameraFilm {
 /// What the camera server is told of the drone: its pose now and the drone's clock, ms.
 pub type SharedPose = Arc<Mutex<(CameraPose, u32)>>;
 
+/// Faults the camera server stages (`sim-drone`'s `--video-*` flags), as real streams show them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StreamFaults {
+    /// PaVE headers of 68 bytes (newer firmware) instead of 64.
+    pub header_68: bool,
+    /// A station that connects joins the film where it is, in the middle of a frame and of its GOP (the
+    /// film does not start again at an IDR for it).
+    pub join_mid_frame: bool,
+    /// Every this many seconds of a connection, the server closes it (a dropped connection), s.
+    pub drop_every_s: Option<f64>,
+    /// This long into each connection, the server stops writing for `stall_for_s` (a stall), s.
+    pub stall_after_s: Option<f64>,
+    /// How long a stall lasts, s.
+    pub stall_for_s: f64,
+}
+
 /// Serves the film on TCP to every station that connects, from a thread of its own.
 #[derive(Debug)]
 pub struct CameraServer {
@@ -191,25 +309,58 @@ pub struct CameraServer {
     pub addr: SocketAddr,
     /// The pose it films, updated by the emulator.
     pub pose: SharedPose,
+    posts: Arc<Mutex<Vec<[f64; 3]>>>,
+    stream: Arc<Mutex<Stream>>,
     stop: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
+}
+
+/// What the drone's configuration asks of the stream: `video:codec_fps`, `video:bitrate` (kbit/s) and
+/// `video:video_codec` (0x80 is sent with PaVE's MPEG-4 codec byte; the station names it and shows nothing).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stream {
+    /// Frames per second.
+    pub fps: u32,
+    /// kbit/s.
+    pub bitrate_kbps: u32,
+    /// `video:video_codec`.
+    pub codec: u32,
 }
 
 impl CameraServer {
     /// Listens on `addr` and films at `fps`.
     pub fn start(addr: SocketAddr, fps: f32) -> std::io::Result<Self> {
+        Self::start_with(addr, fps, StreamFaults::default())
+    }
+
+    /// Listens on `addr` and films at `fps`, staging `faults`.
+    pub fn start_with(addr: SocketAddr, fps: f32, faults: StreamFaults) -> std::io::Result<Self> {
+        let stream = Stream {
+            fps: fps.round().clamp(1.0, 30.0) as u32,
+            bitrate_kbps: 1000,
+            codec: 0x81,
+        };
         let listener = TcpListener::bind(addr)?;
         listener.set_nonblocking(true)?;
         let addr = listener.local_addr()?;
         let pose: SharedPose = Arc::new(Mutex::new((CameraPose::default(), 0)));
+        let posts = Arc::new(Mutex::new(Vec::new()));
+        let stream = Arc::new(Mutex::new(stream));
         let stop = Arc::new(AtomicBool::new(false));
-        let (p, s) = (pose.clone(), stop.clone());
+        let shared = Shared {
+            pose: pose.clone(),
+            posts: posts.clone(),
+            stream: stream.clone(),
+            stop: stop.clone(),
+        };
         let thread = std::thread::Builder::new()
             .name("camera".into())
-            .spawn(move || serve(listener, &p, &s, fps))?;
+            .spawn(move || serve(listener, &shared, faults))?;
         Ok(Self {
             addr,
             pose,
+            posts,
+            stream,
             stop,
             thread: Some(thread),
         })
@@ -219,6 +370,29 @@ impl CameraServer {
     pub fn set_pose(&self, pose: CameraPose, t_ms: u32) {
         if let Ok(mut p) = self.pose.lock() {
             *p = (pose, t_ms);
+        }
+    }
+
+    /// The stream as the drone's configuration now asks (a change starts the film again at an IDR).
+    pub fn set_stream(&self, stream: Stream) {
+        if let Ok(mut s) = self.stream.lock() {
+            *s = stream;
+        }
+    }
+
+    /// The stream as the drone's settings `v` ask.
+    pub fn follow(&self, v: &crate::sim::ardrone::video::VideoSettings) {
+        self.set_stream(Stream {
+            fps: v.fps,
+            bitrate_kbps: v.bitrate_kbps,
+            codec: v.codec,
+        });
+    }
+
+    /// The posts filmed: the mission's waypoints (x, y, top z, m).
+    pub fn set_posts(&self, posts: Vec<[f64; 3]>) {
+        if let Ok(mut p) = self.posts.lock() {
+            *p = posts;
         }
     }
 }
@@ -232,19 +406,53 @@ impl Drop for CameraServer {
     }
 }
 
-fn serve(listener: TcpListener, pose: &SharedPose, stop: &AtomicBool, fps: f32) {
-    let mut clients: Vec<TcpStream> = Vec::new();
-    let mut film = None;
-    let period = Duration::from_secs_f32(1.0 / fps.clamp(1.0, 60.0));
+/// What the server's thread shares with its handle.
+struct Shared {
+    pose: SharedPose,
+    posts: Arc<Mutex<Vec<[f64; 3]>>>,
+    stream: Arc<Mutex<Stream>>,
+    stop: Arc<AtomicBool>,
+}
+
+/// A station being served: its socket, when it connected, and whether it still waits for its first bytes.
+struct Client {
+    socket: TcpStream,
+    since: Instant,
+    joined: bool,
+}
+
+fn serve(listener: TcpListener, shared: &Shared, faults: StreamFaults) {
+    let mut clients: Vec<Client> = Vec::new();
+    let mut film: Option<CameraFilm> = None;
+    let mut filmed: Option<Stream> = None;
     let mut next = Instant::now();
-    while !stop.load(Ordering::Relaxed) {
+    while !shared.stop.load(Ordering::Relaxed) {
+        let stream = shared.stream.lock().map(|g| *g).ok().or(filmed);
+        let Some(stream) = stream else { return };
+        if filmed != Some(stream) {
+            // New settings: the film starts again (at an IDR) with them.
+            film = None;
+            filmed = Some(stream);
+        }
+        let period = Duration::from_secs_f64(1.0 / f64::from(stream.fps.clamp(1, 30)));
         while let Ok((s, _)) = listener.accept() {
             let _ = s.set_nodelay(true);
             let _ = s.set_write_timeout(Some(Duration::from_millis(500)));
             let _ = s.set_nonblocking(false);
-            // A new viewer starts at an IDR: the film starts again for everyone.
-            film = None;
-            clients.push(s);
+            // A new viewer starts at an IDR (the film starts again for everyone), unless it is to join
+            // mid-frame.
+            if !faults.join_mid_frame {
+                film = None;
+            }
+            clients.push(Client {
+                socket: s,
+                since: Instant::now(),
+                joined: false,
+            });
+        }
+        // Dropped connections: closed after `drop_every_s`.
+        if let Some(every) = faults.drop_every_s {
+            clients.retain(|c| c.since.elapsed().as_secs_f64() < every);
         }
         if clients.is_empty() {
             std::thread::sleep(Duration::from_millis(20));
@@ -252,15 +460,42 @@ fn serve(listener: TcpListener, pose: &SharedPose, stop: &AtomicBool, fps: f32) 
             continue;
         }
         if film.is_none() {
-            match CameraFilm::new(fps, 1_000_000) {
-                Ok(f) => film = Some(f),
+            match CameraFilm::new(stream.fps as f32, stream.bitrate_kbps.saturating_mul(1000)) {
+                Ok(mut f) => {
+                    f.header_size = if faults.header_68 { 68 } else { 64 };
+                    if stream.codec == 0x80 {
+                        // MPEG-4 asked for: PaVE's codec byte says so (the emulator has no MPEG-4
+                        // encoder: the payload is not decodable as such, and the station shows none).
+                        f.codec = crate::link::video::PaveCodec::Mpeg4Visual;
+                    }
+                    film = Some(f);
+                }
                 Err(_) => return,
             }
         }
-        let (p, t_ms) = pose.lock().map(|g| *g).unwrap_or_default();
+        let (p, t_ms) = shared.pose.lock().map(|g| *g).unwrap_or_default();
+        if let (Some(f), Ok(posts)) = (film.as_mut(), shared.posts.lock()) {
+            f.posts.clone_from(&posts);
+        }
         if let Some(Ok(Some(bytes))) = film.as_mut().map(|f| f.frame(&p, t_ms)) {
-            // A station that does not take the frame within the write time-out is let go.
-            clients.retain_mut(|c| c.write_all(&bytes).is_ok());
+            clients.retain_mut(|c| {
+                let age = c.since.elapsed().as_secs_f64();
+                let stalled = faults
+                    .stall_after_s
+                    .is_some_and(|a| age >= a && age < a + faults.stall_for_s);
+                if stalled {
+                    return true;
+                }
+                // Joining mid-frame: the first bytes are the second half of a frame.
+                let from = if faults.join_mid_frame && !c.joined {
+                    bytes.len() / 2
+                } else {
+                    0
+                };
+                c.joined = true;
+                // A station that does not take the frame within the write time-out is let go.
+                c.socket.write_all(&bytes[from..]).is_ok()
+            });
         }
         next += period;
         let now = Instant::now();

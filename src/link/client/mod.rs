@@ -159,6 +159,18 @@ pub enum LinkEvent {
     Configured(DroneConfig),
     /// The drone's configuration is not the one asked for, or could not be read.
     ConfigFailed(ConfigError),
+    /// The drone's configuration dump says which camera streams: `video:video_channel`'s value and what it
+    /// means (None for a value no client sends).
+    Camera {
+        /// The value as the drone wrote it.
+        value: String,
+        /// The camera and the words for it.
+        meaning: Option<(crate::params::Camera, &'static str)>,
+    },
+    /// A change of the connected drone's settings ([`LinkClient::change_settings`]) was read back.
+    Changed(Vec<(ConfigKey, String)>),
+    /// A change of the connected drone's settings failed (the drone's configuration is as it was).
+    ChangeFailed(ConfigError),
     /// The drone's emergency state was reset (state bit 31 cleared after REF bit 8).
     EmergencyCleared,
     /// The drone was already in the air when its first packet arrived: the link keeps it flying (REF bit 9
@@ -267,6 +279,11 @@ pub struct LinkClient {
     station_mac: Option<Result<[u8; 6], String>>,
     last_setup_send: Option<Duration>,
     reset_pending: bool,
+    /// Each CONFIG goes with `AT*CONFIG_IDS` (this station's multiconfiguration session is in use).
+    multiconfig: bool,
+    /// The settings in flight change the configuration of a connected drone (a camera switch), not the whole
+    /// `[drone]` table: at the read-back the setup returns to this.
+    change_from: Option<Box<Setup>>,
 }
 
 /// The link's timers.
@@ -340,6 +357,8 @@ impl LinkClient {
             non_finite: false,
             pcmd_now: false,
             queued: Vec::new(),
+            multiconfig: false,
+            change_from: None,
             transmits: VecDeque::new(),
             events: VecDeque::new(),
             now_seen: Duration::ZERO,

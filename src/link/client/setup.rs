@@ -117,18 +117,84 @@ impl LinkClient {
     /// The drone's configuration dump (what the station read on the channel): compared with what was sent.
     pub fn handle_config_dump(&mut self, now: Duration, dump: DumpRead<'_>) {
         self.now_seen = self.now_seen.max(now);
-        let (Setup::Reading { .. } | Setup::WantDump { .. }, Some(c)) =
-            (&self.setup, self.cfg.drone)
-        else {
+        if !matches!(self.setup, Setup::Reading { .. } | Setup::WantDump { .. }) {
             return;
-        };
-        match config::verify(&self.sent_settings, dump) {
+        }
+        // Which camera streams, as the drone says (clients disagree on the values).
+        if let Some((value, meaning)) = config::camera_in_dump(dump.text) {
+            self.events.push_back(LinkEvent::Camera { value, meaning });
+        }
+        let verified = config::verify(&self.sent_settings, dump);
+        if let Some(before) = self.change_from.take() {
+            // A change of a connected drone's settings: confirmed (or not), the setup is as it was.
+            self.setup = *before;
+            match verified {
+                Ok(()) => self
+                    .events
+                    .push_back(LinkEvent::Changed(self.sent_settings.clone())),
+                Err(e) => self.events.push_back(LinkEvent::ChangeFailed(e)),
+            }
+            return;
+        }
+        let Some(c) = self.cfg.drone else { return };
+        match verified {
             Ok(()) => {
                 self.setup = Setup::Done(c);
                 self.events.push_back(LinkEvent::Configured(c));
             }
             Err(e) => self.setup_failed(e),
         }
+    }
+
+    /// Changes settings of the connected drone (the operator's camera switch): each sent with the CONFIG +
+    /// ACK handshake (in this station's multiconfiguration session if one is in use), then read back; the
+    /// result is [`LinkEvent::Changed`] or [`LinkEvent::ChangeFailed`]. Refused while the configuration is
+    /// being set or read.
+    pub fn change_settings(
+        &mut self,
+        now: Duration,
+        settings: Vec<(ConfigKey, String)>,
+    ) -> Result<(), &'static str> {
+        self.now_seen = self.now_seen.max(now);
+        if !matches!(self.setup, Setup::Off | Setup::Done(_) | Setup::Failed(_)) {
+            return Err("the drone's configuration is being set: try again when it is read back");
+        }
+        if self.latest.is_none() {
+            return Err("no navdata from the drone yet");
+        }
+        if let Some(c) = &mut self.cfg.drone {
+            for (k, v) in &settings {
+                if *k == ConfigKey::VideoChannel {
+                    c.camera = v
+                        .parse::<u32>()
+                        .ok()
+                        .and_then(crate::params::Camera::of_channel)
+                        .map(|(cam, _)| cam);
+                }
+            }
+        }
+        self.change_from = Some(Box::new(self.setup.clone()));
+        self.sent_settings = settings.clone();
+        self.setup_queue = settings.into();
+        self.next_setting(now);
+        Ok(())
+    }
+
+    /// A CONFIG, after its `AT*CONFIG_IDS` when this station's session is in use (the SDK's multiconfiguration:
+    /// the drone ignores a CONFIG whose ids are not the session's).
+    fn push_config(&mut self, key: ConfigKey, value: String) {
+        if self.multiconfig {
+            let [session, profile, application] = config::SESSION_IDS.map(str::to_owned);
+            self.queued.push(AtCommand::ConfigIds {
+                session,
+                profile,
+                application,
+            });
+        }
+        self.queued.push(AtCommand::Config {
+            key: key.drone_key().into(),
+            value,
+        });
     }
 
     /// The settings of this round: the `[drone]` table's, and `network:owner_mac` when it asks for pairing
@@ -155,11 +221,18 @@ impl LinkClient {
             },
         };
         q.extend(mac.map(|m| (ConfigKey::OwnerMac, m)));
+        self.multiconfig = q.first().is_some_and(|(k, _)| *k == ConfigKey::SessionId);
         self.sent_settings = q.clone();
         self.setup_queue = q.into();
     }
 
     pub(super) fn setup_failed(&mut self, e: ConfigError) {
+        if let Some(before) = self.change_from.take() {
+            // A change that failed leaves the configuration as it was read before.
+            self.setup = *before;
+            self.events.push_back(LinkEvent::ChangeFailed(e));
+            return;
+        }
         self.setup = Setup::Failed(e.clone());
         self.events.push_back(LinkEvent::ConfigFailed(e));
     }
@@ -168,10 +241,7 @@ impl LinkClient {
     pub(super) fn next_setting(&mut self, now: Duration) {
         match self.setup_queue.pop_front() {
             Some((key, value)) => {
-                self.queued.push(AtCommand::Config {
-                    key: key.drone_key().into(),
-                    value: value.clone(),
-                });
+                self.push_config(key, value.clone());
                 self.setup = Setup::Sending {
                     key,
                     value,
@@ -234,14 +304,11 @@ impl LinkClient {
             Setup::Sending {
                 key, value, acked, ..
             } if due => {
-                self.queued.push(if acked {
-                    AtCommand::Ctrl { mode: 5, arg: 0 }
+                if acked {
+                    self.queued.push(AtCommand::Ctrl { mode: 5, arg: 0 });
                 } else {
-                    AtCommand::Config {
-                        key: key.drone_key().into(),
-                        value,
-                    }
-                });
+                    self.push_config(key, value);
+                }
                 self.last_setup_send = Some(now);
             }
             Setup::WantDump { since, .. }

@@ -380,6 +380,24 @@ impl DroneFlight {
         self.link.wants_config_channel()
     }
 
+    /// Switches the drone's camera (`video:video_channel`, the SDK's values), in flight or on the ground:
+    /// sent with the CONFIG + ACK handshake and read back; the log says which camera the drone then reports.
+    pub fn set_camera(
+        &mut self,
+        now: Duration,
+        camera: crate::params::Camera,
+    ) -> Result<(), &'static str> {
+        let r = self.link.change_settings(
+            now,
+            vec![(
+                crate::link::config::ConfigKey::VideoChannel,
+                camera.channel().to_string(),
+            )],
+        );
+        self.drain_link(now);
+        r
+    }
+
     /// The drone's configuration port (TCP), as the driver that opens the channel knows it: for messages.
     pub fn set_config_port(&mut self, port: u16) {
         self.cfg.link.config_port = port;
@@ -486,6 +504,9 @@ impl DroneFlight {
                     self.cfg.inner.control_vz_max_mps = c.control_vz_max * 1e-3;
                     FlightEvent::DroneConfigured(c)
                 }
+                LinkEvent::Camera { value, meaning } => FlightEvent::Camera { value, meaning },
+                LinkEvent::Changed(kv) => FlightEvent::SettingsChanged(kv),
+                LinkEvent::ChangeFailed(e) => FlightEvent::ChangeFailed(e),
                 LinkEvent::ConfigFailed(e) => {
                     if self.cfg.auto {
                         // Reported with the failure of the flight (see `connecting`).

@@ -25,6 +25,7 @@ use crate::link::navdata::{
 
 mod physics;
 mod settings;
+pub mod video;
 pub use settings::{EmergencyCause, EmulatorConfig, NavdataClient};
 
 /// How fast the automatic take-off climbs, m/s (a real AR.Drone 2.0 climbed at 0.98: `docs/real-flight.md`).
@@ -106,6 +107,8 @@ pub struct EmulatedDrone {
     ignored_unpaired: u64,
     /// The source of the AT datagram being applied.
     at_from: Option<SocketAddr>,
+    /// The camera's settings and the multiconfiguration session.
+    pub video: video::VideoSettings,
 }
 
 /// What the onboard loops are asked for at one step: pitch and roll (rad), vertical speed (m/s), yaw rate
@@ -142,6 +145,7 @@ impl EmulatedDrone {
             owner: None,
             ignored_unpaired: 0,
             at_from: None,
+            video: video::VideoSettings::new(30),
             bootstrap: true,
             demo: false,
             ack: false,
@@ -221,7 +225,7 @@ control:control_yaw = {:.7e}
 control:flight_without_shell = {}
 control:flying_mode = 0
 network:owner_mac = {}
-",
+{}",
             b(self.demo),
             c.altitude_max_mm.round() as i64,
             c.euler_angle_max_rad,
@@ -230,7 +234,16 @@ network:owner_mac = {}
             b(c.outdoor),
             b(c.flight_without_shell),
             self.owner_mac,
+            self.video.dump_lines(),
         )
+    }
+
+    /// The camera that streams now (`video:video_channel`).
+    pub fn lens(&self) -> crate::sim::camera::Lens {
+        match self.video.camera() {
+            crate::params::Camera::Front => crate::sim::camera::Lens::Front,
+            crate::params::Camera::Bottom => crate::sim::camera::Lens::Bottom,
+        }
     }
 
     /// `network:owner_mac` as set.
@@ -388,6 +401,13 @@ network:owner_mac = {}
                 }
             }
             AtCommand::Config { key, value } => {
+                // The camera's keys and the session's ids; other keys are applied under the session's ids
+                // only (acknowledged either way).
+                let (handled, own) = self.video.config(&key, &value);
+                if handled || !own {
+                    self.ack = true;
+                    return;
+                }
                 let v = value.trim();
                 let num = v.parse::<f64>().ok().filter(|x| x.is_finite());
                 let flag = v.eq_ignore_ascii_case("TRUE");
@@ -428,8 +448,12 @@ network:owner_mac = {}
             }
             AtCommand::Ctrl { mode: 5, .. } => self.ack = false,
             AtCommand::Ctrl { mode: 4, .. } => self.dump_requested = true,
+            AtCommand::ConfigIds {
+                session,
+                profile,
+                application,
+            } => self.video.config_ids(&session, &profile, &application),
             AtCommand::Ctrl { .. }
-            | AtCommand::ConfigIds { .. }
             | AtCommand::Calib { .. }
             | AtCommand::Comwdg => {}
         }
