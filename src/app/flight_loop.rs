@@ -114,6 +114,8 @@ pub enum Command {
     CancelQueued,
     /// Emulator fault knobs (kept for the next emulated connection).
     Faults(FaultKnobs),
+    /// Switch the drone's camera (`video:video_channel`).
+    Camera(crate::params::Camera),
     /// Start recording to this new `.rrd` file, or stop (None).
     Record(Option<std::path::PathBuf>),
     /// An operator's action of the window's own (a declined gain edit, a knob), for the log and the
@@ -275,6 +277,19 @@ pub struct LoopConfig {
     pub emulator: EmulatorConfig,
     /// The drone's configuration to set instead of the mission's `[drone]` (a drone profile).
     pub drone: Option<crate::params::DroneConfig>,
+    /// The camera: where its pictures go and how it is reached (None: no video).
+    pub camera: Option<CameraOptions>,
+}
+
+/// The camera of the drone flown: its pictures decoded into `slot` for the window, its frames recorded.
+#[derive(Debug, Clone)]
+pub struct CameraOptions {
+    /// Where the decoder puts the newest picture.
+    pub slot: super::camera_feed::CameraSlot,
+    /// The video port of a drone over UDP (TCP 5555 on an AR.Drone).
+    pub video_port: u16,
+    /// The in-process emulator's camera: frames per second at boot.
+    pub emulator_fps: f32,
 }
 
 /// Starts the loop thread.
@@ -314,8 +329,13 @@ fn open_live(cfg: &LoopConfig) -> Option<Telemetry> {
 
 /// The drone being flown.
 enum Drone {
-    /// The emulator in this process, advanced to the wall clock (scaled) from `since`.
-    Emulated { rig: Box<InProcess>, since: Instant },
+    /// The emulator in this process, advanced to the wall clock (scaled) from `since`, and its camera (served
+    /// on a loopback TCP port, as a drone's is on 5555).
+    Emulated {
+        rig: Box<InProcess>,
+        since: Instant,
+        camera: Option<crate::sim::camera::CameraServer>,
+    },
     /// A drone over UDP.
     Udp {
         flight: Box<DroneFlight>,
@@ -377,6 +397,8 @@ struct Loop {
     rt: Option<tokio::runtime::Runtime>,
     /// The mission flown, shared with the snapshots.
     flown: std::sync::Arc<Mission>,
+    /// The camera's feed while connected.
+    feed: Option<super::camera_feed::CameraFeed>,
 }
 
 impl Loop {
@@ -421,10 +443,32 @@ impl Loop {
                 let boot = self.knobs.boot(&self.base);
                 let mut rig = Box::new(InProcess::new(flight, boot, Faults::default(), 11));
                 self.knobs.apply(&mut rig, &self.base);
+                let camera = self.cfg.camera.as_ref().and_then(|c| {
+                    rig.drone.video =
+                        crate::sim::ardrone::video::VideoSettings::new(c.emulator_fps.round() as u32);
+                    let any = std::net::SocketAddr::from(([127, 0, 0, 1], 0));
+                    match crate::sim::camera::CameraServer::start(any, c.emulator_fps) {
+                        Ok(server) => {
+                            server.set_posts(posts(&self.mission));
+                            Some(server)
+                        }
+                        Err(e) => {
+                            self.obs.note(
+                                Duration::ZERO,
+                                Level::Warn,
+                                format!("video: the emulator's camera did not start: {e}"),
+                            );
+                            None
+                        }
+                    }
+                });
+                let video = camera.as_ref().map(|c| c.addr);
                 self.drone = Some(Drone::Emulated {
                     rig,
                     since: Instant::now(),
+                    camera,
                 });
+                self.start_feed(video);
             }
             Connection::Drone(addr) => {
                 let rt = match &self.rt {
@@ -450,6 +494,12 @@ impl Loop {
                             flight: Box::new(flight),
                             link,
                         });
+                        let video = self
+                            .cfg
+                            .camera
+                            .as_ref()
+                            .map(|c| std::net::SocketAddr::new(addr.ip, c.video_port));
+                        self.start_feed(video);
                     }
                     Err(e) => {
                         self.error = Some(format!("connect to {}: {e}", to));
@@ -459,9 +509,35 @@ impl Loop {
             }
         }
         self.obs.last_tick = None;
+        self.obs.video_connected = None;
+        self.obs.camera = crate::params::Camera::Front;
         self.obs.clock.connect();
         self.obs
             .note(Duration::ZERO, Level::Info, format!("connected to {to}"));
+    }
+
+    /// Starts the camera's feed from `addr` (None: no camera).
+    fn start_feed(&mut self, addr: Option<std::net::SocketAddr>) {
+        let (Some(addr), Some(c)) = (addr, self.cfg.camera.as_ref()) else {
+            return;
+        };
+        match super::camera_feed::CameraFeed::start(addr, c.slot.clone()) {
+            Ok(f) => self.feed = Some(f),
+            Err(e) => self.obs.note(
+                Duration::ZERO,
+                Level::Warn,
+                format!("video: cannot start the camera's feed from {addr}: {e}"),
+            ),
+        }
+    }
+
+    /// What the camera's feed has handed over: frames to the recordings, news to the log.
+    fn take_video(&mut self) {
+        let Some(feed) = &self.feed else { return };
+        let now = self.drone.as_ref().map_or(Duration::ZERO, Drone::now);
+        while let Ok(item) = feed.items.try_recv() {
+            self.obs.video_item(now, &item);
+        }
     }
 
     fn disconnect(&mut self) {
@@ -476,6 +552,7 @@ impl Loop {
         let t = d.now();
         let text = format!("disconnected from {}", d.connection());
         self.last = Some(self.connected_snapshot(d));
+        self.feed = None;
         // The flight's mission (a queued one may have taken over) is the one the next connection flies.
         self.mission = d.flight().mission().clone();
         self.drone = None;
@@ -709,6 +786,15 @@ impl Loop {
                     ),
                 }
             }
+            Command::Camera(camera) => match &mut self.drone {
+                Some(d) => {
+                    let now = d.now();
+                    if let Err(why) = d.flight_mut().set_camera(now, camera) {
+                        self.error = Some(format!("the {} camera: {why}", camera.name()));
+                    }
+                }
+                None => self.error = Some(format!("the {} camera: not connected", camera.name())),
+            },
             Command::Record(path) => self.record(path),
             Command::Note(level, text) => self.note_now(level, text),
         }
@@ -720,13 +806,30 @@ impl Loop {
     fn advance(&mut self) -> bool {
         match &mut self.drone {
             None => false,
-            Some(Drone::Emulated { rig, since }) => {
+            Some(Drone::Emulated { rig, since, camera }) => {
                 let target =
                     Duration::from_secs_f64(since.elapsed().as_secs_f64() * self.cfg.speed);
                 let mut steps = 0;
                 while rig.now < target && steps < 200 {
                     rig.advance(&mut self.obs);
                     steps += 1;
+                }
+                if let Some(c) = camera
+                    && steps > 0
+                {
+                    // The camera films the true pose, on the drone's clock, as its configuration asks.
+                    let tr = rig.drone.truth();
+                    c.set_pose(
+                        crate::sim::camera::CameraPose {
+                            pos: tr.pos,
+                            psi: tr.psi,
+                            theta: tr.theta,
+                            phi: tr.phi,
+                            lens: rig.drone.lens(),
+                        },
+                        rig.now.as_millis() as u32,
+                    );
+                    c.follow(&rig.drone.video);
                 }
                 steps > 0
             }
@@ -742,6 +845,8 @@ impl Loop {
 
 fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snapshot>) {
     let mut obs = Observer {
+        video_connected: None,
+        camera: crate::params::Camera::Front,
         telemetry: None,
         live: open_live(&cfg),
         last_tick: None,
@@ -771,6 +876,7 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         last: None,
         rt: None,
         flown: std::sync::Arc::new(lp_mission),
+        feed: None,
     };
     let first = lp.cfg.connect;
     lp.connect(first, false);
@@ -782,6 +888,7 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
             }
         }
         let busy = lp.advance();
+        lp.take_video();
         if last_snapshot.elapsed() >= Duration::from_millis(20) {
             last_snapshot = Instant::now();
             match snapshots.try_send(lp.snapshot()) {
@@ -794,4 +901,13 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
             std::thread::sleep(Duration::from_micros(500));
         }
     }
+}
+
+/// The posts the emulator's camera films: the mission's waypoints (x, y, altitude; y 0 in a planar mission).
+fn posts(m: &Mission) -> Vec<[f64; 3]> {
+    m.waypoints
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, z))| [x, m.waypoints_y.get(i).copied().unwrap_or(0.0), z])
+        .collect()
 }

@@ -2,6 +2,7 @@
 //! and compact plots. It holds no flight logic: the flight runs in [`flight_loop`], reached through a
 //! command channel, and reports through snapshots; the loop never waits for the window.
 
+pub mod camera_feed;
 pub mod canvas;
 pub mod fault_knobs;
 pub mod flight_loop;
@@ -21,7 +22,7 @@ use self::canvas::XzCanvas;
 use self::flight_loop::{Command, FlightHandle, LoopConfig, Snapshot};
 use self::mission_editor::MissionDraft;
 use self::panels::{
-    ControlsPanel, GainsPanel, GamepadPanel, History, InstrumentsPanel, LinkPanel, LogPanel,
+    CameraPanel, ControlsPanel, GainsPanel, GamepadPanel, History, InstrumentsPanel, LinkPanel, LogPanel,
     MissionPanel, PlotsPanel, RecordingPanel, SHORTCUTS, Shared,
 };
 use crate::control::Gains;
@@ -129,6 +130,8 @@ pub struct App {
     pub manual_sent: Option<crate::link::flight::ManualInput>,
     /// The gamepad and its mapping.
     pub gamepad: GamepadPanel,
+    /// The drone's camera.
+    pub camera: CameraPanel,
 }
 
 /// How the window starts.
@@ -157,6 +160,13 @@ pub struct AppConfig {
     /// The gamepad's mapping file: read if it exists (the defaults otherwise), and where "Save mapping"
     /// writes.
     pub gamepad_path: PathBuf,
+    /// The camera: a drone's video port (TCP 5555 on an AR.Drone; the in-process emulator serves its own),
+    /// or None for no video.
+    pub video_port: Option<u16>,
+    /// The in-process emulator's camera, frames per second.
+    pub emulator_fps: f32,
+    /// Where camera snapshots are saved (each under a new name).
+    pub snapshot_dir: PathBuf,
 }
 
 impl App {
@@ -170,6 +180,7 @@ impl App {
         } else {
             gamepad::GamepadMapping::default()
         };
+        let slot = camera_feed::CameraSlot::default();
         let flight = flight_loop::spawn(LoopConfig {
             mission,
             gains: cfg.gains,
@@ -178,6 +189,11 @@ impl App {
             connect: cfg.connect,
             emulator: cfg.emulator,
             drone: cfg.drone,
+            camera: cfg.video_port.map(|video_port| flight_loop::CameraOptions {
+                slot: slot.clone(),
+                video_port,
+                emulator_fps: cfg.emulator_fps,
+            }),
         });
         let mut link = LinkPanel::default();
         if let flight_loop::Connection::Drone(d) = cfg.connect {
@@ -208,6 +224,7 @@ impl App {
             interrupted: Default::default(),
             manual_sent: None,
             gamepad: GamepadPanel::new(mapping, cfg.gamepad_path, loaded),
+            camera: CameraPanel::new(cfg.video_port.map(|_| slot), cfg.snapshot_dir),
         })
     }
 
@@ -474,37 +491,74 @@ impl App {
                     s.lateral[crate::model::PSI],
                 )
             });
-            if preview.is_some_and(|m| m.switching.is_some()) {
-                // A 3-D mission: the side view (the plane of the leg being edited) and the top view (XY)
-                // side by side.
-                ui.columns(2, |cols| {
-                    self.canvas.ui(
-                        &mut cols[0],
-                        &mut self.mission.editor,
-                        preview,
-                        stale,
-                        &self.history,
-                        drone,
-                    );
-                    let h = self.canvas.rect.map_or(200.0, |r| r.height());
-                    self.top_view.ui(
-                        &mut cols[1],
-                        &mut self.mission.editor,
-                        preview,
-                        &self.history,
-                        drone_top,
-                        h,
-                    );
-                });
-            } else {
+            self.camera.controls(ui, &sh);
+            let readout = panels::Readout::of(&sh);
+            if self.camera.enabled() && self.camera.swapped {
+                // The camera large where the XZ view was, the XZ view in its corner.
+                let w = ui.available_width();
+                let size = egui::vec2(w, (w * 0.5).min(ui.available_height() - 200.0).max(160.0));
+                let (rect, _) = ui.allocate_exact_size(size, egui::Sense::hover());
+                self.camera.picture(ui, rect, readout, false);
+                let inset = CameraPanel::inset(rect);
+                // A child that does not move the layout's cursor: the mission editor follows the picture.
+                let mut small = ui.new_child(egui::UiBuilder::new().max_rect(inset));
                 self.canvas.ui(
-                    ui,
+                    &mut small,
                     &mut self.mission.editor,
                     preview,
                     stale,
                     &self.history,
                     drone,
                 );
+                let button = egui::Rect::from_min_size(inset.left_top() + egui::vec2(4.0, 4.0), egui::vec2(48.0, 20.0));
+                if small
+                    .put(button, egui::Button::new("Swap").small())
+                    .on_hover_text("Show the XZ view large")
+                    .clicked()
+                {
+                    self.camera.swapped = false;
+                }
+            } else {
+                if preview.is_some_and(|m| m.switching.is_some()) {
+                    // A 3-D mission: the side view (the plane of the leg being edited) and the top view (XY)
+                    // side by side.
+                    ui.columns(2, |cols| {
+                        self.canvas.ui(
+                            &mut cols[0],
+                            &mut self.mission.editor,
+                            preview,
+                            stale,
+                            &self.history,
+                            drone,
+                        );
+                        let h = self.canvas.rect.map_or(200.0, |r| r.height());
+                        self.top_view.ui(
+                            &mut cols[1],
+                            &mut self.mission.editor,
+                            preview,
+                            &self.history,
+                            drone_top,
+                            h,
+                        );
+                    });
+                } else {
+                    self.canvas.ui(
+                        ui,
+                        &mut self.mission.editor,
+                        preview,
+                        stale,
+                        &self.history,
+                        drone,
+                    );
+                }
+                if self.camera.enabled()
+                    && let Some(big) = self.canvas.rect
+                {
+                    let inset = CameraPanel::inset(big);
+                    if self.camera.picture(ui, inset, readout, true).clicked() {
+                        self.camera.swapped = true;
+                    }
+                }
             }
             ui.columns(2, |cols| {
                 // Both ways: a row wider than its column (a 3-D waypoint's x, y, z, hold and buttons at

@@ -292,7 +292,7 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
     })
 }
 
-fn camera_fps(s: &str) -> Result<f32, String> {
+pub(crate) fn camera_fps(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
         Ok(v) if (1.0..=30.0).contains(&v) => Ok(v),
         _ => Err(format!(

@@ -73,6 +73,12 @@ pub struct WindowArgs {
     /// The gamepad's mapping: read if it exists (the defaults otherwise), and where the window saves it.
     #[arg(long, default_value = "gamepad.toml")]
     pub gamepad: PathBuf,
+    /// Where the camera's snapshots are saved (each under a new name, never over a file).
+    #[arg(long, default_value = "snapshots")]
+    pub snapshots: PathBuf,
+    /// The in-process emulator's camera, frames per second at boot (1 to 30).
+    #[arg(long, default_value_t = 15.0, value_parser = super::sim_drone::camera_fps)]
+    pub camera_fps: f32,
 }
 
 /// Opens the window; without a display (and without a screenshot or a drone to fly) it flies headless.
@@ -136,6 +142,10 @@ pub fn run(w: &WindowArgs) -> Result<(), Failure> {
             ),
             emulator: Default::default(),
             gamepad_path: w.gamepad.clone(),
+            // The in-process emulator serves its own camera; a drone's is on its video port.
+            video_port: (!w.link.no_video).then(|| w.link.video_port.unwrap_or(5555)),
+            emulator_fps: w.camera_fps,
+            snapshot_dir: w.snapshots.clone(),
         },
         screenshot: w.screenshot_to.clone(),
         screenshot_after_s: w.screenshot_after_s,

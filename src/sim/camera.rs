@@ -425,6 +425,7 @@ fn serve(listener: TcpListener, shared: &Shared, faults: StreamFaults) {
     let mut clients: Vec<Client> = Vec::new();
     let mut film: Option<CameraFilm> = None;
     let mut filmed: Option<Stream> = None;
+    let mut lens = Lens::Front;
     let mut next = Instant::now();
     while !shared.stop.load(Ordering::Relaxed) {
         let stream = shared.stream.lock().map(|g| *g).ok().or(filmed);
@@ -474,6 +475,12 @@ fn serve(listener: TcpListener, shared: &Shared, faults: StreamFaults) {
             }
         }
         let (p, t_ms) = shared.pose.lock().map(|g| *g).unwrap_or_default();
+        if p.lens != lens {
+            // The other camera: its stream starts at an IDR, as the drone's does.
+            lens = p.lens;
+            film = None;
+            continue;
+        }
         if let (Some(f), Ok(posts)) = (film.as_mut(), shared.posts.lock()) {
             f.posts.clone_from(&posts);
         }

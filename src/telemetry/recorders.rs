@@ -61,6 +61,8 @@ pub struct DroneRecorder {
     pub video_connected: Option<bool>,
     /// The camera's counts, as its link last reported them.
     pub video_stats: Option<crate::link::video::VideoStats>,
+    /// The camera streaming, as the drone's configuration last reported it (front until it says).
+    pub camera: crate::params::Camera,
 }
 
 impl DroneRecorder {
@@ -75,69 +77,42 @@ impl DroneRecorder {
             ticks: None,
             video_connected: None,
             video_stats: None,
+            camera: crate::params::Camera::Front,
         }
     }
 
     /// What the camera's link reported at the link's time `now`: frames to the recording, a connection, its
-    /// loss and the stream's events to its log (a camera that cannot be reached is said once, not at every
-    /// attempt).
+    /// loss and the stream's events to its log (see [`video_line`]).
     fn video_item(
         &mut self,
         now: std::time::Duration,
         item: &crate::link::video::tcp::VideoLinkItem,
     ) {
         use crate::link::video::tcp::VideoLinkItem;
-        use crate::link::video::{VideoEvent, VideoItem};
+        use crate::link::video::VideoItem;
         let link_ns = now.as_nanos() as i64;
-        let text = match item {
+        match item {
             VideoLinkItem::Video(VideoItem::Frame(au)) => {
                 if let Some(t) = self.telemetry.as_mut() {
-                    t.video_frame(link_ns, "front", au);
+                    t.video_frame(link_ns, self.camera.name(), au);
                 }
-                return;
             }
-            VideoLinkItem::Stats(s) => {
-                self.video_stats = Some(*s);
-                return;
-            }
-            VideoLinkItem::Connected => {
-                self.video_connected = Some(true);
-                "video: connected to the camera".to_owned()
-            }
-            VideoLinkItem::Lost(why) => {
-                if self.video_connected == Some(false) {
-                    return;
+            VideoLinkItem::Stats(s) => self.video_stats = Some(*s),
+            _ => {
+                if let (Some((level, text)), Some(t)) = (
+                    video_line(item, &mut self.video_connected),
+                    self.telemetry.as_mut(),
+                ) {
+                    t.event_at(
+                        crate::telemetry::columns::Stamp {
+                            time_ns: None,
+                            link_ns: Some(link_ns),
+                        },
+                        level,
+                        &text,
+                    );
                 }
-                self.video_connected = Some(false);
-                format!("video: {why} (trying again every second)")
             }
-            VideoLinkItem::Stalled => "video: no byte from the camera for 2 s".to_owned(),
-            VideoLinkItem::Video(VideoItem::Event(e)) => match e {
-                VideoEvent::Codec(name) => {
-                    format!("video: the camera sends {name}, not H.264: not shown")
-                }
-                VideoEvent::FirstKeyframe { dropped } => {
-                    format!("video: the first IDR frame, {dropped} frames before it dropped")
-                }
-                VideoEvent::Resolution { width, height } => format!("video: {width}x{height}"),
-                VideoEvent::BadHeader(why) => format!("video: a PaVE header skipped: {why}"),
-                VideoEvent::Skipped(_) => return,
-            },
-        };
-        if let Some(t) = self.telemetry.as_mut() {
-            let level = if matches!(item, VideoLinkItem::Connected | VideoLinkItem::Video(_)) {
-                Level::Info
-            } else {
-                Level::Warn
-            };
-            t.event_at(
-                crate::telemetry::columns::Stamp {
-                    time_ns: None,
-                    link_ns: Some(link_ns),
-                },
-                level,
-                &text,
-            );
         }
     }
 
@@ -194,6 +169,13 @@ impl DroneObserver for DroneRecorder {
     }
 
     fn event(&mut self, now: std::time::Duration, t_s: f64, event: &FlightEvent) {
+        if let FlightEvent::Camera {
+            meaning: Some((camera, _)),
+            ..
+        } = event
+        {
+            self.camera = *camera;
+        }
         if let Some(tel) = &mut self.telemetry {
             let stamp = Stamp {
                 time_ns: t_s.is_finite().then(|| (t_s * 1e9).round() as i64),
@@ -303,4 +285,46 @@ impl TruthRecorder {
             let _ = rec.flush_blocking();
         }
     }
+}
+
+/// The log line of a camera link's item, if it makes one: a connection, its loss (said once while the camera
+/// stays unreachable: `connected` remembers), a stall, the stream's events. Frames and counts make none.
+pub fn video_line(
+    item: &crate::link::video::tcp::VideoLinkItem,
+    connected: &mut Option<bool>,
+) -> Option<(Level, String)> {
+    use crate::link::video::tcp::VideoLinkItem;
+    use crate::link::video::{VideoEvent, VideoItem};
+    let text = match item {
+        VideoLinkItem::Video(VideoItem::Frame(_)) | VideoLinkItem::Stats(_) => return None,
+        VideoLinkItem::Connected => {
+            *connected = Some(true);
+            "video: connected to the camera".to_owned()
+        }
+        VideoLinkItem::Lost(why) => {
+            if *connected == Some(false) {
+                return None;
+            }
+            *connected = Some(false);
+            format!("video: {why} (trying again every second)")
+        }
+        VideoLinkItem::Stalled => "video: no byte from the camera for 2 s".to_owned(),
+        VideoLinkItem::Video(VideoItem::Event(e)) => match e {
+            VideoEvent::Codec(name) => {
+                format!("video: the camera sends {name}, not H.264: not shown")
+            }
+            VideoEvent::FirstKeyframe { dropped } => {
+                format!("video: the first IDR frame, {dropped} frames before it dropped")
+            }
+            VideoEvent::Resolution { width, height } => format!("video: {width}x{height}"),
+            VideoEvent::BadHeader(why) => format!("video: a PaVE header skipped: {why}"),
+            VideoEvent::Skipped(_) => return None,
+        },
+    };
+    let level = if matches!(item, VideoLinkItem::Connected | VideoLinkItem::Video(_)) {
+        Level::Info
+    } else {
+        Level::Warn
+    };
+    Some((level, text))
 }

@@ -105,6 +105,9 @@ fn child(ports: &str) {
         connect: Connection::Drone(drone),
         emulator: Default::default(),
         gamepad_path: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-gamepad.toml"),
+        video_port: None,
+        emulator_fps: 15.0,
+        snapshot_dir: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("snapshots"),
     })
     .unwrap();
     // What `run_window` does before it opens the window.

@@ -39,6 +39,9 @@ pub fn app_on(path: &Path, speed: f64, emulator: EmulatorConfig) -> App {
         connect: Connection::Emulated,
         emulator,
         gamepad_path: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-gamepad.toml"),
+        video_port: None,
+        emulator_fps: 15.0,
+        snapshot_dir: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("snapshots"),
     })
     .unwrap()
 }

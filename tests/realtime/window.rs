@@ -909,6 +909,9 @@ fn two_missions_in_one_session_follow_one_another_on_the_live_timeline() {
         connect: Connection::Emulated,
         emulator: Default::default(),
         gamepad_path: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("no-gamepad.toml"),
+        video_port: None,
+        emulator_fps: 15.0,
+        snapshot_dir: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("snapshots"),
     })
     .unwrap();
     let mut h = harness(app);

@@ -47,6 +47,11 @@ impl SessionClock {
 /// What the loop's flight reports, passed on to the recording, the live stream and the window's log on the
 /// session clock.
 pub(super) struct Observer {
+    /// Whether the camera is connected, as its log lines last said (a camera that cannot be reached is
+    /// said once).
+    pub(super) video_connected: Option<bool>,
+    /// The camera streaming, as the drone's configuration last said.
+    pub(super) camera: crate::params::Camera,
     pub(super) telemetry: Option<Telemetry>,
     pub(super) live: Option<Telemetry>,
     pub(super) last_tick: Option<DroneTick>,
@@ -66,6 +71,25 @@ impl Observer {
 }
 
 impl Observer {
+    /// What the camera's feed handed over at link time `now`: a frame to the recording and the live stream
+    /// (on `link_time`, the session clock's), news to the log.
+    pub(super) fn video_item(&mut self, now: Duration, item: &crate::link::video::tcp::VideoLinkItem) {
+        use crate::link::video::VideoItem;
+        use crate::link::video::tcp::VideoLinkItem;
+        if let VideoLinkItem::Video(VideoItem::Frame(au)) = item {
+            let t = self.clock.peek(now).as_nanos() as i64;
+            for tel in [&mut self.telemetry, &mut self.live].into_iter().flatten() {
+                tel.video_frame(t, self.camera.name(), au);
+            }
+            return;
+        }
+        if let Some((level, text)) =
+            crate::telemetry::recorders::video_line(item, &mut self.video_connected)
+        {
+            self.note(now, level, text);
+        }
+    }
+
     /// The session clock's `t` on both timelines: `time` (the ticks, what `check` measures) and `link_time`
     /// (the whole flight, from the first packet to the landing, as `fly --drone` records it).
     pub(super) fn both(t: Duration) -> telemetry::Stamp {
@@ -105,6 +129,13 @@ impl DroneObserver for Observer {
     }
 
     fn event(&mut self, now: Duration, _t_s: f64, event: &FlightEvent) {
+        if let FlightEvent::Camera {
+            meaning: Some((camera, _)),
+            ..
+        } = event
+        {
+            self.camera = *camera;
+        }
         // Manual control goes to the recording as it changes: the mode and the operator's command.
         let manual = match *event {
             FlightEvent::ManualMode { on } => Some((on, [0.0; 4])),

@@ -2,6 +2,7 @@
 //! operator is editing; the flight loop is reached only through [`Command`]s, and what it reports arrives as
 //! [`Snapshot`]s.
 
+mod camera;
 mod controls;
 mod gains;
 mod gamepad;
@@ -18,6 +19,7 @@ use std::sync::mpsc::Sender;
 
 use egui::Color32;
 
+pub use self::camera::CameraPanel;
 pub use self::controls::{Alarm, Banner, ControlsPanel, MANUAL_KEYS, mission_clock};
 pub use self::gains::GainsPanel;
 pub use self::gamepad::GamepadPanel;
