@@ -9,6 +9,7 @@ mod support;
 mod ui;
 mod video;
 
+mod camera;
 mod display_lost;
 mod drone_ready;
 mod drone_state;

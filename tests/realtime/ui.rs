@@ -27,7 +27,24 @@ pub fn app_at(path: &Path, speed: f64) -> App {
 
 /// The window on the mission file at `path`, with this emulated drone.
 pub fn app_on(path: &Path, speed: f64, emulator: EmulatorConfig) -> App {
-    App::new(AppConfig {
+    App::new(config(path, speed, emulator)).unwrap()
+}
+
+/// The window on the built-in mission `name` with the emulator's camera (15 fps), snapshots to `snapshots`.
+pub fn app_with_camera(name: &str, snapshots: &Path) -> App {
+    let mut c = config(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("missions").join(name),
+        1.0,
+        EmulatorConfig::default(),
+    );
+    c.video_port = Some(5555);
+    c.snapshot_dir = snapshots.to_owned();
+    App::new(c).unwrap()
+}
+
+/// The window's configuration on the mission file at `path`: no viewer, no camera.
+pub fn config(path: &Path, speed: f64, emulator: EmulatorConfig) -> AppConfig {
+    AppConfig {
         mission_path: path.to_owned(),
         gains: default_gains(),
         gains_path: None,
@@ -42,8 +59,7 @@ pub fn app_on(path: &Path, speed: f64, emulator: EmulatorConfig) -> App {
         video_port: None,
         emulator_fps: 15.0,
         snapshot_dir: std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("snapshots"),
-    })
-    .unwrap()
+    }
 }
 
 pub fn harness(app: App) -> Harness<'static, App> {

@@ -669,3 +669,116 @@ fn two_drones_answering_with_close_numbers_are_caught_by_their_poses_within_a_se
     assert!(found.is_some_and(|t| t <= 1100), "{found:?}");
     assert!(c.second_stream());
 }
+
+#[test]
+fn the_camera_is_set_in_a_multiconfiguration_session_read_back_and_switched_in_flight() {
+    use pvtol_station::link::config::SESSION_IDS;
+    use pvtol_station::params::{Camera, CameraCodec};
+    let m = mission("hover.toml");
+    let cfg = FlightConfig {
+        drone: Some(DroneConfig {
+            video_codec: Some(CameraCodec::H264_720p),
+            video_fps: Some(20),
+            video_bitrate_kbps: Some(2000),
+            camera: Some(Camera::Bottom),
+            ..Default::default()
+        }),
+        ..Default::default()
+    };
+    let mut r = rig(&m, EmulatorConfig::default(), cfg);
+    let mut rec = DroneRecorder::new(m.settle_time_s, None);
+    // Until the mission flies: the configuration was set before the take-off.
+    for _ in 0..8_000 {
+        r.advance(&mut rec);
+    }
+    let v = &r.drone.video;
+    assert_eq!((v.codec, v.fps, v.bitrate_kbps, v.channel), (0x83, 20, 2000, 1));
+    assert_eq!(v.ids, SESSION_IDS.map(str::to_owned), "the station's session");
+    // Every CONFIG came right after an AT*CONFIG_IDS naming the station's session; the first opened it.
+    let cmds: Vec<AtCommand> = sent(&r).into_iter().map(|(_, c)| c).collect();
+    // (The mode handshake's CONFIG before them had no session to name.)
+    let opened = cmds
+        .iter()
+        .position(|c| matches!(c, AtCommand::Config { key, .. } if key == "custom:session_id"))
+        .expect("a session opened");
+    let configs: Vec<usize> = (opened..cmds.len())
+        .filter(|&i| matches!(cmds[i], AtCommand::Config { .. }))
+        .collect();
+    assert!(configs.len() >= 10, "{} CONFIGs", configs.len());
+    for &i in &configs {
+        match (&cmds[i - 1], &cmds[i]) {
+            (
+                AtCommand::ConfigIds {
+                    session,
+                    profile,
+                    application,
+                },
+                AtCommand::Config { .. },
+            ) => assert_eq!([session.as_str(), profile, application], SESSION_IDS),
+            other => panic!("a CONFIG without its CONFIG_IDS: {other:?}"),
+        }
+    }
+    assert!(matches!(&cmds[configs[0]], AtCommand::Config { key, .. } if key == "custom:session_id"));
+    // The read-back said which camera streams.
+    let camera: Vec<&FlightEvent> = rec
+        .events
+        .iter()
+        .map(|(_, e)| e)
+        .filter(|e| e.kind() == "camera")
+        .collect();
+    assert_eq!(camera.len(), 1, "{camera:?}");
+    assert!(
+        camera[0].to_string().contains("video:video_channel = 1: the bottom camera"),
+        "{}",
+        camera[0]
+    );
+    assert!(event_at(&rec, "drone_configured").is_some());
+    // In the air: the operator switches to the front camera.
+    assert!(!r.flight.on_ground());
+    let now = r.now;
+    r.flight.set_camera(now, Camera::Front).unwrap();
+    // A second switch while the first is being read back is refused, not queued.
+    assert!(r.flight.set_camera(now, Camera::Bottom).is_err());
+    for _ in 0..3_000 {
+        r.advance(&mut rec);
+    }
+    assert_eq!(r.drone.video.channel, 0);
+    let changed = event_at(&rec, "settings_changed").expect("the switch read back");
+    assert!(changed > now);
+    let last = rec
+        .events
+        .iter()
+        .rev()
+        .find(|(_, e)| e.kind() == "camera")
+        .unwrap();
+    assert!(last.1.to_string().contains("the front camera"), "{}", last.1);
+    // The flight went on as before: it ends with the mission flown.
+    r.run(&mut rec, Duration::from_secs(120)).unwrap();
+}
+
+#[test]
+fn outside_a_session_the_drone_keeps_its_codec_and_the_read_back_says_so() {
+    // A drone that took a codec only in a session: sent without one (the CONFIG_IDS dropped), the read-back
+    // names the key the drone did not take.
+    let mut d = pvtol_station::sim::ardrone::EmulatedDrone::new(EmulatorConfig::default());
+    let now = Duration::from_secs(1);
+    let from: SocketAddr = "192.168.1.2:5556".parse().unwrap();
+    let cmd = AtCommand::Config {
+        key: "video:video_codec".into(),
+        value: "131".into(),
+    }
+    .encode(1);
+    d.handle_at_from(now, from, cmd.as_bytes());
+    assert_eq!(d.video.codec, 0x81);
+    let sent = vec![(
+        pvtol_station::link::config::ConfigKey::VideoCodec,
+        "131".to_owned(),
+    )];
+    let dump = d.config_dump();
+    let e = pvtol_station::link::config::verify(&sent, DumpRead { text: &dump, cut: None })
+        .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "the drone did not take video:video_codec: sent 131, the drone reports 129"
+    );
+}

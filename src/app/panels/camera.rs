@@ -67,6 +67,11 @@ impl CameraPanel {
         self.slot.is_some()
     }
 
+    /// The picture drawn last, if any.
+    pub fn shown(&self) -> Option<&Picture> {
+        self.shown.as_ref()
+    }
+
     /// The status of the stream now.
     pub fn status(&self) -> CameraStatus {
         self.slot.as_ref().map(|s| s.get().1).unwrap_or_default()

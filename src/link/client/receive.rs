@@ -246,9 +246,7 @@ impl LinkClient {
         } else {
             "TRUE"
         };
-        self.queued.push(AtCommand::Config {
-            key: "general:navdata_demo".into(),
-            value: value.into(),
-        });
+        // Inside this station's session, with its ids (a drone in a session ignores a CONFIG without them).
+        self.push_config("general:navdata_demo", value.into());
     }
 }

@@ -182,7 +182,7 @@ impl LinkClient {
 
     /// A CONFIG, after its `AT*CONFIG_IDS` when this station's session is in use (the SDK's multiconfiguration:
     /// the drone ignores a CONFIG whose ids are not the session's).
-    fn push_config(&mut self, key: ConfigKey, value: String) {
+    pub(super) fn push_config(&mut self, key: &str, value: String) {
         if self.multiconfig {
             let [session, profile, application] = config::SESSION_IDS.map(str::to_owned);
             self.queued.push(AtCommand::ConfigIds {
@@ -192,7 +192,7 @@ impl LinkClient {
             });
         }
         self.queued.push(AtCommand::Config {
-            key: key.drone_key().into(),
+            key: key.into(),
             value,
         });
     }
@@ -241,7 +241,7 @@ impl LinkClient {
     pub(super) fn next_setting(&mut self, now: Duration) {
         match self.setup_queue.pop_front() {
             Some((key, value)) => {
-                self.push_config(key, value.clone());
+                self.push_config(key.drone_key(), value.clone());
                 self.setup = Setup::Sending {
                     key,
                     value,
@@ -307,7 +307,7 @@ impl LinkClient {
                 if acked {
                     self.queued.push(AtCommand::Ctrl { mode: 5, arg: 0 });
                 } else {
-                    self.push_config(key, value);
+                    self.push_config(key.drone_key(), value);
                 }
                 self.last_setup_send = Some(now);
             }

@@ -191,6 +191,8 @@ impl EmulatedDrone {
         self.cfg.altitude_max_mm = boot.altitude_max_mm;
         self.cfg.outdoor = boot.outdoor;
         self.cfg.flight_without_shell = boot.flight_without_shell;
+        // The default configuration again: no session, the camera's boot values.
+        self.video = video::VideoSettings::new(self.video.boot_fps);
         self.bootstrap = true;
         self.demo = false;
         self.ack = false;

@@ -23,6 +23,8 @@ pub struct VideoSettings {
     pub ids: [String; 3],
     /// The ids of the latest `AT*CONFIG_IDS`, for the CONFIG after it.
     pending: Option<[String; 3]>,
+    /// The frame rate it booted with.
+    pub boot_fps: u32,
 }
 
 impl VideoSettings {
@@ -35,6 +37,7 @@ impl VideoSettings {
             channel: 0,
             ids: [NO_SESSION; 3].map(str::to_owned),
             pending: None,
+            boot_fps: fps,
         }
     }
 

@@ -13,6 +13,9 @@ use crate::telemetry::columns::Stamp;
 #[derive(Debug, Default)]
 pub struct VideoEntities {
     by_camera: BTreeMap<String, ((u16, u16), String)>,
+    /// Entities whose first IDR frame has been written: before it, a frame could not be decoded (a recording
+    /// started mid-GOP), and is left out.
+    keyed: std::collections::BTreeSet<String>,
 }
 
 /// The entity of camera `camera`'s video (`front`, `bottom`).
@@ -21,7 +24,8 @@ pub fn camera_entity(camera: &str) -> String {
 }
 
 impl Telemetry {
-    /// One frame of camera `camera`, arrived at the link's time `link_ns`.
+    /// One frame of camera `camera`, arrived at the link's time `link_ns`. Each entity starts at an IDR
+    /// frame: those before its first are left out.
     pub fn video_frame(&mut self, link_ns: i64, camera: &str, au: &AccessUnit) {
         let size = (au.width, au.height);
         let entity = match self.video.by_camera.get(camera) {
@@ -42,6 +46,10 @@ impl Telemetry {
                 e
             }
         };
+        if !au.keyframe && !self.video.keyed.contains(&entity) {
+            return;
+        }
+        self.video.keyed.insert(entity.clone());
         self.set_stamp(Stamp {
             time_ns: None,
             link_ns: Some(link_ns),
