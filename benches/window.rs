@@ -13,7 +13,16 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use pvtol_station::app::panels::History;
 
 fn full_history_frame(c: &mut Criterion) {
-    let mut h = ui::harness(ui::app_with("ellipse.toml", 1.0));
+    frames(c, "window frame, full history", ui::app_with("ellipse.toml", 1.0));
+    // The same with the emulator's camera at 30 fps: each new picture uploaded, the inset drawn.
+    let snaps = tempfile::tempdir().unwrap();
+    let mut app = ui::app_with_camera("ellipse.toml", snaps.path(), 30.0);
+    app.camera.overlay = true;
+    frames(c, "window frame, full history, 30 fps camera", app);
+}
+
+fn frames(c: &mut Criterion, name: &str, app: pvtol_station::app::App) {
+    let mut h = ui::harness(app);
     ui::wait_for(&mut h, "a snapshot", Duration::from_secs(10), |a| {
         a.snapshot.is_some()
     });
@@ -27,8 +36,14 @@ fn full_history_frame(c: &mut Criterion) {
         h.state_mut().history.push(&row);
     }
     h.state_mut().frames = Default::default();
-    c.bench_function("window frame, full history", |b| b.iter(|| h.step()));
-    println!("our panels (App::show): {}", h.state().frames.report());
+    c.bench_function(name, |b| b.iter(|| h.step()));
+    let camera = h.state().camera.status();
+    println!(
+        "{name}: our panels (App::show): {}; camera {:.1} fps, {} frames undecoded",
+        h.state().frames.report(),
+        camera.fps,
+        camera.undecoded
+    );
 }
 
 criterion_group! {

@@ -59,12 +59,14 @@ pub fn kinds(rec: &pvtol_station::telemetry::DroneRecorder) -> Vec<&'static str>
         .collect()
 }
 
-/// What an unattended ellipse without trouble reports, in order: the drone's configuration set and read back,
+/// What an unattended ellipse without trouble reports, in order: the drone's configuration set and read back
+/// (the read-back saying which camera streams first),
 /// the flat trim, the smooth move into the lap (from where the drone's take-off left it) and the one out of it
 /// (the lap ends in motion) included.
-pub const UNATTENDED_FLIGHT: [&str; 11] = [
+pub const UNATTENDED_FLIGHT: [&str; 12] = [
     "navdata_flowing",
     "link_ready",
+    "camera",
     "drone_configured",
     "flat_trim",
     "takeoff_commanded",

@@ -13,7 +13,7 @@ use pvtol_station::app::flight_loop::Command;
 fn the_window_shows_switches_snapshots_and_records_the_emulators_camera() {
     let dir = tempfile::tempdir().unwrap();
     let snaps = dir.path().join("snaps");
-    let mut h = ui::harness(ui::app_with_camera("square3d.toml", &snaps));
+    let mut h = ui::harness(ui::app_with_camera("square3d.toml", &snaps, 15.0));
     wait_for(&mut h, "a picture", Duration::from_secs(20), |a| {
         a.camera.shown().is_some() && a.camera.status().fps > 0.0
     });

@@ -30,14 +30,15 @@ pub fn app_on(path: &Path, speed: f64, emulator: EmulatorConfig) -> App {
     App::new(config(path, speed, emulator)).unwrap()
 }
 
-/// The window on the built-in mission `name` with the emulator's camera (15 fps), snapshots to `snapshots`.
-pub fn app_with_camera(name: &str, snapshots: &Path) -> App {
+/// The window on the built-in mission `name` with the emulator's camera at `fps`, snapshots to `snapshots`.
+pub fn app_with_camera(name: &str, snapshots: &Path, fps: f32) -> App {
     let mut c = config(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("missions").join(name),
         1.0,
         EmulatorConfig::default(),
     );
     c.video_port = Some(5555);
+    c.emulator_fps = fps;
     c.snapshot_dir = snapshots.to_owned();
     App::new(c).unwrap()
 }

@@ -151,3 +151,88 @@ fn a_consumer_that_does_not_read_costs_dropped_frames_not_memory() {
         }
     });
 }
+
+/// `sim-drone`'s staged camera faults, read by the station's video link: 68-byte headers, a station joining
+/// mid-frame and mid-GOP, a stall, a dropped connection taken up again; every frame handed out decodes.
+#[test]
+fn sim_drone_stages_the_cameras_faults_and_the_link_rides_them_out() {
+    let sim = crate::sim_drone::SimDroneProcess::start(&[
+        "--video-header-68",
+        "--video-join-mid-frame",
+        "--video-stall-at",
+        "1.5",
+        "--video-stall-for",
+        "2.5",
+        "--video-drop-every",
+        "5",
+    ]);
+    let addr: std::net::SocketAddr = ([127, 0, 0, 1], sim.video_port).into();
+    let items = runtime().block_on(async {
+        let (tx, mut rx) = tokio::sync::mpsc::channel(512);
+        let stop = Arc::new(AtomicBool::new(false));
+        let link = tokio::spawn(tcp::run(addr, tx, stop.clone()));
+        let mut items = Vec::new();
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_secs(8) {
+            if let Ok(Some(item)) = tokio::time::timeout(Duration::from_secs(1), rx.recv()).await {
+                items.push((t0.elapsed(), item));
+            }
+        }
+        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        drop(rx);
+        let _ = link.await;
+        items
+    });
+    let at = |f: &dyn Fn(&VideoLinkItem) -> bool| -> Vec<Duration> {
+        items.iter().filter(|(_, i)| f(i)).map(|(t, _)| *t).collect()
+    };
+    let connected = at(&|i| matches!(i, VideoLinkItem::Connected));
+    let lost = at(&|i| matches!(i, VideoLinkItem::Lost(_)));
+    let stalled = at(&|i| matches!(i, VideoLinkItem::Stalled));
+    assert_eq!(connected.len(), 2, "connected once, and again after the drop: {items:?}");
+    assert_eq!(lost.len(), 1, "{lost:?}");
+    assert!(lost[0] < connected[1], "the second connection follows the loss");
+    assert_eq!(stalled.len(), 1, "the stall reported once: {stalled:?}");
+    // Joined mid-frame: bytes skipped to the next header, and nothing shown before an IDR.
+    let skipped: usize = items
+        .iter()
+        .filter_map(|(_, i)| match i {
+            VideoLinkItem::Video(VideoItem::Event(pvtol_station::link::video::VideoEvent::Skipped(n))) => {
+                Some(*n)
+            }
+            _ => None,
+        })
+        .sum();
+    assert!(skipped > 0, "the half frame a join starts with is skipped");
+    let frames: Vec<&pvtol_station::link::video::AccessUnit> = items
+        .iter()
+        .filter_map(|(_, i)| match i {
+            VideoLinkItem::Video(VideoItem::Frame(au)) => Some(au),
+            _ => None,
+        })
+        .collect();
+    assert!(frames.len() > 20, "{} frames", frames.len());
+    // After each connection, the first frame is an IDR, and all of them decode.
+    let mut decoder = openh264::decoder::Decoder::new().unwrap();
+    let mut expect_idr = true;
+    let mut decoded = 0;
+    for (_, i) in &items {
+        match i {
+            VideoLinkItem::Connected => {
+                expect_idr = true;
+                decoder = openh264::decoder::Decoder::new().unwrap();
+            }
+            VideoLinkItem::Video(VideoItem::Frame(au)) => {
+                if expect_idr {
+                    assert!(au.keyframe, "frame {} after a connection", au.frame_number);
+                    expect_idr = false;
+                }
+                if decoder.decode(&au.data).unwrap().is_some() {
+                    decoded += 1;
+                }
+            }
+            _ => {}
+        }
+    }
+    assert!(decoded >= frames.len() - 2, "{decoded} of {} decoded", frames.len());
+}
