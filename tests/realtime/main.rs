@@ -8,6 +8,7 @@ mod sim_drone;
 mod support;
 mod ui;
 mod video;
+mod viewer;
 
 mod camera;
 mod display_lost;
