@@ -13,7 +13,11 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use pvtol_station::app::panels::History;
 
 fn full_history_frame(c: &mut Criterion) {
-    frames(c, "window frame, full history", ui::app_with("ellipse.toml", 1.0));
+    frames(
+        c,
+        "window frame, full history",
+        ui::app_with("ellipse.toml", 1.0),
+    );
     // The same with the emulator's camera at 30 fps: each new picture uploaded, the inset drawn.
     let snaps = tempfile::tempdir().unwrap();
     let mut app = ui::app_with_camera("ellipse.toml", snaps.path(), 30.0);

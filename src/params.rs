@@ -531,7 +531,10 @@ impl DroneConfig {
             if let Some(v) = v
                 && !(lo..=hi).contains(&v)
             {
-                return Err((key, format!("expected a whole number from {lo} to {hi}, got {v}")));
+                return Err((
+                    key,
+                    format!("expected a whole number from {lo} to {hi}, got {v}"),
+                ));
             }
         }
         if self.euler_angle_max < Self::EULER_ANGLE_MIN_RAD {

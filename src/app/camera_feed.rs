@@ -158,7 +158,10 @@ impl CameraFeed {
 impl Drop for CameraFeed {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
-        for t in [self.edge.take(), self.decoder.take()].into_iter().flatten() {
+        for t in [self.edge.take(), self.decoder.take()]
+            .into_iter()
+            .flatten()
+        {
             let _ = t.join();
         }
         self.slot.clear("no camera: not connected");
@@ -222,7 +225,8 @@ fn decode(
         let arrived = Instant::now();
         let (fps, bitrate_bps) = rate.add(arrived, au.data.len());
         // Arrival against the drone's timestamp, over the quickest frame seen.
-        let offset = arrived.duration_since(started).as_secs_f64() * 1e3 - f64::from(au.timestamp_ms);
+        let offset =
+            arrived.duration_since(started).as_secs_f64() * 1e3 - f64::from(au.timestamp_ms);
         let least = *least_offset_ms.get_or_insert(offset);
         least_offset_ms = Some(least.min(offset));
         let latency_ms = offset - least.min(offset);

@@ -444,8 +444,9 @@ impl Loop {
                 let mut rig = Box::new(InProcess::new(flight, boot, Faults::default(), 11));
                 self.knobs.apply(&mut rig, &self.base);
                 let camera = self.cfg.camera.as_ref().and_then(|c| {
-                    rig.drone.video =
-                        crate::sim::ardrone::video::VideoSettings::new(c.emulator_fps.round() as u32);
+                    rig.drone.video = crate::sim::ardrone::video::VideoSettings::new(
+                        c.emulator_fps.round() as u32,
+                    );
                     let any = std::net::SocketAddr::from(([127, 0, 0, 1], 0));
                     match crate::sim::camera::CameraServer::start(any, c.emulator_fps) {
                         Ok(server) => {

@@ -22,8 +22,8 @@ use self::canvas::XzCanvas;
 use self::flight_loop::{Command, FlightHandle, LoopConfig, Snapshot};
 use self::mission_editor::MissionDraft;
 use self::panels::{
-    CameraPanel, ControlsPanel, GainsPanel, GamepadPanel, History, InstrumentsPanel, LinkPanel, LogPanel,
-    MissionPanel, PlotsPanel, RecordingPanel, SHORTCUTS, Shared,
+    CameraPanel, ControlsPanel, GainsPanel, GamepadPanel, History, InstrumentsPanel, LinkPanel,
+    LogPanel, MissionPanel, PlotsPanel, RecordingPanel, SHORTCUTS, Shared,
 };
 use crate::control::Gains;
 use crate::link::flight::Action;
@@ -510,7 +510,10 @@ impl App {
                     &self.history,
                     drone,
                 );
-                let button = egui::Rect::from_min_size(inset.left_top() + egui::vec2(4.0, 4.0), egui::vec2(48.0, 20.0));
+                let button = egui::Rect::from_min_size(
+                    inset.left_top() + egui::vec2(4.0, 4.0),
+                    egui::vec2(48.0, 20.0),
+                );
                 if small
                     .put(button, egui::Button::new("Swap").small())
                     .on_hover_text("Show the XZ view large")

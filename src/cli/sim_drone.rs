@@ -251,7 +251,7 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
                         stall_for_s: a.video_stall_for,
                     },
                 )
-                    .map_err(|e| system(format!("cannot bind the video port {addr}: {e}")))?,
+                .map_err(|e| system(format!("cannot bind the video port {addr}: {e}")))?,
             )
         };
         let video = camera

@@ -121,12 +121,16 @@ impl ConfigKey {
             ConfigKey::SessionId => SESSION_IDS[0].to_owned(),
             ConfigKey::ProfileId => SESSION_IDS[1].to_owned(),
             ConfigKey::ApplicationId => SESSION_IDS[2].to_owned(),
-            ConfigKey::VideoCodec => c.video_codec.map_or_else(String::new, |v| v.value().to_string()),
+            ConfigKey::VideoCodec => c
+                .video_codec
+                .map_or_else(String::new, |v| v.value().to_string()),
             ConfigKey::VideoFps => c.video_fps.map_or_else(String::new, |v| v.to_string()),
-            ConfigKey::VideoBitrate => {
-                c.video_bitrate_kbps.map_or_else(String::new, |v| v.to_string())
-            }
-            ConfigKey::VideoChannel => c.camera.map_or_else(String::new, |v| v.channel().to_string()),
+            ConfigKey::VideoBitrate => c
+                .video_bitrate_kbps
+                .map_or_else(String::new, |v| v.to_string()),
+            ConfigKey::VideoChannel => c
+                .camera
+                .map_or_else(String::new, |v| v.channel().to_string()),
         }
     }
 
@@ -179,7 +183,12 @@ pub fn settings(c: &DroneConfig) -> Vec<(ConfigKey, String)> {
     let mut out: Vec<(ConfigKey, String)> = Vec::new();
     if c.needs_session() {
         out.extend(
-            [ConfigKey::SessionId, ConfigKey::ProfileId, ConfigKey::ApplicationId].map(|k| (k, k.value(c))),
+            [
+                ConfigKey::SessionId,
+                ConfigKey::ProfileId,
+                ConfigKey::ApplicationId,
+            ]
+            .map(|k| (k, k.value(c))),
         );
     }
     out.extend(ConfigKey::ALL.iter().map(|k| (*k, k.value(c))));
@@ -200,9 +209,15 @@ pub fn settings(c: &DroneConfig) -> Vec<(ConfigKey, String)> {
 
 /// The camera the drone's configuration dump reports (`video:video_channel`): its value, and what it means
 /// (None for a value no client sends), if the dump holds the key.
-pub fn camera_in_dump(text: &str) -> Option<(String, Option<(crate::params::Camera, &'static str)>)> {
+pub fn camera_in_dump(
+    text: &str,
+) -> Option<(String, Option<(crate::params::Camera, &'static str)>)> {
     let v = parse_dump(text).remove(ConfigKey::VideoChannel.drone_key())?;
-    let meaning = v.trim().parse::<u32>().ok().and_then(crate::params::Camera::of_channel);
+    let meaning = v
+        .trim()
+        .parse::<u32>()
+        .ok()
+        .and_then(crate::params::Camera::of_channel);
     Some((crate::text::clip(&v), meaning))
 }
 

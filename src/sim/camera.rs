@@ -70,6 +70,9 @@ pub struct CameraPose {
 /// The radius of a waypoint's post, m.
 pub const POST_RADIUS_M: f64 = 0.06;
 
+/// Posts nearer than this across are not drawn: the drone is at that waypoint, over its post, m.
+pub const POST_CLEARANCE_M: f64 = 0.4;
+
 /// The camera's axes in the world: (forward along its optical axis, right, up in its picture).
 fn camera_axes(pose: &CameraPose) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let (cp, sp) = (pose.psi.cos(), pose.psi.sin());
@@ -121,15 +124,25 @@ pub fn render(pose: &CameraPose, posts: &[[f64; 3]], yuv: &mut [u8]) {
     let boxes: Vec<([f64; 3], [f64; 4])> = posts
         .iter()
         .filter(|p| p.iter().all(|v| v.is_finite()))
+        // The post the drone is at is under it, out of the camera's sight.
+        .filter(|p| (p[0] - eye[0]).hypot(p[1] - eye[1]) > POST_CLEARANCE_M)
         .filter_map(|&p| {
-            let ends = [project([p[0], p[1], 0.0]), project([p[0], p[1], p[2].max(0.0)])];
+            let ends = [
+                project([p[0], p[1], 0.0]),
+                project([p[0], p[1], p[2].max(0.0)]),
+            ];
             let everywhere = [0.0, 0.0, w as f64, h as f64];
             let b = match ends {
                 [None, None] => return None,
                 [Some(a), Some(b)] => {
                     let dist = ((p[0] - eye[0]).hypot(p[1] - eye[1])).max(0.1);
                     let m = 2.0 + POST_RADIUS_M / dist * focal;
-                    [a.0.min(b.0) - m, a.1.min(b.1) - m, a.0.max(b.0) + m, a.1.max(b.1) + m]
+                    [
+                        a.0.min(b.0) - m,
+                        a.1.min(b.1) - m,
+                        a.0.max(b.0) + m,
+                        a.1.max(b.1) + m,
+                    ]
                 }
                 _ => everywhere,
             };

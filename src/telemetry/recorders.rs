@@ -88,8 +88,8 @@ impl DroneRecorder {
         now: std::time::Duration,
         item: &crate::link::video::tcp::VideoLinkItem,
     ) {
-        use crate::link::video::tcp::VideoLinkItem;
         use crate::link::video::VideoItem;
+        use crate::link::video::tcp::VideoLinkItem;
         let link_ns = now.as_nanos() as i64;
         match item {
             VideoLinkItem::Video(VideoItem::Frame(au)) => {

@@ -33,25 +33,43 @@ fn the_window_shows_switches_snapshots_and_records_the_emulators_camera() {
     assert_eq!(pic.image.size, [640, 360]);
     // In the air the front camera sees sky over ground: the top row bluer than the bottom one.
     let px = |x: usize, y: usize| pic.image.pixels[y * 640 + x];
-    assert!(px(320, 5).b() > px(320, 5).r() + 20, "sky at the top: {:?}", px(320, 5));
-    assert!(px(320, 354).b() < px(320, 354).g(), "ground at the bottom: {:?}", px(320, 354));
+    assert!(
+        px(320, 5).b() > px(320, 5).r() + 20,
+        "sky at the top: {:?}",
+        px(320, 5)
+    );
+    assert!(
+        px(320, 354).b() < px(320, 354).g(),
+        "ground at the bottom: {:?}",
+        px(320, 354)
+    );
     // The bottom camera, through the drone's configuration: read back, and the picture is all ground.
     ui::click_in_view(&mut h, "Bottom camera");
-    wait_for(&mut h, "the bottom camera read back", Duration::from_secs(10), |a| {
-        a.log.lines.iter().any(|l| {
-            l.text
-                .contains("video:video_channel = 1: the bottom camera")
-        })
-    });
+    wait_for(
+        &mut h,
+        "the bottom camera read back",
+        Duration::from_secs(10),
+        |a| {
+            a.log.lines.iter().any(|l| {
+                l.text
+                    .contains("video:video_channel = 1: the bottom camera")
+            })
+        },
+    );
     let switched = h.state().camera.shown().unwrap().seq;
-    wait_for(&mut h, "the bottom camera's picture", Duration::from_secs(10), |a| {
-        a.camera.shown().is_some_and(|p| {
-            p.seq > switched + 20 && {
-                let c = p.image.pixels[5 * 640 + 320];
-                c.b() < c.g()
-            }
-        })
-    });
+    wait_for(
+        &mut h,
+        "the bottom camera's picture",
+        Duration::from_secs(10),
+        |a| {
+            a.camera.shown().is_some_and(|p| {
+                p.seq > switched + 20 && {
+                    let c = p.image.pixels[5 * 640 + 320];
+                    c.b() < c.g()
+                }
+            })
+        },
+    );
     // A snapshot: a PNG of the picture shown, and a second one beside it, not over it.
     ui::click_in_view(&mut h, "Snapshot");
     ui::click_in_view(&mut h, "Snapshot");
@@ -62,7 +80,9 @@ fn the_window_shows_switches_snapshots_and_records_the_emulators_camera() {
         .collect();
     files.sort();
     assert_eq!(files.len(), 2, "{files:?}");
-    let d = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&files[0]).unwrap()));
+    let d = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&files[0]).unwrap(),
+    ));
     let info = d.read_info().unwrap();
     assert_eq!((info.info().width, info.info().height), (640, 360));
     assert!(
@@ -84,7 +104,10 @@ fn the_window_shows_switches_snapshots_and_records_the_emulators_camera() {
     h.step();
     let r = pvtol_station::readback::read(&rrd).unwrap();
     for cam in ["camera/front", "camera/bottom"] {
-        let t = r.video.get(cam).unwrap_or_else(|| panic!("{cam}: {:?}", r.video.keys()));
+        let t = r
+            .video
+            .get(cam)
+            .unwrap_or_else(|| panic!("{cam}: {:?}", r.video.keys()));
         let f = t.facts();
         assert!(f.frames > 10 && f.keyframes >= 1, "{cam}: {f:?}");
         assert!(t.samples[0].1, "{cam} starts at an IDR");

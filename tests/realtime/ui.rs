@@ -33,7 +33,9 @@ pub fn app_on(path: &Path, speed: f64, emulator: EmulatorConfig) -> App {
 /// The window on the built-in mission `name` with the emulator's camera at `fps`, snapshots to `snapshots`.
 pub fn app_with_camera(name: &str, snapshots: &Path, fps: f32) -> App {
     let mut c = config(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("missions").join(name),
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("missions")
+            .join(name),
         1.0,
         EmulatorConfig::default(),
     );

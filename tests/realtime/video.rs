@@ -184,22 +184,33 @@ fn sim_drone_stages_the_cameras_faults_and_the_link_rides_them_out() {
         items
     });
     let at = |f: &dyn Fn(&VideoLinkItem) -> bool| -> Vec<Duration> {
-        items.iter().filter(|(_, i)| f(i)).map(|(t, _)| *t).collect()
+        items
+            .iter()
+            .filter(|(_, i)| f(i))
+            .map(|(t, _)| *t)
+            .collect()
     };
     let connected = at(&|i| matches!(i, VideoLinkItem::Connected));
     let lost = at(&|i| matches!(i, VideoLinkItem::Lost(_)));
     let stalled = at(&|i| matches!(i, VideoLinkItem::Stalled));
-    assert_eq!(connected.len(), 2, "connected once, and again after the drop: {items:?}");
+    assert_eq!(
+        connected.len(),
+        2,
+        "connected once, and again after the drop: {items:?}"
+    );
     assert_eq!(lost.len(), 1, "{lost:?}");
-    assert!(lost[0] < connected[1], "the second connection follows the loss");
+    assert!(
+        lost[0] < connected[1],
+        "the second connection follows the loss"
+    );
     assert_eq!(stalled.len(), 1, "the stall reported once: {stalled:?}");
     // Joined mid-frame: bytes skipped to the next header, and nothing shown before an IDR.
     let skipped: usize = items
         .iter()
         .filter_map(|(_, i)| match i {
-            VideoLinkItem::Video(VideoItem::Event(pvtol_station::link::video::VideoEvent::Skipped(n))) => {
-                Some(*n)
-            }
+            VideoLinkItem::Video(VideoItem::Event(
+                pvtol_station::link::video::VideoEvent::Skipped(n),
+            )) => Some(*n),
             _ => None,
         })
         .sum();
@@ -234,5 +245,9 @@ fn sim_drone_stages_the_cameras_faults_and_the_link_rides_them_out() {
             _ => {}
         }
     }
-    assert!(decoded >= frames.len() - 2, "{decoded} of {} decoded", frames.len());
+    assert!(
+        decoded >= frames.len() - 2,
+        "{decoded} of {} decoded",
+        frames.len()
+    );
 }

@@ -9,7 +9,8 @@ use crate::common::{RunExt as _, bin};
 use crate::sim_drone::SimDroneProcess;
 
 fn on_path(tool: &str) -> bool {
-    std::env::var_os("PATH").is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
+    std::env::var_os("PATH")
+        .is_some_and(|p| std::env::split_paths(&p).any(|d| d.join(tool).is_file()))
 }
 
 #[test]
@@ -36,7 +37,14 @@ fn the_stock_viewer_decodes_and_shows_a_recorded_camera_frame() {
     drop(sim);
     let shot = dir.path().join("shot.png");
     let mut viewer = std::process::Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1400x900x24", "rerun", "--port", "auto"])
+        .args([
+            "-a",
+            "-s",
+            "-screen 0 1400x900x24",
+            "rerun",
+            "--port",
+            "auto",
+        ])
         .args(["--window-size", "1400x900", "--screenshot-to"])
         .arg(&shot)
         .arg(&rrd)

@@ -692,8 +692,15 @@ fn the_camera_is_set_in_a_multiconfiguration_session_read_back_and_switched_in_f
         r.advance(&mut rec);
     }
     let v = &r.drone.video;
-    assert_eq!((v.codec, v.fps, v.bitrate_kbps, v.channel), (0x83, 20, 2000, 1));
-    assert_eq!(v.ids, SESSION_IDS.map(str::to_owned), "the station's session");
+    assert_eq!(
+        (v.codec, v.fps, v.bitrate_kbps, v.channel),
+        (0x83, 20, 2000, 1)
+    );
+    assert_eq!(
+        v.ids,
+        SESSION_IDS.map(str::to_owned),
+        "the station's session"
+    );
     // Every CONFIG came right after an AT*CONFIG_IDS naming the station's session; the first opened it.
     let cmds: Vec<AtCommand> = sent(&r).into_iter().map(|(_, c)| c).collect();
     // (The mode handshake's CONFIG before them had no session to name.)
@@ -718,7 +725,9 @@ fn the_camera_is_set_in_a_multiconfiguration_session_read_back_and_switched_in_f
             other => panic!("a CONFIG without its CONFIG_IDS: {other:?}"),
         }
     }
-    assert!(matches!(&cmds[configs[0]], AtCommand::Config { key, .. } if key == "custom:session_id"));
+    assert!(
+        matches!(&cmds[configs[0]], AtCommand::Config { key, .. } if key == "custom:session_id")
+    );
     // The read-back said which camera streams.
     let camera: Vec<&FlightEvent> = rec
         .events
@@ -728,7 +737,9 @@ fn the_camera_is_set_in_a_multiconfiguration_session_read_back_and_switched_in_f
         .collect();
     assert_eq!(camera.len(), 1, "{camera:?}");
     assert!(
-        camera[0].to_string().contains("video:video_channel = 1: the bottom camera"),
+        camera[0]
+            .to_string()
+            .contains("video:video_channel = 1: the bottom camera"),
         "{}",
         camera[0]
     );
@@ -751,7 +762,11 @@ fn the_camera_is_set_in_a_multiconfiguration_session_read_back_and_switched_in_f
         .rev()
         .find(|(_, e)| e.kind() == "camera")
         .unwrap();
-    assert!(last.1.to_string().contains("the front camera"), "{}", last.1);
+    assert!(
+        last.1.to_string().contains("the front camera"),
+        "{}",
+        last.1
+    );
     // The flight went on as before: it ends with the mission flown.
     r.run(&mut rec, Duration::from_secs(120)).unwrap();
 }
@@ -775,8 +790,14 @@ fn outside_a_session_the_drone_keeps_its_codec_and_the_read_back_says_so() {
         "131".to_owned(),
     )];
     let dump = d.config_dump();
-    let e = pvtol_station::link::config::verify(&sent, DumpRead { text: &dump, cut: None })
-        .unwrap_err();
+    let e = pvtol_station::link::config::verify(
+        &sent,
+        DumpRead {
+            text: &dump,
+            cut: None,
+        },
+    )
+    .unwrap_err();
     assert_eq!(
         e.to_string(),
         "the drone did not take video:video_codec: sent 131, the drone reports 129"

@@ -73,7 +73,11 @@ impl Observer {
 impl Observer {
     /// What the camera's feed handed over at link time `now`: a frame to the recording and the live stream
     /// (on `link_time`, the session clock's), news to the log.
-    pub(super) fn video_item(&mut self, now: Duration, item: &crate::link::video::tcp::VideoLinkItem) {
+    pub(super) fn video_item(
+        &mut self,
+        now: Duration,
+        item: &crate::link::video::tcp::VideoLinkItem,
+    ) {
         use crate::link::video::VideoItem;
         use crate::link::video::tcp::VideoLinkItem;
         if let VideoLinkItem::Video(VideoItem::Frame(au)) = item {

@@ -258,7 +258,10 @@ fn draw_overlay(painter: &egui::Painter, area: Rect, r: Readout, camera: Camera,
     if camera == Camera::Front {
         // The picture's focal length in points: half its width over tan(HFOV / 2).
         let focal = area.width() / 2.0 / (crate::sim::camera::HFOV_RAD as f32 / 2.0).tan();
-        let (pitch, roll) = (r.pitch_deg.to_radians() as f32, r.roll_deg.to_radians() as f32);
+        let (pitch, roll) = (
+            r.pitch_deg.to_radians() as f32,
+            r.roll_deg.to_radians() as f32,
+        );
         // Nose up moves the horizon down the picture; a roll to the right raises its right end.
         let dir = vec2(roll.cos(), -roll.sin());
         let normal = vec2(roll.sin(), roll.cos());
@@ -275,7 +278,8 @@ fn draw_overlay(painter: &egui::Painter, area: Rect, r: Readout, camera: Camera,
     painter.text(
         area.left_top() + Vec2::new(6.0, 4.0),
         egui::Align2::LEFT_TOP,
-        format!("HDG {:.0} deg", r.heading_deg),
+        // Rounded first, so that -0.3 reads 0, not -0.
+        format!("HDG {:.0} deg", r.heading_deg.round() + 0.0),
         font.clone(),
         white,
     );
@@ -327,7 +331,11 @@ pub fn save_png(dir: &Path, p: &Picture) -> Result<PathBuf, String> {
             Err(e) => return Err(format!("{}: {e}", path.display())),
         }
     }
-    Err(format!("{}: 10 000 snapshots of frame {} already", dir.display(), p.frame_number))
+    Err(format!(
+        "{}: 10 000 snapshots of frame {} already",
+        dir.display(),
+        p.frame_number
+    ))
 }
 
 #[cfg(test)]
@@ -336,7 +344,10 @@ mod tests {
 
     fn picture(frame_number: u32, grey: u8) -> Picture {
         Picture {
-            image: std::sync::Arc::new(egui::ColorImage::new([4, 3], vec![Color32::from_gray(grey); 12])),
+            image: std::sync::Arc::new(egui::ColorImage::new(
+                [4, 3],
+                vec![Color32::from_gray(grey); 12],
+            )),
             frame_number,
             seq: 1,
         }
@@ -361,7 +372,10 @@ mod tests {
 
     #[test]
     fn the_picture_is_letterboxed_at_its_aspect() {
-        let r = fit(Rect::from_min_size(pos2(0.0, 0.0), vec2(800.0, 300.0)), 16.0 / 9.0);
+        let r = fit(
+            Rect::from_min_size(pos2(0.0, 0.0), vec2(800.0, 300.0)),
+            16.0 / 9.0,
+        );
         assert!((r.width() / r.height() - 16.0 / 9.0).abs() < 1e-3);
         assert_eq!(r.height(), 300.0);
         assert_eq!(r.center(), pos2(400.0, 150.0));

@@ -455,9 +455,7 @@ network:owner_mac = {}
                 profile,
                 application,
             } => self.video.config_ids(&session, &profile, &application),
-            AtCommand::Ctrl { .. }
-            | AtCommand::Calib { .. }
-            | AtCommand::Comwdg => {}
+            AtCommand::Ctrl { .. } | AtCommand::Calib { .. } | AtCommand::Comwdg => {}
         }
     }
 

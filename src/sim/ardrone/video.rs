@@ -64,7 +64,9 @@ impl VideoSettings {
         };
         if let Some(i) = slot {
             // An id is switched to only when the CONFIG_IDS before it names it (the SDK's rule).
-            let named = ids.as_ref().is_some_and(|ids| ids[i] == v.to_ascii_lowercase());
+            let named = ids
+                .as_ref()
+                .is_some_and(|ids| ids[i] == v.to_ascii_lowercase());
             if named && v.len() == 8 && v.chars().all(|c| c.is_ascii_hexdigit()) {
                 self.ids[i] = v.to_ascii_lowercase();
             }
@@ -111,7 +113,13 @@ impl VideoSettings {
         format!(
             "video:video_codec = {}\nvideo:codec_fps = {}\nvideo:bitrate = {}\nvideo:video_channel = {}\n\
              custom:application_id = {}\ncustom:profile_id = {}\ncustom:session_id = {}\n",
-            self.codec, self.fps, self.bitrate_kbps, self.channel, self.ids[2], self.ids[1], self.ids[0]
+            self.codec,
+            self.fps,
+            self.bitrate_kbps,
+            self.channel,
+            self.ids[2],
+            self.ids[1],
+            self.ids[0]
         )
     }
 }
