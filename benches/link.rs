@@ -136,7 +136,7 @@ fn loopback_latency(load: VideoLoad) -> Vec<Duration> {
         let rrd = dir.join("latency.rrd");
         let _ = std::fs::remove_file(&rrd);
         let stream = telemetry::open_stream(&Targets { save: Some(rrd), connect: None }, "latency").unwrap();
-        let tel = Telemetry::new(stream, &m, &pvtol_station::telemetry::info::FlightInfo::new(&m, &pvtol_station::control::default_gains(), "bench", pvtol_station::telemetry::info::ModelInfo::Window { vehicle: "bench rig".into() })).unwrap().with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS);
+        let tel = Telemetry::new(stream, &m, &pvtol_station::telemetry::info::FlightInfo::new(&m, &pvtol_station::control::default_gains(), "bench", pvtol_station::telemetry::info::ModelInfo::Window { vehicle: "bench rig".into(), video: false })).unwrap().with_flush_ticks(Telemetry::LIVE_FLUSH_TICKS);
         let flying = tokio::spawn(async move {
             // The harness serves no configuration port: the drone's configuration is not set here.
             let cfg = FlightConfig { configure: false, ..Default::default() };
@@ -216,6 +216,15 @@ fn video(c: &mut Criterion) {
     });
     g.throughput(Throughput::Elements(1));
     let mut k = 0;
+    let mut yuv = vec![0u8; 640 * 360 * 3 / 2];
+    let posts = [[3.0, 0.0, 1.5], [3.0, 3.0, 2.0], [0.0, 3.0, 1.5]];
+    g.bench_function("camera frame rendered (640x360, three posts)", |b| {
+        b.iter(|| {
+            k += 1;
+            pvtol_station::sim::camera::render(&pose(k), &posts, &mut yuv);
+            black_box(yuv[1000])
+        })
+    });
     g.bench_function("camera frame rendered and encoded (640x360)", |b| {
         b.iter(|| {
             k += 1;

@@ -320,6 +320,7 @@ fn open_live(cfg: &LoopConfig) -> Option<Telemetry> {
         "the window",
         ModelInfo::Window {
             vehicle: "the window's live stream".into(),
+            video: cfg.camera.is_some(),
         },
     );
     Telemetry::new(rec, &cfg.mission, &info)
@@ -651,7 +652,10 @@ impl Loop {
                 self.mission(),
                 &self.gains,
                 "the window",
-                ModelInfo::Window { vehicle },
+                ModelInfo::Window {
+                    vehicle,
+                    video: self.cfg.camera.is_some(),
+                },
             );
             // Ticks in chunks of 10 s of flight, as `fly --save` writes them; events at once (real time).
             Telemetry::new(rec, self.mission(), &info).map(Telemetry::flushing_each_event)

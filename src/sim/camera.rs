@@ -149,71 +149,102 @@ pub fn render(pose: &CameraPose, posts: &[[f64; 3]], yuv: &mut [u8]) {
             Some((p, b))
         })
         .collect();
-    // One pixel's colour: (Y, U, V).
-    let shade = |col: usize, row: usize, du: f64, dv: f64| -> (u8, u8, u8) {
-        // The ray through the pixel: forward + right du - up dv.
-        let ray = [
-            fwd[0] + right[0] * du - up[0] * dv,
-            fwd[1] + right[1] * du - up[1] * dv,
-            fwd[2] + right[2] * du - up[2] * dv,
-        ];
-        let ground_t = if ray[2] < -1e-6 {
-            height / -ray[2]
-        } else {
-            f64::INFINITY
-        };
-        // The nearest post the ray meets before the ground.
-        let (cx, cy) = (col as f64, row as f64);
-        let rh2 = ray[0] * ray[0] + ray[1] * ray[1];
-        let mut post_t = f64::INFINITY;
-        for (p, b) in &boxes {
-            if cx < b[0] || cx > b[2] || cy < b[1] || cy > b[3] || rh2 < 1e-12 {
-                continue;
-            }
-            let t = ((p[0] - eye[0]) * ray[0] + (p[1] - eye[1]) * ray[1]) / rh2;
-            let (qx, qy) = (eye[0] + t * ray[0] - p[0], eye[1] + t * ray[1] - p[1]);
-            let z = eye[2] + t * ray[2];
-            if t > 0.0 && t < post_t && qx.hypot(qy) < POST_RADIUS_M && (0.0..=p[2]).contains(&z) {
-                post_t = t;
-            }
-        }
-        if post_t < ground_t {
-            // Orange, darker toward its top stripe.
-            return (150, 70, 190);
-        }
-        if ground_t.is_infinite() {
-            // The sky, lighter toward the horizon.
-            let elev = (ray[2] / (ray[0].hypot(ray[1]) + 1e-9)).atan();
-            let y = 215.0 - 60.0 * elev.min(1.2);
-            return (y as u8, 150, 112);
-        }
-        let t = ground_t;
-        let gx = eye[0] + t * ray[0];
-        let gy = eye[1] + t * ray[1];
-        let dist = t * (ray[0].hypot(ray[1]));
-        let (fx, fy) = (gx - gx.floor(), gy - gy.floor());
-        let line_w = 0.03 + 0.002 * dist;
-        let on_line = fx < line_w || fx > 1.0 - line_w || fy < line_w || fy > 1.0 - line_w;
-        let checker = (gx.floor() as i64 + gy.floor() as i64).rem_euclid(2) == 0;
-        let base = if on_line {
-            40.0
-        } else if checker {
-            125.0
-        } else {
-            95.0
-        };
-        // Haze toward the horizon.
-        let haze = (dist / 40.0).min(1.0);
-        let y = base * (1.0 - haze) + 180.0 * haze;
-        (y as u8, 115, 122)
-    };
+    // Row by row: each pixel's ray is its row's (forward - up dv) plus right du, so that the inner loop is a
+    // few multiplications (the renderer runs unoptimised in debug builds, beside the window).
+    let rh_min = 1e-12;
     for row in 0..h {
         let dv = (row as f64 + 0.5 - h as f64 / 2.0) / focal;
-        for col in 0..w {
-            let du = (col as f64 + 0.5 - w as f64 / 2.0) / focal;
-            let (y, u, v) = shade(col, row, du, dv);
-            y_plane[row * w + col] = y;
-            if row % 2 == 0 && col % 2 == 0 {
+        let base = [
+            fwd[0] - up[0] * dv,
+            fwd[1] - up[1] * dv,
+            fwd[2] - up[2] * dv,
+        ];
+        let cy = row as f64;
+        // The posts whose boxes this row crosses.
+        let row_posts: Vec<&([f64; 3], [f64; 4])> = boxes
+            .iter()
+            .filter(|(_, b)| cy >= b[1] && cy <= b[3])
+            .collect();
+        let even = row % 2 == 0;
+        let y_row = &mut y_plane[row * w..(row + 1) * w];
+        let (ex, ey) = (eye[0], eye[1]);
+        let (rxx, rxy, rxz) = (right[0] / focal, right[1] / focal, right[2] / focal);
+        let du0 = 0.5 - w as f64 / 2.0;
+        let (mut rx, mut ry, mut rz) = (
+            base[0] + right[0] * du0 / focal,
+            base[1] + right[1] * du0 / focal,
+            base[2] + right[2] * du0 / focal,
+        );
+        for (col, y_out) in y_row.iter_mut().enumerate() {
+            if col > 0 {
+                // The next pixel's ray: one pixel's step along the picture's right.
+                rx += rxx;
+                ry += rxy;
+                rz += rxz;
+            }
+            let ray = [rx, ry, rz];
+            let ground_t = if rz < -1e-6 {
+                height / -rz
+            } else {
+                f64::INFINITY
+            };
+            // The nearest post the ray meets before the ground.
+            let mut post_t = f64::INFINITY;
+            if !row_posts.is_empty() {
+                let cx = col as f64;
+                let rh2 = ray[0] * ray[0] + ray[1] * ray[1];
+                for (p, b) in &row_posts {
+                    if cx < b[0] || cx > b[2] || rh2 < rh_min {
+                        continue;
+                    }
+                    let t = ((p[0] - eye[0]) * ray[0] + (p[1] - eye[1]) * ray[1]) / rh2;
+                    let (qx, qy) = (eye[0] + t * ray[0] - p[0], eye[1] + t * ray[1] - p[1]);
+                    let z = eye[2] + t * ray[2];
+                    if t > 0.0
+                        && t < post_t
+                        && qx * qx + qy * qy < POST_RADIUS_M * POST_RADIUS_M
+                        && z >= 0.0
+                        && z <= p[2]
+                    {
+                        post_t = t;
+                    }
+                }
+            }
+            let (y, u, v) = if post_t < ground_t {
+                // Orange.
+                (150, 70, 190)
+            } else if ground_t == f64::INFINITY {
+                // The sky, lighter toward the horizon (the ray's slope standing in for its elevation).
+                let horiz = (rx * rx + ry * ry).sqrt() + 1e-9;
+                let slope = rz / horiz;
+                let slope = if slope > 1.2 { 1.2 } else { slope };
+                ((215.0 - 60.0 * slope) as u8, 150, 112)
+            } else {
+                let t = ground_t;
+                let gx = ex + t * rx;
+                let gy = ey + t * ry;
+                let dist = t * (rx * rx + ry * ry).sqrt();
+                // floor() without the call: the ground is within +-2^53 m.
+                let (ix, iy) = (
+                    gx as i64 - i64::from(gx < 0.0),
+                    gy as i64 - i64::from(gy < 0.0),
+                );
+                let (fx, fy) = (gx - ix as f64, gy - iy as f64);
+                let line_w = 0.03 + 0.002 * dist;
+                let on_line = fx < line_w || fx > 1.0 - line_w || fy < line_w || fy > 1.0 - line_w;
+                let base = if on_line {
+                    40.0
+                } else if (ix + iy) & 1 == 0 {
+                    125.0
+                } else {
+                    95.0
+                };
+                // Haze toward the horizon.
+                let haze = if dist > 40.0 { 1.0 } else { dist / 40.0 };
+                ((base * (1.0 - haze) + 180.0 * haze) as u8, 115, 122)
+            };
+            *y_out = y;
+            if even && col % 2 == 0 {
                 let k = (row / 2) * (w / 2) + col / 2;
                 u_plane[k] = u;
                 v_plane[k] = v;

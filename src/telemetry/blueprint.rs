@@ -100,7 +100,7 @@ pub enum Layout {
 pub fn blueprint(
     layout: Layout,
     three_d: bool,
-    camera: bool,
+    camera: Option<crate::params::Camera>,
 ) -> (Blueprint, Vec<rerun::EntityPath>) {
     use schema::*;
     let mut plots = Vec::new();
@@ -161,13 +161,20 @@ pub fn blueprint(
     } else {
         vec![side, world, top]
     };
-    if camera {
-        // The drone's front camera, the first tab (shown when the recording opens), the plane's views beside
-        // it.
-        views.insert(
-            0,
-            ContainerLike::from(Spatial2DView::new("front camera").with_origin("camera/front")),
-        );
+    if let Some(first) = camera {
+        // The drone's cameras, the first tabs (the one the flight asked for shown when the recording opens),
+        // the plane's views beside them.
+        let view = |c: crate::params::Camera| {
+            ContainerLike::from(
+                Spatial2DView::new(format!("{} camera", c.name()))
+                    .with_origin(crate::telemetry::writer::camera_entity(c.name())),
+            )
+        };
+        let other = match first {
+            crate::params::Camera::Front => crate::params::Camera::Bottom,
+            crate::params::Camera::Bottom => crate::params::Camera::Front,
+        };
+        views.splice(0..0, [view(first), view(other)]);
     }
     let plane = ContainerLike::from(Tabs::new(views));
     let mut right = vec![plane];
@@ -248,7 +255,7 @@ pub fn send(
     rec: &rerun::RecordingStream,
     layout: Layout,
     three_d: bool,
-    camera: bool,
+    camera: Option<crate::params::Camera>,
 ) -> Result<(), TelemetryError> {
     use rerun::log::LogMsg;
     let (bp, plots) = blueprint(layout, three_d, camera);

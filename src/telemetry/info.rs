@@ -66,6 +66,9 @@ pub enum ModelInfo {
     Window {
         /// What the window flew: "emulator in real time" or the drone's address.
         vehicle: String,
+        /// The window reads the drone's camera (its frames are in the recording).
+        #[serde(default)]
+        video: bool,
     },
 }
 
@@ -84,7 +87,7 @@ impl ModelInfo {
                 faults.loss, emulator.seed
             ),
             ModelInfo::Udp { ip, at_port, .. } => format!("a drone over UDP at {ip}:{at_port}"),
-            ModelInfo::Window { vehicle } => format!("the operator's window ({vehicle})"),
+            ModelInfo::Window { vehicle, .. } => format!("the operator's window ({vehicle})"),
         }
     }
 }

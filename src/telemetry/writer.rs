@@ -10,6 +10,7 @@ use rerun::RecordingStream;
 mod link;
 mod video;
 pub use link::{COMMAND_ENTITIES, SAMPLE_ENTITIES};
+pub use video::camera_entity;
 
 use super::blueprint::{self, Layout};
 use super::columns::{SCALARS, SPATIAL_SCALARS, ScalarColumns, Stamp, time_columns};
@@ -175,14 +176,16 @@ impl Telemetry {
             info::ModelInfo::Window { .. } => Layout::Window,
             _ => Layout::Drone,
         };
-        // A camera view beside the XZ plane where the flight reads the drone's camera.
+        // The camera views beside the XZ plane where the flight reads the drone's camera: the one the mission's
+        // `[drone]` asks for first.
         let camera = matches!(
             info.model,
             info::ModelInfo::Udp {
                 video_port: Some(_),
                 ..
-            }
-        );
+            } | info::ModelInfo::Window { video: true, .. }
+        )
+        .then(|| mission.drone.camera.unwrap_or_default());
         blueprint::send(&rec, layout, mission.switching.is_some(), camera)?;
         // The 3-D signals: a 3-D mission's, and every flight's through the link (y and psi measured).
         let spatial = mission.switching.is_some() || layout != Layout::Ideal;

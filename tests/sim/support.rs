@@ -128,6 +128,7 @@ pub fn test_info(m: &Mission) -> pvtol_station::telemetry::info::FlightInfo {
         "test",
         pvtol_station::telemetry::info::ModelInfo::Window {
             vehicle: "test rig".into(),
+            video: false,
         },
     )
 }
