@@ -31,7 +31,22 @@ const HOVER: &str = "[[segment]]\nkind = \"hover\"\nz = 1.0\nduration_s = 5.0\n"
 #[test]
 fn values_that_cannot_fly_together_are_refused_naming_both_tables() {
     let dir = scratch("promises-tables");
-    let cases: [(&str, String, &[&str]); 13] = [
+    let cases: [(&str, String, &[&str]); 16] = [
+        (
+            "fps.toml",
+            format!("[drone]\nvideo_fps = 60\n{HOVER}"),
+            &["fps.toml:2:1", "[drone] video_fps", "from 1 to 30, got 60"],
+        ),
+        (
+            "codec.toml",
+            format!("[drone]\nvideo_codec = \"h265\"\n{HOVER}"),
+            &["codec.toml:2:15", "unknown variant `h265`", "`h264_360p`, `h264_720p`, `mpeg4_360p`"],
+        ),
+        (
+            "camera.toml",
+            format!("[drone]\ncamera = \"left\"\n{HOVER}"),
+            &["camera.toml:2:10", "expected `front` or `bottom`"],
+        ),
         (
             "tilt.toml",
             format!("[drone]\neuler_angle_max = 0.01\n{HOVER}"),
