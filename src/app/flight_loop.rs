@@ -451,7 +451,7 @@ impl Loop {
                     let any = std::net::SocketAddr::from(([127, 0, 0, 1], 0));
                     match crate::sim::camera::CameraServer::start(any, c.emulator_fps) {
                         Ok(server) => {
-                            server.set_posts(posts(&self.mission));
+                            server.set_posts(self.mission.posts());
                             Some(server)
                         }
                         Err(e) => {
@@ -906,13 +906,4 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
             std::thread::sleep(Duration::from_micros(500));
         }
     }
-}
-
-/// The posts the emulator's camera films: the mission's waypoints (x, y, altitude; y 0 in a planar mission).
-fn posts(m: &Mission) -> Vec<[f64; 3]> {
-    m.waypoints
-        .iter()
-        .enumerate()
-        .map(|(i, &(x, z))| [x, m.waypoints_y.get(i).copied().unwrap_or(0.0), z])
-        .collect()
 }

@@ -73,6 +73,9 @@ pub struct SimDroneArgs {
     /// Record the emulator's own true state to this .rrd (never overwritten).
     #[arg(long)]
     pub save: Option<PathBuf>,
+    /// The camera films this mission's waypoints as posts (a file, or a built-in mission's name).
+    #[arg(long, value_name = "FILE")]
+    pub posts: Option<PathBuf>,
     /// Boot in emergency with this cause: user, cutout, motors, angles, wind, ultrasound.
     #[arg(long)]
     pub boot_emergency: Option<EmergencyCause>,
@@ -159,6 +162,10 @@ fn system(message: String) -> Failure {
 
 /// Serves the emulated drone until Ctrl-C.
 pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
+    let posts = match &a.posts {
+        Some(p) => crate::mission::Mission::load(p)?.posts(),
+        None => Vec::new(),
+    };
     let faults = Faults {
         loss: a.loss,
         latency: Duration::from_secs_f64(a.latency_ms / 1e3),
@@ -254,6 +261,9 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
                 .map_err(|e| system(format!("cannot bind the video port {addr}: {e}")))?,
             )
         };
+        if let Some(c) = &camera {
+            c.set_posts(posts);
+        }
         let video = camera
             .as_ref()
             .map_or_else(|| "no video".to_owned(), |c| format!("video on {}", c.addr));

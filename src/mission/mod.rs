@@ -432,6 +432,16 @@ pub struct Mission {
 }
 
 impl Mission {
+    /// Its set-points as points (x, y, altitude; y 0 in a planar mission): what the emulator's camera films
+    /// as posts.
+    pub fn posts(&self) -> Vec<[f64; 3]> {
+        self.waypoints
+            .iter()
+            .enumerate()
+            .map(|(i, &(x, z))| [x, self.waypoints_y.get(i).copied().unwrap_or(0.0), z])
+            .collect()
+    }
+
     /// The acceptance radius of a waypoints segment that names none, m.
     pub const DEFAULT_ACCEPTANCE_RADIUS_M: f64 = 0.05;
 

@@ -557,3 +557,59 @@ fn serve(listener: TcpListener, shared: &Shared, faults: StreamFaults) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn picture(pose: &CameraPose, posts: &[[f64; 3]]) -> Vec<u8> {
+        let mut yuv = vec![0; WIDTH * HEIGHT * 3 / 2];
+        render(pose, posts, &mut yuv);
+        yuv
+    }
+
+    /// (U, V) at pixel (x, y).
+    fn chroma(yuv: &[u8], x: usize, y: usize) -> (u8, u8) {
+        let k = (y / 2) * (WIDTH / 2) + x / 2;
+        let u0 = WIDTH * HEIGHT;
+        (yuv[u0 + k], yuv[u0 + WIDTH * HEIGHT / 4 + k])
+    }
+
+    #[test]
+    fn a_waypoint_ahead_stands_as_an_orange_post_and_the_one_underneath_is_not_drawn() {
+        let pose = CameraPose {
+            pos: [0.0, 0.0, 1.0],
+            ..Default::default()
+        };
+        // 3 m ahead, 1.5 m tall: the picture's centre column, from below the horizon to above it.
+        let with = picture(&pose, &[[3.0, 0.0, 1.5]]);
+        let orange = (70, 190);
+        assert_eq!(chroma(&with, 320, 180), orange);
+        assert_eq!(
+            chroma(&with, 320, 250),
+            orange,
+            "below the horizon: its foot"
+        );
+        assert_ne!(chroma(&with, 360, 180), orange, "a post is thin");
+        // Under the drone: out of sight, the picture as without it.
+        let under = picture(&pose, &[[0.1, 0.0, 1.0]]);
+        assert_eq!(under, picture(&pose, &[]));
+    }
+
+    #[test]
+    fn the_bottom_camera_sees_only_ground_with_the_line_under_the_drone_across_its_middle() {
+        let pose = CameraPose {
+            pos: [0.5, 0.0, 1.0],
+            lens: Lens::Bottom,
+            ..Default::default()
+        };
+        let yuv = picture(&pose, &[]);
+        // No sky anywhere (the sky's chroma is (150, 112)).
+        for (x, y) in [(0, 0), (639, 0), (320, 180), (0, 359), (639, 359)] {
+            assert_eq!(chroma(&yuv, x, y), (115, 122), "ground at ({x}, {y})");
+        }
+        // The line y = 0 runs along the body's x: straight up the picture's middle, dark.
+        assert_eq!(yuv[100 * WIDTH + 320], 40);
+        assert!(yuv[100 * WIDTH + 200] > 40);
+    }
+}
