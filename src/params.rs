@@ -140,6 +140,35 @@ pub struct ControlSettings {
     pub thetadot_d_max_rad_s: f64,
     /// Bound on the filtered thetaddot_d, rad/s^2.
     pub thetaddot_d_max_rad_s2: f64,
+    /// The control law of a 3-D flight: the switch (turn, then the XZ PVTOL law) or the full-state law.
+    #[serde(skip_serializing_if = "ControlLaw::is_switching")]
+    pub law: ControlLaw,
+}
+
+/// The control law that flies a mission (the paper's section 5 names both for 3-D).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControlLaw {
+    /// Yaw, then the XZ PVTOL law along the heading (ALIGN / TRANSLATE), with its dwell-time certificate.
+    #[default]
+    Switching,
+    /// One law over x, y, z and psi at once (`control::full_state`): no stop to turn.
+    FullState,
+}
+
+impl ControlLaw {
+    /// Its name, as `[control] law` and `--law` take it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControlLaw::Switching => "switching",
+            ControlLaw::FullState => "full-state",
+        }
+    }
+
+    /// Whether it is the switch (the default).
+    pub fn is_switching(&self) -> bool {
+        *self == ControlLaw::Switching
+    }
 }
 
 impl Default for ControlSettings {
@@ -152,6 +181,7 @@ impl Default for ControlSettings {
             pitch_filter_rad_s: 20.0,
             thetadot_d_max_rad_s: 2.0,
             thetaddot_d_max_rad_s2: 20.0,
+            law: ControlLaw::Switching,
         }
     }
 }

@@ -666,6 +666,8 @@ impl Recording {
         let mut m = Mission::from_source(&Source::from_text(name, doc.to_string()))?;
         m.path = PathBuf::from(&info.mission_path);
         m.source = text.clone();
+        // The law flown (`fly --law` may have chosen another than the file's).
+        m.control.law = info.control.law;
         Ok(m)
     }
 

@@ -41,6 +41,10 @@ pub struct FlyArgs {
     /// Vehicle to fly when no `--drone` is given.
     #[arg(long, value_enum, default_value_t = Model::Ideal)]
     pub model: Model,
+    /// The control law, instead of the mission's `[control] law`: `switching` (turn, then the XZ law) or
+    /// `full-state` (x, y, z and psi at once).
+    #[arg(long, value_enum)]
+    pub law: Option<crate::params::ControlLaw>,
     /// The drone to fly over UDP, if any.
     #[command(flatten)]
     pub link: DroneArgs,
@@ -103,6 +107,7 @@ impl FlyArgs {
             connect: None,
             json: false,
             model: Model::Ideal,
+            law: None,
             link: DroneArgs::default(),
             full_navdata: false,
             takeoff_timeout_s: None,
@@ -192,7 +197,10 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
     if let Some(why) = flags_that_do_not_apply(a).first() {
         return Err(bad_input(format!("{why}; not flown")));
     }
-    let m = Mission::load(&a.mission)?;
+    let mut m = Mission::load(&a.mission)?;
+    if let Some(law) = a.law {
+        m.control.law = law;
+    }
     let gains = runner::resolve_gains(&m, a.gains.as_deref())?;
     // A gain set that breaks a bound is legal to fly but must be flagged (section 3.4; profiles, which
     // the README calls certified, are refused instead).

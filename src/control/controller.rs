@@ -8,7 +8,7 @@ use super::heading::{self, HeadingGains, YawModel};
 use super::{laws, lyapunov};
 use crate::mission::Reference;
 use crate::model::{self, Lateral, State};
-use crate::params::{ControlSettings, PhysicalParams};
+use crate::params::{ControlLaw, ControlSettings, PhysicalParams};
 
 /// The desired pitch and its first two derivatives from a critically damped second-order filter of the
 /// eq.-18 pitch, with bounded rate and acceleration.
@@ -148,12 +148,17 @@ pub struct LyapunovSample {
     pub v_y: f64,
     /// V_psi of the yaw loop (eq. 9's V).
     pub v_psi: f64,
+    /// The full-state law's roll loop V_phi (eq. 13's form; 0 under the switch, whose roll loop is not in
+    /// its certificate).
+    pub v_phi: f64,
 }
 
 impl LyapunovSample {
-    /// `W = V1 + V3 + V_x + V_y + V_psi`: the sum a switched 3-D flight is certified with.
+    /// `W = V1 + V3 + V_x + V_y + V_psi` (`+ V_phi` under the full-state law): the sum a switched 3-D flight
+    /// is certified with.
     pub fn w(&self) -> f64 {
-        self.v_z + self.v_theta + self.v_x + self.v_y + self.v_psi
+        let w = self.v_z + self.v_theta + self.v_x + self.v_y + self.v_psi;
+        if self.v_phi == 0.0 { w } else { w + self.v_phi }
     }
 }
 
@@ -182,6 +187,8 @@ pub struct Controller {
     /// disturbance observer, for a rate-commanded yaw (through the link).
     yaw_bias_rad_s: f64,
     prev_psid: Option<f64>,
+    /// The full-state law's roll-loop V at the last tick (its roll error is not in [`LateralOutput`]).
+    full_state_v_phi: f64,
 }
 
 /// Time constant of the yaw-bias observer, s.
@@ -207,6 +214,7 @@ impl Controller {
             cross_track: true,
             yaw_bias_rad_s: 0.0,
             prev_psid: None,
+            full_state_v_phi: 0.0,
         };
         c.set_heading_gains(c.heading);
         c.set_gains(gains);
@@ -347,6 +355,9 @@ impl Controller {
     }
 
     fn compute(&mut self, s: &State, l: &Lateral, r: &Reference) -> (ControlOutput, LateralOutput) {
+        if self.settings.law == ControlLaw::FullState {
+            return self.compute_full_state(s, l, r);
+        }
         let (g, p) = (self.gains, self.params);
         let grav = p.gravity_mps2;
         let non_finite =
@@ -404,6 +415,85 @@ impl Controller {
             thrust_bound_active,
             pitch_bound_active,
             non_finite,
+        };
+        (out, lat)
+    }
+
+    /// The full-state law ([`super::full_state::law`]) on the world's errors, its outputs in the switch's
+    /// shapes: `eta_x` and the errors the world's x (not the heading frame's), `e_lat` and `eta_y` the
+    /// world's y; the yaw command for the yaw model on the heading the commands on their way lead to.
+    fn compute_full_state(
+        &mut self,
+        s: &State,
+        l: &Lateral,
+        r: &Reference,
+    ) -> (ControlOutput, LateralOutput) {
+        let non_finite =
+            !(s.iter().all(|v| v.is_finite()) && l.iter().all(|v| v.is_finite()) && r.is_finite());
+        if self.yaw.delay_s > 0.0 && l[model::PSIDOT].is_finite() {
+            self.observe_yaw_bias(l[model::PSIDOT]);
+        }
+        let (psi_p, psid_p) = self.predicted_yaw(l[model::PSI], l[model::PSIDOT]);
+        let mut lp = *l;
+        (lp[model::PSI], lp[model::PSIDOT]) = (psi_p, psid_p);
+        let fr = super::full_state::FullStateReference {
+            pos: [r.x, r.y, r.z],
+            vel: [r.xdot, r.ydot, r.zdot],
+            acc: [r.xddot, r.yddot, r.zddot],
+            psi: r.psi,
+            psidot: r.psidot,
+            psiddot: 0.0,
+        };
+        let o = super::full_state::law(
+            &self.params,
+            &self.settings,
+            &self.gains,
+            &self.heading,
+            (&mut self.filter, &mut self.roll_filter),
+            s,
+            &lp,
+            &fr,
+        );
+        self.full_state_v_phi =
+            lyapunov::v_tanh_loop(&self.heading.phi, o.att_error[1], o.att_error_dot[1]);
+        let [thetadot_d, thetaddot_d, phidot_d, phiddot_d] = o.att_ref_rates;
+        let out = ControlOutput {
+            u_n: o.u_n,
+            tau_theta_nm: o.tau_theta_nm,
+            eta_z: o.eta[2],
+            eta_x: o.eta[0],
+            eta_theta: o.eta_att[0],
+            theta_d_raw: o.theta_d_raw,
+            theta_d: o.theta_d,
+            thetadot_d,
+            thetaddot_d,
+            error: [
+                o.error[0],
+                o.error[2],
+                o.att_error[0],
+                o.error_dot[0],
+                o.error_dot[2],
+                o.att_error_dot[0],
+            ],
+            thrust_bound_active: o.thrust_bounded,
+            pitch_bound_active: o.tilt_bounded,
+            non_finite,
+        };
+        let lat = LateralOutput {
+            e_lat: o.error[1],
+            e_lat_dot: o.error_dot[1],
+            eta_y: o.eta[1],
+            phi_d_raw: o.phi_d_raw,
+            phi_d: o.phi_d,
+            phidot_d,
+            phiddot_d,
+            eta_phi: o.eta_att[1],
+            tau_phi_nm: o.tau_phi_nm,
+            epsi: o.att_error[2],
+            epsid: o.att_error_dot[2],
+            eta_psi: o.eta_att[2],
+            tau_psi_nm: o.tau_psi_nm,
+            yaw_u: self.yaw.command(o.eta_att[2], psid_p + self.yaw_bias_rad_s),
         };
         (out, lat)
     }
@@ -491,6 +581,7 @@ impl Controller {
             v_x: lyapunov::v_x(&self.p_x, ex, exdot),
             v_y: 0.0,
             v_psi: 0.0,
+            v_phi: 0.0,
         }
     }
 
@@ -504,10 +595,22 @@ impl Controller {
         applied_u_n: f64,
         applied_tau_nm: f64,
     ) -> LyapunovSample {
+        let planar = self.lyapunov(s, r, out, applied_u_n, applied_tau_nm);
+        if self.settings.law == ControlLaw::FullState {
+            // Each channel on the world's errors: x and y as section 3.3's quadratic, roll as eq. 13's form.
+            let [ex, _, _, exdot, _, _] = out.error;
+            return LyapunovSample {
+                v_x: lyapunov::v_x(&self.p_x, ex, exdot),
+                v_y: lyapunov::v_x(&self.p_y, lat.e_lat, lat.e_lat_dot),
+                v_psi: heading::v_psi(&self.heading.psi, lat.epsi, lat.epsid),
+                v_phi: self.full_state_v_phi,
+                ..planar
+            };
+        }
         LyapunovSample {
             v_y: lyapunov::v_x(&self.p_y, lat.e_lat, lat.e_lat_dot),
             v_psi: heading::v_psi(&self.heading.psi, lat.epsi, lat.epsid),
-            ..self.lyapunov(s, r, out, applied_u_n, applied_tau_nm)
+            ..planar
         }
     }
 }

@@ -3,6 +3,7 @@
 
 pub mod certificate;
 pub mod design;
+pub mod full_state;
 pub mod gains;
 pub mod heading;
 pub mod inputs;

@@ -98,8 +98,13 @@ impl MissionTick {
         let switched = tau_s.and_then(|tau| {
             switch_profile(mission, &self.profiles, &mut self.profile, tau, controller)
         });
-        // A 3-D mission: the supervisor decides the mode, the heading and (in ALIGN) the hold.
+        // A 3-D mission: the supervisor decides the mode, the heading and (in ALIGN) the hold; under the
+        // full-state law the mission's reference is flown as it is, its heading turned to while it moves.
+        let full_state = controller.settings.law == crate::params::ControlLaw::FullState;
         let (reference, mode, mode_switch, leg) = match (mission.switching, tau_s) {
+            (Some(_), Some(_)) if full_state => {
+                (reference, crate::guidance::Mode::Translate, None, 0)
+            }
             (Some(sw), Some(tau)) => {
                 controller.cross_track = sw.lateral == LateralMode::Yz;
                 let g = self.supervisor.step(
