@@ -143,6 +143,15 @@ pub struct ControlSettings {
     /// The control law of a 3-D flight: the switch (turn, then the XZ PVTOL law) or the full-state law.
     #[serde(skip_serializing_if = "ControlLaw::is_switching")]
     pub law: ControlLaw,
+    /// The full-state law's drag compensation, 1/s: `eta_x, eta_y += K_v v`, cancelling the identified
+    /// model's damping `xdd = F(psi) K_u u - K_v xd` (a dynamic compensator). 0 (the default): none, as the
+    /// paper's law; the AR.Drone 2.0's identified drag is 0.58 ([`DRAG_PER_S`]).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub drag_compensation_per_s: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// The control law that flies a mission (the paper's section 5 names both for 3-D).
@@ -182,6 +191,7 @@ impl Default for ControlSettings {
             thetadot_d_max_rad_s: 2.0,
             thetaddot_d_max_rad_s2: 20.0,
             law: ControlLaw::Switching,
+            drag_compensation_per_s: 0.0,
         }
     }
 }
@@ -228,6 +238,16 @@ impl ControlSettings {
                     ),
                 ));
             }
+        }
+        let kv = self.drag_compensation_per_s;
+        if !kv.is_finite() || !(0.0..=5.0).contains(&kv) {
+            return Err((
+                "drag_compensation_per_s",
+                format!(
+                    "expected a drag from 0 to 5 1/s (the AR.Drone 2.0's identified one is {DRAG_PER_S}), got {}",
+                    crate::text::number(kv)
+                ),
+            ));
         }
         if self.theta_max_deg >= 90.0 {
             return Err((

@@ -117,10 +117,12 @@ pub fn law(
     let e: [f64; 3] = std::array::from_fn(|i| r.pos[i] - pos[i]);
     let ed: [f64; 3] = std::array::from_fn(|i| r.vel[i] - vel[i]);
     let (gx, gy, gz) = (gains.x, heading.y, gains.z);
+    // The drag's damping cancelled where asked: the identified model's `- K_v xd` added back.
+    let kv = settings.drag_compensation_per_s;
     let eta = [
-        laws::horizontal_law(r.acc[0], &gx, e[0], ed[0]), // eq. 18's form on x
-        laws::horizontal_law(r.acc[1], &gy, e[1], ed[1]), // eq. 18's form on y
-        laws::tanh_loop(r.acc[2], &gz, e[2], ed[2]),      // eq. 8
+        laws::horizontal_law(r.acc[0], &gx, e[0], ed[0]) + kv * vel[0], // eq. 18's form on x
+        laws::horizontal_law(r.acc[1], &gy, e[1], ed[1]) + kv * vel[1], // eq. 18's form on y
+        laws::tanh_loop(r.acc[2], &gz, e[2], ed[2]),                    // eq. 8
     ];
     // The accelerations along and across the heading, and the tilt that points the thrust there.
     let psi = l[model::PSI];

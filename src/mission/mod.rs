@@ -623,6 +623,24 @@ impl Mission {
         }
     }
 
+    /// The heading a flight that turns while it flies (the full-state law) faces at `t_s`: the piece's own
+    /// heading where it sets one, the direction of a move at least 10 cm across, else None (the reference's
+    /// own, an orbit's tangent, or the last one).
+    pub fn path_heading(&self, t_s: f64) -> Option<f64> {
+        let idx = self.pieces.partition_point(|p| p.t1_s() <= t_s);
+        let p = self.pieces.get(idx)?;
+        if p.heading.is_some() {
+            return p.heading;
+        }
+        match p.piece {
+            Piece::Move { from, to, y } => {
+                let (dx, dy) = (to.0 - from.0, y.1 - y.0);
+                (dx.hypot(dy) >= 0.1).then(|| dy.atan2(dx))
+            }
+            _ => None,
+        }
+    }
+
     /// The reference as the piece ending at `t_s` leaves it (the left limit: at the end of a lap, the drone is
     /// still in motion, where [`Self::reference`] holds it still after the mission's end).
     pub fn reference_ending_at(&self, t_s: f64) -> Reference {

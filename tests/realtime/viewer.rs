@@ -35,7 +35,27 @@ fn the_stock_viewer_decodes_and_shows_a_recorded_camera_frame() {
         .arg(&rrd)
         .run_ok();
     drop(sim);
-    let shot = dir.path().join("shot.png");
+    // The viewer decodes the video through ffmpeg in the background: on a loaded machine its screenshot can
+    // come before the first frame is shown. Three attempts, each said.
+    let mut counts = Vec::new();
+    for attempt in 1..=3 {
+        let shot = dir.path().join(format!("shot-{attempt}.png"));
+        let (sky, total) = screenshot_sky(&rrd, &shot, dir.path());
+        counts.push(sky);
+        if sky > total / 200 {
+            return;
+        }
+        eprintln!("viewer attempt {attempt}: {sky} sky pixels of {total}");
+    }
+    panic!("sky pixels {counts:?}: the camera's frame was not shown in three attempts");
+}
+
+/// The stock viewer's screenshot of `rrd` to `shot` under Xvfb: the sky-coloured pixels in it, and all of them.
+fn screenshot_sky(
+    rrd: &std::path::Path,
+    shot: &std::path::Path,
+    runtime_dir: &std::path::Path,
+) -> (usize, usize) {
     let mut viewer = std::process::Command::new("xvfb-run")
         .args([
             "-a",
@@ -46,9 +66,9 @@ fn the_stock_viewer_decodes_and_shows_a_recorded_camera_frame() {
             "auto",
         ])
         .args(["--window-size", "1400x900", "--screenshot-to"])
-        .arg(&shot)
-        .arg(&rrd)
-        .env("XDG_RUNTIME_DIR", dir.path())
+        .arg(shot)
+        .arg(rrd)
+        .env("XDG_RUNTIME_DIR", runtime_dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -61,7 +81,7 @@ fn the_stock_viewer_decodes_and_shows_a_recorded_camera_frame() {
     let _ = viewer.kill();
     let _ = viewer.wait();
     let d = png::Decoder::new(std::io::BufReader::new(
-        std::fs::File::open(&shot).unwrap_or_else(|e| panic!("no screenshot from the viewer: {e}")),
+        std::fs::File::open(shot).unwrap_or_else(|e| panic!("no screenshot from the viewer: {e}")),
     ));
     let mut r = d.read_info().unwrap();
     let mut buf = vec![0; r.output_buffer_size().unwrap()];
@@ -76,9 +96,5 @@ fn the_stock_viewer_decodes_and_shows_a_recorded_camera_frame() {
             b > r + 25 && b > 200 && g > 170
         })
         .count();
-    let total = (info.width * info.height) as usize;
-    assert!(
-        sky > total / 200,
-        "{sky} sky pixels of {total}: the camera's frame was not shown"
-    );
+    (sky, (info.width * info.height) as usize)
 }

@@ -15,6 +15,7 @@ mod emulator;
 mod export;
 mod flights;
 mod gains;
+mod laws;
 mod layout;
 mod link;
 mod lyapunov;

@@ -30,6 +30,8 @@ pub struct MissionTick {
     pub switching: SwitchLog,
     /// W at the last tick.
     last_w: Option<f64>,
+    /// The heading the full-state law faces (the last path heading).
+    full_state_psi: Option<f64>,
 }
 
 /// What the online dwell-time check needs of the switches so far (the flight's scores keep the rest:
@@ -79,6 +81,7 @@ impl MissionTick {
         self.supervisor = Supervisor::default();
         self.switching = SwitchLog::default();
         self.last_w = None;
+        self.full_state_psi = None;
     }
 
     /// Tick number `tick` at mission time `t_ns` on `state` toward `reference`. `tau_s` is where on the
@@ -102,7 +105,16 @@ impl MissionTick {
         // full-state law the mission's reference is flown as it is, its heading turned to while it moves.
         let full_state = controller.settings.law == crate::params::ControlLaw::FullState;
         let (reference, mode, mode_switch, leg) = match (mission.switching, tau_s) {
-            (Some(_), Some(_)) if full_state => {
+            (Some(_), Some(tau)) if full_state => {
+                // Facing the way the path goes, turned to while it is flown: a move's direction, an orbit's
+                // tangent, else the last heading held.
+                let psi = match mission.path_heading(tau) {
+                    Some(h) => h,
+                    None if reference.psidot != 0.0 => reference.psi,
+                    None => self.full_state_psi.unwrap_or(reference.psi),
+                };
+                self.full_state_psi = Some(psi);
+                let reference = Reference { psi, ..reference };
                 (reference, crate::guidance::Mode::Translate, None, 0)
             }
             (Some(sw), Some(tau)) => {

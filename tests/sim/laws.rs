@@ -1,0 +1,133 @@
+//! The two 3-D laws side by side: the switch (turn, then the XZ PVTOL law) and the full-state law (x, y, z
+//! and psi at once), chosen by `[control] law` or `fly --law`, kept by the recording and re-flown from it.
+
+use crate::common;
+use common::RunExt;
+
+use pvtol_station::control::default_gains;
+use pvtol_station::mission::Mission;
+use pvtol_station::params::ControlLaw;
+use pvtol_station::record::TickRecord;
+use pvtol_station::sim::ideal::IdealFlight;
+
+fn flown(name: &str, law: ControlLaw) -> Vec<TickRecord> {
+    let mut m = Mission::load(std::path::Path::new(name)).unwrap();
+    m.control.law = law;
+    let mut f = IdealFlight::new(&m, default_gains());
+    std::iter::from_fn(|| f.step()).collect()
+}
+
+#[test]
+fn the_full_state_law_flies_square3d_without_stopping_to_turn_and_as_closely() {
+    let switching = flown("square3d", ControlLaw::Switching);
+    let full = flown("square3d", ControlLaw::FullState);
+    let end = |r: &[TickRecord]| r.last().unwrap().t_s();
+    // The switch waits at each corner while it turns (three turns of 90 degrees); the full-state law turns
+    // while it flies the leg: it finishes on the mission's own timeline.
+    assert!(
+        end(&full) + 9.0 < end(&switching),
+        "{} s against {} s",
+        end(&full),
+        end(&switching)
+    );
+    assert!((end(&full) - 60.0).abs() < 0.01, "{}", end(&full));
+    let rms = |r: &[TickRecord]| {
+        let e: Vec<f64> = r
+            .iter()
+            .filter(|t| t.t_s() >= 5.0)
+            .map(|t| {
+                (t.reference.x - t.state[0])
+                    .hypot(t.reference.y - t.lateral[0])
+                    .hypot(t.reference.z - t.state[1])
+            })
+            .collect();
+        (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt()
+    };
+    assert!(rms(&full) < 0.006, "full-state RMS {} m", rms(&full));
+    // Every tick flies TRANSLATE: no supervisor, no switch.
+    assert!(
+        full.iter()
+            .all(|t| t.mode == pvtol_station::guidance::Mode::Translate)
+    );
+    // The heading turns while the drone moves: on the second leg (toward +y) it is mid-turn with the drone
+    // already flying along the leg.
+    let mid_turn = full.iter().any(|t| {
+        let psi = t.lateral[pvtol_station::model::PSI];
+        psi > 0.3 && psi < 1.2 && t.lateral[pvtol_station::model::YDOT] > 0.02
+    });
+    assert!(mid_turn, "no tick turning and moving at once");
+    // Within the tilt bound, the thrust within [0, u_max], W going to zero at the end.
+    let bound = Mission::load(std::path::Path::new("square3d"))
+        .unwrap()
+        .control
+        .theta_max_rad();
+    for t in &full {
+        assert!(
+            t.state[2].abs() <= bound * 1.05,
+            "theta {} at {} s",
+            t.state[2],
+            t.t_s()
+        );
+        assert!(
+            t.lateral[1].abs() <= bound * 1.05,
+            "phi {} at {} s",
+            t.lateral[1],
+            t.t_s()
+        );
+        assert!(t.control.u_n >= 0.0 && t.control.u_n.is_finite());
+    }
+    assert!(full.last().unwrap().lyapunov.w() < 1e-3);
+}
+
+#[test]
+fn a_planar_mission_flies_the_same_under_both_laws() {
+    // In the plane (no [switching]) the full-state law's y and psi are held at zero and its x, z and theta
+    // loops are the paper's: the lap's error is the switch's within a millimetre.
+    let a = flown("ellipse", ControlLaw::Switching);
+    let b = flown("ellipse", ControlLaw::FullState);
+    assert_eq!(a.len(), b.len());
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(p, q)| (p.state[0] - q.state[0]).hypot(p.state[1] - q.state[1]))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-3, "{worst} m apart");
+}
+
+#[test]
+fn the_law_is_chosen_in_the_mission_or_on_the_command_line_and_a_recording_refiles_it() {
+    let dir = common::scratch("laws-refly");
+    let rrd = dir.join("square3d-full.rrd");
+    let fly = common::bin()
+        .args(["fly", "square3d", "--law", "full-state", "--json", "--save"])
+        .arg(&rrd)
+        .run_ok();
+    let fly: serde_json::Value = serde_json::from_slice(&fly.stdout).unwrap();
+    let t = fly["mission_time_s"].as_f64().unwrap();
+    assert!((t - 60.0).abs() < 0.01, "{fly}");
+    // Re-flown from the recording: the same law (the file says switching), at zero deviation.
+    let refly = common::bin().arg("check").arg(&rrd).arg("--refly").run_ok();
+    let text = String::from_utf8_lossy(&refly.stdout);
+    assert!(text.contains("within 0.000000001 of"), "{text}");
+    // In the mission's [control] table; a law that does not exist is refused with its line.
+    let src = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/square3d.toml"),
+    )
+    .unwrap();
+    let with = dir.join("full.toml");
+    std::fs::write(&with, format!("{src}\n[control]\nlaw = \"full-state\"\n")).unwrap();
+    let o = common::bin().arg("fly").arg(&with).arg("--json").run_ok();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["mission_time_s"], fly["mission_time_s"]);
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, format!("{src}\n[control]\nlaw = \"pid\"\n")).unwrap();
+    let o = common::bin().arg("fly").arg(&bad).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("bad.toml:")
+            && err.contains("unknown variant `pid`, expected `switching` or `full-state`"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
