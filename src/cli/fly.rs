@@ -45,6 +45,10 @@ pub struct FlyArgs {
     /// `full-state` (x, y, z and psi at once).
     #[arg(long, value_enum)]
     pub law: Option<crate::params::ControlLaw>,
+    /// The full-state law's drag compensation, 1/s, instead of the mission's (0.58: the AR.Drone 2.0's
+    /// identified drag).
+    #[arg(long, value_name = "PER_S", value_parser = drag_per_s)]
+    pub drag_compensation: Option<f64>,
     /// The drone to fly over UDP, if any.
     #[command(flatten)]
     pub link: DroneArgs,
@@ -93,6 +97,10 @@ pub fn yaw_drift(s: &str) -> Result<f64, String> {
     super::number_in(s, "a yaw drift", "deg/s", -20.0, 20.0)
 }
 
+fn drag_per_s(s: &str) -> Result<f64, String> {
+    super::number_in(s, "a drag", "1/s", 0.0, 5.0)
+}
+
 fn loss_fraction(s: &str) -> Result<f64, String> {
     super::number_in(s, "a loss probability", "", 0.0, 0.9)
 }
@@ -108,6 +116,7 @@ impl FlyArgs {
             json: false,
             model: Model::Ideal,
             law: None,
+            drag_compensation: None,
             link: DroneArgs::default(),
             full_navdata: false,
             takeoff_timeout_s: None,
@@ -194,14 +203,39 @@ fn flags_that_do_not_apply(a: &FlyArgs) -> Vec<String> {
 
 /// Flies the mission of `a` and prints its report; returns it.
 pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
-    if let Some(why) = flags_that_do_not_apply(a).first() {
-        return Err(bad_input(format!("{why}; not flown")));
+    match flown(a) {
+        Ok(report) => {
+            print(a.json, &report);
+            Ok(report)
+        }
+        Err((error, report)) => {
+            if let Some(r) = &report {
+                print(a.json, r);
+            }
+            Err(error)
+        }
     }
-    let mut m = Mission::load(&a.mission)?;
+}
+
+/// Flies as `a` says, printing nothing: the report, or the failure with the report of a flight that failed.
+pub fn flown(a: &FlyArgs) -> Result<FlyReport, (Failure, Option<FlyReport>)> {
+    let fail = |f: Failure| (f, None);
+    if let Some(why) = flags_that_do_not_apply(a).first() {
+        return Err(fail(bad_input(format!("{why}; not flown"))));
+    }
+    let mut m = Mission::load(&a.mission).map_err(|e| fail(e.into()))?;
     if let Some(law) = a.law {
         m.control.law = law;
     }
-    let gains = runner::resolve_gains(&m, a.gains.as_deref())?;
+    if let Some(kv) = a.drag_compensation {
+        m.control.drag_compensation_per_s = kv;
+    }
+    flown_mission(a, m)
+}
+
+fn flown_mission(a: &FlyArgs, m: Mission) -> Result<FlyReport, (Failure, Option<FlyReport>)> {
+    let fail = |f: Failure| (f, None);
+    let gains = runner::resolve_gains(&m, a.gains.as_deref()).map_err(|e| fail(e.into()))?;
     // A gain set that breaks a bound is legal to fly but must be flagged (section 3.4; profiles, which
     // the README calls certified, are refused instead).
     if let Err(why) = crate::control::heading::certify_for_mission(&gains, &m) {
@@ -254,7 +288,7 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
         opts.flight.reset_emergency = a.reset_emergency;
         opts.flight.take_over = a.take_over;
         if let Some(p) = &a.drone_config {
-            opts.flight.drone = Some(drone_profile_for(p, &m)?);
+            opts.flight.drone = Some(drone_profile_for(p, &m).map_err(fail)?);
         }
         runner::fly_link(&m, gains, &opts, targets).map_err(|f| (f.error, f.report))
     } else {
@@ -268,18 +302,7 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
         )
         .map_err(|e| (e, None))
     };
-    match result {
-        Ok(report) => {
-            print(a.json, &report);
-            Ok(report)
-        }
-        Err((error, report)) => {
-            if let Some(r) = &report {
-                print(a.json, r);
-            }
-            Err(error.into())
-        }
-    }
+    result.map_err(|(e, r)| (e.into(), r))
 }
 
 fn print(json: bool, r: &FlyReport) {

@@ -7,6 +7,7 @@
 //! for a screenshot, the recording's I/O).
 
 pub mod check;
+pub mod compare;
 pub mod export;
 pub mod fly;
 pub mod gains;
@@ -103,6 +104,8 @@ pub enum Command {
     Gains(gains::GainsCommand),
     /// Recompute a saved flight's metrics from its recording and check them against bounds.
     Check(check::CheckArgs),
+    /// Fly a mission under both 3-D laws (the switch and the full-state law) and print one table.
+    Compare(compare::CompareArgs),
     /// Export a recording to CSV tables (a column per signal, units in the headers) for Matlab, pandas
     /// or Polars.
     Export(export::ExportArgs),
@@ -210,6 +213,7 @@ pub fn main_with(cli: Cli) -> i32 {
         Some(Command::Fly(a)) => fly::run(&a).map(|_| ()),
         Some(Command::Gains(g)) => gains::run(&g),
         Some(Command::Check(a)) => check::run(&a),
+        Some(Command::Compare(a)) => compare::run(&a),
         Some(Command::Export(a)) => export::run(&a),
         Some(Command::SimDrone(a)) => sim_drone::run(&a),
         Some(Command::Missions) => missions::run(),

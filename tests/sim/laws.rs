@@ -131,3 +131,60 @@ fn the_law_is_chosen_in_the_mission_or_on_the_command_line_and_a_recording_refil
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn compare_flies_both_laws_on_the_emulator_and_the_drag_compensation_tracks_the_orbit_within_5_cm()
+{
+    // square3d on the emulator: the full-state law with the identified drag compensated finishes sooner
+    // and tracks the truth closer than the switch.
+    let o = common::bin()
+        .args([
+            "compare",
+            "square3d",
+            "--model",
+            "ardrone",
+            "--drag-compensation",
+            "0.58",
+            "--json",
+        ])
+        .run_ok();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (s, f) = (&v["switching"], &v["full-state"]);
+    let t = |r: &serde_json::Value| r["mission_time_s"].as_f64().unwrap();
+    let true_rms = |r: &serde_json::Value| r["truth"]["rms_position_error_m"].as_f64().unwrap();
+    assert!(t(f) + 10.0 < t(s), "{} s against {} s", t(f), t(s));
+    assert!(
+        true_rms(f) < 0.03 && true_rms(f) < true_rms(s) / 3.0,
+        "{} against {}",
+        true_rms(f),
+        true_rms(s)
+    );
+    // The orbit on the emulator: the drag left to the tracking error (the paper's law) against it cancelled.
+    let orbit = |kv: &str| {
+        let o = common::bin()
+            .args([
+                "fly",
+                "orbit",
+                "--model",
+                "ardrone",
+                "--law",
+                "full-state",
+                "--json",
+            ])
+            .args(["--drag-compensation", kv])
+            .run_ok();
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        true_rms(&v)
+    };
+    let (without, with) = (orbit("0"), orbit("0.58"));
+    assert!(without > 0.10, "{without} m without the compensation");
+    assert!(with < 0.05, "{with} m with it");
+    // The table as the terminal shows it.
+    let o = common::bin().args(["compare", "square3d"]).run_ok();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("switching   full-state"), "{text}");
+    assert!(
+        text.contains("mission time, s                     71.22        60.00"),
+        "{text}"
+    );
+}
