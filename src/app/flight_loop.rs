@@ -116,6 +116,8 @@ pub enum Command {
     Faults(FaultKnobs),
     /// Switch the drone's camera (`video:video_channel`).
     Camera(crate::params::Camera),
+    /// Fly this 3-D control law from now on (on the ground only): every mission flown takes it.
+    SetLaw(crate::params::ControlLaw),
     /// Start recording to this new `.rrd` file, or stop (None).
     Record(Option<std::path::PathBuf>),
     /// An operator's action of the window's own (a declined gain edit, a knob), for the log and the
@@ -400,6 +402,8 @@ struct Loop {
     flown: std::sync::Arc<Mission>,
     /// The camera's feed while connected.
     feed: Option<super::camera_feed::CameraFeed>,
+    /// The control law the operator chose, over the missions' `[control] law`.
+    law: Option<crate::params::ControlLaw>,
 }
 
 impl Loop {
@@ -516,6 +520,26 @@ impl Loop {
         self.obs.clock.connect();
         self.obs
             .note(Duration::ZERO, Level::Info, format!("connected to {to}"));
+    }
+
+    /// The 3-D control law from now on, for the mission flown and every one after it; refused in the air
+    /// (the controller is made again for it).
+    fn set_law(&mut self, law: crate::params::ControlLaw) {
+        if let Some(d) = &mut self.drone {
+            if !d.flight().on_ground() {
+                self.error = Some(format!("the {} law: {AIRBORNE}", law.name()));
+                return;
+            }
+            let mut m = d.flight().mission().clone();
+            m.control.law = law;
+            if let Err(why) = d.flight_mut().set_mission(&m) {
+                self.error = Some(format!("the {} law: {why}", law.name()));
+                return;
+            }
+        }
+        self.law = Some(law);
+        self.mission.control.law = law;
+        self.note_now(Level::Info, format!("control law: {}", law.name()));
     }
 
     /// Starts the camera's feed from `addr` (None: no camera).
@@ -741,22 +765,31 @@ impl Loop {
                     format!("gains: {why}: {}", values.join(", ")),
                 ));
             }
-            Command::SetMission(m) => match &mut self.drone {
-                Some(d) => match d.flight_mut().set_mission(&m) {
-                    Ok(()) => {}
-                    Err(why) => self.error = Some(why.to_owned()),
-                },
-                None => self.mission = *m,
-            },
-            Command::QueueMission(m) => match &mut self.drone {
-                Some(d) => {
-                    let now = d.now();
-                    if let Err(why) = d.flight_mut().queue_mission(now, &m) {
-                        self.error = Some(format!("queue the mission: {why}"));
+            Command::SetLaw(law) => self.set_law(law),
+            Command::SetMission(mut m) => {
+                // The operator's law, over the file's.
+                m.control.law = self.law.unwrap_or(m.control.law);
+                match &mut self.drone {
+                    Some(d) => {
+                        if let Err(why) = d.flight_mut().set_mission(&m) {
+                            self.error = Some(why.to_owned());
+                        }
                     }
+                    None => self.mission = *m,
                 }
-                None => self.error = Some("queue the mission: not connected".into()),
-            },
+            }
+            Command::QueueMission(mut m) => {
+                m.control.law = self.law.unwrap_or(m.control.law);
+                match &mut self.drone {
+                    Some(d) => {
+                        let now = d.now();
+                        if let Err(why) = d.flight_mut().queue_mission(now, &m) {
+                            self.error = Some(format!("queue the mission: {why}"));
+                        }
+                    }
+                    None => self.error = Some("queue the mission: not connected".into()),
+                }
+            }
             Command::CancelQueued => {
                 if let Some(d) = &mut self.drone {
                     let now = d.now();
@@ -882,6 +915,7 @@ fn run(cfg: LoopConfig, commands: Receiver<Command>, snapshots: SyncSender<Snaps
         rt: None,
         flown: std::sync::Arc::new(lp_mission),
         feed: None,
+        law: None,
     };
     let first = lp.cfg.connect;
     lp.connect(first, false);

@@ -132,6 +132,8 @@ pub struct App {
     pub gamepad: GamepadPanel,
     /// The drone's camera.
     pub camera: CameraPanel,
+    /// The control law chooser.
+    pub law: panels::LawPanel,
 }
 
 /// How the window starts.
@@ -225,6 +227,7 @@ impl App {
             manual_sent: None,
             gamepad: GamepadPanel::new(mapping, cfg.gamepad_path, loaded),
             camera: CameraPanel::new(cfg.video_port.map(|_| slot), cfg.snapshot_dir),
+            law: panels::LawPanel,
         })
     }
 
@@ -460,7 +463,10 @@ impl App {
                 ui.separator();
                 egui::ScrollArea::vertical()
                     .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
-                    .show(ui, |ui| self.gains.ui(ui, &sh));
+                    .show(ui, |ui| {
+                        self.law.ui(ui, &sh);
+                        self.gains.ui(ui, &sh);
+                    });
             });
         egui::Panel::bottom("events")
             .resizable(true)

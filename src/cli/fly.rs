@@ -218,7 +218,7 @@ pub fn run(a: &FlyArgs) -> Result<FlyReport, Failure> {
 }
 
 /// Flies as `a` says, printing nothing: the report, or the failure with the report of a flight that failed.
-pub fn flown(a: &FlyArgs) -> Result<FlyReport, (Failure, Option<FlyReport>)> {
+pub fn flown(a: &FlyArgs) -> Result<FlyReport, (Failure, Option<Box<FlyReport>>)> {
     let fail = |f: Failure| (f, None);
     if let Some(why) = flags_that_do_not_apply(a).first() {
         return Err(fail(bad_input(format!("{why}; not flown"))));
@@ -233,7 +233,7 @@ pub fn flown(a: &FlyArgs) -> Result<FlyReport, (Failure, Option<FlyReport>)> {
     flown_mission(a, m)
 }
 
-fn flown_mission(a: &FlyArgs, m: Mission) -> Result<FlyReport, (Failure, Option<FlyReport>)> {
+fn flown_mission(a: &FlyArgs, m: Mission) -> Result<FlyReport, (Failure, Option<Box<FlyReport>>)> {
     let fail = |f: Failure| (f, None);
     let gains = runner::resolve_gains(&m, a.gains.as_deref()).map_err(|e| fail(e.into()))?;
     // A gain set that breaks a bound is legal to fly but must be flagged (section 3.4; profiles, which
@@ -302,7 +302,7 @@ fn flown_mission(a: &FlyArgs, m: Mission) -> Result<FlyReport, (Failure, Option<
         )
         .map_err(|e| (e, None))
     };
-    result.map_err(|(e, r)| (e.into(), r))
+    result.map_err(|(e, r)| (e.into(), r.map(Box::new)))
 }
 
 fn print(json: bool, r: &FlyReport) {

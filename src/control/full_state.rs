@@ -366,13 +366,8 @@ mod tests {
             .0;
             let (ds, dl) = derivative_3d(&p, &s, &l, out.u_n, 0.0, &LateralTorques::default());
             let acc = [ds[model::XDOT], dl[model::YDOT], ds[model::ZDOT]];
-            for i in 0..3 {
-                assert!(
-                    (acc[i] - out.eta[i]).abs() < 1e-9,
-                    "psi {psi}: axis {i}: {} vs {}",
-                    acc[i],
-                    out.eta[i]
-                );
+            for (i, (a, e)) in acc.iter().zip(out.eta).enumerate() {
+                assert!((a - e).abs() < 1e-9, "psi {psi}: axis {i}: {a} vs {e}");
             }
         }
     }

@@ -267,3 +267,54 @@ fn a_planar_mission_after_a_3d_one_drops_the_designed_3d_loops_from_the_panel_bu
         "the edited 3-D loops are shown"
     );
 }
+
+#[test]
+fn the_window_flies_square3d_under_the_full_state_law_chosen_on_the_ground() {
+    use crate::ui::{click_in_view, wait_for};
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("missions/square3d.toml");
+    let mut h = harness(app_on(&path, 16.0, EmulatorConfig::default()));
+    wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
+        a.snapshot.as_ref().is_some_and(|s| s.connection.is_some())
+    });
+    click_in_view(&mut h, "full-state");
+    wait_for(&mut h, "the law", Duration::from_secs(5), |a| {
+        a.snapshot
+            .as_ref()
+            .is_some_and(|s| s.mission.control.law == pvtol_station::params::ControlLaw::FullState)
+            && a.log
+                .lines
+                .iter()
+                .any(|l| l.text == "control law: full-state")
+    });
+    take_off_and_start(&mut h);
+    // In the air the law is not changed: refused, and said why.
+    click_in_view(&mut h, "switching");
+    wait_for(&mut h, "the refusal", Duration::from_secs(5), |a| {
+        a.log.lines.iter().any(|l| {
+            l.text
+                .contains("refused: the switching law: the drone is in the air")
+        })
+    });
+    // Every tick flies TRANSLATE (no stop to turn), and the mission completes on its 60 s timeline.
+    let start = Instant::now();
+    let mut aligned = false;
+    while !h
+        .state()
+        .log
+        .lines
+        .iter()
+        .any(|l| l.text.contains("mission complete"))
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the square did not end"
+        );
+        h.step();
+        if let Some(t) = h.state().snapshot.as_ref().and_then(|s| s.tick) {
+            aligned |= t.record.mode == Mode::Align;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(!aligned, "the full-state law never aligns");
+    assert!(h.query_by_label("full-state").is_some());
+}

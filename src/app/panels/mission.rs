@@ -161,7 +161,11 @@ impl MissionPanel {
         Some(
             m.pieces != flown.pieces
                 || m.params != flown.params
-                || m.control != flown.control
+                // The law is the operator's choice (the law panel), not the draft's.
+                || crate::params::ControlSettings {
+                    law: flown.control.law,
+                    ..m.control
+                } != flown.control
                 || m.start != flown.start,
         )
     }

@@ -7,6 +7,7 @@ mod controls;
 mod gains;
 mod gamepad;
 mod instruments;
+mod law;
 mod link;
 mod log;
 mod mission;
@@ -24,6 +25,7 @@ pub use self::controls::{Alarm, Banner, ControlsPanel, MANUAL_KEYS, mission_cloc
 pub use self::gains::GainsPanel;
 pub use self::gamepad::GamepadPanel;
 pub use self::instruments::{InstrumentsPanel, Readout};
+pub use self::law::LawPanel;
 pub use self::link::LinkPanel;
 pub use self::log::{Filter, LogLine, LogPanel};
 pub use self::mission::{MissionPanel, RowAction};
