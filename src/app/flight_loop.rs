@@ -856,18 +856,7 @@ impl Loop {
                     && steps > 0
                 {
                     // The camera films the true pose, on the drone's clock, as its configuration asks.
-                    let tr = rig.drone.truth();
-                    c.set_pose(
-                        crate::sim::camera::CameraPose {
-                            pos: tr.pos,
-                            psi: tr.psi,
-                            theta: tr.theta,
-                            phi: tr.phi,
-                            lens: rig.drone.lens(),
-                        },
-                        rig.now.as_millis() as u32,
-                    );
-                    c.follow(&rig.drone.video);
+                    c.film(&rig.drone, rig.now.as_millis() as u32);
                 }
                 steps > 0
             }

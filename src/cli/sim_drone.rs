@@ -281,18 +281,7 @@ pub fn run(a: &SimDroneArgs) -> Result<(), Failure> {
                 |t, d| {
                     truth.step(t, d);
                     if let Some(c) = &camera {
-                        c.follow(&d.video);
-                        let tr = d.truth();
-                        c.set_pose(
-                            crate::sim::camera::CameraPose {
-                                pos: tr.pos,
-                                psi: tr.psi,
-                                theta: tr.theta,
-                                phi: tr.phi,
-                                lens: d.lens(),
-                            },
-                            t.as_millis() as u32,
-                        );
+                        c.film(d, t.as_millis() as u32);
                     }
                 },
             )

@@ -424,6 +424,23 @@ impl CameraServer {
         }
     }
 
+    /// Films the emulated drone `d` at its clock's `t_ms`: its true pose, through the camera its
+    /// `video:video_channel` chooses, as its `video:*` settings ask.
+    pub fn film(&self, d: &crate::sim::ardrone::EmulatedDrone, t_ms: u32) {
+        let tr = d.truth();
+        self.set_pose(
+            CameraPose {
+                pos: tr.pos,
+                psi: tr.psi,
+                theta: tr.theta,
+                phi: tr.phi,
+                lens: d.lens(),
+            },
+            t_ms,
+        );
+        self.follow(&d.video);
+    }
+
     /// The stream as the drone's settings `v` ask.
     pub fn follow(&self, v: &crate::sim::ardrone::video::VideoSettings) {
         self.set_stream(Stream {
