@@ -297,7 +297,8 @@ fn min_jerk(t: f64) -> (f64, f64, f64) {
 
 /// The missions shipped with the program, built into it: (name, TOML text). `Mission::load` finds them by
 /// name (`ellipse`) or by their path in the repository (`missions/ellipse.toml`) where no such file exists.
-pub const BUILTIN: [(&str, &str); 7] = [
+pub const BUILTIN: [(&str, &str); 8] = [
+    ("climb-turn", include_str!("../../missions/climb-turn.toml")),
     ("ellipse", include_str!("../../missions/ellipse.toml")),
     ("ellipse45", include_str!("../../missions/ellipse45.toml")),
     ("hover", include_str!("../../missions/hover.toml")),

@@ -486,7 +486,7 @@ fn the_built_in_missions_fly_from_any_directory() {
     let (_, stderr) = text(&out);
     assert_eq!(out.status.code(), Some(2));
     assert!(
-        stderr.contains("elipse: cannot read: no such file, and not a built-in mission (built in: ellipse, ellipse45, hover, orbit, positioning, positioning-arrival, square3d)"),
+        stderr.contains("elipse: cannot read: no such file, and not a built-in mission (built in: climb-turn, ellipse, ellipse45, hover, orbit, positioning, positioning-arrival, square3d)"),
         "{stderr}"
     );
     let _ = std::fs::remove_dir_all(&dir);
