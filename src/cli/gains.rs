@@ -76,6 +76,10 @@ pub struct TuneArgs {
     /// Print the front and the profiles' scores as one JSON object.
     #[arg(long)]
     pub json: bool,
+    /// The control law the candidates fly, instead of the mission's `[control] law` (the profiles' headers
+    /// say which).
+    #[arg(long, value_enum)]
+    pub law: Option<crate::params::ControlLaw>,
 }
 
 /// `--objectives`, parsed.
@@ -207,7 +211,10 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
             "--seeds: the ideal model has no noise to seed; it applies with --model ardrone",
         ));
     }
-    let m = Mission::load(&a.mission)?;
+    let mut m = Mission::load(&a.mission)?;
+    if let Some(law) = a.law {
+        m.control.law = law;
+    }
     if !(a.overshoot_cap_m.is_finite() && a.overshoot_cap_m >= 0.0) {
         return Err(bad_input(format!(
             "--overshoot-cap-m: expected a finite cap >= 0 m, got {}",

@@ -157,8 +157,8 @@ impl LyapunovSample {
     /// `W = V1 + V3 + V_x + V_y + V_psi` (`+ V_phi` under the full-state law): the sum a switched 3-D flight
     /// is certified with.
     pub fn w(&self) -> f64 {
-        let w = self.v_z + self.v_theta + self.v_x + self.v_y + self.v_psi;
-        if self.v_phi == 0.0 { w } else { w + self.v_phi }
+        // V_phi last: under the switch it is +0, and the sum is the certificate's bit for bit.
+        self.v_z + self.v_theta + self.v_x + self.v_y + self.v_psi + self.v_phi
     }
 }
 

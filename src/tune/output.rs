@@ -111,7 +111,7 @@ pub fn profile_toml(p: &Profile, r: &TuneResult, m: &Mission, s: &TuneSettings) 
         out
     };
     let mut text = format!(
-        "# The `{}` profile of `pvtol-station gains tune` for mission `{}` ({} model{}, search seed {}).\n\
+        "# The `{}` profile of `pvtol-station gains tune` for mission `{}` ({} model{}, search seed {}, the {} law).\n\
          # Chosen for: {}. {}: {}.\n",
         p.name,
         // A comment holds one line: the name's control characters (a newline) are escaped.
@@ -125,6 +125,7 @@ pub fn profile_toml(p: &Profile, r: &TuneResult, m: &Mission, s: &TuneSettings) 
             TuneModel::Emulator => format!(", {} seeds", s.seeds),
         },
         s.seed,
+        m.control.law.name(),
         p.claim,
         if p.kept {
             "Kept, better than the shipped gains"

@@ -188,3 +188,37 @@ fn compare_flies_both_laws_on_the_emulator_and_the_drag_compensation_tracks_the_
         "{text}"
     );
 }
+
+#[test]
+fn gains_tune_flies_its_candidates_under_the_law_asked_for() {
+    let dir = common::scratch("laws-tune");
+    let run = |law: &str, out: &str| {
+        let o = common::bin()
+            .args([
+                "gains", "tune", "square3d", "--budget", "20", "--json", "--law", law,
+            ])
+            .arg("--out-dir")
+            .arg(dir.join(out))
+            .run_ok();
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["shipped"]["time_s"].as_f64().unwrap()
+    };
+    // The shipped gains scored as each law flies them: the full-state law does not stop to turn.
+    let (switching, full) = (run("switching", "s"), run("full-state", "f"));
+    assert!(
+        (full - 60.0).abs() < 0.01 && switching > full + 9.0,
+        "{switching} s, {full} s"
+    );
+    // A profile written says its law.
+    for f in std::fs::read_dir(dir.join("f")).unwrap() {
+        let p = f.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml") {
+            let text = std::fs::read_to_string(&p).unwrap();
+            assert!(
+                text.lines().next().unwrap().contains("the full-state law"),
+                "{text}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
