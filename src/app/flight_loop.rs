@@ -26,8 +26,10 @@ use crate::telemetry::{self, Targets, Telemetry};
 
 pub use super::fault_knobs::FaultKnobs;
 
+mod camera;
 mod observer;
 mod snapshot;
+pub use camera::CameraOptions;
 use observer::{Observer, SessionClock};
 
 /// Every action, for availability reports.
@@ -283,17 +285,6 @@ pub struct LoopConfig {
     pub camera: Option<CameraOptions>,
 }
 
-/// The camera of the drone flown: its pictures decoded into `slot` for the window, its frames recorded.
-#[derive(Debug, Clone)]
-pub struct CameraOptions {
-    /// Where the decoder puts the newest picture.
-    pub slot: super::camera_feed::CameraSlot,
-    /// The video port of a drone over UDP (TCP 5555 on an AR.Drone).
-    pub video_port: u16,
-    /// The in-process emulator's camera: frames per second at boot.
-    pub emulator_fps: f32,
-}
-
 /// Starts the loop thread.
 pub fn spawn(cfg: LoopConfig) -> FlightHandle {
     let (cmd_tx, cmd_rx) = mpsc::channel();
@@ -448,26 +439,7 @@ impl Loop {
                 let boot = self.knobs.boot(&self.base);
                 let mut rig = Box::new(InProcess::new(flight, boot, Faults::default(), 11));
                 self.knobs.apply(&mut rig, &self.base);
-                let camera = self.cfg.camera.as_ref().and_then(|c| {
-                    rig.drone.video = crate::sim::ardrone::video::VideoSettings::new(
-                        c.emulator_fps.round() as u32,
-                    );
-                    let any = std::net::SocketAddr::from(([127, 0, 0, 1], 0));
-                    match crate::sim::camera::CameraServer::start(any, c.emulator_fps) {
-                        Ok(server) => {
-                            server.set_posts(self.mission.posts());
-                            Some(server)
-                        }
-                        Err(e) => {
-                            self.obs.note(
-                                Duration::ZERO,
-                                Level::Warn,
-                                format!("video: the emulator's camera did not start: {e}"),
-                            );
-                            None
-                        }
-                    }
-                });
+                let camera = self.emulator_camera(&mut rig);
                 let video = camera.as_ref().map(|c| c.addr);
                 self.drone = Some(Drone::Emulated {
                     rig,
@@ -540,30 +512,6 @@ impl Loop {
         self.law = Some(law);
         self.mission.control.law = law;
         self.note_now(Level::Info, format!("control law: {}", law.name()));
-    }
-
-    /// Starts the camera's feed from `addr` (None: no camera).
-    fn start_feed(&mut self, addr: Option<std::net::SocketAddr>) {
-        let (Some(addr), Some(c)) = (addr, self.cfg.camera.as_ref()) else {
-            return;
-        };
-        match super::camera_feed::CameraFeed::start(addr, c.slot.clone()) {
-            Ok(f) => self.feed = Some(f),
-            Err(e) => self.obs.note(
-                Duration::ZERO,
-                Level::Warn,
-                format!("video: cannot start the camera's feed from {addr}: {e}"),
-            ),
-        }
-    }
-
-    /// What the camera's feed has handed over: frames to the recordings, news to the log.
-    fn take_video(&mut self) {
-        let Some(feed) = &self.feed else { return };
-        let now = self.drone.as_ref().map_or(Duration::ZERO, Drone::now);
-        while let Ok(item) = feed.items.try_recv() {
-            self.obs.video_item(now, &item);
-        }
     }
 
     fn disconnect(&mut self) {
