@@ -3,7 +3,6 @@
 //! and latency on it; an optional overlay (the horizon from pitch and roll, heading, altitude); a PNG
 //! snapshot that never replaces a file; the front/bottom camera switch.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2, pos2, vec2};
@@ -293,22 +292,11 @@ fn draw_overlay(painter: &egui::Painter, area: Rect, r: Readout, camera: Camera,
 }
 
 /// Writes `p` as `camera-<frame number>.png` in `dir` (created if need be), or with `-2`, `-3`, ... after it
-/// when that name is taken: opened with `create_new`, so no file is ever replaced.
+/// when that name is taken: each written as a new file ([`crate::files::write_new_bytes`]), so no file is ever
+/// replaced and none is left half written.
 pub fn save_png(dir: &Path, p: &Picture) -> Result<PathBuf, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let [w, h] = p.image.size;
-    let mut bytes = Vec::with_capacity(w * h * 4);
-    for c in &p.image.pixels {
-        bytes.extend_from_slice(&c.to_array());
-    }
-    let mut png_bytes = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut png_bytes, w as u32, h as u32);
-        enc.set_color(png::ColorType::Rgba);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(|e| e.to_string())?;
-        writer.write_image_data(&bytes).map_err(|e| e.to_string())?;
-    }
+    let png_bytes = crate::app::png_image::encode(&p.image)?;
     for k in 1..10_000 {
         let name = if k == 1 {
             format!("camera-{}.png", p.frame_number)
@@ -316,17 +304,8 @@ pub fn save_png(dir: &Path, p: &Picture) -> Result<PathBuf, String> {
             format!("camera-{}-{k}.png", p.frame_number)
         };
         let path = dir.join(name);
-        match std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&path)
-        {
-            Ok(mut f) => {
-                f.write_all(&png_bytes)
-                    .and_then(|()| f.sync_all())
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
-                return Ok(path);
-            }
+        match crate::files::write_new_bytes(&path, &png_bytes) {
+            Ok(()) => return Ok(path),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
             Err(e) => return Err(format!("{}: {e}", path.display())),
         }
