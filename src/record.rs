@@ -74,8 +74,15 @@ impl TickRecord {
         let p = controller.params;
         let mixed = model::mix(&p, control.u_n, control.tau_theta_nm);
         let (u, tau) = (mixed.rotors.thrust_n(), mixed.rotors.tau_theta_nm(p.k1_m));
-        let lyapunov =
-            controller.lyapunov_3d(&state, &reference, &control, &lateral_control, u, tau);
+        let lyapunov = controller.lyapunov_3d(
+            &state,
+            &lateral,
+            &reference,
+            &control,
+            &lateral_control,
+            u,
+            tau,
+        );
         Self {
             tick,
             t_ns,

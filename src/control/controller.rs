@@ -187,8 +187,6 @@ pub struct Controller {
     /// disturbance observer, for a rate-commanded yaw (through the link).
     yaw_bias_rad_s: f64,
     prev_psid: Option<f64>,
-    /// The full-state law's roll-loop V at the last tick (its roll error is not in [`LateralOutput`]).
-    full_state_v_phi: f64,
 }
 
 /// Time constant of the yaw-bias observer, s.
@@ -214,7 +212,6 @@ impl Controller {
             cross_track: true,
             yaw_bias_rad_s: 0.0,
             prev_psid: None,
-            full_state_v_phi: 0.0,
         };
         c.set_heading_gains(c.heading);
         c.set_gains(gains);
@@ -454,8 +451,6 @@ impl Controller {
             &lp,
             &fr,
         );
-        self.full_state_v_phi =
-            lyapunov::v_tanh_loop(&self.heading.phi, o.att_error[1], o.att_error_dot[1]);
         let [thetadot_d, thetaddot_d, phidot_d, phiddot_d] = o.att_ref_rates;
         let out = ControlOutput {
             u_n: o.u_n,
@@ -585,32 +580,32 @@ impl Controller {
         }
     }
 
-    /// [`Self::lyapunov`] with the 3-D loops' functions: the cross-track `Y^T P_y Y` and V_psi.
+    /// [`Self::lyapunov`] with the 3-D loops' functions: the cross-track `Y^T P_y Y` and V_psi (under the
+    /// full-state law, whose x and y errors are the world's, the roll loop's V_phi too, at the roll of `l`).
+    #[allow(clippy::too_many_arguments)]
     pub fn lyapunov_3d(
         &self,
         s: &State,
+        l: &Lateral,
         r: &Reference,
         out: &ControlOutput,
         lat: &LateralOutput,
         applied_u_n: f64,
         applied_tau_nm: f64,
     ) -> LyapunovSample {
-        let planar = self.lyapunov(s, r, out, applied_u_n, applied_tau_nm);
-        if self.settings.law == ControlLaw::FullState {
-            // Each channel on the world's errors: x and y as section 3.3's quadratic, roll as eq. 13's form.
-            let [ex, _, _, exdot, _, _] = out.error;
-            return LyapunovSample {
-                v_x: lyapunov::v_x(&self.p_x, ex, exdot),
-                v_y: lyapunov::v_x(&self.p_y, lat.e_lat, lat.e_lat_dot),
-                v_psi: heading::v_psi(&self.heading.psi, lat.epsi, lat.epsid),
-                v_phi: self.full_state_v_phi,
-                ..planar
-            };
-        }
+        let v_phi = match self.settings.law {
+            ControlLaw::Switching => 0.0,
+            ControlLaw::FullState => lyapunov::v_tanh_loop(
+                &self.heading.phi,
+                lat.phi_d - l[model::PHI],
+                lat.phidot_d - l[model::PHIDOT],
+            ), // eq. 13's form
+        };
         LyapunovSample {
             v_y: lyapunov::v_x(&self.p_y, lat.e_lat, lat.e_lat_dot),
             v_psi: heading::v_psi(&self.heading.psi, lat.epsi, lat.epsid),
-            ..planar
+            v_phi,
+            ..self.lyapunov(s, r, out, applied_u_n, applied_tau_nm)
         }
     }
 }

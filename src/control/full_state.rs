@@ -11,9 +11,9 @@
 //! `theta_d = atan2(a_long_d, eta_z + g)`, `phi_d = atan2(a_lat_d cos(theta_d), eta_z + g)` and `u = m (eta_z
 //! + g) / (cos(theta) cos(phi))` give exactly `eta` once the attitude has converged (docs/controller.md).
 
-use super::gains::{Gains, LoopGains};
+use super::gains::Gains;
 use super::heading::{self, HeadingGains};
-use super::{PitchReferenceFilter, laws, lyapunov};
+use super::{PitchReferenceFilter, laws};
 use crate::model::{self, Lateral, State};
 use crate::params::{ControlSettings, PhysicalParams};
 
@@ -75,27 +75,6 @@ pub struct FullStateOutput {
     pub thrust_bounded: bool,
 }
 
-/// The Lyapunov function of each channel at the tick `out`: x and y as section 3.3's `X^T P X` of eq. 18's
-/// form (`p_x`, `p_y` solve `A^T P + P A = -I` for the x and y gains), z, theta, phi and psi as eq. 5's
-/// `K4 ln cosh(K3/K4 e) + edot^2 / 2`.
-pub fn channel_v(
-    out: &FullStateOutput,
-    gains: &Gains,
-    heading: &HeadingGains,
-    p_x: &nalgebra::Matrix2<f64>,
-    p_y: &nalgebra::Matrix2<f64>,
-) -> [f64; 6] {
-    let (e, ed, a, ad) = (out.error, out.error_dot, out.att_error, out.att_error_dot);
-    [
-        lyapunov::v_x(p_x, e[0], ed[0]),
-        lyapunov::v_x(p_y, e[1], ed[1]),
-        lyapunov::v_tanh_loop(&gains.z, e[2], ed[2]),
-        lyapunov::v_tanh_loop(&gains.theta, a[0], ad[0]),
-        lyapunov::v_tanh_loop(&heading.phi, a[1], ad[1]),
-        heading::v_psi(&heading.psi, a[2], ad[2]),
-    ]
-}
-
 /// The full-state law at one tick, at the planar state `s` and the 3-D part `l`, toward `r`, for the vehicle
 /// `p` under `settings` (tilt bound, period) with the XZ `gains` (z, theta, x) and the 3-D `heading` gains
 /// (y, phi, psi); `filters` are the pitch's and the roll's reference filters, advanced by one period.
@@ -146,7 +125,7 @@ pub fn law(
         theta_d - s[model::THETA],
         phi_d - l[model::PHI],
         // The heading error the short way round.
-        wrap_pi(r.psi - psi),
+        model::wrap_pi(r.psi - psi),
     ];
     let att_error_dot = [
         thetadot_d - s[model::THETADOT],
@@ -159,7 +138,7 @@ pub fn law(
         heading::yaw_law(r.psiddot, &gpsi, att_error[2], att_error_dot[2]), // eq. 9's form
     ];
     // Eq. 7 over both tilts: the vertical channel linearised exactly.
-    let tilt_cos = (s[model::THETA].cos() * l[model::PHI].cos()).max(TILT_COS_MIN);
+    let tilt_cos = (s[model::THETA].cos() * l[model::PHI].cos()).max(tilt_cos_min());
     let (u_n, thrust_bounded) = laws::thrust(p.mass_kg, grav, eta[2], tilt_cos, p.u_max_n());
     FullStateOutput {
         eta,
@@ -182,88 +161,107 @@ pub fn law(
     }
 }
 
-/// The full-state law on its own (the flights fly it inside [`super::Controller`], `[control] law =
-/// "full-state"`): its gains, the vehicle's, the attitude references' filters and the P of the x and y loops.
-#[derive(Debug, Clone)]
-pub struct FullStateController {
-    params: PhysicalParams,
-    settings: ControlSettings,
-    gains: Gains,
-    heading: HeadingGains,
-    pitch_filter: PitchReferenceFilter,
-    roll_filter: PitchReferenceFilter,
-    p_x: nalgebra::Matrix2<f64>,
-    p_y: nalgebra::Matrix2<f64>,
-}
-
-/// The smallest `cos(theta) cos(phi)` the thrust divides by (80 degrees of tilt), as the planar law's.
-const TILT_COS_MIN: f64 = 0.173_648_177_666_930_4;
-
-impl FullStateController {
-    /// A controller for the vehicle `params` with the XZ `gains`, the 3-D `heading` gains (their `y` for the
-    /// y axis, `phi` for roll, `psi` for yaw) and the control `settings` (tilt bound, period, filters).
-    pub fn new(
-        params: PhysicalParams,
-        gains: Gains,
-        heading: HeadingGains,
-        settings: ControlSettings,
-    ) -> Self {
-        Self {
-            params,
-            settings,
-            gains,
-            heading,
-            pitch_filter: PitchReferenceFilter::new(&settings),
-            roll_filter: PitchReferenceFilter::new(&settings),
-            p_x: p_of(&gains.x),
-            p_y: p_of(&heading.y),
-        }
-    }
-
-    /// Control period, s.
-    pub fn period_s(&self) -> f64 {
-        self.settings.control_period_ns() as f64 * 1e-9
-    }
-
-    /// One tick at the planar state `s` and the 3-D part `l`, toward `r`: the law's output and each
-    /// channel's Lyapunov function ([`channel_v`]).
-    pub fn update(
-        &mut self,
-        s: &State,
-        l: &Lateral,
-        r: &FullStateReference,
-    ) -> (FullStateOutput, [f64; 6]) {
-        let out = law(
-            &self.params,
-            &self.settings,
-            &self.gains,
-            &self.heading,
-            (&mut self.pitch_filter, &mut self.roll_filter),
-            s,
-            l,
-            r,
-        );
-        let v = channel_v(&out, &self.gains, &self.heading, &self.p_x, &self.p_y);
-        (out, v)
-    }
-}
-
-/// P of `A^T P + P A = -I` for an eq.-18 loop's gains (the identity where the equation is singular).
-pub fn p_of(g: &LoopGains) -> nalgebra::Matrix2<f64> {
-    lyapunov::solve_lyapunov(&lyapunov::x_error_matrix(g))
-        .unwrap_or_else(nalgebra::Matrix2::identity)
-}
-
-/// An angle in (-pi, pi].
-fn wrap_pi(a: f64) -> f64 {
-    let t = std::f64::consts::TAU;
-    let w = a.rem_euclid(t);
-    if w > std::f64::consts::PI { w - t } else { w }
+/// The smallest `cos(theta) cos(phi)` the thrust divides by (80 degrees of tilt), as the switch's.
+fn tilt_cos_min() -> f64 {
+    80f64.to_radians().cos()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::gains::LoopGains;
+    use crate::control::lyapunov;
+
+    /// The Lyapunov function of each channel at the tick `out`: x and y as section 3.3's `X^T P X` of eq. 18's
+    /// form (`p_x`, `p_y` solve `A^T P + P A = -I` for the x and y gains), z, theta, phi and psi as eq. 5's
+    /// `K4 ln cosh(K3/K4 e) + edot^2 / 2`.
+    fn channel_v(
+        out: &FullStateOutput,
+        gains: &Gains,
+        heading: &HeadingGains,
+        p_x: &nalgebra::Matrix2<f64>,
+        p_y: &nalgebra::Matrix2<f64>,
+    ) -> [f64; 6] {
+        let (e, ed, a, ad) = (out.error, out.error_dot, out.att_error, out.att_error_dot);
+        [
+            lyapunov::v_x(p_x, e[0], ed[0]),
+            lyapunov::v_x(p_y, e[1], ed[1]),
+            lyapunov::v_tanh_loop(&gains.z, e[2], ed[2]),
+            lyapunov::v_tanh_loop(&gains.theta, a[0], ad[0]),
+            lyapunov::v_tanh_loop(&heading.phi, a[1], ad[1]),
+            heading::v_psi(&heading.psi, a[2], ad[2]),
+        ]
+    }
+
+    /// The law on its own, as the tests fly it (the flights fly it inside [`super::super::Controller`]): its gains,
+    /// the vehicle's, the attitude references' filters and the P of the x and y loops.
+    #[derive(Debug, Clone)]
+    struct FullStateController {
+        params: PhysicalParams,
+        settings: ControlSettings,
+        gains: Gains,
+        heading: HeadingGains,
+        pitch_filter: PitchReferenceFilter,
+        roll_filter: PitchReferenceFilter,
+        p_x: nalgebra::Matrix2<f64>,
+        p_y: nalgebra::Matrix2<f64>,
+    }
+
+    impl FullStateController {
+        /// A controller for the vehicle `params` with the XZ `gains`, the 3-D `heading` gains (their `y` for the
+        /// y axis, `phi` for roll, `psi` for yaw) and the control `settings` (tilt bound, period, filters).
+        fn new(
+            params: PhysicalParams,
+            gains: Gains,
+            heading: HeadingGains,
+            settings: ControlSettings,
+        ) -> Self {
+            Self {
+                params,
+                settings,
+                gains,
+                heading,
+                pitch_filter: PitchReferenceFilter::new(&settings),
+                roll_filter: PitchReferenceFilter::new(&settings),
+                p_x: p_of(&gains.x),
+                p_y: p_of(&heading.y),
+            }
+        }
+
+        /// Control period, s.
+        fn period_s(&self) -> f64 {
+            self.settings.control_period_ns() as f64 * 1e-9
+        }
+
+        /// One tick at the planar state `s` and the 3-D part `l`, toward `r`: the law's output and each
+        /// channel's Lyapunov function ([`channel_v`]).
+        fn update(
+            &mut self,
+            s: &State,
+            l: &Lateral,
+            r: &FullStateReference,
+        ) -> (FullStateOutput, [f64; 6]) {
+            let out = law(
+                &self.params,
+                &self.settings,
+                &self.gains,
+                &self.heading,
+                (&mut self.pitch_filter, &mut self.roll_filter),
+                s,
+                l,
+                r,
+            );
+            let v = channel_v(&out, &self.gains, &self.heading, &self.p_x, &self.p_y);
+            (out, v)
+        }
+    }
+
+    /// P of `A^T P + P A = -I` for an eq.-18 loop's gains (the identity where the equation is singular).
+    fn p_of(g: &LoopGains) -> nalgebra::Matrix2<f64> {
+        lyapunov::solve_lyapunov(&lyapunov::x_error_matrix(g))
+            .unwrap_or_else(nalgebra::Matrix2::identity)
+    }
+
     use crate::model::{LateralTorques, derivative_3d};
 
     /// Flies the ideal 3-D body from `s0` toward the fixed `r` for `t_s` seconds at the control rate (the
@@ -370,11 +368,5 @@ mod tests {
                 assert!((a - e).abs() < 1e-9, "psi {psi}: axis {i}: {a} vs {e}");
             }
         }
-    }
-
-    #[test]
-    fn headings_wrap_the_short_way_round() {
-        assert!((wrap_pi(3.5 * std::f64::consts::PI) + 0.5 * std::f64::consts::PI).abs() < 1e-12);
-        assert!((wrap_pi(-0.1) + 0.1).abs() < 1e-15);
     }
 }
