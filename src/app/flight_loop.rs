@@ -21,13 +21,15 @@ use crate::record::Level;
 use crate::sim::ardrone::EmulatorConfig;
 use crate::sim::inproc::InProcess;
 use crate::sim::network::Faults;
+use crate::telemetry::Telemetry;
 use crate::telemetry::info::{FlightInfo, ModelInfo};
-use crate::telemetry::{self, Targets, Telemetry};
 
 pub use super::fault_knobs::FaultKnobs;
 
 mod camera;
+mod law;
 mod observer;
+mod recording;
 mod snapshot;
 pub use camera::CameraOptions;
 use observer::{Observer, SessionClock};
@@ -494,26 +496,6 @@ impl Loop {
             .note(Duration::ZERO, Level::Info, format!("connected to {to}"));
     }
 
-    /// The 3-D control law from now on, for the mission flown and every one after it; refused in the air
-    /// (the controller is made again for it).
-    fn set_law(&mut self, law: crate::params::ControlLaw) {
-        if let Some(d) = &mut self.drone {
-            if !d.flight().on_ground() {
-                self.error = Some(format!("the {} law: {AIRBORNE}", law.name()));
-                return;
-            }
-            let mut m = d.flight().mission().clone();
-            m.control.law = law;
-            if let Err(why) = d.flight_mut().set_mission(&m) {
-                self.error = Some(format!("the {} law: {why}", law.name()));
-                return;
-            }
-        }
-        self.law = Some(law);
-        self.mission.control.law = law;
-        self.note_now(Level::Info, format!("control law: {}", law.name()));
-    }
-
     fn disconnect(&mut self) {
         let Some(d) = &self.drone else {
             self.error = Some("disconnect: not connected".into());
@@ -570,15 +552,6 @@ impl Loop {
         }
     }
 
-    fn finish_recordings(&mut self) {
-        for t in [&mut self.obs.telemetry, &mut self.obs.live]
-            .into_iter()
-            .flatten()
-        {
-            crate::record::FlightObserver::finish(t);
-        }
-    }
-
     /// The link's time of the connection, or where the session clock stands while disconnected.
     fn link_now(&self) -> Duration {
         self.drone.as_ref().map_or_else(
@@ -591,63 +564,6 @@ impl Loop {
     fn note_now(&mut self, level: Level, text: String) {
         let now = self.link_now();
         self.obs.note(now, level, text);
-    }
-
-    fn record(&mut self, path: Option<std::path::PathBuf>) {
-        let now = self.link_now();
-        if let Some(old) = self.recording.take() {
-            self.obs.note(
-                now,
-                Level::Info,
-                format!("recording stopped: {}", old.display()),
-            );
-        }
-        if let Some(t) = &mut self.obs.telemetry {
-            crate::record::FlightObserver::finish(t);
-        }
-        self.obs.telemetry = None;
-        let Some(p) = path else { return };
-        match telemetry::open_stream(
-            &Targets {
-                save: Some(p.clone()),
-                connect: None,
-            },
-            &self.mission().name,
-        )
-        .and_then(|rec| {
-            let vehicle = match self.drone.as_ref().map(Drone::connection) {
-                Some(Connection::Drone(a)) => format!("a drone over UDP at {}", a.at()),
-                Some(_) => "the emulated AR.Drone in real time".into(),
-                None => "not connected".into(),
-            };
-            let info = FlightInfo::new(
-                self.mission(),
-                &self.gains,
-                "the window",
-                ModelInfo::Window {
-                    vehicle,
-                    video: self.cfg.camera.is_some(),
-                },
-            );
-            // Ticks in chunks of 10 s of flight, as `fly --save` writes them; events at once (real time).
-            Telemetry::new(rec, self.mission(), &info).map(Telemetry::flushing_each_event)
-        }) {
-            Ok(mut t) => {
-                crate::record::FlightObserver::gains_changed(
-                    &mut t,
-                    self.obs.clock.now_ns(),
-                    &self.gains,
-                    "gains at the start of the recording",
-                    crate::record::Level::Info,
-                );
-                // A file is written in large chunks, as `fly --save` writes it (the live stream flushes often).
-                self.obs.telemetry = Some(t);
-                self.obs
-                    .note(now, Level::Info, format!("recording to {}", p.display()));
-                self.recording = Some(p);
-            }
-            Err(e) => self.error = Some(e.to_string()),
-        }
     }
 
     /// Serves one command; false when the loop must end.
@@ -715,8 +631,7 @@ impl Loop {
             }
             Command::SetLaw(law) => self.set_law(law),
             Command::SetMission(mut m) => {
-                // The operator's law, over the file's.
-                m.control.law = self.law.unwrap_or(m.control.law);
+                self.operators_law(&mut m);
                 match &mut self.drone {
                     Some(d) => {
                         if let Err(why) = d.flight_mut().set_mission(&m) {
@@ -727,7 +642,7 @@ impl Loop {
                 }
             }
             Command::QueueMission(mut m) => {
-                m.control.law = self.law.unwrap_or(m.control.law);
+                self.operators_law(&mut m);
                 match &mut self.drone {
                     Some(d) => {
                         let now = d.now();
