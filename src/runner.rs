@@ -23,11 +23,23 @@ use crate::sim::network::Faults;
 use crate::telemetry::info::{FlightInfo, ModelInfo};
 use crate::telemetry::{self, DroneRecorder, Targets, Telemetry, TelemetryError};
 
-/// Loads the gains for a mission: `gains` (a file), else the one the mission names, else the default set.
+/// Loads the gains for a mission: `gains` (a file), else the one the mission names, else its law's default
+/// set (the shipped gains for the switch, the full-state design for the mission's vehicle and drone for the
+/// full-state law). A file whose `law` is not the mission's is refused at that line.
 pub fn resolve_gains(m: &Mission, gains: Option<&Path>) -> Result<Gains, FileError> {
     match gains.or(m.gains_path.as_deref()) {
-        Some(p) => Gains::load(p),
-        None => Ok(default_gains()),
+        Some(p) => Gains::load_for(p, m.control.law),
+        None => Ok(default_gains_for_law(m)),
+    }
+}
+
+/// The gains a flight of mission `m` flies without a gains file: its law's default set.
+pub fn default_gains_for_law(m: &Mission) -> Gains {
+    match m.control.law {
+        crate::params::ControlLaw::Switching => default_gains(),
+        crate::params::ControlLaw::FullState => {
+            crate::control::full_state::design::default_gains_for(m)
+        }
     }
 }
 
@@ -315,7 +327,7 @@ pub fn load_profiles(m: &Mission) -> Result<Vec<Gains>, FileError> {
     m.profiles
         .iter()
         .map(|(name, p)| {
-            let g = Gains::load(p)?;
+            let g = Gains::load_for(p, m.control.law)?;
             certify_profile(m, name, &g).map_err(|why| FileError::whole(p, why))?;
             Ok(g)
         })

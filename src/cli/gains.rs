@@ -9,7 +9,7 @@ use super::{ExitCode, Failure, bad_input, write_new};
 use crate::control::Gains;
 use crate::control::design::{self, DesignInputs};
 use crate::mission::Mission;
-use crate::params::PhysicalParams;
+use crate::params::{ControlLaw, PhysicalParams};
 
 /// `gains` subcommands.
 #[derive(Debug, Subcommand)]
@@ -108,15 +108,17 @@ pub struct DesignArgs {
     /// Largest |thetaddot_d|, rad/s^2.
     #[arg(long, default_value_t = DesignInputs::default().thetaddot_d_max)]
     pub thetaddot_max: f64,
-    /// Free gain Kz2 (altitude linear zone).
-    #[arg(long, default_value_t = DesignInputs::default().kz2)]
-    pub kz2: f64,
+    /// Free gain Kz2 (altitude linear zone; default 8, or under `--law full-state` the one that puts the
+    /// linear zone at 2 rad/s).
+    #[arg(long)]
+    pub kz2: Option<f64>,
     /// Free gain Kt2 (pitch linear zone).
     #[arg(long, default_value_t = DesignInputs::default().kt2)]
     pub kt2: f64,
-    /// Free gain Kx2 (horizontal linear zone).
-    #[arg(long, default_value_t = DesignInputs::default().kx2)]
-    pub kx2: f64,
+    /// Free gain Kx2 (horizontal linear zone; default 1, or under `--law full-state` the one that puts the
+    /// linear zone at 2 rad/s).
+    #[arg(long)]
+    pub kx2: Option<f64>,
     /// Design for (or check against) the vehicle of this mission's `[params]` instead of Table 1's (and, for
     /// the 3-D loops, its `[drone]`'s `control_yaw`).
     #[arg(long)]
@@ -134,6 +136,10 @@ pub struct DesignArgs {
     /// Free gain Kf2 of the roll loop (with `--with-3d`; default 6).
     #[arg(long)]
     pub kf2: Option<f64>,
+    /// The control law to design for or check against: `switching` (section 3.4, the default) or
+    /// `full-state` (its own bounds, all six loops; `gains check` takes the file's `law` otherwise).
+    #[arg(long, value_enum)]
+    pub law: Option<crate::params::ControlLaw>,
 }
 
 impl DesignArgs {
@@ -159,9 +165,9 @@ impl DesignArgs {
             zddot_d_max: self.zddot_max,
             xddot_d_max: self.xddot_max,
             thetaddot_d_max: self.thetaddot_max,
-            kz2: self.kz2,
+            kz2: self.kz2.unwrap_or(DesignInputs::default().kz2),
             kt2: self.kt2,
-            kx2: self.kx2,
+            kx2: self.kx2.unwrap_or(DesignInputs::default().kx2),
         }
     }
 }
@@ -443,13 +449,17 @@ fn design_gains(args: &DesignArgs, out: Option<&Path>) -> Result<(), Failure> {
     ];
     if let Some((flag, _)) = free_3d.iter().find(|(_, v)| v.is_some())
         && !args.with_3d
+        && args.law != Some(ControlLaw::FullState)
     {
         return Err(bad_input(format!(
-            "{flag} is a free gain of the 3-D loops: it applies with --with-3d; nothing written"
+            "{flag} is a free gain of the 3-D loops: it applies with --with-3d (or --law full-state); nothing written"
         )));
     }
     let (p, vehicle) = args.vehicle()?;
     let d = args.inputs(&p);
+    if args.law == Some(ControlLaw::FullState) {
+        return design_full_state(args, &p, &vehicle, &d, out);
+    }
     let mut g = design::design(&p, &d).map_err(bad_input)?;
     let b = design::bounds(&p, &d);
     let mut three_d = String::new();
@@ -507,11 +517,149 @@ fn design_gains(args: &DesignArgs, out: Option<&Path>) -> Result<(), Failure> {
     Ok(())
 }
 
+/// `gains design --law full-state`: every loop on its full-state bound (`control::full_state::design`).
+fn design_full_state(
+    args: &DesignArgs,
+    p: &PhysicalParams,
+    vehicle: &str,
+    d: &DesignInputs,
+    out: Option<&Path>,
+) -> Result<(), Failure> {
+    use crate::control::full_state::design as fs;
+    let mission = args.mission.as_deref().map(Mission::load).transpose()?;
+    // The law's own free gains where none is given: the translation's linear zones at 2 rad/s.
+    let (mut d, mut hd) = fs::default_inputs(p, d, &args.heading_inputs(mission.as_ref()));
+    d.kz2 = args.kz2.unwrap_or(d.kz2);
+    d.kx2 = args.kx2.unwrap_or(d.kx2);
+    hd.ky2 = args.ky2.unwrap_or(hd.ky2);
+    let (d, hd) = (&d, hd);
+    let g = fs::design(p, d, &hd).map_err(bad_input)?;
+    let b = fs::bounds(p, d, &hd);
+    let text = format!(
+        "# Gains of the full-state law's design (pvtol-station gains design --law full-state), for {vehicle}.\n\
+         # Inputs: a = {}, theta_max = {} deg, |zddot_d|max = {} m/s^2, |xddot_d|max = {} m/s^2,\n\
+         # |yddot_d|max = {} m/s^2, |thetaddot_d|max = {} rad/s^2, Kz2 = {:.4}, Kt2 = {:.4}, Kx2 = {:.4},\n\
+         # Ky2 = {:.4}, Kf2 = {:.4}, Kp2 = {:.4}; yaw model psidd = {} ({} u - psid), |psid|max = {} rad/s.\n\
+         # Bounds: B_zu = {:.4}, B_zl = {:.4} (z takes the smaller), B_t = {:.4}, B_h = {:.4} (x and y each\n\
+         # B_h / sqrt(2) less their reference acceleration), B_phi = {:.4}, B_psi = {:.4}.\n{}",
+        d.a,
+        args.theta_max_deg,
+        d.zddot_d_max,
+        d.xddot_d_max,
+        hd.yddot_d_max,
+        d.thetaddot_d_max,
+        d.kz2,
+        d.kt2,
+        d.kx2,
+        hd.ky2,
+        hd.kf2,
+        hd.kp2,
+        hd.yaw.a_per_s,
+        hd.yaw.b_rad_s,
+        hd.psid_max_rad_s,
+        b.b_z_thrust,
+        b.b_z_lift,
+        b.b_t,
+        b.b_h,
+        b.b_phi,
+        b.b_psi,
+        g.to_toml()
+    );
+    crate::outln!("{}", text.trim_end_matches('\n'));
+    if let Some(path) = out {
+        write_new(path, &text)?;
+    }
+    Ok(())
+}
+
+/// `gains check --law full-state` (or a file that says `law = "full-state"`): the full-state conditions on
+/// the file's six loops (its 3-D loops, else the full-state design's for the vehicle and drone).
+fn check_full_state(
+    file: &Path,
+    g: &Gains,
+    args: &DesignArgs,
+    p: &PhysicalParams,
+    vehicle: &str,
+    d: &DesignInputs,
+) -> Result<(), Failure> {
+    use crate::control::full_state::design as fs;
+    let mission = args.mission.as_deref().map(Mission::load).transpose()?;
+    let hd = args.heading_inputs(mission.as_ref());
+    let (h, from) = match g.heading() {
+        Some(h) => (h, "the file's [y], [phi], [psi]"),
+        None => {
+            let designed = fs::design(p, d, &hd).map_err(|why| {
+                bad_input(format!(
+                    "{}: no [y], [phi], [psi] in the file, and the full-state design cannot give them: {why}",
+                    file.display()
+                ))
+            })?;
+            (
+                // The design always carries the 3-D loops.
+                designed
+                    .heading()
+                    .unwrap_or_else(crate::control::heading::default_heading_gains),
+                "not in the file: the full-state design's",
+            )
+        }
+    };
+    let b = fs::bounds(p, d, &hd);
+    crate::outln!(
+        "full-state conditions for {}, {vehicle} (3-D loops: {from}; B_zu = {:.4}, B_zl = {:.4}, B_t = {:.4}, \
+         B_h = {:.4}, B_phi = {:.4}, B_psi = {:.4}):",
+        file.display(),
+        b.b_z_thrust,
+        b.b_z_lift,
+        b.b_t,
+        b.b_h,
+        b.b_phi,
+        b.b_psi
+    );
+    let conditions = fs::check(g, &h, p, d, &hd);
+    for c in &conditions {
+        crate::outln!("  {}", c.describe());
+    }
+    crate::outln!(
+        "no supervisor, no switching: no dwell-time certificate to hold (the LaSalle argument, docs/controller.md)"
+    );
+    verdict(file, &conditions)
+}
+
+/// `all bounds hold`, or exit 1 naming each bound broken.
+fn verdict(file: &Path, conditions: &[design::Condition]) -> Result<(), Failure> {
+    let violated: Vec<_> = conditions
+        .iter()
+        .filter(|c| c.is_bound() && !c.holds())
+        .map(|c| c.text)
+        .collect();
+    if violated.is_empty() {
+        crate::outln!("all bounds hold");
+        Ok(())
+    } else {
+        Err(Failure::new(
+            ExitCode::Failed,
+            format!(
+                "{}: bound violated: {}",
+                file.display(),
+                violated.join(", ")
+            ),
+        ))
+    }
+}
+
 fn check_gains(file: &Path, args: &DesignArgs) -> Result<(), Failure> {
-    let g = Gains::load(file)?;
+    // The law asked for, else the file's own, else the switch; a file of the other law is refused at its line.
+    let g = match args.law {
+        Some(law) => Gains::load_for(file, law)?,
+        None => Gains::load(file)?,
+    };
+    let law = args.law.or(g.law).unwrap_or_default();
     let (p, vehicle) = args.vehicle()?;
     let d = args.inputs(&p);
     d.validate().map_err(bad_input)?;
+    if law == ControlLaw::FullState {
+        return check_full_state(file, &g, args, &p, &vehicle, &d);
+    }
     let conditions = design::check(&g, &p, &d);
     crate::outln!("section-3.4 conditions for {}, {vehicle}:", file.display());
     for c in &conditions {
@@ -536,24 +684,7 @@ fn check_gains(file: &Path, args: &DesignArgs) -> Result<(), Failure> {
         ))
         .collect();
     print_certificate(&g, &h, mission.as_ref())?;
-    let violated: Vec<_> = conditions
-        .iter()
-        .filter(|c| c.is_bound() && !c.holds())
-        .map(|c| c.text)
-        .collect();
-    if violated.is_empty() {
-        crate::outln!("all bounds hold");
-        Ok(())
-    } else {
-        Err(Failure::new(
-            ExitCode::Failed,
-            format!(
-                "{}: bound violated: {}",
-                file.display(),
-                violated.join(", ")
-            ),
-        ))
-    }
+    verdict(file, &conditions)
 }
 
 /// The 3-D loops' section-3.4 conditions (yaw, cross-track, roll) for the drone's `control_yaw` (the

@@ -213,7 +213,7 @@ pub enum Relation {
 /// One section-3.4 condition evaluated on a gain set.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Condition {
-    /// Loop: `z`, `theta` or `x`.
+    /// Loop: `z`, `theta`, `x`, the 3-D loops `y`, `phi`, `psi`, or `xy` (the full-state law's x and y together).
     pub loop_name: &'static str,
     /// The condition as written, e.g. `Kz3 = Kz1^2 / 4`.
     pub text: &'static str,

@@ -11,6 +11,8 @@
 //! `theta_d = atan2(a_long_d, eta_z + g)`, `phi_d = atan2(a_lat_d cos(theta_d), eta_z + g)` and `u = m (eta_z
 //! + g) / (cos(theta) cos(phi))` give exactly `eta` once the attitude has converged (docs/controller.md).
 
+pub mod design;
+
 use super::gains::Gains;
 use super::heading::{self, HeadingGains};
 use super::{PitchReferenceFilter, laws};
@@ -108,7 +110,7 @@ pub fn law(
     let (sn, c) = psi.sin_cos();
     let a_long = eta[0] * c + eta[1] * sn;
     let a_lat = -eta[0] * sn + eta[1] * c;
-    let lift = (eta[2] + grav).max(0.1 * grav);
+    let lift = (eta[2] + grav).max(design::LIFT_FLOOR * grav);
     let theta_d_raw = a_long.atan2(lift);
     let phi_d_raw = (a_lat * theta_d_raw.cos()).atan2(lift);
     let (theta_b, phi_b) = (

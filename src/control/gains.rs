@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::heading::HeadingGains;
 use crate::files::{FileError, Source};
+use crate::params::ControlLaw;
 
 /// The default gain set: the output of `gains design` with its defaults (the suite checks that it still is).
 pub const DEFAULT_GAINS_TOML: &str = include_str!("../../assets/gains.toml");
@@ -59,6 +60,11 @@ impl LoopGains {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Gains {
+    /// The control law the table is for, if it says (`law = "full-state"`, as `gains design --law` and `gains
+    /// tune` write it): a flight under the other law refuses it. A table without one flies either law,
+    /// certified against the law it flies.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub law: Option<ControlLaw>,
     /// Altitude loop, eqs. 7-8.
     pub z: LoopGains,
     /// Pitch loop, eqs. 12-13.
@@ -86,6 +92,7 @@ impl Gains {
     /// The XZ gains `z`, `theta`, `x`, without 3-D loops.
     pub fn planar(z: LoopGains, theta: LoopGains, x: LoopGains) -> Self {
         Self {
+            law: None,
             z,
             theta,
             x,
@@ -181,6 +188,28 @@ impl Gains {
     /// Loads and validates a gains file (`[z]`, `[theta]`, `[x]`, each with `k1` .. `k4`).
     pub fn load(path: &Path) -> Result<Self, FileError> {
         Self::from_source(&Source::read(path)?)
+    }
+
+    /// Loads a gains file for a flight under `law`: [`Self::load`], and a table that names another law is
+    /// refused at its `law` line.
+    pub fn load_for(path: &Path, law: ControlLaw) -> Result<Self, FileError> {
+        let src = Source::read(path)?;
+        let g = Self::from_source(&src)?;
+        match g.law {
+            Some(own) if own != law => Err(src.error(
+                src.locate_key(None, "law"),
+                format!(
+                    "law = \"{}\": a gains table of the {} law, given to a flight under the {} law: expected \
+                     law = \"{}\" or no law key (design one with `gains design --law {}`)",
+                    own.name(),
+                    own.name(),
+                    law.name(),
+                    law.name(),
+                    law.name()
+                ),
+            )),
+            _ => Ok(g),
+        }
     }
 
     /// Parses and validates gains from TOML text; a gain that is not finite and positive is an error at its

@@ -257,7 +257,15 @@ pub fn gains_for_mission(m: &crate::mission::Mission, gains: &Gains) -> HeadingG
 /// carries its own 3-D loops, those too, for the mission's vehicle, its drone's `control_yaw` and its tilt
 /// bound (loops it does not carry are designed for the drone, certified by construction). The error names
 /// the first condition that fails, with both sides.
+///
+/// Under the full-state law, its own conditions ([`super::full_state::design::certify`]) on the set with the
+/// 3-D loops the flight flies.
 pub fn certify_for_mission(g: &Gains, m: &crate::mission::Mission) -> Result<(), String> {
+    if m.control.law == crate::params::ControlLaw::FullState {
+        use super::full_state::design as fs;
+        let (d, hd) = fs::inputs_for(m);
+        return fs::certify(g, &gains_for_mission(m, g), &m.params, &d, &hd);
+    }
     super::design::certify(g, &m.params, &super::design::inputs_for(m))?;
     let Some(h) = g.heading() else {
         return Ok(());

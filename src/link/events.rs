@@ -118,7 +118,7 @@ pub enum FlightEvent {
         /// The segment (from 1).
         segment: usize,
         /// The gains now in force.
-        gains: crate::control::Gains,
+        gains: Box<crate::control::Gains>,
         /// V1, V3 and X^T P X of the new gain set at the switch.
         v: [f64; 3],
     },

@@ -23,8 +23,7 @@ use std::collections::BTreeMap;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use crate::control::design::{self, DesignInputs};
-use crate::control::{Gains, default_gains};
+use crate::control::Gains;
 use crate::metrics::Summary;
 use crate::mission::Mission;
 use crate::runner::{self, IdealOptions, LinkOptions};
@@ -32,8 +31,11 @@ use crate::runner::{self, IdealOptions, LinkOptions};
 pub mod front;
 mod objectives;
 mod output;
+mod space;
+
 pub use objectives::{MAX_OBJECTIVES, Objective, Objectives, Scores};
 pub use output::{front_csv, profile_toml, record};
+pub use space::{RANGES, RANGES_3D, candidate_gains, ranges, searches_3d, shipped_gains};
 
 /// Where candidates fly.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -95,50 +97,6 @@ pub const HELDOUT_SEED_OFFSET: u64 = 1000;
 
 /// The held-out flights' gust, as a multiple of the training gust.
 pub const HELDOUT_GUST_FACTOR: f64 = 2.0;
-
-/// The ranges searched: Kz2, Kt2, Kx2 (log scale), then the three bound fractions.
-pub const RANGES: [(&str, f64, f64); 6] = [
-    ("kz2", 1.0, 24.0),
-    ("kt2", 1.0, 24.0),
-    ("kx2", 0.2, 4.0),
-    ("fraction_z", 0.2, 1.0),
-    ("fraction_theta", 0.2, 1.0),
-    ("fraction_x", 0.2, 1.0),
-];
-
-/// The 3-D loops' ranges searched on a 3-D mission, after [`RANGES`]: Ky2, Kp2 (log scale), then the
-/// cross-track and yaw loops' bound fractions.
-pub const RANGES_3D: [(&str, f64, f64); 4] = [
-    ("ky2", 0.2, 4.0),
-    ("kp2", 0.5, 16.0),
-    ("fraction_y", 0.2, 1.0),
-    ("fraction_psi", 0.2, 1.0),
-];
-
-/// Whether a tune of mission `m` searches the 3-D loops too (a mission with `[switching]`).
-pub fn searches_3d(m: &Mission) -> bool {
-    m.switching.is_some()
-}
-
-/// The ranges searched for mission `m`: [`RANGES`], and [`RANGES_3D`] on a 3-D mission.
-pub fn ranges(m: &Mission) -> Vec<(&'static str, f64, f64)> {
-    let mut r = RANGES.to_vec();
-    if searches_3d(m) {
-        r.extend(RANGES_3D);
-    }
-    r
-}
-
-/// The gains a tune of mission `m` measures the candidates against: the shipped gains, with the 3-D loops a
-/// flight of `m` designs for itself written out on a 3-D mission (so that every row carries the same gains).
-pub fn shipped_gains(m: &Mission) -> Gains {
-    let g = default_gains();
-    if searches_3d(m) {
-        g.with_heading(Some(crate::control::heading::gains_for_mission(m, &g)))
-    } else {
-        g
-    }
-}
 
 /// One candidate gain set and how it flew.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -209,61 +167,6 @@ impl TuneResult {
     pub fn profile(&self, name: &str) -> Option<&Profile> {
         self.profiles.iter().find(|p| p.name == name)
     }
-}
-
-/// The design inputs and gains of a point of the unit cube (of [`ranges`]'s dimension for `m`).
-pub fn candidate_gains(m: &Mission, x: &[f64]) -> Result<(DesignInputs, Vec<f64>, Gains), String> {
-    let v: Vec<f64> = ranges(m)
-        .iter()
-        .enumerate()
-        .map(|(k, (name, lo, hi))| {
-            let u = x.get(k).copied().unwrap_or(0.5).clamp(0.0, 1.0);
-            // The free gains on a log scale, the fractions linear.
-            if name.starts_with('k') {
-                (lo.ln() + u * (hi.ln() - lo.ln())).exp()
-            } else {
-                lo + u * (hi - lo)
-            }
-        })
-        .collect();
-    let d = DesignInputs {
-        a: m.params.thrust_to_weight,
-        theta_max_rad: m.control.theta_max_rad(),
-        kz2: v[0],
-        kt2: v[1],
-        kx2: v[2],
-        ..DesignInputs::default()
-    };
-    let mut g = design::design_within(&m.params, &d, [v[3], v[4], v[5]])?;
-    // Certified by construction; checked all the same.
-    if let Some(c) = design::check(&g, &m.params, &d)
-        .into_iter()
-        .find(|c| !c.holds())
-    {
-        return Err(format!("candidate fails section 3.4: {}", c.describe()));
-    }
-    if searches_3d(m) {
-        use crate::control::heading;
-        let hd = heading::HeadingDesignInputs {
-            ky2: v[6],
-            kp2: v[7],
-            kf2: d.kt2,
-            ..heading::HeadingDesignInputs::for_control_yaw(m.drone.control_yaw)
-        };
-        let tilt = m.control.theta_max_rad();
-        let h = heading::design_heading_within(&m.params, &hd, tilt, [v[8], v[4], v[9]])?;
-        if let Some(c) = heading::check_heading(&h, &m.params, &hd, tilt)
-            .into_iter()
-            .find(|c| !c.holds())
-        {
-            return Err(format!(
-                "candidate fails section 3.4 (3-D loops): {}",
-                c.describe()
-            ));
-        }
-        g = g.with_heading(Some(h));
-    }
-    Ok((d, v, g))
 }
 
 /// Flies `gains` on the settings' model; the mean and worst scores, or why it failed.

@@ -65,10 +65,44 @@ pub fn config(path: &Path, speed: f64, emulator: EmulatorConfig) -> AppConfig {
     }
 }
 
-pub fn harness(app: App) -> Harness<'static, App> {
-    Harness::builder()
-        .with_size(egui::Vec2::new(1600.0, 1000.0))
-        .build_ui_state(|ui, app: &mut App| app.show(ui), app)
+/// Shared by every window under test, taken alone by the stock viewer's test (`viewer.rs`), whose screenshot
+/// must not race a window drawing on the other core.
+pub static MACHINE: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
+/// A window under test: the harness, and its share of [`MACHINE`] for as long as it lives.
+pub struct Ui {
+    h: Harness<'static, App>,
+    _shared: std::sync::RwLockReadGuard<'static, ()>,
+}
+
+impl std::ops::Deref for Ui {
+    type Target = Harness<'static, App>;
+    fn deref(&self) -> &Self::Target {
+        &self.h
+    }
+}
+
+impl std::ops::DerefMut for Ui {
+    fn deref_mut(&mut self) -> &mut Self::Target {
+        &mut self.h
+    }
+}
+
+pub fn harness(app: App) -> Ui {
+    harness_sized(app, egui::Vec2::new(1600.0, 1000.0))
+}
+
+/// [`harness`] in a window of `size` points.
+pub fn harness_sized(app: App, size: egui::Vec2) -> Ui {
+    let shared = MACHINE
+        .read()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    Ui {
+        h: Harness::builder()
+            .with_size(size)
+            .build_ui_state(|ui, app: &mut App| app.show(ui), app),
+        _shared: shared,
+    }
 }
 
 /// Scrolls the widget labelled `label` into view and clicks it (a widget scrolled out of a panel takes no

@@ -35,8 +35,13 @@ fn the_stock_viewer_decodes_and_shows_a_recorded_camera_frame() {
         .arg(&rrd)
         .run_ok();
     drop(sim);
-    // The viewer decodes the video through ffmpeg in the background: on a loaded machine its screenshot can
-    // come before the first frame is shown. Three attempts, each said.
+    // The viewer shoots its screenshot ten frames after it starts, while it decodes the video through ffmpeg
+    // in the background: with a window test drawing on the other core, the shot came before the first frame
+    // three times out of three. The windows under test wait while the viewer has the machine to itself (the
+    // lock of `ui::harness`); three attempts all the same, each said.
+    let _alone = crate::ui::MACHINE
+        .write()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let mut counts = Vec::new();
     for attempt in 1..=3 {
         let shot = dir.path().join(format!("shot-{attempt}.png"));

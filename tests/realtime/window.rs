@@ -3,7 +3,9 @@
 
 use crate::common;
 use crate::sim_drone::SimDrone;
-use crate::ui::{app_with, harness, phase, take_off, take_off_and_start, type_into, wait_for};
+use crate::ui::{
+    app_with, harness, harness_sized, phase, take_off, take_off_and_start, type_into, wait_for,
+};
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -1338,9 +1340,7 @@ fn the_close_prompt_follows_the_drone_down() {
 #[test]
 fn nothing_overlaps_at_1400x900_or_1280x800() {
     for (w, hgt) in [(1400.0, 900.0), (1280.0, 800.0)] {
-        let mut h = Harness::builder()
-            .with_size(egui::Vec2::new(w, hgt))
-            .build_ui_state(|ui, app: &mut App| app.show(ui), app());
+        let mut h = harness_sized(app(), egui::Vec2::new(w, hgt));
         for _ in 0..5 {
             h.step();
         }
@@ -1541,9 +1541,7 @@ fn a_held_manual_key_takes_the_drone_release_hovers_resume_returns_and_emergency
 #[test]
 fn a_tune_runs_in_the_background_and_its_profile_is_applied_live() {
     // A tall window: the whole gains panel with the open Tune section and its front fits.
-    let mut h = Harness::builder()
-        .with_size(egui::Vec2::new(1600.0, 1600.0))
-        .build_ui_state(|ui, app: &mut App| app.show(ui), app());
+    let mut h = harness_sized(app(), egui::Vec2::new(1600.0, 1600.0));
     wait_for(&mut h, "the link", Duration::from_secs(10), |a| {
         phase(a) == Some(Phase::Idle)
     });

@@ -10,10 +10,16 @@ use pvtol_station::params::ControlLaw;
 use pvtol_station::record::TickRecord;
 use pvtol_station::sim::ideal::IdealFlight;
 
+/// Mission `name` flown on the ideal model under `law` with the law's own default gains.
 fn flown(name: &str, law: ControlLaw) -> Vec<TickRecord> {
     let mut m = Mission::load(std::path::Path::new(name)).unwrap();
     m.control.law = law;
-    let mut f = IdealFlight::new(&m, default_gains());
+    let g = pvtol_station::runner::default_gains_for_law(&m);
+    flown_with(&m, g)
+}
+
+fn flown_with(m: &Mission, g: pvtol_station::control::Gains) -> Vec<TickRecord> {
+    let mut f = IdealFlight::new(m, g);
     std::iter::from_fn(|| f.step()).collect()
 }
 
@@ -82,9 +88,11 @@ fn the_full_state_law_flies_square3d_without_stopping_to_turn_and_as_closely() {
 #[test]
 fn a_planar_mission_flies_the_same_under_both_laws() {
     // In the plane (no [switching]) the full-state law's y and psi are held at zero and its x, z and theta
-    // loops are the paper's: the lap's error is the switch's within a millimetre.
-    let a = flown("ellipse", ControlLaw::Switching);
-    let b = flown("ellipse", ControlLaw::FullState);
+    // loops are the paper's: with the same gains the lap's error is the switch's within a millimetre.
+    let mut m = Mission::load(std::path::Path::new("ellipse")).unwrap();
+    let a = flown_with(&m, default_gains());
+    m.control.law = ControlLaw::FullState;
+    let b = flown_with(&m, default_gains());
     assert_eq!(a.len(), b.len());
     let worst = a
         .iter()
@@ -177,8 +185,10 @@ fn compare_flies_both_laws_on_the_emulator_and_the_drag_compensation_tracks_the_
         true_rms(&v)
     };
     let (without, with) = (orbit("0"), orbit("0.58"));
-    assert!(without > 0.10, "{without} m without the compensation");
-    assert!(with < 0.05, "{with} m with it");
+    assert!(
+        with < 0.05 && with < 0.6 * without,
+        "{with} m with it, {without} m without"
+    );
     // The table as the terminal shows it.
     let o = common::bin().args(["compare", "square3d"]).run_ok();
     let text = String::from_utf8_lossy(&o.stdout);
@@ -220,5 +230,83 @@ fn gains_tune_flies_its_candidates_under_the_law_asked_for() {
             );
         }
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_full_state_law_has_its_own_design_check_and_defaults_and_a_table_of_one_law_is_refused_by_the_other()
+ {
+    let dir = common::scratch("laws-design");
+    // Its design passes its own check (the file says its law) and gives every bound with room or on it.
+    let fs = dir.join("full-state.toml");
+    common::bin()
+        .args(["gains", "design", "--law", "full-state", "--out"])
+        .arg(&fs)
+        .run_ok();
+    let text = std::fs::read_to_string(&fs).unwrap();
+    let check = common::bin().args(["gains", "check"]).arg(&fs).run_ok();
+    let out = String::from_utf8_lossy(&check.stdout);
+    assert!(
+        out.contains("full-state conditions for") && out.contains("all bounds hold"),
+        "{out}"
+    );
+    assert!(out.contains("[xy] |eta_h|max <= B_h"), "{out}");
+    // The switch's shipped gains ask for more tilt than the bound at 45 degrees of heading, and more than
+    // g downward: the full-state check says so and exits 1.
+    let o = common::bin()
+        .args(["gains", "check", "assets/gains.toml", "--law", "full-state"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("Kz1 + Kz3 <= B_zl") && err.contains("|eta_h|max <= B_h"),
+        "{err}"
+    );
+    // A full-state table given to the switch is refused at its `law` line, nothing flown.
+    let line = 1 + text.lines().position(|l| l.starts_with("law = ")).unwrap();
+    let o = common::bin()
+        .args(["fly", "square3d", "--law", "switching", "--gains"])
+        .arg(&fs)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("full-state.toml:{line}:"))
+            && err.contains(
+                "a gains table of the full-state law, given to a flight under the switching law"
+            ),
+        "{err}"
+    );
+    assert!(
+        o.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    // Flown without a gains file, the full-state law flies its own design: certified, no warning; the
+    // switch's table under it is flown as asked, with the broken bound named.
+    let o = common::bin()
+        .args(["fly", "square3d", "--law", "full-state", "--json"])
+        .run_ok();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("not certified"), "{err}");
+    let o = common::bin()
+        .args([
+            "fly",
+            "square3d",
+            "--law",
+            "full-state",
+            "--json",
+            "--gains",
+        ])
+        .arg(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/gains.toml"))
+        .run_ok();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("not certified") && err.contains("for the full-state law"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

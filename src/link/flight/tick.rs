@@ -233,7 +233,7 @@ fn profile_event(
     FlightEvent::ProfileSwitched {
         name: m.profiles[k].0.clone(),
         segment,
-        gains,
+        gains: Box::new(gains),
         v: [r.lyapunov.v_z, r.lyapunov.v_theta, r.lyapunov.v_x],
     }
 }
