@@ -200,9 +200,14 @@ pub(crate) fn unfinished(rec: &Recording, path: &Path) -> Option<String> {
 }
 
 /// A recording of this layout whose mission never ran: why (its last error). Older recordings, which only
-/// hold missions that ran, are never "never started".
+/// hold missions that ran, are never "never started"; nor is a file whose messages end before its last byte
+/// (cut or damaged there: nothing after that is read, so what it holds is not what was flown, and its
+/// metrics say where it ends).
 fn never_started(rec: &Recording, path: &Path) -> Option<String> {
     rec.info(path).ok()?;
+    if rec.layout.framed_bytes.is_some() {
+        return None;
+    }
     rec.never_started()
 }
 

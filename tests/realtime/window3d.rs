@@ -286,6 +286,23 @@ fn the_window_flies_square3d_under_the_full_state_law_chosen_on_the_ground() {
                 .iter()
                 .any(|l| l.text == "control law: full-state")
     });
+    // The gains in force were the switch's shipped set, unedited: they become the full-state law's own
+    // design for the vehicle, in the panel and in the loop, and the panel checks the law's conditions.
+    let mut m = pvtol_station::mission::Mission::load(&path).unwrap();
+    m.control.law = pvtol_station::params::ControlLaw::FullState;
+    let designed = pvtol_station::runner::default_gains_for_law(&m);
+    wait_for(&mut h, "the law's gains", Duration::from_secs(5), |a| {
+        a.gains.gains == designed && a.snapshot.as_ref().is_some_and(|s| s.gains == designed)
+    });
+    assert!(
+        h.state()
+            .gains
+            .conditions
+            .iter()
+            .any(|c| c.text == "|eta_h|max <= B_h" && c.holds()),
+        "{:?}",
+        h.state().gains.conditions
+    );
     take_off_and_start(&mut h);
     // In the air the law is not changed: refused, and said why.
     click_in_view(&mut h, "switching");

@@ -8,7 +8,7 @@ use super::{AMBER, GREEN, RED, SaveGuard, Shared};
 use crate::app::flight_loop::Command;
 use crate::control::Gains;
 use crate::control::design::{self, DesignInputs};
-use crate::params::PhysicalParams;
+use crate::params::{ControlLaw, PhysicalParams};
 use crate::record::Level;
 
 /// A gain edit held back for the operator's confirmation: it breaks a section-3.4 condition that held, and
@@ -64,6 +64,8 @@ pub struct GainsPanel {
     next_source: Option<String>,
     /// The Tune section.
     pub tune: super::tune::TuneSection,
+    /// The control law of the mission flown: its conditions are the ones shown, its design the one made.
+    pub law: ControlLaw,
 }
 
 /// The loops as the panel shows them: (file name, the letter in the gains' names); the last three only for a
@@ -90,6 +92,9 @@ impl GainsPanel {
     /// What the file field names when the gains are the built-in defaults.
     pub const BUILT_IN: &str = "built-in defaults (assets/gains.toml, compiled in)";
 
+    /// What it names when they are the full-state law's defaults.
+    pub const FULL_STATE_DESIGN: &str = "the full-state law's design for this vehicle (built in)";
+
     /// A panel for `gains`, checked against the Table 1 vehicle until the flight loop names the mission's;
     /// `path` is the gains file they were loaded from (None: the built-in defaults).
     pub fn new(gains: Gains, path: Option<&std::path::Path>) -> Self {
@@ -115,6 +120,59 @@ impl GainsPanel {
             draft: None,
             next_source: None,
             tune: super::tune::TuneSection::new(),
+            law: ControlLaw::Switching,
+        }
+    }
+
+    /// Follows the law of the mission flown. Changed on the ground while the gains in force are the last
+    /// law's own defaults, they become the new law's (the switch's shipped set, the full-state law's design
+    /// for the vehicle); gains loaded, designed or edited stay, checked against the new law.
+    fn follow_law(&mut self, sh: &Shared<'_>) {
+        let Some(s) = sh.snap else { return };
+        let law = s.mission.control.law;
+        if law == self.law {
+            return;
+        }
+        let mut old = (*s.mission).clone();
+        old.control.law = self.law;
+        let old_default = crate::runner::default_gains_for_law(&old);
+        self.law = law;
+        // The design's free gains: the law's own defaults.
+        let base = DesignInputs {
+            a: self.inputs.a,
+            theta_max_rad: self.inputs.theta_max_rad,
+            ..DesignInputs::default()
+        };
+        self.inputs = match law {
+            ControlLaw::Switching => base,
+            ControlLaw::FullState => {
+                let hd = self.heading_inputs.unwrap_or_default();
+                crate::control::full_state::design::default_inputs(&self.vehicle.1, &base, &hd).0
+            }
+        };
+        let unedited = self.gains.law == old_default.law
+            && self.gains.z == old_default.z
+            && self.gains.theta == old_default.theta
+            && self.gains.x == old_default.x;
+        if unedited && (self.source == Self::BUILT_IN || self.source == Self::FULL_STATE_DESIGN) {
+            let new_default = crate::runner::default_gains_for_law(&s.mission);
+            let source = match law {
+                ControlLaw::Switching => Self::BUILT_IN,
+                ControlLaw::FullState => Self::FULL_STATE_DESIGN,
+            };
+            self.saved = new_default;
+            self.next_source = Some(source.into());
+            self.propose(
+                sh,
+                new_default,
+                format!("the {} law's defaults", law.name()),
+            );
+        } else if self.source == Self::BUILT_IN
+            && law == ControlLaw::FullState
+            && self.gains == crate::runner::default_gains_for_law(&s.mission)
+        {
+            // A full-state mission opened without a gains file: its own defaults are in force.
+            self.source = Self::FULL_STATE_DESIGN.into();
         }
     }
 
@@ -172,6 +230,17 @@ impl GainsPanel {
     /// Every section-3.4 condition of `g` for the vehicle flown: the XZ loops', and the 3-D loops' where `g`
     /// sets them and the mission is a 3-D one.
     pub fn conditions_of(&self, g: &Gains) -> Vec<design::Condition> {
+        if self.law == ControlLaw::FullState {
+            use crate::control::full_state::design as fs;
+            let hd = self.heading_inputs.unwrap_or_default();
+            let h = g.heading().unwrap_or_else(|| {
+                fs::design(&self.vehicle.1, &self.inputs, &hd)
+                    .ok()
+                    .and_then(|d| d.heading())
+                    .unwrap_or_else(crate::control::heading::default_heading_gains)
+            });
+            return fs::check(g, &h, &self.vehicle.1, &self.inputs, &hd);
+        }
         let mut c = design::check(g, &self.vehicle.1, &self.inputs);
         if let (Some(hd), Some(h)) = (self.heading_inputs, g.heading()) {
             c.extend(crate::control::heading::check_heading(
@@ -329,6 +398,7 @@ impl GainsPanel {
     pub fn ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>) {
         ui.heading("Gains");
         self.follow_vehicle(sh);
+        self.follow_law(sh);
         self.confirm_ui(ui.ctx(), sh);
         let p = self.vehicle.1;
         let table1 = p == PhysicalParams::default();
@@ -517,7 +587,10 @@ impl GainsPanel {
         ui.add(egui::Slider::new(&mut self.inputs.kx2, 0.1..=10.0).text("Kx2"));
         ui.horizontal(|ui| {
             if ui.button("Design").clicked() {
-                let designed =
+                let designed = if self.law == ControlLaw::FullState {
+                    let hd = self.heading_inputs.unwrap_or_default();
+                    crate::control::full_state::design::design(p, &self.inputs, &hd)
+                } else {
                     design::design(p, &self.inputs).and_then(|g| match self.heading_inputs {
                         Some(hd) => crate::control::heading::design_heading(
                             p,
@@ -526,7 +599,8 @@ impl GainsPanel {
                         )
                         .map(|h| g.with_heading(Some(h))),
                         None => Ok(g),
-                    });
+                    })
+                };
                 match designed {
                     Ok(g) => {
                         self.next_source = Some("the section-3.4 design (window)".into());
