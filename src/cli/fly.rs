@@ -85,6 +85,10 @@ pub struct FlyArgs {
     /// turns at minus this, and a seeded random walk rides on it.
     #[arg(long, value_name = "DEG_S", value_parser = yaw_drift)]
     pub yaw_drift: Option<f64>,
+    /// `--model ardrone`: the air, by name: `calm` (the default) or `gusty` (a 0.3 m/s^2 gust), the
+    /// conditions `gains tune` scores its candidates over.
+    #[arg(long, value_parser = crate::sim::ardrone::Conditions::named)]
+    pub conditions: Option<crate::sim::ardrone::Conditions>,
 }
 
 /// A wind speed, m/s, within +-10.
@@ -128,6 +132,7 @@ impl FlyArgs {
             motor_fault: false,
             crosswind: None,
             yaw_drift: None,
+            conditions: None,
         }
     }
 }
@@ -185,6 +190,7 @@ fn flags_that_do_not_apply(a: &FlyArgs) -> Vec<String> {
         refuse(a.motor_fault, "--motor-fault", link);
         refuse(a.crosswind.is_some(), "--crosswind", link);
         refuse(a.yaw_drift.is_some(), "--yaw-drift", link);
+        refuse(a.conditions.is_some(), "--conditions", link);
     }
     if a.link.drone.is_some() {
         refuse(
@@ -197,6 +203,7 @@ fn flags_that_do_not_apply(a: &FlyArgs) -> Vec<String> {
         refuse(a.motor_fault, "--motor-fault", emulator);
         refuse(a.crosswind.is_some(), "--crosswind", emulator);
         refuse(a.yaw_drift.is_some(), "--yaw-drift", emulator);
+        refuse(a.conditions.is_some(), "--conditions", emulator);
     }
     out
 }
@@ -283,6 +290,10 @@ fn flown_mission(a: &FlyArgs, m: Mission) -> Result<FlyReport, (Failure, Option<
         opts.emulator.motor_fault = a.motor_fault;
         opts.emulator.crosswind_mps = a.crosswind.unwrap_or(0.0);
         opts.emulator.yaw_drift_deg_s = a.yaw_drift.unwrap_or(0.0);
+        opts.emulator.gust_mps2 = a
+            .conditions
+            .unwrap_or(crate::sim::ardrone::Conditions::CALM)
+            .gust_mps2;
         opts.flight.link.full_navdata = a.full_navdata;
         opts.flight.takeoff_timeout = Duration::from_secs_f64(a.takeoff_timeout_s.unwrap_or(10.0));
         opts.flight.reset_emergency = a.reset_emergency;

@@ -300,6 +300,7 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
     let objectives: Vec<&str> = r.objectives.iter().map(|o| o.name()).collect();
     let report = TuneReport {
         m: &m,
+        conditions: (s.model == TuneModel::Emulator).then_some(s.conditions),
         failed,
         first_failure: first_failure.as_deref(),
         objectives: &objectives,
@@ -315,6 +316,8 @@ fn tune_gains(a: &TuneArgs) -> Result<(), Failure> {
 /// What `gains tune` prints of a finished tune.
 struct TuneReport<'a> {
     m: &'a Mission,
+    /// The air the emulator's candidates flew in (None on the ideal model).
+    conditions: Option<&'static [crate::sim::ardrone::Conditions]>,
     /// How many candidates failed to fly.
     failed: usize,
     /// Why the first of them failed.
@@ -340,6 +343,7 @@ impl TuneReport<'_> {
                         "verdict": p.verdict,
                         "scores": c.mean,
                         "heldout": c.heldout,
+                        "heldout_by_condition": c.heldout_by_condition,
                     }),
                 )
             })
@@ -357,7 +361,9 @@ impl TuneReport<'_> {
             "hypervolume": r.hypervolume,
             "hypervolume_random": r.hypervolume_random,
             "shipped": r.baseline.mean,
+            "conditions": self.conditions,
             "shipped_heldout": r.baseline.heldout,
+            "shipped_heldout_by_condition": r.baseline.heldout_by_condition,
             "profiles": profiles,
             "front": r.front.iter().map(|&i| &r.candidates[i]).collect::<Vec<_>>(),
         });
@@ -381,9 +387,16 @@ impl TuneReport<'_> {
         if let Some(why) = &first_failure {
             crate::outln!("  the first failed candidate: {why}");
         }
+        if let Some(c) = self.conditions {
+            crate::outln!(
+                "  every candidate flown in {}, each on every seed; a profile is kept only where it beats the \
+                 shipped gains in each",
+                tune::conditions_text(c)
+            );
+        }
         if r.baseline.heldout.is_some() {
             crate::outln!(
-                "  the front and the profiles flown again on held-out seeds (gust x{}): {:.1} s",
+                "  the front and the profiles flown again on held-out seeds in each condition (gust x{}): {:.1} s",
                 tune::HELDOUT_GUST_FACTOR,
                 r.heldout_s
             );

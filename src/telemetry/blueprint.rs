@@ -97,11 +97,17 @@ pub enum Layout {
 ///
 /// Returns the blueprint and the paths of its time-series views (for [`send`] to give each its time axis).
 /// A 3-D mission's opens on its 3-D view and top view.
+///
+/// Under the full-state law the control signals are its world-frame eta_x, eta_y, eta_z with the attitude
+/// loops' and the desired tilts, the guidance view says there is no supervisor, and the Lyapunov tab holds
+/// its six channels' V (V_phi too) and their sum W.
 pub fn blueprint(
     layout: Layout,
     three_d: bool,
     camera: Option<crate::params::Camera>,
+    law: crate::params::ControlLaw,
 ) -> (Blueprint, Vec<rerun::EntityPath>) {
+    let full_state = law == crate::params::ControlLaw::FullState;
     use schema::*;
     let mut plots = Vec::new();
     let mut ts = |name: &str, signals: &[Entity]| {
@@ -120,16 +126,32 @@ pub fn blueprint(
             ),
             ts("rotor forces f1..f4 (N)", &FORCES_F),
         ])),
-        ts(
-            "control signals: eta (m/s^2, rad/s^2), theta_d eq. 18 and filtered (rad)",
-            &[
-                CONTROL_ETA_Z,
-                CONTROL_ETA_X,
-                CONTROL_ETA_THETA,
-                REFERENCE_THETA_EQ18,
-                REFERENCE_THETA,
-            ],
-        ),
+        if full_state {
+            ts(
+                "full-state law: eta_x, eta_y, eta_z in the world (m/s^2), eta_theta, eta_phi, eta_psi \
+                 (rad/s^2), theta_d, phi_d (rad)",
+                &[
+                    CONTROL_ETA_X,
+                    CONTROL_ETA_Y,
+                    CONTROL_ETA_Z,
+                    CONTROL_ETA_THETA,
+                    CONTROL_ETA_PSI,
+                    REFERENCE_THETA,
+                    REFERENCE_PHI,
+                ],
+            )
+        } else {
+            ts(
+                "control signals: eta (m/s^2, rad/s^2), theta_d eq. 18 and filtered (rad)",
+                &[
+                    CONTROL_ETA_Z,
+                    CONTROL_ETA_X,
+                    CONTROL_ETA_THETA,
+                    REFERENCE_THETA_EQ18,
+                    REFERENCE_THETA,
+                ],
+            )
+        },
     ];
     if drone {
         forces.push(ts(
@@ -178,15 +200,32 @@ pub fn blueprint(
     }
     let plane = ContainerLike::from(Tabs::new(views));
     let mut right = vec![plane];
+    let (guidance, certificate) = if full_state {
+        (
+            ts(
+                "full-state law, no supervisor: e_y (world, m), epsi (rad)",
+                &[GUIDANCE_E_LAT, GUIDANCE_EPSI],
+            ),
+            ts(
+                "full-state law's Lyapunov functions: W, V_y, V_psi, V_phi",
+                &[LYAPUNOV_W, LYAPUNOV_V_Y, LYAPUNOV_V_PSI, LYAPUNOV_V_PHI],
+            ),
+        )
+    } else {
+        (
+            ts(
+                "guidance: ALIGN (1) / TRANSLATE (0), e_lat (m), epsi (rad)",
+                &[GUIDANCE_ALIGN, GUIDANCE_E_LAT, GUIDANCE_EPSI],
+            ),
+            ts(
+                "switching certificate: W, V_psi, V_y",
+                &[LYAPUNOV_W, LYAPUNOV_V_PSI, LYAPUNOV_V_Y],
+            ),
+        )
+    };
     right.push(ContainerLike::from(Tabs::new(vec![
-        ts(
-            "guidance: ALIGN (1) / TRANSLATE (0), e_lat (m), epsi (rad)",
-            &[GUIDANCE_ALIGN, GUIDANCE_E_LAT, GUIDANCE_EPSI],
-        ),
-        ts(
-            "switching certificate: W, V_psi, V_y",
-            &[LYAPUNOV_W, LYAPUNOV_V_PSI, LYAPUNOV_V_Y],
-        ),
+        guidance,
+        certificate,
         ContainerLike::from(TextLogView::new("mode").with_contents([GUIDANCE_MODE])),
     ])));
     if drone {
@@ -256,9 +295,10 @@ pub fn send(
     layout: Layout,
     three_d: bool,
     camera: Option<crate::params::Camera>,
+    law: crate::params::ControlLaw,
 ) -> Result<(), TelemetryError> {
     use rerun::log::LogMsg;
-    let (bp, plots) = blueprint(layout, three_d, camera);
+    let (bp, plots) = blueprint(layout, three_d, camera, law);
     // Batched on the flushes below only (not the wall clock), so the blueprint's chunks are always the same.
     let (capture, storage) = rerun::RecordingStreamBuilder::new("pvtol-station")
         .batcher_config(super::FILE_BATCHING)

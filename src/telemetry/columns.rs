@@ -67,6 +67,7 @@ pub const SPATIAL_SCALARS: &[(Entity, ScalarFn)] = &[
     (schema::GUIDANCE_EPSI, |r| r.lateral_control.epsi),
     (schema::LYAPUNOV_V_Y, |r| r.lyapunov.v_y),
     (schema::LYAPUNOV_V_PSI, |r| r.lyapunov.v_psi),
+    (schema::LYAPUNOV_V_PHI, |r| r.lyapunov.v_phi),
     (schema::LYAPUNOV_W, |r| r.lyapunov.w()),
     (schema::FORCES_TAU_PHI, |r| r.lateral_control.tau_phi_nm),
     (schema::FORCES_TAU_PSI, |r| r.lateral_control.tau_psi_nm),

@@ -97,7 +97,10 @@ pub const LYAPUNOV_V_X: Entity = e("lyapunov/v_x", "");
 pub const LYAPUNOV_V_Y: Entity = e("lyapunov/v_y", "");
 /// V_psi of the yaw loop (eq. 9's V).
 pub const LYAPUNOV_V_PSI: Entity = e("lyapunov/v_psi", "");
-/// W = V1 + V3 + V_x + V_y + V_psi, the sum a switched flight is certified with.
+/// The full-state law's roll channel V_phi (eq. 13's form; 0 under the switch, whose roll loop is not in W).
+pub const LYAPUNOV_V_PHI: Entity = e("lyapunov/v_phi", "");
+/// W = V1 + V3 + V_x + V_y + V_psi (+ V_phi under the full-state law), the sum a switched flight is certified
+/// with.
 pub const LYAPUNOV_W: Entity = e("lyapunov/w", "");
 /// Roll torque tau_phi (the ideal model's).
 pub const FORCES_TAU_PHI: Entity = e("forces/tau_phi", "N m");
@@ -297,7 +300,7 @@ pub const TRUTH: [Entity; 3] = [TRUTH_X, TRUTH_Z, TRUTH_THETA];
 
 /// Every scalar entity a recording can hold, with its unit (the gains, `gains/*`, are in the units of their
 /// loop and have none here).
-pub const SCALAR_ENTITIES: [Entity; 67] = [
+pub const SCALAR_ENTITIES: [Entity; 68] = [
     POSE_X,
     POSE_Z,
     POSE_THETA,
@@ -313,6 +316,7 @@ pub const SCALAR_ENTITIES: [Entity; 67] = [
     GUIDANCE_EPSI,
     LYAPUNOV_V_Y,
     LYAPUNOV_V_PSI,
+    LYAPUNOV_V_PHI,
     LYAPUNOV_W,
     FORCES_TAU_PHI,
     FORCES_TAU_PSI,

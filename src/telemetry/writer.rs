@@ -186,7 +186,13 @@ impl Telemetry {
             } | info::ModelInfo::Window { video: true, .. }
         )
         .then(|| mission.drone.camera.unwrap_or_default());
-        blueprint::send(&rec, layout, mission.switching.is_some(), camera)?;
+        blueprint::send(
+            &rec,
+            layout,
+            mission.switching.is_some(),
+            camera,
+            mission.control.law,
+        )?;
         // The 3-D signals: a 3-D mission's, and every flight's through the link (y and psi measured).
         let spatial = mission.switching.is_some() || layout != Layout::Ideal;
         let info_text = info.to_toml().map_err(TelemetryError::Rerun)?;

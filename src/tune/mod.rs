@@ -27,6 +27,7 @@ use crate::control::Gains;
 use crate::metrics::Summary;
 use crate::mission::Mission;
 use crate::runner::{self, IdealOptions, LinkOptions};
+use crate::sim::ardrone::Conditions;
 
 pub mod front;
 mod objectives;
@@ -59,8 +60,10 @@ pub struct TuneSettings {
     pub seed: u64,
     /// Threads (0: one per core).
     pub jobs: usize,
-    /// Horizontal gust amplitude on the emulator, m/s^2.
-    pub gust_mps2: f64,
+    /// The air the emulator's flights meet: every candidate flies each of these on each seed, and its score
+    /// is the mean of all those flights (its worst, the worst of them); a profile is kept only where it beats
+    /// the shipped gains in each, held out.
+    pub conditions: &'static [Conditions],
     /// What to minimise (none given: the mission's defaults, [`Objective::defaults`]).
     pub objectives: Objectives,
     /// The largest overshoot the `fast` profile may have, m.
@@ -79,7 +82,7 @@ impl Default for TuneSettings {
             budget: 200,
             seed: 1,
             jobs: 0,
-            gust_mps2: 0.3,
+            conditions: &Conditions::TUNED,
             objectives: Objectives::default(),
             overshoot_cap_m: DEFAULT_OVERSHOOT_CAP_M,
             heldout: true,
@@ -111,8 +114,11 @@ pub struct Candidate {
     pub mean: Scores,
     /// The worst of each score over the seeds.
     pub worst: Scores,
-    /// The mean scores on the held-out seeds (front members, profiles and the shipped gains; the emulator).
+    /// The mean scores on the held-out seeds (front members, profiles and the shipped gains; the emulator),
+    /// over every held-out condition.
     pub heldout: Option<Scores>,
+    /// The same, condition by condition, in the order of [`TuneSettings::conditions`].
+    pub heldout_by_condition: Vec<ConditionScores>,
     /// Why it could not be scored, if it failed (a flight that failed).
     pub failed: Option<String>,
 }
@@ -169,18 +175,37 @@ impl TuneResult {
     }
 }
 
-/// Flies `gains` on the settings' model; the mean and worst scores, or why it failed.
-pub fn score(m: &Mission, gains: Gains, s: &TuneSettings) -> Result<(Scores, Scores), String> {
-    score_on(m, gains, s, s.seed, s.gust_mps2)
+/// The conditions in words: `calm (gust 0 m/s^2) and gusty (gust 0.3 m/s^2) air`.
+pub fn conditions_text(conditions: &[Conditions]) -> String {
+    let each: Vec<String> = conditions
+        .iter()
+        .map(|c| format!("{} (gust {} m/s^2)", c.name, c.gust_mps2))
+        .collect();
+    format!("{} air", each.join(" and "))
 }
 
-/// Flies `gains` on the settings' model from emulator seed `seed` on (`s.seeds` of them), gust `gust_mps2`.
+/// One held-out condition's scores.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ConditionScores {
+    /// The conditions, as flown (the held-out gust twice the training one).
+    pub conditions: Conditions,
+    /// The mean scores over the held-out seeds.
+    pub scores: Scores,
+}
+
+/// Flies `gains` on the settings' model; the mean and worst scores, or why it failed.
+pub fn score(m: &Mission, gains: Gains, s: &TuneSettings) -> Result<(Scores, Scores), String> {
+    score_on(m, gains, s, s.seed, s.conditions)
+}
+
+/// Flies `gains` on the settings' model from emulator seed `seed` on (`s.seeds` of them) in each of
+/// `conditions` (the ideal model has no air: one flight).
 fn score_on(
     m: &Mission,
     gains: Gains,
     s: &TuneSettings,
     seed: u64,
-    gust_mps2: f64,
+    conditions: &[Conditions],
 ) -> Result<(Scores, Scores), String> {
     let summaries: Vec<Summary> = match s.model {
         TuneModel::Ideal => vec![
@@ -188,17 +213,19 @@ fn score_on(
                 .map_err(|e| e.to_string())?
                 .summary,
         ],
-        TuneModel::Emulator => (0..s.seeds.max(1))
-            .map(|k| {
+        TuneModel::Emulator => conditions
+            .iter()
+            .flat_map(|c| (0..s.seeds.max(1)).map(move |k| (c, k)))
+            .map(|(c, k)| {
                 let mut opts = LinkOptions {
                     link_seed: seed.wrapping_add(u64::from(k)),
                     ..Default::default()
                 };
                 opts.emulator.seed = seed.wrapping_add(u64::from(k));
-                opts.emulator.gust_mps2 = gust_mps2;
+                opts.emulator.gust_mps2 = c.gust_mps2;
                 runner::fly_link(m, gains, &opts, None)
                     .map(|r| r.summary)
-                    .map_err(|f| f.error.to_string())
+                    .map_err(|f| format!("{} air: {}", c.name, f.error))
             })
             .collect::<Result<_, _>>()?,
     };
@@ -229,6 +256,7 @@ fn evaluate(m: &Mission, x: &[f64], s: &TuneSettings) -> Result<Candidate, Strin
             mean,
             worst,
             heldout: None,
+            heldout_by_condition: Vec::new(),
             failed: None,
         },
         Err(e) => Candidate {
@@ -237,6 +265,7 @@ fn evaluate(m: &Mission, x: &[f64], s: &TuneSettings) -> Result<Candidate, Strin
             mean: Scores::failed(),
             worst: Scores::failed(),
             heldout: None,
+            heldout_by_condition: Vec::new(),
             failed: Some(e),
         },
     })
@@ -333,6 +362,7 @@ fn run(
         mean,
         worst,
         heldout: None,
+        heldout_by_condition: Vec::new(),
         failed: None,
     };
     // Objectives normalized by the shipped gains' (each with a floor: a shipped overshoot of 0 stays finite).
@@ -348,30 +378,53 @@ fn run(
         &objectives,
         &norm,
     );
-    // The front and the profiles on flights they never saw: other seeds, a gust twice as strong.
+    // The front and the profiles on flights they never saw: other seeds, each condition with its gust twice
+    // as strong, each condition on its own.
     if s.heldout && s.model == TuneModel::Emulator {
         let started = std::time::Instant::now();
         let seed = s.seed.wrapping_add(HELDOUT_SEED_OFFSET);
-        let gust = s.gust_mps2 * HELDOUT_GUST_FACTOR;
-        let (held, _) = score_on(m, shipped, s, seed, gust)
+        let held: Vec<Conditions> = s
+            .conditions
+            .iter()
+            .map(|c| c.with_gust_factor(HELDOUT_GUST_FACTOR))
+            .collect();
+        let by_condition = |g: Gains| -> Result<Vec<ConditionScores>, String> {
+            held.iter()
+                .map(|c| {
+                    score_on(m, g, s, seed, std::slice::from_ref(c)).map(|(mean, _)| {
+                        ConditionScores {
+                            conditions: *c,
+                            scores: mean,
+                        }
+                    })
+                })
+                .collect()
+        };
+        r.baseline.heldout_by_condition = by_condition(shipped)
             .map_err(|e| format!("the shipped gains on the held-out seeds: {e}"))?;
-        r.baseline.heldout = Some(held);
+        r.baseline.heldout = Some(mean_of(&r.baseline.heldout_by_condition));
         let mut members: Vec<usize> = r.front.clone();
         members.extend(r.profiles.iter().map(|p| p.index));
         members.sort_unstable();
         members.dedup();
         use rayon::prelude::*;
-        let scored: Vec<(usize, Scores)> = members
+        let scored: Vec<(usize, Vec<ConditionScores>)> = members
             .par_iter()
             .map(|&i| {
-                let h = score_on(m, r.candidates[i].gains, s, seed, gust)
-                    .map(|(mean, _)| mean)
-                    .unwrap_or_else(|_| Scores::failed());
+                let h = by_condition(r.candidates[i].gains).unwrap_or_else(|_| {
+                    held.iter()
+                        .map(|c| ConditionScores {
+                            conditions: *c,
+                            scores: Scores::failed(),
+                        })
+                        .collect()
+                });
                 (i, h)
             })
             .collect();
         for (i, h) in scored {
-            r.candidates[i].heldout = Some(h);
+            r.candidates[i].heldout = Some(mean_of(&h));
+            r.candidates[i].heldout_by_condition = h;
         }
         r.heldout_s = started.elapsed().as_secs_f64();
     }
@@ -624,69 +677,105 @@ fn significant(v: f64) -> String {
 /// where there are some (else on the training flights): `fast` arrives sooner (and within the overshoot
 /// cap), `precise` has less of its objective, `eco` less energy, `balanced` a lower sum of the objectives
 /// normalised by the shipped gains'.
+/// The mean of held-out scores over their conditions.
+fn mean_of(by: &[ConditionScores]) -> Scores {
+    let all: Vec<Scores> = by.iter().map(|c| c.scores).collect();
+    let n = all.len().max(1) as f64;
+    Scores::fold(&all, |v| v.sum::<f64>() / n)
+}
+
 fn judge_profiles(r: &mut TuneResult, objectives: &[Objective], cap_m: f64) {
-    let on = |c: &Candidate| c.heldout.unwrap_or(c.mean);
-    let held = r.baseline.heldout.is_some();
-    let base = on(&r.baseline);
-    let where_ = if held {
-        "on the held-out seeds"
-    } else {
-        "on the training flights (the ideal model has no seeds to hold out)"
+    // Held out: each condition on its own, kept only where it wins in every one; else the training means.
+    let each = |c: &Candidate| -> Vec<(String, Scores)> {
+        if c.heldout_by_condition.is_empty() {
+            vec![(String::new(), c.mean)]
+        } else {
+            c.heldout_by_condition
+                .iter()
+                .map(|h| (h.conditions.name.to_owned(), h.scores))
+                .collect()
+        }
     };
+    let base = each(&r.baseline);
+    let held = !r.baseline.heldout_by_condition.is_empty();
     for p in &mut r.profiles {
-        let c = on(&r.candidates[p.index]);
-        let (kept, verdict) = match p.name {
-            "fast" => (
-                c.arrival_s < base.arrival_s && c.overshoot_m <= cap_m,
-                format!(
-                    "arrives in {:.2} s against the shipped {:.2} s, overshoot {:.3} m (cap {cap_m} m), {where_}",
-                    c.arrival_s, base.arrival_s, c.overshoot_m
-                ),
+        let mine = each(&r.candidates[p.index]);
+        let mut kept = true;
+        let mut verdicts = Vec::new();
+        for ((name, c), (_, b)) in mine.iter().zip(&base) {
+            let where_ = if held {
+                format!("on the held-out seeds in {name} air")
+            } else {
+                "on the training flights (the ideal model has no seeds to hold out)".to_owned()
+            };
+            let (k, v) = judge(p.name, c, b, objectives, cap_m, &where_);
+            kept &= k;
+            verdicts.push(v);
+        }
+        p.kept = kept && mine.len() == base.len();
+        p.verdict = verdicts.join("; ");
+    }
+}
+
+/// Whether profile `name` with scores `c` beats the shipped gains' `base` on what it claims, and the figures.
+fn judge(
+    name: &str,
+    c: &Scores,
+    base: &Scores,
+    objectives: &[Objective],
+    cap_m: f64,
+    where_: &str,
+) -> (bool, String) {
+    let (c, base) = (*c, *base);
+    match name {
+        "fast" => (
+            c.arrival_s < base.arrival_s && c.overshoot_m <= cap_m,
+            format!(
+                "arrives in {:.2} s against the shipped {:.2} s, overshoot {:.3} m (cap {cap_m} m), {where_}",
+                c.arrival_s, base.arrival_s, c.overshoot_m
             ),
-            "precise" | "eco" => {
-                let o = if p.name == "eco" {
-                    Objective::Energy
-                } else {
-                    Objective::precise_among(objectives).unwrap_or(Objective::Tracking)
-                };
-                let (mine, shipped) = (o.of(&c), o.of(&base));
-                let verdict = if shipped == 0.0 && mine == 0.0 {
-                    // Nothing to beat: "overshoot 0.000000 against 0.000000" said it badly.
-                    format!(
-                        "{} 0 {}, as the shipped gains' already is: nothing to improve, {where_}",
-                        o.name(),
-                        o.unit()
-                    )
-                } else {
-                    format!(
-                        "{} {} {} against the shipped {} {}, {where_}",
-                        o.name(),
-                        significant(mine),
-                        o.unit(),
-                        significant(shipped),
-                        o.unit()
-                    )
-                };
-                (mine < shipped, verdict)
-            }
-            _ => {
-                let sum = |s: &Scores| {
-                    objectives
-                        .iter()
-                        .map(|o| o.of(s) / o.scale(&base))
-                        .sum::<f64>()
-                };
-                (
-                    sum(&c) < sum(&base),
-                    format!(
-                        "the objectives' sum, normalised by the shipped gains', {:.3} against {:.3}, {where_}",
-                        sum(&c),
-                        sum(&base)
-                    ),
+        ),
+        "precise" | "eco" => {
+            let o = if name == "eco" {
+                Objective::Energy
+            } else {
+                Objective::precise_among(objectives).unwrap_or(Objective::Tracking)
+            };
+            let (mine, shipped) = (o.of(&c), o.of(&base));
+            let verdict = if shipped == 0.0 && mine == 0.0 {
+                // Nothing to beat: "overshoot 0.000000 against 0.000000" said it badly.
+                format!(
+                    "{} 0 {}, as the shipped gains' already is: nothing to improve, {where_}",
+                    o.name(),
+                    o.unit()
                 )
-            }
-        };
-        p.kept = kept;
-        p.verdict = verdict;
+            } else {
+                format!(
+                    "{} {} {} against the shipped {} {}, {where_}",
+                    o.name(),
+                    significant(mine),
+                    o.unit(),
+                    significant(shipped),
+                    o.unit()
+                )
+            };
+            (mine < shipped, verdict)
+        }
+        _ => {
+            let sum = |s: &Scores| {
+                objectives
+                    .iter()
+                    .map(|o| o.of(s) / o.scale(&base))
+                    .sum::<f64>()
+            };
+            (
+                sum(&c) < sum(&base),
+                format!(
+                    "the objectives' sum, normalised by the shipped gains', {:.3} against {:.3}, {where_}",
+                    sum(&c),
+                    sum(&base)
+                ),
+            )
+        }
     }
 }

@@ -122,7 +122,11 @@ pub fn profile_toml(p: &Profile, r: &TuneResult, m: &Mission, s: &TuneSettings) 
         },
         match s.model {
             TuneModel::Ideal => String::new(),
-            TuneModel::Emulator => format!(", {} seeds", s.seeds),
+            TuneModel::Emulator => format!(
+                ", {} seeds in {}",
+                s.seeds,
+                super::conditions_text(s.conditions)
+            ),
         },
         s.seed,
         m.control.law.name(),
@@ -135,14 +139,16 @@ pub fn profile_toml(p: &Profile, r: &TuneResult, m: &Mission, s: &TuneSettings) 
         p.verdict
     );
     text.push_str(&line("Scores on the training seeds (mean)", &c.mean));
-    if let Some(h) = &c.heldout {
+    for h in &c.heldout_by_condition {
         text.push_str(&line(
             &format!(
-                "On held-out seeds (from {} on, gust x{})",
+                "On held-out seeds (from {} on) in {} air (gust {} m/s^2, x{})",
                 s.seed.wrapping_add(super::HELDOUT_SEED_OFFSET),
+                h.conditions.name,
+                h.conditions.gust_mps2,
                 super::HELDOUT_GUST_FACTOR
             ),
-            h,
+            &h.scores,
         ));
     }
     text.push_str(&format!(

@@ -79,13 +79,46 @@ fn every_candidate_is_certified_and_the_profiles_sit_on_the_front() {
         let held = model == TuneModel::Emulator;
         assert_eq!(r.baseline.heldout.is_some(), held, "{name}");
         for p in &r.profiles {
-            assert_eq!(r.candidates[p.index].heldout.is_some(), held, "{}", p.name);
+            let c = &r.candidates[p.index];
+            assert_eq!(c.heldout.is_some(), held, "{}", p.name);
             assert!(
                 p.verdict
                     .contains(if held { "held-out" } else { "training" }),
                 "{}",
                 p.verdict
             );
+            if !held {
+                continue;
+            }
+            // Held out in calm air and in the gust (twice the training one), each judged on its own: a profile
+            // kept beats the shipped gains on its claim in both.
+            let names: Vec<&str> = c
+                .heldout_by_condition
+                .iter()
+                .map(|h| h.conditions.name)
+                .collect();
+            assert_eq!(names, ["calm", "gusty"], "{}", p.name);
+            assert_eq!(c.heldout_by_condition[1].conditions.gust_mps2, 0.6);
+            assert!(
+                p.verdict.contains("in calm air") && p.verdict.contains("in gusty air"),
+                "{}",
+                p.verdict
+            );
+            if p.kept && p.name == "eco" {
+                for (mine, shipped) in c
+                    .heldout_by_condition
+                    .iter()
+                    .zip(&r.baseline.heldout_by_condition)
+                {
+                    assert!(
+                        mine.scores.energy_wh < shipped.scores.energy_wh,
+                        "{}: {:?} against {:?}",
+                        mine.conditions.name,
+                        mine.scores,
+                        shipped.scores
+                    );
+                }
+            }
         }
         assert!(r.hypervolume_random.is_some());
     }
@@ -288,4 +321,40 @@ fn a_3d_tune_searches_the_yaw_and_lateral_loops_and_its_profiles_fly_what_was_sc
     )
     .unwrap_err();
     assert!(e.contains("needs a 3-D mission"), "{e}");
+}
+
+#[test]
+fn fly_flies_the_tuners_named_air_calm_by_default() {
+    let fly = |extra: &[&str]| {
+        let o = common::bin()
+            .args(["fly", "hover", "--model", "ardrone", "--json"])
+            .args(extra)
+            .run_ok();
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v["truth"]["rms_position_error_m"].as_f64().unwrap()
+    };
+    let (default, calm, gusty) = (
+        fly(&[]),
+        fly(&["--conditions", "calm"]),
+        fly(&["--conditions", "gusty"]),
+    );
+    assert_eq!(default, calm);
+    assert!(gusty > 1.5 * calm, "gusty {gusty} m against calm {calm} m");
+    let o = common::bin()
+        .args([
+            "fly",
+            "hover",
+            "--model",
+            "ardrone",
+            "--conditions",
+            "windy",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("unknown conditions `windy`, expected one of calm, gusty"),
+        "{err}"
+    );
 }

@@ -146,7 +146,10 @@ impl TuneSection {
             let label = ui.label("budget");
             ui.add(egui::DragValue::new(&mut self.budget).range(10..=5000))
                 .labelled_by(label.id);
-            ui.checkbox(&mut self.emulator, "on the emulator (3 seeds, a gust)");
+            ui.checkbox(
+                &mut self.emulator,
+                "on the emulator (3 seeds, calm and gusty air)",
+            );
         });
         ui.horizontal(|ui| match &self.job {
             Some(job) => {

@@ -26,7 +26,7 @@ use crate::link::navdata::{
 mod physics;
 mod settings;
 pub mod video;
-pub use settings::{EmergencyCause, EmulatorConfig, NavdataClient};
+pub use settings::{Conditions, EmergencyCause, EmulatorConfig, NavdataClient};
 
 /// How fast the automatic take-off climbs, m/s (a real AR.Drone 2.0 climbed at 0.98: `docs/real-flight.md`).
 pub const TAKEOFF_CLIMB_MPS: f64 = 1.0;

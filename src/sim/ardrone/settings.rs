@@ -130,7 +130,7 @@ impl Default for EmulatorConfig {
             velocity_noise_mps: 0.003,
             velocity_bias_walk: 0.00003,
             attitude_noise_rad: 0.001,
-            gust_mps2: 0.0,
+            gust_mps2: Conditions::CALM.gust_mps2,
             motor_fault: false,
             outdoor: false,
             flight_without_shell: false,
@@ -231,4 +231,55 @@ pub enum NavdataClient {
     Latest,
     /// The first host that wrote to it; later requests from others are ignored.
     First,
+}
+
+/// The air an emulated flight meets, by name: what `fly --model ardrone` flies by default ([`Self::CALM`],
+/// `--conditions`) and what `gains tune` scores every candidate over ([`Self::TUNED`]), one named thing for
+/// both.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Conditions {
+    /// Its name: `calm`, `gusty`.
+    pub name: &'static str,
+    /// The horizontal wind gust's amplitude, m/s^2 ([`EmulatorConfig::gust_mps2`]).
+    pub gust_mps2: f64,
+}
+
+impl Conditions {
+    /// Still air: `fly`'s default.
+    pub const CALM: Conditions = Conditions {
+        name: "calm",
+        gust_mps2: 0.0,
+    };
+    /// A gust of 0.3 m/s^2 (about a tenth of what the tilt bound can hold), the tuner's only conditions before
+    /// it tuned over both.
+    pub const GUSTY: Conditions = Conditions {
+        name: "gusty",
+        gust_mps2: 0.3,
+    };
+    /// Every named one, as `--conditions` takes them.
+    pub const ALL: [Conditions; 2] = [Self::CALM, Self::GUSTY];
+    /// What `gains tune` scores a candidate over: each, the mean of all its flights the score.
+    pub const TUNED: [Conditions; 2] = [Self::CALM, Self::GUSTY];
+
+    /// The conditions named `name`, or what the names are.
+    pub fn named(name: &str) -> Result<Conditions, String> {
+        Self::ALL
+            .into_iter()
+            .find(|c| c.name == name)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::ALL.iter().map(|c| c.name).collect();
+                format!(
+                    "unknown conditions `{name}`, expected one of {}",
+                    names.join(", ")
+                )
+            })
+    }
+
+    /// These conditions with the gust `factor` times as strong (held-out flights: calm stays calm).
+    pub fn with_gust_factor(self, factor: f64) -> Conditions {
+        Conditions {
+            gust_mps2: self.gust_mps2 * factor,
+            ..self
+        }
+    }
 }
