@@ -26,9 +26,42 @@ use crate::telemetry::{self, DroneRecorder, Targets, Telemetry, TelemetryError};
 /// Loads the gains for a mission: `gains` (a file), else the one the mission names, else its law's default
 /// set (the shipped gains for the switch, the full-state design for the mission's vehicle and drone for the
 /// full-state law). A file whose `law` is not the mission's is refused at that line.
+///
+/// A file that says `law = "full-state"` is a set of that law and must meet its conditions
+/// ([`crate::control::full_state::design::check`]) for the mission's vehicle: one that breaks a bound is
+/// refused at the first gain of the loop that breaks it, nothing flown (a table without a `law` is flown as
+/// asked, flagged, as under the switch).
 pub fn resolve_gains(m: &Mission, gains: Option<&Path>) -> Result<Gains, FileError> {
     match gains.or(m.gains_path.as_deref()) {
-        Some(p) => Gains::load_for(p, m.control.law),
+        Some(p) => {
+            let g = Gains::load_for(p, m.control.law)?;
+            if g.law == Some(crate::params::ControlLaw::FullState) {
+                use crate::control::full_state::design as fs;
+                let (d, hd) = fs::inputs_for(m);
+                let h = crate::control::heading::gains_for_mission(m, &g);
+                let broken = crate::control::design::Condition::first_broken_bound(fs::check(
+                    &g, &h, &m.params, &d, &hd,
+                ));
+                if let Some(c) = broken {
+                    let src = crate::files::Source::read(p)?;
+                    // The x and y loops' joint bound is named at [x].
+                    let table = if c.loop_name == "xy" {
+                        "x"
+                    } else {
+                        c.loop_name
+                    };
+                    return Err(src.error(
+                        src.locate_key(Some(table), "k1"),
+                        format!(
+                            "law = \"full-state\", but {} for this mission's vehicle: a full-state set must meet \
+                             the law's conditions (`gains check --law full-state`); nothing flown",
+                            c.broken()
+                        ),
+                    ));
+                }
+            }
+            Ok(g)
+        }
         None => Ok(default_gains_for_law(m)),
     }
 }

@@ -285,6 +285,30 @@ fn the_full_state_law_has_its_own_design_check_and_defaults_and_a_table_of_one_l
         "{}",
         String::from_utf8_lossy(&o.stdout)
     );
+    // A full-state table that breaks its own tilt bound (x's K1 raised) is refused at that loop, nothing flown.
+    let broken = dir.join("broken.toml");
+    let x_at = text.find("[x]\nk1 = ").unwrap() + "[x]\nk1 = ".len();
+    let k1_end = x_at + text[x_at..].find('\n').unwrap();
+    std::fs::write(
+        &broken,
+        format!("{}{}{}", &text[..x_at], "3.0", &text[k1_end..]),
+    )
+    .unwrap();
+    let k1_line = text[..x_at].lines().count();
+    let o = common::bin()
+        .args(["fly", "square3d", "--law", "full-state", "--gains"])
+        .arg(&broken)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("broken.toml:{k1_line}:"))
+            && err.contains("|eta_h|max <= B_h does not hold")
+            && err.contains("nothing flown"),
+        "{err}"
+    );
+    assert!(o.stdout.is_empty());
     // Flown without a gains file, the full-state law flies its own design: certified, no warning; the
     // switch's table under it is flown as asked, with the broken bound named.
     let o = common::bin()
