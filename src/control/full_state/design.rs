@@ -198,17 +198,12 @@ pub fn check(
         rhs: b.b_z_lift,
         relation: Relation::AtMost,
     });
-    out.extend(check_loop(
-        "theta",
-        &g.theta,
-        LoopForm::Tanh,
-        b.b_t,
-        [
-            "Kt3 = Kt1^2 / 4",
-            "Kt3^2 / Kt4 = (Kt1^2 / Kt2)^2 / 4",
-            "Kt1 + Kt3 <= B_t",
-        ],
-    ));
+    // The pitch loop's conditions are the switch's (the same bound B_t).
+    out.extend(
+        design::check(g, p, d)
+            .into_iter()
+            .filter(|c| c.loop_name == "theta"),
+    );
     // x and y: their equalities as the switch's; their bound is the one below, together.
     let equalities = |name: &'static str, l: &LoopGains, texts: [&'static str; 3]| {
         check_loop(name, l, LoopForm::Horizontal, f64::INFINITY, texts)
@@ -235,28 +230,12 @@ pub fn check(
         rhs: b.b_h,
         relation: Relation::AtMost,
     });
-    out.extend(check_loop(
-        "phi",
-        &h.phi,
-        LoopForm::Tanh,
-        b.b_phi,
-        [
-            "Kf3 = Kf1^2 / 4",
-            "Kf3^2 / Kf4 = (Kf1^2 / Kf2)^2 / 4",
-            "Kf1 + Kf3 <= B_phi",
-        ],
-    ));
-    out.extend(check_loop(
-        "psi",
-        &h.psi,
-        LoopForm::Tanh,
-        b.b_psi,
-        [
-            "Kp3 = Kp1^2 / 4",
-            "Kp3^2 / Kp4 = (Kp1^2 / Kp2)^2 / 4",
-            "Kp1 + Kp3 <= B_psi",
-        ],
-    ));
+    // The roll and yaw loops' are the switch's 3-D loops' (the same B_phi and B_psi).
+    out.extend(
+        heading::check_heading(h, p, hd, d.theta_max_rad)
+            .into_iter()
+            .filter(|c| c.loop_name == "phi" || c.loop_name == "psi"),
+    );
     out
 }
 
