@@ -98,8 +98,8 @@ pub enum Layout {
 /// Returns the blueprint and the paths of its time-series views (for [`send`] to give each its time axis).
 /// A 3-D mission's opens on its 3-D view and top view.
 ///
-/// Under the full-state law the control signals are its world-frame eta_x, eta_y, eta_z with the attitude
-/// loops' and the desired tilts, the guidance view says there is no supervisor, and the Lyapunov tab holds
+/// Under the full-state law the control signals are its world-frame eta_x, eta_y, eta_z and the desired
+/// tilts, the guidance view says there is no supervisor, and the Lyapunov tab holds
 /// its six channels' V (V_phi too) and their sum W.
 pub fn blueprint(
     layout: Layout,
@@ -127,15 +127,14 @@ pub fn blueprint(
             ts("rotor forces f1..f4 (N)", &FORCES_F),
         ])),
         if full_state {
+            // The translation's terms and the tilt they ask for (the attitude loops' eta, a hundred times
+            // larger and noisier, would hide them).
             ts(
-                "full-state law: eta_x, eta_y, eta_z in the world (m/s^2), eta_theta, eta_phi, eta_psi \
-                 (rad/s^2), theta_d, phi_d (rad)",
+                "full-state law: eta_x, eta_y, eta_z in the world (m/s^2), theta_d, phi_d (rad)",
                 &[
                     CONTROL_ETA_X,
                     CONTROL_ETA_Y,
                     CONTROL_ETA_Z,
-                    CONTROL_ETA_THETA,
-                    CONTROL_ETA_PSI,
                     REFERENCE_THETA,
                     REFERENCE_PHI,
                 ],

@@ -334,3 +334,35 @@ fn the_full_state_law_has_its_own_design_check_and_defaults_and_a_table_of_one_l
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_full_state_laws_roll_command_through_the_link_does_not_chatter() {
+    // Its roll loop on its own bound B_phi (twice the pitch loop's on the AR.Drone) made the emulator's roll
+    // command swing between -1 and +1 every few ticks through the link's inversion of the drone's attitude
+    // loop; on the pitch loop's bound, as the switch's, it asks what the pitch command asks.
+    let dir = common::scratch("laws-roll");
+    let rrd = dir.join("square3d.rrd");
+    common::bin()
+        .args([
+            "fly",
+            "square3d",
+            "--law",
+            "full-state",
+            "--model",
+            "ardrone",
+            "--save",
+        ])
+        .arg(&rrd)
+        .run_ok();
+    let rec = pvtol_station::readback::read(&rrd).unwrap();
+    let rms = |name: &str| {
+        let v = &rec.temporal[name].values;
+        (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+    };
+    let (roll, pitch) = (rms("inputs/roll"), rms("inputs/pitch"));
+    assert!(
+        roll < 0.1 && roll < 2.0 * pitch,
+        "roll command RMS {roll}, pitch {pitch}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

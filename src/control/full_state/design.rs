@@ -71,7 +71,8 @@ pub fn bounds(p: &PhysicalParams, d: &DesignInputs, hd: &HeadingDesignInputs) ->
 
 /// The natural frequency the full-state law's default design gives the three translation loops' linear
 /// zones, rad/s: they are flown at once and respond alike (the switch's defaults: altitude 2.1, horizontal
-/// 1.1 rad/s; at 1.1 rad/s and the smaller horizontal bound the emulator's orbit is tracked at 8.6 cm).
+/// 1.1 rad/s; on the ideal model the orbit is tracked at 0.34 mm RMS at 2 rad/s, 1.37 mm at 1.1 rad/s and
+/// 7.8 mm with the switch's free gains on the smaller horizontal bound).
 pub const LINEAR_ZONE_RAD_S: f64 = 2.0;
 
 /// `d` and `hd` with the free gains Kz2, Kx2 and Ky2 that put each translation loop's linear zone at
@@ -152,7 +153,14 @@ pub fn design_within(
     )
     .with_heading(Some(HeadingGains {
         y: design_loop(fy * b_y, hd.ky2, LoopForm::Horizontal),
-        phi: design_loop(fphi * b.b_phi, hd.kf2, LoopForm::Tanh),
+        // As the switch's roll loop: on the pitch loop's bound where that is the smaller (Ixx < Iyy on the
+        // AR.Drone), so that it asks the drone's symmetric attitude loops for what the pitch loop asks (on
+        // its own bound the emulator's roll command chattered at +-1 through the link's inversion).
+        phi: design_loop(
+            fphi * b.b_phi.min(p.tau_max_nm() / p.iyy_kgm2),
+            hd.kf2,
+            LoopForm::Tanh,
+        ),
         psi: design_loop(fpsi * b.b_psi, hd.kp2, LoopForm::Tanh),
     }));
     g.law = Some(ControlLaw::FullState);
