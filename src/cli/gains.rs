@@ -598,24 +598,17 @@ fn check_full_state(
     use crate::control::full_state::design as fs;
     let mission = args.mission.as_deref().map(Mission::load).transpose()?;
     let hd = args.heading_inputs(mission.as_ref());
-    let (h, from) = match g.heading() {
-        Some(h) => (h, "the file's [y], [phi], [psi]"),
-        None => {
-            let designed = fs::design(p, d, &hd).map_err(|why| {
-                bad_input(format!(
-                    "{}: no [y], [phi], [psi] in the file, and the full-state design cannot give them: {why}",
-                    file.display()
-                ))
-            })?;
-            (
-                // The design always carries the 3-D loops.
-                designed
-                    .heading()
-                    .unwrap_or_else(crate::control::heading::default_heading_gains),
-                "not in the file: the full-state design's",
-            )
-        }
+    let from = if g.heading().is_some() {
+        "the file's [y], [phi], [psi]"
+    } else {
+        "not in the file: the full-state design's"
     };
+    let h = fs::heading_of(g, p, d, &hd).map_err(|why| {
+        bad_input(format!(
+            "{}: no [y], [phi], [psi] in the file, and the full-state design cannot give them: {why}",
+            file.display()
+        ))
+    })?;
     let b = fs::bounds(p, d, &hd);
     crate::outln!(
         "full-state conditions for {}, {vehicle} (3-D loops: {from}; B_zu = {:.4}, B_zl = {:.4}, B_t = {:.4}, \

@@ -11,6 +11,8 @@ use crate::control::design::{self, DesignInputs};
 use crate::params::{ControlLaw, PhysicalParams};
 use crate::record::Level;
 
+mod law;
+
 /// A gain edit held back for the operator's confirmation: it breaks a section-3.4 condition that held, and
 /// the drone is in the air.
 #[derive(Debug, Clone, PartialEq)]
@@ -124,58 +126,6 @@ impl GainsPanel {
         }
     }
 
-    /// Follows the law of the mission flown. Changed on the ground while the gains in force are the last
-    /// law's own defaults, they become the new law's (the switch's shipped set, the full-state law's design
-    /// for the vehicle); gains loaded, designed or edited stay, checked against the new law.
-    fn follow_law(&mut self, sh: &Shared<'_>) {
-        let Some(s) = sh.snap else { return };
-        let law = s.mission.control.law;
-        if law == self.law {
-            return;
-        }
-        let mut old = (*s.mission).clone();
-        old.control.law = self.law;
-        let old_default = crate::runner::default_gains_for_law(&old);
-        self.law = law;
-        // The design's free gains: the law's own defaults.
-        let base = DesignInputs {
-            a: self.inputs.a,
-            theta_max_rad: self.inputs.theta_max_rad,
-            ..DesignInputs::default()
-        };
-        self.inputs = match law {
-            ControlLaw::Switching => base,
-            ControlLaw::FullState => {
-                let hd = self.heading_inputs.unwrap_or_default();
-                crate::control::full_state::design::default_inputs(&self.vehicle.1, &base, &hd).0
-            }
-        };
-        let unedited = self.gains.law == old_default.law
-            && self.gains.z == old_default.z
-            && self.gains.theta == old_default.theta
-            && self.gains.x == old_default.x;
-        if unedited && (self.source == Self::BUILT_IN || self.source == Self::FULL_STATE_DESIGN) {
-            let new_default = crate::runner::default_gains_for_law(&s.mission);
-            let source = match law {
-                ControlLaw::Switching => Self::BUILT_IN,
-                ControlLaw::FullState => Self::FULL_STATE_DESIGN,
-            };
-            self.saved = new_default;
-            self.next_source = Some(source.into());
-            self.propose(
-                sh,
-                new_default,
-                format!("the {} law's defaults", law.name()),
-            );
-        } else if self.source == Self::BUILT_IN
-            && law == ControlLaw::FullState
-            && self.gains == crate::runner::default_gains_for_law(&s.mission)
-        {
-            // A full-state mission opened without a gains file: its own defaults are in force.
-            self.source = Self::FULL_STATE_DESIGN.into();
-        }
-    }
-
     /// Follows the vehicle of the mission flown: a new one also sets the design's thrust-to-weight ratio a
     /// and the gains' ranges; a 3-D mission's drone also the 3-D loops' design (and the set in force shows
     /// the 3-D loops the flight flies: its own, else those designed for the drone).
@@ -231,15 +181,7 @@ impl GainsPanel {
     /// sets them and the mission is a 3-D one.
     pub fn conditions_of(&self, g: &Gains) -> Vec<design::Condition> {
         if self.law == ControlLaw::FullState {
-            use crate::control::full_state::design as fs;
-            let hd = self.heading_inputs.unwrap_or_default();
-            let h = g.heading().unwrap_or_else(|| {
-                fs::design(&self.vehicle.1, &self.inputs, &hd)
-                    .ok()
-                    .and_then(|d| d.heading())
-                    .unwrap_or_else(crate::control::heading::default_heading_gains)
-            });
-            return fs::check(g, &h, &self.vehicle.1, &self.inputs, &hd);
+            return self.full_state_conditions(g);
         }
         let mut c = design::check(g, &self.vehicle.1, &self.inputs);
         if let (Some(hd), Some(h)) = (self.heading_inputs, g.heading()) {
@@ -428,10 +370,17 @@ impl GainsPanel {
                 }
             }
             for c in conditions.iter().filter(|c| c.loop_name == loop_name) {
-                let color = if c.holds() { GREEN } else { RED };
-                ui.colored_label(color, format!("{}: {:.4} vs {:.4}", c.text, c.lhs, c.rhs))
-                    .on_hover_text(c.meaning);
+                condition_ui(ui, c);
             }
+        }
+        // Conditions of more than one loop (the full-state law's x and y together) after the loops.
+        let joint: Vec<&design::Condition> = conditions
+            .iter()
+            .filter(|c| !LOOP_NAMES.iter().any(|(n, _)| *n == c.loop_name))
+            .collect();
+        for c in joint {
+            ui.label(RichText::new(format!("[{}]", c.loop_name)).strong());
+            condition_ui(ui, c);
         }
         if let Some((g, why)) = edit
             && self.pending.is_none()
@@ -461,10 +410,21 @@ impl GainsPanel {
         ui.separator();
         ui.label(RichText::new("3-D loops: cross-track, roll, yaw").strong());
         if let Some(hd) = self.heading_inputs {
+            let (error, design, hd) = if self.law == ControlLaw::FullState {
+                let hd = crate::control::full_state::design::default_inputs(
+                    &self.vehicle.1,
+                    &self.inputs,
+                    &hd,
+                )
+                .1;
+                ("the world's y error", "the full-state design", hd)
+            } else {
+                ("the cross-track error", "section 3.4", hd)
+            };
             ui.label(format!(
-                "[y] eq. 18's form on the cross-track error, [phi] eq. 13's, [psi] eq. 9's on the yaw model \
-                 psidd = {} ({} u - psid) (control_yaw = {} rad/s, 0.1 s delay); section 3.4 designs them with \
-                 Kf2 = {}, Kp2 = {}, Ky2 = {}",
+                "[y] eq. 18's form on {error}, [phi] eq. 13's, [psi] eq. 9's on the yaw model psidd = {} ({} u \
+                 - psid) (control_yaw = {} rad/s, 0.1 s delay); {design} designs them with Kf2 = {}, Kp2 = {}, \
+                 Ky2 = {:.4}",
                 hd.yaw.a_per_s, hd.yaw.b_rad_s, hd.yaw.b_rad_s, hd.kf2, hd.kp2, hd.ky2
             ));
         }
@@ -577,7 +537,11 @@ impl GainsPanel {
 
     /// The section-3.4 design's inputs and Design, and the reset to the last saved set.
     fn design_ui(&mut self, ui: &mut egui::Ui, sh: &Shared<'_>, p: &PhysicalParams) {
-        ui.label(RichText::new("Design (section 3.4)").strong());
+        let title = match self.law {
+            ControlLaw::Switching => "Design (section 3.4)",
+            ControlLaw::FullState => "Design (the full-state law's bounds)",
+        };
+        ui.label(RichText::new(title).strong());
         let mut theta_deg = self.inputs.theta_max_rad.to_degrees();
         ui.add(egui::Slider::new(&mut self.inputs.a, 1.1..=4.0).text("a"));
         ui.add(egui::Slider::new(&mut theta_deg, 2.0..=45.0).text("theta_max (deg)"));
@@ -588,8 +552,7 @@ impl GainsPanel {
         ui.horizontal(|ui| {
             if ui.button("Design").clicked() {
                 let designed = if self.law == ControlLaw::FullState {
-                    let hd = self.heading_inputs.unwrap_or_default();
-                    crate::control::full_state::design::design(p, &self.inputs, &hd)
+                    self.full_state_design()
                 } else {
                     design::design(p, &self.inputs).and_then(|g| match self.heading_inputs {
                         Some(hd) => crate::control::heading::design_heading(
@@ -792,6 +755,13 @@ fn heading_ranges(
             widen_heading(ranges, &h);
         }
     }
+}
+
+/// One condition's line, green where it holds and red where not, what it ensures on hover.
+fn condition_ui(ui: &mut egui::Ui, c: &design::Condition) {
+    let color = if c.holds() { GREEN } else { RED };
+    ui.colored_label(color, format!("{}: {:.4} vs {:.4}", c.text, c.lhs, c.rhs))
+        .on_hover_text(c.meaning);
 }
 
 #[cfg(test)]

@@ -247,6 +247,22 @@ pub fn check(
     out
 }
 
+/// The 3-D loops a full-state flight of `g` flies: `g`'s own, else those of the full-state design for `p`,
+/// `d` and `hd` (or why it cannot be made).
+pub fn heading_of(
+    g: &Gains,
+    p: &PhysicalParams,
+    d: &DesignInputs,
+    hd: &HeadingDesignInputs,
+) -> Result<HeadingGains, String> {
+    match g.heading() {
+        Some(h) => Ok(h),
+        None => design(p, d, hd)?
+            .heading()
+            .ok_or_else(|| "the full-state design gave no 3-D loops".to_owned()),
+    }
+}
+
 /// Whether the gains `g` with the 3-D loops `h` are certified for the full-state law: every gain finite and
 /// > 0 and every bound of [`check`] held; the error names the first that is not, with both sides.
 pub fn certify(
